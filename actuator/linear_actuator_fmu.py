@@ -1,0 +1,26 @@
+"""FMU wrapper of the linear actuator: maps connectors to :mod:`actuator.linear_actuator`."""
+
+from actuator.linear_actuator import INPUTS, OUTPUTS, LinearActuator, LinearActuatorParameters
+from cosim.fmi_slave import DeclaredSlave
+
+
+class LinearActuatorFmu(DeclaredSlave):
+    """First-order electrohydraulic actuator (eq. 4.4) with asymmetric gains and saturation."""
+
+    parameters_class = LinearActuatorParameters
+    inputs = INPUTS
+    outputs = OUTPUTS
+    description = "Linear electrohydraulic actuator tau F' + F = -C1 Y' + G(i) i with force limits (SI units)"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.modelName = "LinearActuator"
+
+    def create_model(self, parameters):
+        return LinearActuator(parameters)
+
+    def advance(self, time, step_size):
+        self.model.step(self.input_values["current"], self.input_values["stroke.velocity"], step_size)
+
+    def evaluate_outputs(self):
+        return self.model.outputs()

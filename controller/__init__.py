@@ -1,0 +1,1 @@
+"""Controllers that command the actuator's valve current from the sensors."""

@@ -1,0 +1,63 @@
+"""The thesis's general linear feedback law (eq. 4.8-4.20, Fig. 8)::
+
+    G_nom i = C2 x1'' + C3 x1' + C4 x2'' + C5 x2' - C6 (x1 - x2)
+
+G_nom is the actuator gain the controller assumes; with the actuator's gain equal to
+it, the actuator's force target is exactly the right-hand side. The law is static:
+the current depends directly on every input (direct feed-through), with no state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from cosim.declarations import INPUT, OUTPUT, Variable, parameter, validate_fields
+
+LBF_PER_MA = 4448.22162  # N/A
+
+SENSORS = ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a")
+INPUTS = (
+    Variable("wheel.z", INPUT, "m", "Measured wheel displacement (x1)"),
+    Variable("wheel.v", INPUT, "m/s", "Measured wheel velocity (x1')"),
+    Variable("wheel.a", INPUT, "m/s2", "Measured wheel acceleration (x1'')"),
+    Variable("body.z", INPUT, "m", "Measured body displacement (x2)"),
+    Variable("body.v", INPUT, "m/s", "Measured body velocity (x2')"),
+    Variable("body.a", INPUT, "m/s2", "Measured body acceleration (x2'')"),
+)
+OUTPUTS = (
+    Variable("current", OUTPUT, "A", "Commanded valve current (i)", depends_on=SENSORS),
+)
+
+
+@dataclass(frozen=True)
+class FeedbackParameters:
+    """Feedback gains in SI units; all zero (no control) by default."""
+
+    wheel_acceleration: float = parameter("gain.wheel_acceleration", 0.0, "N.s2/m",
+                                          "Wheel acceleration gain (C2)")
+    wheel_velocity: float = parameter("gain.wheel_velocity", 0.0, "N.s/m", "Wheel velocity gain (C3)")
+    body_acceleration: float = parameter("gain.body_acceleration", 0.0, "N.s2/m",
+                                         "Body acceleration gain (C4)")
+    body_velocity: float = parameter("gain.body_velocity", 0.0, "N.s/m", "Body velocity gain (C5)")
+    deflection: float = parameter("gain.deflection", 0.0, "N/m",
+                                  "Suspension deflection gain (C6), acting on x1 - x2")
+    actuator_gain: float = parameter("actuator_gain", 360 * LBF_PER_MA, "N/A",
+                                     "Actuator gain the law assumes (G_nom)", minimum=0.0, exclusive=True)
+
+    def __post_init__(self):
+        validate_fields(self)
+
+
+class FeedbackController:
+    """Evaluates the feedback law; it has no state."""
+
+    def __init__(self, parameters: FeedbackParameters):
+        self.parameters = parameters
+
+    def current(self, wheel_z: float, wheel_v: float, wheel_a: float,
+                body_z: float, body_v: float, body_a: float) -> float:
+        """The commanded current i [A]."""
+        p = self.parameters
+        force = (p.wheel_acceleration * wheel_a + p.wheel_velocity * wheel_v + p.body_acceleration * body_a
+                 + p.body_velocity * body_v - p.deflection * (wheel_z - body_z))
+        return force / p.actuator_gain

@@ -1,0 +1,11 @@
+"""Co-simulation master, CLI and analysis for the active-suspension FMU set.
+
+This package is kept import-light on purpose: its modules ``errors``,
+``declarations`` and ``fmi_slave`` are bundled into every FMU, and the FMU's
+copy of ``cosim`` may be imported before (or instead of) the installed one.
+``extend_path`` lets both copies serve the same package.
+"""
+
+__path__ = __import__("pkgutil").extend_path(__path__, __name__)
+
+__version__ = "0.1.0"

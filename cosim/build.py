@@ -1,0 +1,98 @@
+"""Build the four FMUs with pythonfmu and pack them with the SSD and parameter sets.
+
+``suspension build`` writes ``fmus/<Model>.fmu`` for each component and
+``fmus/ActiveSuspension.ssp`` (SystemStructure.ssd at the root, FMUs and .ssv files
+under ``resources/``). Every file is written to a temporary name and renamed when
+complete, so an interrupted build never leaves a half-written archive.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import tempfile
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+REPOSITORY = Path(__file__).resolve().parent.parent
+SSP_SOURCE = REPOSITORY / "ssp"
+SSP_NAME = "ActiveSuspension.ssp"
+# The modules of ``cosim`` that every FMU needs at run time (the generic FMI layer).
+FMU_RUNTIME_MODULES = ("__init__.py", "errors.py", "declarations.py", "fmi_slave.py")
+
+
+@dataclass(frozen=True)
+class ComponentBuild:
+    """How to build one FMU: its wrapper script and the packages it needs at run time."""
+
+    model: str
+    script: str
+    requirements: tuple[str, ...]
+
+
+COMPONENTS = (
+    ComponentBuild("QuarterCar", "plant/quarter_car_fmu.py", ("numpy", "scipy")),
+    ComponentBuild("RoadProfile", "plant/road_profile_fmu.py", ()),
+    ComponentBuild("LinearActuator", "actuator/linear_actuator_fmu.py", ()),
+    ComponentBuild("FeedbackController", "controller/feedback_controller_fmu.py", ()),
+)
+
+
+def build_fmu(component: ComponentBuild, destination: Path) -> Path:
+    """Build one FMU into ``destination`` and return its path."""
+    from pythonfmu import FmuBuilder
+
+    script = REPOSITORY / component.script
+    with tempfile.TemporaryDirectory(prefix="suspension_build_") as staging:
+        staging = Path(staging)
+        runtime = staging / "cosim"
+        runtime.mkdir()
+        for module in FMU_RUNTIME_MODULES:
+            shutil.copy2(REPOSITORY / "cosim" / module, runtime / module)
+        requirements = staging / "requirements.txt"
+        requirements.write_text("".join(f"{name}\n" for name in ("pythonfmu", *component.requirements)))
+        partial = staging / f"{component.model}.fmu"
+        FmuBuilder.build_FMU(script, dest=partial, project_files=[script.parent, runtime, requirements])
+        target = destination / f"{component.model}.fmu"
+        shutil.move(str(partial), target)
+    return target
+
+
+def pack_ssp(fmu_paths: list[Path], destination: Path, source: Path = SSP_SOURCE) -> Path:
+    """Zip the SSD, the parameter sets and the FMUs into ``destination/ActiveSuspension.ssp``."""
+    target = destination / SSP_NAME
+    with _atomic_path(target) as partial:
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
+            archive.write(source / "SystemStructure.ssd", "SystemStructure.ssd")
+            for ssv in sorted((source / "parameters").glob("*/*.ssv")):
+                archive.write(ssv, f"resources/parameters/{ssv.parent.name}/{ssv.name}")
+            for fmu in fmu_paths:
+                archive.write(fmu, f"resources/{fmu.name}")
+    return target
+
+
+def build_all(destination: Path = REPOSITORY / "fmus", progress=print) -> list[Path]:
+    """Build every FMU and the SSP into ``destination``; return the written paths."""
+    destination.mkdir(parents=True, exist_ok=True)
+    fmus = []
+    for component in COMPONENTS:
+        progress(f"building {destination / component.model}.fmu")
+        fmus.append(build_fmu(component, destination))
+    progress(f"packing {destination / SSP_NAME}")
+    return [*fmus, pack_ssp(fmus, destination)]
+
+
+@contextlib.contextmanager
+def _atomic_path(target: Path):
+    """A temporary path beside ``target`` that replaces it only if the block succeeds."""
+    handle, partial = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".partial")
+    os.close(handle)
+    try:
+        yield Path(partial)
+        os.chmod(partial, 0o644)
+        os.replace(partial, target)
+    finally:
+        if os.path.exists(partial):
+            os.unlink(partial)

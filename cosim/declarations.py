@@ -1,0 +1,196 @@
+"""Declarations of connectors and parameters, shared by model cores and FMU wrappers.
+
+A component declares each of its variables once, as a :class:`Variable`: FMI name,
+SI unit, description, physical bounds and (for outputs) which inputs it depends on
+directly. The core validates its parameters from these declarations, the FMU wrapper
+registers its FMI variables from them and the model description is generated from
+them, so code, checks and modelDescription.xml cannot disagree.
+
+This module is bundled into every FMU: it imports nothing but the standard library.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any, Iterable, Mapping
+
+from cosim.errors import ParameterError
+
+INPUT, OUTPUT, PARAMETER = "input", "output", "parameter"
+
+# SI base-unit exponents of every unit used in the project (FMI 2.0 BaseUnit).
+BASE_UNITS: dict[str, dict[str, int]] = {
+    "1": {},
+    "m": {"m": 1},
+    "m/s": {"m": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2},
+    "s": {"s": 1},
+    "kg": {"kg": 1},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "N/m": {"kg": 1, "s": -2},
+    "N.s/m": {"kg": 1, "s": -1},
+    "N.s2/m": {"kg": 1},
+    "A": {"A": 1},
+    "N/A": {"kg": 1, "m": 1, "s": -2, "A": -1},
+    "rad/s": {"rad": 1, "s": -1},
+}
+
+# The thesis's units, offered as display units: display value = factor * SI value.
+# 1 slug = 14.5939029 kg, 1 lbf = 4.44822162 N, 1 in = 0.0254 m, 1 ft = 0.3048 m.
+DISPLAY_UNITS: dict[str, tuple[tuple[str, float], ...]] = {
+    "m": (("in", 1 / 0.0254), ("mm", 1000.0)),
+    "m/s": (("in/s", 1 / 0.0254),),
+    "m/s2": (("in/s2", 1 / 0.0254),),
+    "kg": (("slug", 1 / 14.5939029),),
+    "N": (("lbf", 1 / 4.44822162),),
+    "N/m": (("lbf/ft", 1 / 14.5939029),),
+    "N.s/m": (("lbf.s/ft", 1 / 14.5939029),),
+    "N.s2/m": (("lbf.s2/ft", 1 / 14.5939029),),
+    "A": (("mA", 1000.0),),
+    "N/A": (("lbf/mA", 1 / 4448.22162),),
+    "s": (("ms", 1000.0),),
+}
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One FMI variable of a component.
+
+    Attributes:
+        name: FMI name, the connector contract (``body.a``, ``gain.deflection``).
+        causality: ``input``, ``output`` or ``parameter``.
+        unit: SI unit, a key of :data:`BASE_UNITS` (``""`` for String/Boolean).
+        description: what the variable is, with the thesis symbol where there is one.
+        start: start value (parameters: the default; inputs: the value until set).
+        minimum, maximum: physical bounds of a parameter.
+        exclusive: the bounds themselves are not allowed (a mass must be > 0).
+        depends_on: for an output, the inputs it depends on directly (feed-through).
+        choices: for a String parameter, the allowed values.
+    """
+
+    name: str
+    causality: str
+    unit: str = "1"
+    description: str = ""
+    start: Any = 0.0
+    minimum: float = -math.inf
+    maximum: float = math.inf
+    exclusive: bool = False
+    depends_on: tuple[str, ...] = ()
+    choices: tuple[str, ...] = ()
+
+    @property
+    def kind(self) -> str:
+        """FMI type name: ``Real``, ``Boolean`` or ``String``."""
+        if isinstance(self.start, bool):
+            return "Boolean"
+        if isinstance(self.start, str):
+            return "String"
+        return "Real"
+
+    @property
+    def display_unit(self) -> str | None:
+        """The thesis's unit for this quantity, if it has one."""
+        units = DISPLAY_UNITS.get(self.unit)
+        return units[0][0] if units else None
+
+    def allowed(self) -> str:
+        """The allowed range or set of values, as written in error messages."""
+        if self.choices:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.kind != "Real":
+            return f"a {self.kind}"
+        low, high = ("(", ")") if self.exclusive else ("[", "]")
+        return f"a finite number in {low}{_fmt(self.minimum)}, {_fmt(self.maximum)}{high} {self.unit}"
+
+    def problem(self, value: Any) -> str | None:
+        """Why ``value`` is not valid for this variable, or None if it is."""
+        if self.choices:
+            return None if value in self.choices else self.allowed()
+        if self.kind != "Real":
+            return None
+        if not isinstance(value, (int, float)) or not math.isfinite(value):
+            return self.allowed()
+        if self.exclusive:
+            inside = self.minimum < value < self.maximum
+        else:
+            inside = self.minimum <= value <= self.maximum
+        return None if inside else self.allowed()
+
+
+def _fmt(bound: float) -> str:
+    if math.isinf(bound):
+        return "inf" if bound > 0 else "-inf"
+    return f"{bound:g}"
+
+
+def parameter(name: str, default: Any, unit: str = "1", description: str = "", **bounds: Any):
+    """A dataclass field that carries its FMI parameter declaration."""
+    declaration = Variable(name, PARAMETER, unit, description, default, **bounds)
+    return dataclasses.field(default=default, metadata={"fmi": declaration})
+
+
+def parameter_declarations(parameters_class: type) -> tuple[Variable, ...]:
+    """The FMI declarations of a parameters dataclass, in field order."""
+    return tuple(f.metadata["fmi"] for f in dataclasses.fields(parameters_class))
+
+
+def validate_fields(parameters: Any, relations: Iterable[tuple[str, Any, str]] = ()) -> None:
+    """Check every field of a parameters dataclass against its declaration.
+
+    Args:
+        parameters: the dataclass instance.
+        relations: further ``(name, value, expected)`` problems found by the caller
+            (conditions between parameters, such as ``force_min <= 0 <= force_max``).
+
+    Raises:
+        ParameterError: listing every invalid parameter at once.
+    """
+    problems = []
+    for field in dataclasses.fields(parameters):
+        declaration: Variable = field.metadata["fmi"]
+        value = getattr(parameters, field.name)
+        expected = declaration.problem(value)
+        if expected is not None:
+            problems.append((declaration.name, value, expected))
+    problems.extend(relations)
+    if problems:
+        raise_parameter_problems(problems)
+
+
+def raise_parameter_problems(problems: Iterable[tuple[str, Any, str]], instance: str = "") -> None:
+    """Raise one ParameterError naming each ``instance.name``, its value and the allowed range."""
+    problems = tuple(problems)
+    message = "; ".join(
+        f"{_qualified(instance, name)} = {value!r}: expected {expected}" for name, value, expected in problems
+    )
+    raise ParameterError(message, problems)
+
+
+def from_fmi_values(parameters_class: type, values: Mapping[str, Any], instance: str = ""):
+    """Build a parameters dataclass from FMI-named values (``body.mass`` -> ``body_mass``).
+
+    Raises:
+        ParameterError: for an unknown name or an invalid value, naming ``instance.name``.
+    """
+    by_fmi_name = {f.metadata["fmi"].name: f.name for f in dataclasses.fields(parameters_class)}
+    unknown = sorted(set(values) - set(by_fmi_name))
+    if unknown:
+        raise_parameter_problems(
+            [(name, values[name], "a known parameter: " + ", ".join(by_fmi_name)) for name in unknown], instance
+        )
+    try:
+        return parameters_class(**{by_fmi_name[k]: v for k, v in values.items()})
+    except ParameterError as error:
+        raise_parameter_problems(error.problems, instance)
+
+
+def _qualified(instance: str, name: str) -> str:
+    return f"{instance}.{name}" if instance else name
+
+
+def names(variables: Iterable[Variable]) -> list[str]:
+    """The FMI names of ``variables``."""
+    return [v.name for v in variables]

@@ -1,0 +1,234 @@
+"""The one generic FMI layer of the project, on top of pythonfmu's ``Fmi2Slave``.
+
+A component's FMU wrapper subclasses :class:`DeclaredSlave`, names its parameters
+dataclass and its connector declarations, and implements three small hooks
+(``create_model``, ``advance``, ``evaluate_outputs``). This class registers the FMI
+variables from the declarations, rebuilds the core when parameters change, checks the
+parameters when the FMU leaves initialization mode, turns every Python exception into
+an fmi2 log message that names the instance, and writes the complete model
+description that pythonfmu leaves out: units, display units, bounds, descriptions and
+ModelStructure dependencies.
+
+Bundled into every FMU: it imports only pythonfmu, the standard library and the other
+bundled modules (``cosim.errors``, ``cosim.declarations``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Dict
+from xml.etree.ElementTree import Element, SubElement
+
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Real, String
+from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu.enums import Fmi2Status
+
+from cosim.declarations import (
+    BASE_UNITS,
+    DISPLAY_UNITS,
+    INPUT,
+    OUTPUT,
+    PARAMETER,
+    Variable,
+    from_fmi_values,
+    parameter_declarations,
+)
+from cosim.errors import ParameterError
+
+PROJECT = "active-suspension"
+LICENSE = "MIT"
+
+_CAUSALITY = {INPUT: Fmi2Causality.input, OUTPUT: Fmi2Causality.output, PARAMETER: Fmi2Causality.parameter}
+_VARIABILITY = {INPUT: Fmi2Variability.continuous, OUTPUT: Fmi2Variability.continuous, PARAMETER: Fmi2Variability.fixed}
+_TYPES = {"Real": Real, "Boolean": Boolean, "String": String}
+
+
+class DeclaredSlave(Fmi2Slave):
+    """Base class of the project's FMU wrappers.
+
+    Subclasses set ``parameters_class`` (a frozen dataclass built with
+    :func:`cosim.declarations.parameter`), ``inputs`` and ``outputs`` (tuples of
+    :class:`Variable`) and ``description``, and implement the hooks below.
+    """
+
+    parameters_class: type
+    inputs: tuple[Variable, ...] = ()
+    outputs: tuple[Variable, ...] = ()
+    description = ""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.author = PROJECT
+        self.license = LICENSE
+        self.version = "0.1.0"
+        self.default_experiment = DefaultExperiment(start_time=0.0, stop_time=3.0, step_size=1e-3)
+        self.declarations: Dict[str, Variable] = {}
+        self.parameter_values: Dict[str, Any] = {}
+        self.input_values: Dict[str, float] = {}
+        self.model = None
+        self.time = 0.0
+        self._parameters_changed = True
+        self._initialized = False
+        self._output_cache: Dict[str, float] | None = None
+        for declaration in (*self.outputs, *self.inputs, *parameter_declarations(self.parameters_class)):
+            self._register(declaration)
+
+    # -- hooks for subclasses -------------------------------------------------------------
+
+    def create_model(self, parameters):
+        """Return a new model core for the validated ``parameters``."""
+        raise NotImplementedError
+
+    def advance(self, time: float, step_size: float) -> None:
+        """Advance ``self.model`` over one communication step, inputs held."""
+        raise NotImplementedError
+
+    def evaluate_outputs(self) -> Dict[str, float]:
+        """All outputs at ``self.time`` from the model's state and the current inputs."""
+        raise NotImplementedError
+
+    # -- FMI life cycle -------------------------------------------------------------------
+
+    def setup_experiment(self, start_time: float, stop_time=None, tolerance=None):
+        self.time = start_time
+
+    def exit_initialization_mode(self):
+        self._reported(self._ensure_model)
+        self._initialized = True
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        def step():
+            self._ensure_model()
+            self.advance(current_time, step_size)
+            self.time = current_time + step_size
+            self._output_cache = None
+
+        self._reported(step)
+        return True
+
+    def get_real(self, vrs):
+        return self._reported(super().get_real, vrs)
+
+    def get_string(self, vrs):
+        return self._reported(super().get_string, vrs)
+
+    def get_boolean(self, vrs):
+        return self._reported(super().get_boolean, vrs)
+
+    def set_real(self, vrs, values):
+        self._reported(super().set_real, vrs, values)
+
+    def set_string(self, vrs, values):
+        self._reported(super().set_string, vrs, values)
+
+    def set_boolean(self, vrs, values):
+        self._reported(super().set_boolean, vrs, values)
+
+    # -- internals -------------------------------------------------------------------------
+
+    def _reported(self, function, *args):
+        """Call ``function``; on failure, log the reason as fmi2Error before pythonfmu
+        turns the exception into an fmi2Fatal status (the log is the only channel for
+        the message)."""
+        try:
+            return function(*args)
+        except Exception as error:  # every failure must reach the importer's log
+            self.log(f"{self.instance_name}: {error}", Fmi2Status.error)
+            raise
+
+    def _ensure_model(self):
+        if self.model is None or self._parameters_changed:
+            parameters = from_fmi_values(self.parameters_class, self.parameter_values, self.instance_name)
+            self.model = self.create_model(parameters)
+            self._parameters_changed = False
+            self._output_cache = None
+
+    def _output(self, name: str) -> float:
+        if self._output_cache is None:
+            self._ensure_model()
+            self._output_cache = self.evaluate_outputs()
+        return self._output_cache[name]
+
+    def _set_input(self, name: str, value: float) -> None:
+        self.input_values[name] = value
+        self._output_cache = None
+
+    def _set_parameter(self, name: str, value: Any) -> None:
+        if self._initialized:
+            raise ParameterError(f"{self.instance_name}.{name} is a fixed parameter: set it before initialization")
+        self.parameter_values[name] = value
+        self._parameters_changed = True
+
+    def _register(self, declaration: Variable) -> None:
+        name = declaration.name
+        self.declarations[name] = declaration
+        options: Dict[str, Any] = dict(
+            causality=_CAUSALITY[declaration.causality],
+            variability=_VARIABILITY[declaration.causality],
+            description=declaration.description or None,
+        )
+        if declaration.causality == OUTPUT:
+            options["getter"] = lambda: self._output(name)
+        elif declaration.causality == INPUT:
+            self.input_values[name] = declaration.start
+            options["getter"] = lambda: self.input_values[name]
+            options["setter"] = lambda value: self._set_input(name, value)
+        else:
+            self.parameter_values[name] = declaration.start
+            options["getter"] = lambda: self.parameter_values[name]
+            options["setter"] = lambda value: self._set_parameter(name, value)
+        self.register_variable(_TYPES[declaration.kind](name, **options), nested=False)
+
+    # -- model description ---------------------------------------------------------------
+
+    def to_xml(self, model_options: Dict[str, str] = dict()) -> Element:
+        root = super().to_xml(model_options)
+        used_units = self._annotate_variables(root)
+        position = list(root).index(root.find("CoSimulation")) + 1
+        root.insert(position, _unit_definitions(used_units))
+        root.remove(root.find("ModelStructure"))
+        root.append(self._model_structure())
+        return root
+
+    def _annotate_variables(self, root: Element) -> list[str]:
+        used = []
+        for element in root.find("ModelVariables"):
+            declaration = self.declarations[element.get("name")]
+            typed = element.find(declaration.kind)
+            if declaration.kind != "Real":
+                continue
+            typed.set("unit", declaration.unit)
+            if declaration.unit not in used:
+                used.append(declaration.unit)
+            if declaration.display_unit:
+                typed.set("displayUnit", declaration.display_unit)
+            if declaration.causality == PARAMETER:
+                if math.isfinite(declaration.minimum):
+                    typed.set("min", repr(float(declaration.minimum)))
+                if math.isfinite(declaration.maximum):
+                    typed.set("max", repr(float(declaration.maximum)))
+        return used
+
+    def _model_structure(self) -> Element:
+        index = {variable.name: reference + 1 for reference, variable in self.vars.items()}
+        structure = Element("ModelStructure")
+        outputs = SubElement(structure, "Outputs")
+        initial = SubElement(structure, "InitialUnknowns")
+        for declaration in self.outputs:
+            dependencies = " ".join(str(index[name]) for name in declaration.depends_on)
+            attributes = {"index": str(index[declaration.name]), "dependencies": dependencies}
+            if declaration.depends_on:
+                attributes["dependenciesKind"] = " ".join("dependent" for _ in declaration.depends_on)
+            SubElement(outputs, "Unknown", attributes)
+            SubElement(initial, "Unknown", {"index": str(index[declaration.name])})
+        return structure
+
+
+def _unit_definitions(units: list[str]) -> Element:
+    definitions = Element("UnitDefinitions")
+    for unit in units:
+        element = SubElement(definitions, "Unit", {"name": unit})
+        SubElement(element, "BaseUnit", {k: str(v) for k, v in BASE_UNITS[unit].items()})
+        for display_name, factor in DISPLAY_UNITS.get(unit, ()):
+            SubElement(element, "DisplayUnit", {"name": display_name, "factor": repr(factor)})
+    return definitions

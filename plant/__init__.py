@@ -1,0 +1,1 @@
+"""The plant: quarter car (body, wheel, spring, damper, tire) and the road profile."""

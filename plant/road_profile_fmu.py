@@ -1,0 +1,25 @@
+"""FMU wrapper of the road profile: maps connectors to :mod:`plant.road_profile`."""
+
+from cosim.fmi_slave import DeclaredSlave
+from plant.road_profile import OUTPUTS, RoadProfile, RoadProfileParameters
+
+
+class RoadProfileFmu(DeclaredSlave):
+    """Road elevation under the tire: flat, step or sine."""
+
+    parameters_class = RoadProfileParameters
+    outputs = OUTPUTS
+    description = "Road profile (flat, step or sine) under one wheel station (SI units)"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.modelName = "RoadProfile"
+
+    def create_model(self, parameters):
+        return RoadProfile(parameters)
+
+    def advance(self, time, step_size):
+        pass  # the road is a function of time alone
+
+    def evaluate_outputs(self):
+        return self.model.outputs(self.time)
