@@ -8,13 +8,13 @@ complete, so an interrupted build never leaves a half-written archive.
 
 from __future__ import annotations
 
-import contextlib
-import os
 import shutil
 import tempfile
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+
+from cosim.results import atomic_output
 
 REPOSITORY = Path(__file__).resolve().parent.parent
 SSP_SOURCE = REPOSITORY / "ssp"
@@ -63,7 +63,7 @@ def build_fmu(component: ComponentBuild, destination: Path) -> Path:
 def pack_ssp(fmu_paths: list[Path], destination: Path, source: Path = SSP_SOURCE) -> Path:
     """Zip the SSD, the parameter sets and the FMUs into ``destination/ActiveSuspension.ssp``."""
     target = destination / SSP_NAME
-    with _atomic_path(target) as partial:
+    with atomic_output(target) as partial:
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
             archive.write(source / "SystemStructure.ssd", "SystemStructure.ssd")
             for ssv in sorted((source / "parameters").glob("*/*.ssv")):
@@ -82,17 +82,3 @@ def build_all(destination: Path = REPOSITORY / "fmus", progress=print) -> list[P
         fmus.append(build_fmu(component, destination))
     progress(f"packing {destination / SSP_NAME}")
     return [*fmus, pack_ssp(fmus, destination)]
-
-
-@contextlib.contextmanager
-def _atomic_path(target: Path):
-    """A temporary path beside ``target`` that replaces it only if the block succeeds."""
-    handle, partial = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".partial")
-    os.close(handle)
-    try:
-        yield Path(partial)
-        os.chmod(partial, 0o644)
-        os.replace(partial, target)
-    finally:
-        if os.path.exists(partial):
-            os.unlink(partial)

@@ -132,8 +132,11 @@ class DeclaredSlave(Fmi2Slave):
         the message)."""
         try:
             return function(*args)
+        except ParameterError as error:  # already names instance.variable
+            self.log(str(error), Fmi2Status.error)
+            raise
         except Exception as error:  # every failure must reach the importer's log
-            self.log(f"{self.instance_name}: {error}", Fmi2Status.error)
+            self.log(f"{self.instance_name}: {type(error).__name__}: {error}", Fmi2Status.error)
             raise
 
     def _ensure_model(self):

@@ -1,0 +1,148 @@
+"""One FMU instance under fmpy, with its log captured and its failures named.
+
+Every FMI call that fails raises :class:`FmuFailure`, whose message carries the
+instance, the FMI function, the status and what the FMU logged about it. An instance
+that returned fmi2Error or fmi2Fatal is not called again, except to be freed.
+"""
+
+from __future__ import annotations
+
+from ctypes import byref
+from typing import Any, Sequence
+
+from fmpy.fmi1 import calloc, free
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+
+from cosim.errors import SuspensionError
+
+_STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
+
+
+class FmuFailure(SuspensionError, RuntimeError):
+    """An FMI call returned an error status; the message says who, where and why.
+
+    ``reason`` is what the FMU logged (or fmpy's description of the status).
+    """
+
+    def __init__(self, message: str, reason: str = ""):
+        super().__init__(message)
+        self.reason = reason or message
+
+
+# pythonfmu keeps one logger per process, the callbacks of the latest instantiation, for
+# all its instances; so every instance shares one callback structure that lives as long
+# as the process, and messages are routed by the instance name the FMU reports.
+_LOG_ROUTES: dict[str, list] = {}
+
+
+def _route_log_message(environment, instance, status, category, message):
+    name = instance.decode("utf-8", "replace") if instance else ""
+    text = message.decode("utf-8", "replace") if message else ""
+    _LOG_ROUTES.setdefault(name, []).append((status, text))
+
+
+def _make_callbacks() -> fmi2CallbackFunctions:
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(_route_log_message)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    try:
+        from fmpy.logging import addLoggerProxy
+
+        addLoggerProxy(byref(callbacks))
+    except ImportError:  # without fmpy's proxy, printf-style messages arrive unformatted
+        pass
+    return callbacks
+
+
+_CALLBACKS = _make_callbacks()
+
+
+class FmuInstance:
+    """An instantiated FMU of the system, addressed by variable name."""
+
+    def __init__(self, component):
+        self.name = component.name
+        self.component = component
+        self.messages: list[tuple[int, str]] = []
+        self._references = {n: v.valueReference for n, v in component.variables.items()}
+        _LOG_ROUTES[component.name] = self.messages
+        self._fmu = FMU2Slave(guid=component.model_description.guid,
+                              unzipDirectory=str(self._unzipped()),
+                              modelIdentifier=component.model_description.coSimulation.modelIdentifier,
+                              instanceName=component.name)
+        self._alive = False
+        self._usable = True
+        self._call("fmi2Instantiate", self._fmu.instantiate, callbacks=_CALLBACKS, loggingOn=True)
+        self._alive = True
+
+    def _unzipped(self):
+        from fmpy import extract
+
+        folder = self.component.fmu_path.with_suffix("")
+        if not folder.is_dir():
+            extract(str(self.component.fmu_path), str(folder))
+        return folder
+
+    def _call(self, function: str, method, *args, when: str = "", **kwargs):
+        if not self._usable:
+            raise FmuFailure(f"{self.name}: not usable after an earlier failure")
+        start = len(self.messages)
+        try:
+            return method(*args, **kwargs)
+        except Exception as error:  # fmpy raises FMICallException or plain Exception
+            self._usable = False
+            status = getattr(error, "status", None)
+            reasons = [m for s, m in self.messages[start:] if s >= 3 and "Fatal py exception" not in m]
+            label = _STATUS[status] if status in range(6) else "failed"
+            reason = "; ".join(reasons) or str(error)
+            where = f" at t = {when}" if when else ""
+            raise FmuFailure(f"{reason} ({self.name}: {function} {label}{where})", reason) from None
+
+    def enter_initialization(self, parameters: dict[str, Any], start_time: float) -> None:
+        """Set up the experiment, enter initialization mode and set the parameters."""
+        self._call("fmi2SetupExperiment", self._fmu.setupExperiment, startTime=start_time)
+        self._call("fmi2EnterInitializationMode", self._fmu.enterInitializationMode)
+        by_type: dict[str, list] = {"Real": [], "Integer": [], "Boolean": [], "String": []}
+        for name, value in parameters.items():
+            by_type[self.component.variables[name].type].append((self._references[name], value))
+        setters = {"Real": self._fmu.setReal, "Integer": self._fmu.setInteger,
+                   "Boolean": self._fmu.setBoolean, "String": self._fmu.setString}
+        for kind, pairs in by_type.items():
+            if pairs:
+                references, values = zip(*pairs)
+                self._call(f"fmi2Set{kind}", setters[kind], list(references), list(values))
+
+    def check_parameters(self) -> None:
+        """Make the FMU build its model now, so that it reports invalid parameters."""
+        outputs = [n for n in self.component.names("output") if self.component.variables[n].type == "Real"]
+        if outputs:
+            self.get_real(outputs)
+
+    def exit_initialization(self) -> None:
+        self._call("fmi2ExitInitializationMode", self._fmu.exitInitializationMode)
+
+    def do_step(self, time: float, step_size: float) -> None:
+        self._call("fmi2DoStep", self._fmu.doStep, time, step_size, when=f"{time:.6g} s")
+
+    def get_real(self, names: Sequence[str]) -> list[float]:
+        return self._call("fmi2GetReal", self._fmu.getReal, [self._references[n] for n in names])
+
+    def set_real(self, names: Sequence[str], values: Sequence[float]) -> None:
+        self._call("fmi2SetReal", self._fmu.setReal, [self._references[n] for n in names], list(values))
+
+    def free(self) -> None:
+        """Terminate (when still usable) and free the instance; never raises."""
+        if not self._alive:
+            return
+        self._alive = False
+        try:
+            if self._usable:
+                self._fmu.terminate()
+        except Exception:  # terminating a broken FMU must not mask the original error
+            pass
+        try:
+            self._fmu.freeInstance()
+        except Exception:  # idem: freeing is best effort once the run has failed
+            pass

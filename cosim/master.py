@@ -1,0 +1,218 @@
+"""The co-simulation master: fixed communication step over fmpy's ``FMU2Slave``.
+
+Coupling scheme: every FMU steps from the same communication point with its inputs
+held (Jacobi for the steps); at each communication point values are propagated in the
+order the declared ModelStructure dependencies require (Gauss-Seidel within the
+point): an output with direct feed-through is read only after its inputs have been
+set, so the plant's accelerations see the actuator force of the same instant. An
+algebraic loop is reported, not run. Time is ``t0 + k h`` from an integer counter.
+
+Typical use::
+
+    from cosim import load_system, simulate
+    with load_system("fmus/ActiveSuspension.ssp") as system:
+        result = simulate(system, "thesis-ch4-initial", {"road.height": 0.05}, stop_time=3.0)
+    result["plant.body.a"]
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from graphlib import CycleError, TopologicalSorter
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from cosim.errors import ConfigurationError, ParameterError, SimulationError
+from cosim.instance import FmuInstance, FmuFailure
+from cosim.results import Result
+from cosim.system import System
+
+_TIME_RESOLUTION = 1e-9  # relative: how exactly stop - start must be a multiple of the step
+
+
+@dataclass(frozen=True)
+class Operation:
+    """One FMI call of the propagation: get outputs into, or set inputs from, the row."""
+
+    instance: str
+    kind: str  # "get" or "set"
+    names: tuple[str, ...]
+    slots: tuple[int, ...]  # get: where outputs go in the row; set: where the values come from
+
+
+def resolve_parameters(system: System, configuration: str | None = None,
+                       overrides: Mapping[str, Any] | None = None) -> dict[str, dict[str, Any]]:
+    """Parameter values per instance: the configuration, then ``overrides``.
+
+    ``overrides`` maps ``instance.variable`` to a value or to its text (as given on the
+    command line); text is converted to the variable's FMI type.
+
+    Raises:
+        ConfigurationError: for a name that is not a parameter of the system (listing
+            the known ones) or a value that does not convert.
+    """
+    values = system.configuration_values(configuration)
+    problems = []
+    for instance, parameters in values.items():
+        known = system.components[instance].names("parameter")
+        problems += [f"{instance}.{name}" for name in parameters if name not in known]
+    if problems:
+        raise ConfigurationError(f"parameter set {configuration or '(SSD bindings)'} names unknown "
+                                 f"parameters {', '.join(problems)}; known: {', '.join(system.parameter_names())}")
+    for qualified, value in (overrides or {}).items():
+        instance, _, name = qualified.partition(".")
+        component = system.components.get(instance)
+        variable = component.variables.get(name) if component else None
+        if variable is None or variable.causality != "parameter":
+            raise ConfigurationError(f"unknown parameter {qualified!r}; known: {', '.join(system.parameter_names())}")
+        values[instance][name] = _convert(value, variable.type, qualified)
+    return values
+
+
+def _convert(value: Any, kind: str, name: str) -> Any:
+    if not isinstance(value, str):
+        return value
+    try:
+        if kind == "Real":
+            return float(value)
+        if kind == "Integer":
+            return int(value)
+        if kind == "Boolean":
+            return {"true": True, "1": True, "false": False, "0": False}[value.strip().lower()]
+    except (KeyError, ValueError):
+        raise ConfigurationError(f"{name}={value!r}: not a valid {kind}") from None
+    return value
+
+
+def communication_steps(start_time: float, stop_time: float, step_size: float) -> int:
+    """The number of steps of ``step_size`` from start to stop.
+
+    Raises:
+        ConfigurationError: for a non-finite or non-positive step, a stop time not after
+            the start, or an interval that is not a whole number of steps.
+    """
+    for name, value in (("start time", start_time), ("stop time", stop_time), ("step size", step_size)):
+        if not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ConfigurationError(f"{name} = {value!r}: expected a finite number of seconds")
+    if step_size <= 0:
+        raise ConfigurationError(f"step size = {step_size!r} s: expected a positive number of seconds")
+    if stop_time <= start_time:
+        raise ConfigurationError(f"stop time = {stop_time!r} s: expected a time after the start time {start_time!r} s")
+    ratio = (stop_time - start_time) / step_size
+    steps = round(ratio)
+    if steps < 1 or abs(ratio - steps) > _TIME_RESOLUTION * max(1.0, ratio):
+        raise ConfigurationError(f"step size = {step_size!r} s: expected a whole fraction of the simulated "
+                                 f"interval {stop_time - start_time!r} s (here {ratio:.6g} steps)")
+    return steps
+
+
+def propagation_schedule(system: System) -> tuple[list[str], list[Operation]]:
+    """Result columns and the ordered get/set calls of one communication point.
+
+    Raises:
+        ConfigurationError: for an algebraic loop, naming the variables in it.
+    """
+    columns = system.output_names()
+    slot = {name: i for i, name in enumerate(columns)}
+    source_of = {c.target: c.source for c in system.connections}
+    graph: dict[tuple[str, str, str], set] = {}
+    for component in system.components.values():
+        inputs = [n for n in component.names("input") if (component.name, n) in source_of]
+        for name in inputs:
+            graph[("set", component.name, name)] = {("get", *source_of[(component.name, name)])}
+        for output in component.model_description.outputs:
+            name = output.variable.name
+            if f"{component.name}.{name}" not in slot:
+                continue
+            feeds = inputs if output.dependencies is None else [d.name for d in output.dependencies if d.name in inputs]
+            graph[("get", component.name, name)] = {("set", component.name, n) for n in feeds}
+    sorter = TopologicalSorter(graph)
+    try:
+        sorter.prepare()
+    except CycleError as error:
+        loop = " -> ".join(f"{i}.{n}" for _, i, n in error.args[1])
+        raise ConfigurationError(f"algebraic loop through direct feed-through: {loop}") from None
+    operations = []
+    while sorter.is_active():
+        batch = sorted(sorter.get_ready())
+        for kind, instance in sorted({(k, i) for k, i, _ in batch}):
+            names = tuple(n for k, i, n in batch if (k, i) == (kind, instance))
+            if kind == "get":
+                slots = tuple(slot[f"{instance}.{n}"] for n in names)
+            else:
+                slots = tuple(slot["{}.{}".format(*source_of[(instance, n)])] for n in names)
+            operations.append(Operation(instance, kind, names, slots))
+        sorter.done(*batch)
+    return columns, operations
+
+
+def simulate(system: System, configuration: str | None = None, overrides: Mapping[str, Any] | None = None,
+             stop_time: float = 3.0, step_size: float = 1e-3, start_time: float = 0.0,
+             progress: Callable[[int, int], None] | None = None) -> Result:
+    """Co-simulate ``system`` and return every output at every communication point.
+
+    Raises:
+        ConfigurationError: bad names, options or system structure (before anything runs).
+        ParameterError: a component rejected its parameters, naming ``instance.variable``.
+        SimulationError: a component failed during the run, naming it and the time.
+    """
+    parameters = resolve_parameters(system, configuration, overrides)
+    steps = communication_steps(start_time, stop_time, step_size)
+    columns, operations = propagation_schedule(system)
+    data = np.empty((steps + 1, len(columns) + 1))
+    instances: dict[str, FmuInstance] = {}
+    try:
+        for name, component in system.components.items():
+            instances[name] = FmuInstance(component)
+        _initialize(instances, parameters, operations, data[0], start_time)
+        for k in range(steps):
+            time = start_time + k * step_size
+            for instance in instances.values():
+                instance.do_step(time, step_size)
+            data[k + 1, 0] = start_time + (k + 1) * step_size
+            _propagate(instances, operations, data[k + 1])
+            if progress is not None:
+                progress(k + 1, steps)
+    except FmuFailure as failure:
+        raise SimulationError(str(failure)) from None
+    finally:
+        for instance in instances.values():
+            instance.free()
+    return Result(["time", *columns], data, configuration=configuration or "", step_size=step_size)
+
+
+def _initialize(instances: dict[str, FmuInstance], parameters: dict[str, dict[str, Any]],
+                operations: list[Operation], row: np.ndarray, start_time: float) -> None:
+    """Set parameters, exchange initial values and leave initialization mode.
+
+    Every instance checks its parameters before any value is exchanged, so that all
+    invalid parameters of the system are reported together.
+    """
+    problems = []
+    for name, instance in instances.items():
+        try:
+            instance.enter_initialization(parameters[name], start_time)
+            instance.check_parameters()
+        except FmuFailure as failure:
+            problems.append(failure.reason)
+    if problems:
+        raise ParameterError("\n".join(problems))
+    try:
+        row[0] = start_time
+        _propagate(instances, operations, row)
+        for instance in instances.values():
+            instance.exit_initialization()
+    except FmuFailure as failure:
+        raise ParameterError(failure.reason) from None
+
+
+def _propagate(instances: dict[str, FmuInstance], operations: list[Operation], row: np.ndarray) -> None:
+    """One communication point: every get and set in dependency order; row[0] is time."""
+    for operation in operations:
+        instance = instances[operation.instance]
+        if operation.kind == "get":
+            row[[s + 1 for s in operation.slots]] = instance.get_real(operation.names)
+        else:
+            instance.set_real(operation.names, [row[s + 1] for s in operation.slots])

@@ -1,0 +1,259 @@
+"""Load an SSP archive: components, connections and parameter sets, checked up front.
+
+:func:`load_system` unpacks the archive into a temporary folder, parses the
+SystemStructure.ssd with fmpy's SSD reader (which validates it against the SSP 1.0
+schema), reads each FMU's model description and checks the whole system before
+anything runs: every connection joins an existing output to an existing input of the
+same unit, and every FMU input is connected. All problems are reported at once.
+
+Parameter sets ("configurations") are the folders ``resources/parameters/<name>/``
+of the archive, one ``<instance>.ssv`` per component; without a configuration the
+SSD's own parameter bindings apply.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path, PurePosixPath
+from typing import Any
+
+from cosim.errors import ConfigurationError
+
+SSD_NAME = "SystemStructure.ssd"
+PARAMETERS_FOLDER = "resources/parameters"
+MAX_ARCHIVE_BYTES = 512 * 1024 * 1024
+
+
+@dataclass
+class Component:
+    """One FMU instance of the system."""
+
+    name: str
+    fmu_path: Path
+    model_description: Any
+    variables: dict[str, Any]
+    ssd_parameters: dict[str, Any] = field(default_factory=dict)
+
+    def names(self, causality: str) -> list[str]:
+        """The names of this FMU's variables of ``causality``, in declaration order."""
+        return [name for name, v in self.variables.items() if v.causality == causality]
+
+
+@dataclass(frozen=True)
+class Connection:
+    """``source`` output feeds ``target`` input; both as (instance, variable)."""
+
+    source: tuple[str, str]
+    target: tuple[str, str]
+
+
+@dataclass
+class System:
+    """A loaded SSP: components by instance name, connections and configurations."""
+
+    path: Path
+    components: dict[str, Component]
+    connections: list[Connection]
+    configurations: dict[str, str]
+    directory: Path
+
+    def parameter_names(self) -> list[str]:
+        """Every parameter as ``instance.variable``."""
+        return [f"{c.name}.{n}" for c in self.components.values() for n in c.names("parameter")]
+
+    def output_names(self) -> list[str]:
+        """Every Real output as ``instance.variable``, the result columns after ``time``."""
+        return [f"{c.name}.{n}" for c in self.components.values() for n in c.names("output")
+                if c.variables[n].type == "Real"]
+
+    def configuration_values(self, configuration: str | None) -> dict[str, dict[str, Any]]:
+        """Parameter values per instance: the SSD's bindings, or those of ``configuration``."""
+        if configuration is None:
+            return {name: dict(c.ssd_parameters) for name, c in self.components.items()}
+        if configuration not in self.configurations:
+            known = ", ".join(self.configurations) or "none"
+            raise ConfigurationError(f"unknown configuration {configuration!r} in {self.path}; known: {known}")
+        values = {}
+        for name in self.components:
+            ssv = self.directory / PARAMETERS_FOLDER / configuration / f"{name}.ssv"
+            values[name] = _read_parameter_set(ssv) if ssv.exists() else {}
+        return values
+
+    def close(self) -> None:
+        """Delete the unpacked archive."""
+        shutil.rmtree(self.directory, ignore_errors=True)
+
+    def __enter__(self) -> "System":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def load_system(path: str | Path) -> System:
+    """Unpack, parse and check the SSP at ``path``.
+
+    Raises:
+        ConfigurationError: listing every problem found (missing or corrupt archive,
+            schema violations, unknown FMUs or variables, unconnected inputs).
+    """
+    path = Path(path)
+    _check_archive(path)
+    directory = Path(tempfile.mkdtemp(prefix="suspension_ssp_"))
+    try:
+        _safe_extract(path, directory)
+        ssd = _read_ssd(path)
+        components, problems = _load_components(ssd, directory, path)
+        connections = _connections(ssd, components, problems)
+        problems += _unconnected_inputs(components, connections)
+        if problems:
+            raise ConfigurationError(f"{path}: {len(problems)} problem(s):\n  " + "\n  ".join(problems))
+        return System(path, components, connections, _configurations(directory), directory)
+    except BaseException:
+        shutil.rmtree(directory, ignore_errors=True)
+        raise
+
+
+def _check_archive(path: Path) -> None:
+    if not path.is_file():
+        raise ConfigurationError(f"no SSP file at {path} (build it with 'suspension build')")
+    if not zipfile.is_zipfile(path):
+        raise ConfigurationError(f"{path} is not an SSP archive: not a zip file")
+    with zipfile.ZipFile(path) as archive:
+        if SSD_NAME not in archive.namelist():
+            raise ConfigurationError(f"{path} has no {SSD_NAME} at its root")
+
+
+def _safe_extract(path: Path, directory: Path) -> None:
+    """Unpack refusing entries that would land outside ``directory``, within a size limit."""
+    with zipfile.ZipFile(path) as archive:
+        total = 0
+        for entry in archive.infolist():
+            name = PurePosixPath(entry.filename)
+            if name.is_absolute() or ".." in name.parts or "\\" in entry.filename:
+                raise ConfigurationError(f"{path}: archive entry {entry.filename!r} would escape the archive folder")
+            total += entry.file_size
+            if total > MAX_ARCHIVE_BYTES:
+                raise ConfigurationError(f"{path}: unpacks to more than {MAX_ARCHIVE_BYTES} bytes")
+        archive.extractall(directory)
+
+
+def _read_ssd(path: Path):
+    from fmpy.ssp.ssd import read_ssd
+
+    try:
+        return read_ssd(str(path), validate=True)
+    except Exception as error:  # fmpy raises bare Exception for schema and parse errors
+        raise ConfigurationError(f"{path}: invalid {SSD_NAME}: {error}") from None
+
+
+def _load_components(ssd, directory: Path, path: Path) -> tuple[dict[str, Component], list[str]]:
+    from fmpy import read_model_description
+    from fmpy.ssp.ssd import find_components
+
+    components, problems = {}, []
+    for element in find_components(ssd.system):
+        fmu = directory / (element.source or "")
+        if not element.source or not fmu.is_file():
+            problems.append(f"component {element.name!r}: its FMU {element.source!r} is not in the archive")
+            continue
+        try:
+            description = read_model_description(str(fmu), validate=False)
+        except Exception as error:  # a corrupt FMU: zip or XML errors of any kind
+            problems.append(f"component {element.name!r}: cannot read {element.source}: {error}")
+            continue
+        variables = {v.name: v for v in description.modelVariables}
+        ssd_parameters = {}
+        for binding in element.parameterBindings:
+            for parameter_set in binding.parameterValues:
+                ssd_parameters.update(_parameter_values(parameter_set))
+        components[element.name] = Component(element.name, fmu, description, variables, ssd_parameters)
+    return components, problems
+
+
+def _connections(ssd, components: dict[str, Component], problems: list[str]) -> list[Connection]:
+    connections = []
+    for c in ssd.system.connections:
+        source, target = (c.startElement, c.startConnector), (c.endElement, c.endConnector)
+        label = f"connection {'.'.join(source)} -> {'.'.join(target)}"
+        found = [_variable(components, *end) for end in (source, target)]
+        if None in found:
+            problems.append(f"{label}: {_missing(components, source if found[0] is None else target)}")
+            continue
+        start, end = found
+        if start.causality != "output" or end.causality != "input":
+            problems.append(f"{label}: must join an output to an input, "
+                            f"not a{'n' if start.causality[0] in 'aeiou' else ''} {start.causality} "
+                            f"to a{'n' if end.causality[0] in 'aeiou' else ''} {end.causality}")
+            continue
+        if (start.unit or "") != (end.unit or ""):
+            problems.append(f"{label}: units differ ({start.unit} -> {end.unit})")
+            continue
+        connections.append(Connection(source, target))
+    return connections
+
+
+def _variable(components: dict[str, Component], instance: str | None, name: str):
+    component = components.get(instance)
+    return None if component is None else component.variables.get(name)
+
+
+def _missing(components: dict[str, Component], end: tuple[str, str]) -> str:
+    instance, name = end
+    if instance not in components:
+        return f"no component {instance!r}"
+    return f"{instance} has no variable {name!r}"
+
+
+def _unconnected_inputs(components: dict[str, Component], connections: list[Connection]) -> list[str]:
+    fed = {c.target for c in connections}
+    return [f"input {c.name}.{n} is not connected" for c in components.values() for n in c.names("input")
+            if (c.name, n) not in fed]
+
+
+def _configurations(directory: Path) -> dict[str, str]:
+    """Configuration name -> description, from ``resources/parameters/*/``."""
+    configurations = {}
+    root = directory / PARAMETERS_FOLDER
+    for folder in sorted(p for p in root.glob("*") if p.is_dir()) if root.is_dir() else ():
+        descriptions = sorted({_ssv_description(ssv) for ssv in folder.glob("*.ssv")} - {""})
+        configurations[folder.name] = descriptions[0] if descriptions else ""
+    return configurations
+
+
+def _ssv_description(ssv: Path) -> str:
+    from lxml import etree
+
+    return etree.parse(str(ssv)).getroot().get("description", "")
+
+
+def _read_parameter_set(ssv: Path) -> dict[str, Any]:
+    from fmpy.ssp.ssd import read_ssv
+
+    try:
+        return _parameter_values(read_ssv(str(ssv), validate=True))
+    except Exception as error:  # schema or XML errors from fmpy/lxml
+        raise ConfigurationError(f"{ssv.parent.name}/{ssv.name}: invalid parameter set: {error}") from None
+
+
+def _parameter_values(parameter_set) -> dict[str, Any]:
+    values = {}
+    for p in parameter_set.parameters:
+        values[p.name] = _typed(p.type, p.value, p.name)
+    return values
+
+
+def _typed(kind: str, text: str, name: str) -> Any:
+    try:
+        if kind == "Real":
+            return float(text)
+        if kind == "Integer":
+            return int(text)
+        if kind == "Boolean":
+            return {"true": True, "false": False, "1": True, "0": False}[text.strip().lower()]
+        return text
+    except (KeyError, ValueError):
+        raise ConfigurationError(f"parameter {name}: {text!r} is not a valid {kind}") from None
