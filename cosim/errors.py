@@ -22,7 +22,14 @@ class ParameterError(SuspensionError, ValueError):
 
 
 class ConfigurationError(SuspensionError, ValueError):
-    """A system description, parameter set or option is inconsistent."""
+    """A system description, parameter set or option is inconsistent.
+
+    ``problems`` lists each problem found, when several were found at once.
+    """
+
+    def __init__(self, message: str, problems: tuple = ()):
+        super().__init__(message)
+        self.problems = tuple(problems) or (message,)
 
 
 class SimulationError(SuspensionError, RuntimeError):

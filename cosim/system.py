@@ -110,7 +110,7 @@ def load_system(path: str | Path) -> System:
         connections = _connections(ssd, components, problems)
         problems += _unconnected_inputs(components, connections)
         if problems:
-            raise ConfigurationError(f"{path}: {len(problems)} problem(s):\n  " + "\n  ".join(problems))
+            raise ConfigurationError(f"{path}: {len(problems)} problem(s):\n  " + "\n  ".join(problems), problems)
         return System(path, components, connections, _configurations(directory), directory)
     except BaseException:
         shutil.rmtree(directory, ignore_errors=True)

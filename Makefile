@@ -1,0 +1,32 @@
+# make run: set up .venv, build the FMUs and the SSP, co-simulate the thesis step responses.
+# make test: the same set-up, then the whole test suite on the built FMUs.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+INSTALLED := $(VENV)/.installed
+BUILT := fmus/.built
+FMU_SOURCES := $(wildcard plant/*.py actuator/*.py controller/*.py) \
+	cosim/__init__.py cosim/errors.py cosim/declarations.py cosim/fmi_slave.py cosim/build.py \
+	ssp/SystemStructure.ssd $(wildcard ssp/parameters/*/*.ssv)
+
+.PHONY: run test build clean
+
+run: $(BUILT)
+	$(BIN)/suspension step-response --out-dir out
+
+test: $(BUILT)
+	$(BIN)/python -m pytest
+
+build: $(BUILT)
+
+$(INSTALLED): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test]'
+	touch $@
+
+$(BUILT): $(INSTALLED) $(FMU_SOURCES)
+	$(BIN)/suspension build
+	touch $@
+
+clean:
+	rm -rf fmus out

@@ -1,0 +1,133 @@
+"""The ``suspension`` command: build, validate and co-simulate the FMU set.
+
+Each sub-command registers its own parser and handler. Errors the project raises on
+purpose (bad names, values, files) print one ``error:`` paragraph and exit with
+status 2; nothing is written then.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from cosim.build import REPOSITORY, SSP_NAME
+from cosim.errors import SuspensionError
+
+DEFAULT_SSP = REPOSITORY / "fmus" / SSP_NAME
+
+
+def _build(arguments) -> int:
+    from cosim.build import build_all
+
+    build_all(Path(arguments.destination))
+    return 0
+
+
+def _validate(arguments) -> int:
+    from cosim.validate import validate
+
+    problems = validate(Path(arguments.ssp), [Path(p) for p in arguments.fmu])
+    for problem in problems:
+        print(problem)
+    print(f"{len(problems)} problem(s)")
+    return min(len(problems), 255)
+
+
+def _simulate(arguments) -> int:
+    from cosim.plots import plot_overview, save_figure
+    from cosim.run import load_and_simulate
+
+    result = load_and_simulate(Path(arguments.ssp), arguments.parameters, _assignments(arguments.set),
+                               arguments.stop_time, arguments.step_size, arguments.start_time)
+    if arguments.out:
+        print(f"wrote {result.to_csv(arguments.out)}")
+    if arguments.plot:
+        print(f"wrote {save_figure(plot_overview(result), Path(arguments.plot))}")
+    for name in ("plant.body.z", "plant.body.a", "plant.suspension.deflection", "actuator.force"):
+        if name in result.columns:
+            column = result[name]
+            print(f"{name:30s} min {column.min(): .6g}  max {column.max(): .6g}")
+    return 0
+
+
+def _step_response(arguments) -> int:
+    from cosim.step_response import run_step_response
+
+    run_step_response(Path(arguments.ssp), arguments.parameters, arguments.height, arguments.time,
+                      arguments.stop_time, arguments.step_size, Path(arguments.out_dir))
+    return 0
+
+
+def _assignments(items: list[str]) -> dict[str, str]:
+    values = {}
+    for item in items:
+        name, separator, value = item.partition("=")
+        if not separator or not name:
+            raise SuspensionError(f"--set {item!r}: expected NAME=VALUE, e.g. --set road.height=0.1016")
+        values[name.strip()] = value.strip()
+    return values
+
+
+def _ssp_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--ssp", default=str(DEFAULT_SSP), help="SSP archive (default: %(default)s)")
+
+
+def _run_options(parser: argparse.ArgumentParser, stop_time: float) -> None:
+    parser.add_argument("--stop-time", type=float, default=stop_time, help="stop time in s (default: %(default)s)")
+    parser.add_argument("--step-size", type=float, default=1e-3,
+                        help="communication step in s (default: %(default)s)")
+
+
+def make_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="suspension", description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    build = commands.add_parser("build", help="build the four FMUs and the SSP archive")
+    build.add_argument("--destination", default=str(REPOSITORY / "fmus"), help="output folder (default: %(default)s)")
+    build.set_defaults(handler=_build)
+
+    validate = commands.add_parser("validate", help="check FMUs and SSP; exit status = number of problems")
+    _ssp_option(validate)
+    validate.add_argument("fmu", nargs="*", help="FMU files to check as well (default: those in the SSP)")
+    validate.set_defaults(handler=_validate)
+
+    simulate = commands.add_parser("simulate", help="co-simulate one configuration of the SSP")
+    _ssp_option(simulate)
+    simulate.add_argument("--parameters", metavar="NAME",
+                          help="configuration (parameter set) of the SSP; default: the SSD's own bindings")
+    simulate.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                          help="override a parameter, as instance.variable=value in SI units (repeatable), "
+                               "e.g. --set road.profile=step --set road.height=0.1016 --set road.time=0.1")
+    simulate.add_argument("--start-time", type=float, default=0.0, help="start time in s (default: %(default)s)")
+    _run_options(simulate, 3.0)
+    simulate.add_argument("--out", metavar="FILE.csv", help="write every output: time, then instance.variable")
+    simulate.add_argument("--plot", metavar="FILE.png", help="plot body, suspension and actuator response")
+    simulate.set_defaults(handler=_simulate)
+
+    step = commands.add_parser("step-response", help="road-step response of configurations, side by side")
+    _ssp_option(step)
+    step.add_argument("--parameters", nargs="+", default=["passive", "thesis-ch4-initial"], metavar="NAME",
+                      help="configurations to compare (default: %(default)s)")
+    step.add_argument("--height", type=float, default=0.1016, help="road step height in m (default: %(default)s)")
+    step.add_argument("--time", type=float, default=0.1, help="road step time in s (default: %(default)s)")
+    _run_options(step, 3.0)
+    step.add_argument("--out-dir", default="out", help="folder for step_response.csv/.png (default: %(default)s)")
+    step.set_defaults(handler=_step_response)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    arguments = make_parser().parse_args(argv)
+    try:
+        return arguments.handler(arguments)
+    except SuspensionError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,51 @@
+"""The main job of ``make run``: road-step responses of configurations side by side."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from cosim.metrics import step_metrics
+from cosim.plots import plot_step_responses, save_figure
+from cosim.results import Result, atomic_output
+from cosim.system import load_system
+from cosim.master import simulate
+
+
+def run_step_response(ssp: Path, configurations: list[str], height: float, step_time: float,
+                      stop_time: float, step_size: float, out_dir: Path) -> dict[str, Result]:
+    """Co-simulate each configuration over a road step; write CSV and PNG; print a table."""
+    road = {"road.profile": "step", "road.height": height, "road.time": step_time}
+    with load_system(ssp) as system:
+        results = {name: simulate(system, name, road, stop_time, step_size) for name in configurations}
+    csv_path = write_comparison_csv(results, out_dir / "step_response.csv")
+    title = f"road step {height * 1000:.1f} mm ({height / 0.0254:.2f} in) at {step_time} s, step {step_size * 1000:g} ms"
+    png_path = save_figure(plot_step_responses(results, title), out_dir / "step_response.png")
+    print(format_table(results))
+    print(f"wrote {csv_path}\nwrote {png_path}")
+    return results
+
+
+def write_comparison_csv(results: dict[str, Result], path: Path) -> Path:
+    """One CSV: ``time``, then ``<configuration>/<instance.variable>`` for every output."""
+    first = next(iter(results.values()))
+    columns, blocks = ["time"], [first["time"][:, None]]
+    for name, result in results.items():
+        columns += [f"{name}/{c}" for c in result.columns[1:]]
+        blocks.append(result.data[:, 1:])
+    with atomic_output(path) as partial:
+        np.savetxt(partial, np.hstack(blocks), delimiter=",", header=",".join(columns), comments="", fmt="%.12g")
+    return path
+
+
+def format_table(results: dict[str, Result]) -> str:
+    """The comparison table: peak and integral-square body acceleration, peak deflection."""
+    header = (f"{'configuration':24s} {'peak body acc.':>16s} {'ISE body acc. J':>17s} {'peak deflection':>17s}\n"
+              f"{'':24s} {'[m/s2]':>16s} {'[m2/s3]':>17s} {'[mm]':>17s}")
+    rows = []
+    for name, result in results.items():
+        m = step_metrics(result)
+        rows.append(f"{name:24s} {m.peak_body_acceleration:16.4g} {m.integral_square_body_acceleration:17.4g} "
+                    f"{m.peak_suspension_deflection * 1000:17.4g}")
+    return "\n".join([header, *rows])

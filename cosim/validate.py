@@ -1,0 +1,96 @@
+"""``suspension validate``: every problem of the FMUs and the SSP, as a list.
+
+Checks: each FMU with fmpy's validator; the SSD against the SSP 1.0 schema and for
+consistent connections (known variables, output to input, equal units, every input
+connected); each SSD connector against its FMU's variable (kind and unit); each
+configuration's parameter sets against the schema, the FMUs' parameter names and
+their declared min/max.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from cosim.errors import ConfigurationError
+from cosim.system import PARAMETERS_FOLDER, System, load_system
+
+_KIND_OF_CAUSALITY = {"input": "input", "output": "output", "parameter": "parameter"}
+
+
+def validate(ssp: Path, extra_fmus: list[Path] = ()) -> list[str]:
+    """All problems found, each naming its file and variable; empty if none."""
+    problems = [f"{fmu.name}: {p}" for fmu in extra_fmus for p in _fmu_problems(fmu)]
+    try:
+        system = load_system(ssp)
+    except ConfigurationError as error:
+        return problems + list(error.problems)
+    with system:
+        for component in system.components.values():
+            problems += [f"{component.fmu_path.name}: {p}" for p in _fmu_problems(component.fmu_path)]
+        problems += _connector_problems(ssp, system)
+        for configuration in system.configurations:
+            problems += _configuration_problems(system, configuration)
+    return problems
+
+
+def _fmu_problems(fmu: Path) -> list[str]:
+    from fmpy.validation import validate_fmu
+
+    if not fmu.is_file():
+        return [f"no FMU at {fmu}"]
+    return validate_fmu(str(fmu))
+
+
+def _connector_problems(ssp: Path, system: System) -> list[str]:
+    from fmpy.ssp.ssd import find_components, read_ssd
+    from lxml import etree
+
+    problems = []
+    ssd = read_ssd(str(ssp), validate=False)
+    units = _ssd_connector_units(etree.parse(str(system.directory / "SystemStructure.ssd")))
+    for element in find_components(ssd.system):
+        component = system.components[element.name]
+        for connector in element.connectors:
+            where = f"SystemStructure.ssd: connector {element.name}.{connector.name}"
+            variable = component.variables.get(connector.name)
+            if variable is None:
+                problems.append(f"{where}: {component.fmu_path.name} has no such variable")
+                continue
+            if _KIND_OF_CAUSALITY.get(variable.causality) != connector.kind:
+                problems.append(f"{where}: kind {connector.kind!r}, but the FMU variable is {variable.causality!r}")
+            unit = units.get((element.name, connector.name))
+            if unit is not None and unit != (variable.unit or ""):
+                problems.append(f"{where}: unit {unit!r}, but the FMU variable has {variable.unit!r}")
+    return problems
+
+
+def _ssd_connector_units(tree) -> dict[tuple[str, str], str]:
+    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+          "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon"}
+    units = {}
+    for component in tree.getroot().iterfind(".//ssd:Component", ns):
+        for connector in component.iterfind("ssd:Connectors/ssd:Connector", ns):
+            real = connector.find("ssc:Real", ns)
+            if real is not None and real.get("unit") is not None:
+                units[(component.get("name"), connector.get("name"))] = real.get("unit")
+    return units
+
+
+def _configuration_problems(system: System, configuration: str) -> list[str]:
+    from cosim.master import resolve_parameters
+
+    where = f"{PARAMETERS_FOLDER}/{configuration}"
+    try:
+        values = resolve_parameters(system, configuration)
+    except ConfigurationError as error:
+        return [f"{where}: {error}"]
+    problems = []
+    for instance, parameters in values.items():
+        variables = system.components[instance].variables
+        for name, value in parameters.items():
+            low, high = variables[name].min, variables[name].max
+            if isinstance(value, float) and ((low is not None and value < float(low))
+                                             or (high is not None and value > float(high))):
+                problems.append(f"{where}/{instance}.ssv: {instance}.{name} = {value!r} outside "
+                                f"[{low}, {high}] {variables[name].unit or ''}")
+    return problems
