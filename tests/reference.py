@@ -11,11 +11,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 
-def monolithic_step(p: dict[str, float], height: float, step_time: float, times: np.ndarray) -> dict[str, np.ndarray]:
-    """Body/wheel displacement and acceleration for a road step, at ``times``.
-
-    ``p`` holds ``instance.variable`` SI values as in the SSP's parameter sets.
-    """
+def _closed_loop(p: dict[str, float]):
+    """The closed loop's right-hand side f(state, road), state = [x1, x1', x2, x2', F]."""
     m1, m2 = p["plant.wheel.mass"], p["plant.body.mass"]
     k1, k2, b = p["plant.tire.stiffness"], p["plant.spring.stiffness"], p["plant.damper.damping"]
     tau, c1, g = p["actuator.time_constant"], p["actuator.damping"], p["actuator.gain"]
@@ -26,20 +23,34 @@ def monolithic_step(p: dict[str, float], height: float, step_time: float, times:
     def accelerations(state, road):
         x1, v1, x2, v2, force = state
         suspension = k2 * (x1 - x2) + b * (v1 - v2)
-        a1 = (k1 * (road - x1) - suspension - force) / m1
-        a2 = (suspension + force) / m2
-        return a1, a2
+        return (k1 * (road - x1) - suspension - force) / m1, (suspension + force) / m2
 
-    def rhs(t, state, road):
+    def rhs(state, road):
         x1, v1, x2, v2, force = state
         a1, a2 = accelerations(state, road)
         current = (c2 * a1 + c3 * v1 + c4 * a2 + c5 * v2 - c6 * (x1 - x2)) / g_nom
-        force_rate = (-c1 * (v2 - v1) + g * current - force) / tau
-        return [v1, a1, v2, a2, force_rate]
+        return np.array([v1, a1, v2, a2, (-c1 * (v2 - v1) + g * current - force) / tau])
+
+    return rhs, accelerations
+
+
+def closed_loop_matrices(p: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
+    """A, B of the linear closed loop (columns of the linear right-hand side)."""
+    rhs, _ = _closed_loop(p)
+    a = np.column_stack([rhs(unit, 0.0) for unit in np.eye(5)])
+    return a, rhs(np.zeros(5), 1.0)[:, None]
+
+
+def monolithic_step(p: dict[str, float], height: float, step_time: float, times: np.ndarray) -> dict[str, np.ndarray]:
+    """Body/wheel displacement and acceleration for a road step, at ``times``.
+
+    ``p`` holds ``instance.variable`` SI values as in the SSP's parameter sets.
+    """
+    rhs, accelerations = _closed_loop(p)
 
     out = {name: np.zeros_like(times) for name in ("wheel.z", "wheel.a", "body.z", "body.a")}
     after = times >= step_time - 1e-12
-    solution = solve_ivp(rhs, (step_time, times[-1]), np.zeros(5), args=(height,), method="DOP853",
+    solution = solve_ivp(lambda t, x: rhs(x, height), (step_time, times[-1]), np.zeros(5), method="DOP853",
                          rtol=1e-11, atol=1e-13, dense_output=True)
     states = solution.sol(times[after])
     a1, a2 = accelerations(states, height)

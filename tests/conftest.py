@@ -1,0 +1,50 @@
+"""Shared fixtures: the built FMUs and SSP (``make test`` builds them first)."""
+
+from __future__ import annotations
+
+import shutil
+import sys
+from pathlib import Path
+
+import pytest
+
+REPOSITORY = Path(__file__).resolve().parent.parent
+FMUS = REPOSITORY / "fmus"
+SSP = FMUS / "ActiveSuspension.ssp"
+MODELS = ("QuarterCar", "RoadProfile", "LinearActuator", "FeedbackController")
+CLI = Path(sys.executable).parent / "suspension"
+
+sys.path.insert(0, str(Path(__file__).parent))  # for tests/reference.py
+
+
+@pytest.fixture(scope="session")
+def built() -> Path:
+    """The fmus/ folder; fails (not skips) when the FMUs have not been built."""
+    missing = [m for m in MODELS if not (FMUS / f"{m}.fmu").is_file()] + ([] if SSP.is_file() else [SSP.name])
+    if missing:
+        pytest.fail(f"built FMUs missing ({', '.join(missing)}): run 'make test' or 'suspension build'")
+    return FMUS
+
+
+@pytest.fixture(scope="session")
+def system(built):
+    from cosim import load_system
+
+    with load_system(SSP) as loaded:
+        yield loaded
+
+
+@pytest.fixture(scope="session")
+def configuration_parameters(system):
+    """``instance.variable`` -> SI value, for each shipped configuration."""
+    from cosim import resolve_parameters
+
+    return {name: {f"{i}.{n}": v for i, values in resolve_parameters(system, name).items() for n, v in values.items()}
+            for name in system.configurations}
+
+
+@pytest.fixture
+def ssp_copy(built, tmp_path) -> Path:
+    copy = tmp_path / "copy.ssp"
+    shutil.copy2(SSP, copy)
+    return copy
