@@ -74,6 +74,7 @@ class FmuInstance:
                               instanceName=component.name)
         self._alive = False
         self._usable = True
+        self._fatal = False
         self._call("fmi2Instantiate", self._fmu.instantiate, callbacks=_CALLBACKS, loggingOn=True)
         self._alive = True
 
@@ -94,6 +95,7 @@ class FmuInstance:
         except Exception as error:  # fmpy raises FMICallException or plain Exception
             self._usable = False
             status = getattr(error, "status", None)
+            self._fatal = status == 4
             reasons = [m for s, m in self.messages[start:] if s >= 3 and "Fatal py exception" not in m]
             label = _STATUS[status] if status in range(6) else "failed"
             reason = "; ".join(reasons) or str(error)
@@ -133,8 +135,13 @@ class FmuInstance:
         self._call("fmi2SetReal", self._fmu.setReal, [self._references[n] for n in names], list(values))
 
     def free(self) -> None:
-        """Terminate (when still usable) and free the instance; never raises."""
-        if not self._alive:
+        """Terminate (when still usable) and free the instance; never raises.
+
+        After fmi2Fatal, pythonfmu has already released the instance's Python object;
+        fmi2FreeInstance would release it a second time and corrupt the interpreter,
+        so a fatal instance is left alone (its few bytes are not reclaimed).
+        """
+        if not self._alive or self._fatal:
             return
         self._alive = False
         try:

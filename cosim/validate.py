@@ -36,8 +36,12 @@ def validate(ssp: Path, extra_fmus: list[Path] = ()) -> list[str]:
 def _fmu_problems(fmu: Path) -> list[str]:
     from fmpy.validation import validate_fmu
 
+    import zipfile
+
     if not fmu.is_file():
         return [f"no FMU at {fmu}"]
+    if not zipfile.is_zipfile(fmu):
+        return ["not an FMU: not a zip archive"]
     return validate_fmu(str(fmu))
 
 

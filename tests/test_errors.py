@@ -1,0 +1,161 @@
+"""Bad input: each a clear error naming the culprit, with no traceback and no result file."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import zipfile
+
+import pytest
+
+from conftest import CLI, SSP
+from cosim import load_system, simulate
+from cosim.errors import ConfigurationError, ParameterError
+
+
+@pytest.mark.parametrize("name, value, expected", [
+    ("plant.body.mass", -1.0, r"plant\.body\.mass = -1\.0: expected a finite number in \(0, inf\) kg"),
+    ("plant.wheel.mass", 0.0, r"plant\.wheel\.mass = 0\.0: expected .*\(0, inf\) kg"),
+    ("actuator.time_constant", 0.0, r"actuator\.time_constant = 0\.0: expected .*\(0, 10\) s"),
+    ("plant.tire.stiffness", math.nan, r"plant\.tire\.stiffness = nan"),
+    ("controller.actuator_gain", math.inf, r"controller\.actuator_gain = inf"),
+    ("road.profile", "bumpy", r"road\.profile = 'bumpy': expected one of 'flat', 'step', 'sine'"),
+])
+def test_invalid_parameter_is_named_by_the_fmu(system, name, value, expected):
+    with pytest.raises(ParameterError, match=expected):
+        simulate(system, "passive", {name: value}, stop_time=0.1)
+
+
+def test_all_invalid_parameters_are_reported_together(system):
+    with pytest.raises(ParameterError) as error:
+        simulate(system, "passive", {"plant.body.mass": -1.0, "actuator.time_constant": -2.0}, stop_time=0.1)
+    assert "plant.body.mass" in str(error.value) and "actuator.time_constant" in str(error.value)
+
+
+def test_system_still_runs_after_a_rejected_parameter(system):
+    with pytest.raises(ParameterError):
+        simulate(system, "passive", {"plant.body.mass": -1.0}, stop_time=0.1)
+    assert simulate(system, "passive", stop_time=0.1)["time"][-1] == pytest.approx(0.1)
+
+
+def test_unknown_set_name_lists_the_known_ones(system):
+    with pytest.raises(ConfigurationError, match=r"unknown parameter 'plant\.body\.mas'.*plant\.body\.mass"):
+        simulate(system, "passive", {"plant.body.mas": 1.0}, stop_time=0.1)
+
+
+def test_unknown_configuration_lists_the_known_ones(system):
+    with pytest.raises(ConfigurationError, match="unknown configuration 'sporty'.*passive, thesis-ch4-initial"):
+        simulate(system, "sporty", stop_time=0.1)
+
+
+@pytest.mark.parametrize("stop, step, expected", [
+    (1.0, 0.0, "step size = 0.0 s: expected a positive"),
+    (1.0, -1e-3, "step size = -0.001 s: expected a positive"),
+    (1.0, 2.0, "step size = 2.0 s: expected a whole fraction"),
+    (-1.0, 1e-3, "stop time = -1.0 s: expected a time after"),
+    (1.0, math.nan, "step size = nan: expected a finite"),
+])
+def test_bad_times(system, stop, step, expected):
+    with pytest.raises(ConfigurationError, match=expected):
+        simulate(system, "passive", stop_time=stop, step_size=step)
+
+
+def _rewrite_ssd(source, target, edit):
+    with zipfile.ZipFile(source) as original, zipfile.ZipFile(target, "w") as copy:
+        for entry in original.infolist():
+            data = original.read(entry)
+            if entry.filename == "SystemStructure.ssd":
+                data = edit(data.decode()).encode()
+            copy.writestr(entry, data)
+
+
+def test_unconnected_input_is_refused(tmp_path):
+    broken = tmp_path / "broken.ssp"
+    _rewrite_ssd(SSP, broken, lambda ssd: ssd.replace(
+        '<ssd:Connection startElement="controller" startConnector="current" endElement="actuator" '
+        'endConnector="current"/>', ""))
+    with pytest.raises(ConfigurationError, match=r"input actuator\.current is not connected"):
+        load_system(broken)
+
+
+def test_unknown_variable_and_output_to_output_are_listed_together(tmp_path):
+    broken = tmp_path / "broken.ssp"
+    _rewrite_ssd(SSP, broken, lambda ssd: ssd.replace('endConnector="road.z"', 'endConnector="road.zz"').replace(
+        'startElement="actuator" startConnector="force" endElement="plant" endConnector="actuator.force"',
+        'startElement="actuator" startConnector="force" endElement="plant" endConnector="body.a"'))
+    with pytest.raises(ConfigurationError) as error:
+        load_system(broken)
+    message = str(error.value)
+    assert "plant has no variable 'road.zz'" in message
+    assert "must join an output to an input, not an output to an output" in message
+    assert "input plant.road.z is not connected" in message
+
+
+def test_ssd_failing_its_schema_is_refused(tmp_path):
+    broken = tmp_path / "broken.ssp"
+    _rewrite_ssd(SSP, broken, lambda ssd: ssd.replace("<ssd:Elements>", "<ssd:Elementz>", 1))
+    with pytest.raises(ConfigurationError, match="invalid SystemStructure.ssd"):
+        load_system(broken)
+
+
+def test_missing_fmu_is_named(tmp_path):
+    broken = tmp_path / "broken.ssp"
+    _rewrite_ssd(SSP, broken, lambda ssd: ssd.replace("resources/QuarterCar.fmu", "resources/Missing.fmu"))
+    with pytest.raises(ConfigurationError, match="component 'plant': its FMU 'resources/Missing.fmu' is not in"):
+        load_system(broken)
+
+
+def test_missing_empty_and_corrupt_ssp(tmp_path):
+    with pytest.raises(ConfigurationError, match="no SSP file at"):
+        load_system(tmp_path / "nothing.ssp")
+    (tmp_path / "empty.ssp").write_bytes(b"")
+    with pytest.raises(ConfigurationError, match="not a zip file"):
+        load_system(tmp_path / "empty.ssp")
+    (tmp_path / "garbage.ssp").write_bytes(b"PK\x03\x04 definitely not a zip archive")
+    with pytest.raises(ConfigurationError, match="not a zip file"):
+        load_system(tmp_path / "garbage.ssp")
+    with zipfile.ZipFile(tmp_path / "nossd.ssp", "w") as archive:
+        archive.writestr("readme.txt", "no system here")
+    with pytest.raises(ConfigurationError, match="has no SystemStructure.ssd"):
+        load_system(tmp_path / "nossd.ssp")
+
+
+def test_archive_entries_escaping_the_folder_are_refused(tmp_path):
+    evil = tmp_path / "evil.ssp"
+    with zipfile.ZipFile(evil, "w") as archive:
+        archive.writestr("SystemStructure.ssd", "<x/>")
+        archive.writestr("../outside.txt", "escape")
+    with pytest.raises(ConfigurationError, match="would escape"):
+        load_system(evil)
+    assert not (tmp_path.parent / "outside.txt").exists()
+
+
+def _cli(*arguments, cwd):
+    return subprocess.run([str(CLI), *arguments], capture_output=True, text=True, cwd=cwd, timeout=300)
+
+
+@pytest.mark.parametrize("arguments, culprit", [
+    (["--set", "plant.body.mass=-5"], "plant.body.mass = -5.0"),
+    (["--set", "actuator.time_constant=0"], "actuator.time_constant = 0.0"),
+    (["--set", "plant.tire.stiffness=nan"], "plant.tire.stiffness = nan"),
+    (["--set", "plant.body.mas=300"], "unknown parameter 'plant.body.mas'"),
+    (["--set", "plant.body.mass"], "expected NAME=VALUE"),
+    (["--set", "plant.body.mass=heavy"], "plant.body.mass='heavy': not a valid Real"),
+    (["--ssp", "missing.ssp"], "no SSP file at missing.ssp"),
+    (["--parameters", "sporty"], "unknown configuration 'sporty'"),
+])
+def test_cli_errors_are_clear_and_write_nothing(tmp_path, arguments, culprit):
+    (tmp_path / "corrupt.ssp").write_bytes(b"not a zip")
+    completed = _cli("simulate", "--stop-time", "0.2", "--out", "result.csv", "--plot", "result.png",
+                     *arguments, cwd=tmp_path)
+    assert completed.returncode == 2
+    assert culprit in completed.stderr
+    assert "Traceback" not in completed.stderr + completed.stdout
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["corrupt.ssp"]
+
+
+def test_cli_corrupt_ssp(tmp_path):
+    (tmp_path / "corrupt.ssp").write_bytes(b"not a zip")
+    completed = _cli("simulate", "--ssp", "corrupt.ssp", "--out", "r.csv", cwd=tmp_path)
+    assert completed.returncode == 2 and "corrupt.ssp is not an SSP archive" in completed.stderr
+    assert not (tmp_path / "r.csv").exists()
