@@ -66,6 +66,7 @@ class DeclaredSlave(Fmi2Slave):
         self.parameter_values: Dict[str, Any] = {}
         self.input_values: Dict[str, float] = {}
         self.model = None
+        self._rejection = ""
         self.time = 0.0
         self._parameters_changed = True
         self._initialized = False
@@ -88,6 +89,12 @@ class DeclaredSlave(Fmi2Slave):
         raise NotImplementedError
 
     # -- FMI life cycle -------------------------------------------------------------------
+    #
+    # Expected failures (invalid parameters) never raise: pythonfmu 0.7 turns any Python
+    # exception into fmi2Fatal, and that path has corrupted the host's heap here
+    # ("corrupted double-linked list" at exit). Instead the FMU logs the reason with
+    # status fmi2Error, reports NaN outputs, and refuses to step: doStep returns
+    # fmi2Discard with fmi2Terminated, the graceful end of a run in FMI 2.0.
 
     def setup_experiment(self, start_time: float, stop_time=None, tolerance=None):
         self.time = start_time
@@ -98,13 +105,16 @@ class DeclaredSlave(Fmi2Slave):
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         def step():
-            self._ensure_model()
+            if not self._ensure_model():
+                self.log(f"{self.instance_name}: cannot step with invalid parameters: {self._rejection}",
+                         Fmi2Status.error)
+                return False
             self.advance(current_time, step_size)
             self.time = current_time + step_size
             self._output_cache = None
+            return True
 
-        self._reported(step)
-        return True
+        return self._reported(step)
 
     def get_real(self, vrs):
         return self._reported(super().get_real, vrs)
@@ -127,28 +137,37 @@ class DeclaredSlave(Fmi2Slave):
     # -- internals -------------------------------------------------------------------------
 
     def _reported(self, function, *args):
-        """Call ``function``; on failure, log the reason as fmi2Error before pythonfmu
-        turns the exception into an fmi2Fatal status (the log is the only channel for
-        the message)."""
+        """Call ``function``; an unexpected exception (a bug) is logged with its reason
+        before pythonfmu turns it into fmi2Fatal, since the log is the only channel for
+        the message."""
         try:
             return function(*args)
-        except ParameterError as error:  # already names instance.variable
-            self.log(str(error), Fmi2Status.error)
-            raise
         except Exception as error:  # every failure must reach the importer's log
             self.log(f"{self.instance_name}: {type(error).__name__}: {error}", Fmi2Status.error)
             raise
 
-    def _ensure_model(self):
-        if self.model is None or self._parameters_changed:
-            parameters = from_fmi_values(self.parameters_class, self.parameter_values, self.instance_name)
-            self.model = self.create_model(parameters)
+    def _ensure_model(self) -> bool:
+        """Build the core from the current parameters if they changed; False if invalid.
+
+        The reason for a rejection is logged once per parameter change.
+        """
+        if self._parameters_changed:
             self._parameters_changed = False
             self._output_cache = None
+            self.model, self._rejection = None, ""
+            try:
+                parameters = from_fmi_values(self.parameters_class, self.parameter_values, self.instance_name)
+            except ParameterError as error:  # names instance.variable, value and range
+                self._rejection = str(error)
+                self.log(self._rejection, Fmi2Status.error)
+                return False
+            self.model = self.create_model(parameters)
+        return self.model is not None
 
     def _output(self, name: str) -> float:
         if self._output_cache is None:
-            self._ensure_model()
+            if not self._ensure_model():
+                return math.nan
             self._output_cache = self.evaluate_outputs()
         return self._output_cache[name]
 
@@ -158,7 +177,9 @@ class DeclaredSlave(Fmi2Slave):
 
     def _set_parameter(self, name: str, value: Any) -> None:
         if self._initialized:
-            raise ParameterError(f"{self.instance_name}.{name} is a fixed parameter: set it before initialization")
+            self.log(f"{self.instance_name}.{name} is a fixed parameter: set it before initialization "
+                     f"(value {value!r} ignored)", Fmi2Status.error)
+            return
         self.parameter_values[name] = value
         self._parameters_changed = True
 

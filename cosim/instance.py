@@ -87,20 +87,30 @@ class FmuInstance:
         return folder
 
     def _call(self, function: str, method, *args, when: str = "", **kwargs):
+        """Call an FMI function; raise FmuFailure if it failed or logged an error.
+
+        Our FMUs report expected failures as fmi2Error log messages rather than as a
+        status (see cosim.fmi_slave), so a message of status error or fatal logged
+        during the call fails it as well.
+        """
         if not self._usable:
             raise FmuFailure(f"{self.name}: not usable after an earlier failure")
         start = len(self.messages)
+        status = None
         try:
-            return method(*args, **kwargs)
+            value = method(*args, **kwargs)
         except Exception as error:  # fmpy raises FMICallException or plain Exception
-            self._usable = False
-            status = getattr(error, "status", None)
-            self._fatal = status == 4
-            reasons = [m for s, m in self.messages[start:] if s >= 3 and "Fatal py exception" not in m]
-            label = _STATUS[status] if status in range(6) else "failed"
-            reason = "; ".join(reasons) or str(error)
-            where = f" at t = {when}" if when else ""
-            raise FmuFailure(f"{reason} ({self.name}: {function} {label}{where})", reason) from None
+            status = getattr(error, "status", -1)
+            fallback = str(error)
+        reasons = [m for s, m in self.messages[start:] if s >= 3 and "Fatal py exception" not in m]
+        if status is None and not reasons:
+            return value
+        self._usable = False
+        self._fatal = status == 4
+        label = _STATUS[status] if status in range(6) else ("error (logged)" if status is None else "failed")
+        reason = "; ".join(dict.fromkeys(reasons)) or fallback
+        where = f" at t = {when}" if when else ""
+        raise FmuFailure(f"{reason} ({self.name}: {function} {label}{where})", reason)
 
     def enter_initialization(self, parameters: dict[str, Any], start_time: float) -> None:
         """Set up the experiment, enter initialization mode and set the parameters."""

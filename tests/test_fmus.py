@@ -130,3 +130,32 @@ def test_actuator_and_controller_fmus_agree_with_their_cores(built, tmp_path):
     finally:
         actuator_fmu.close()
         controller_fmu.close()
+
+
+def test_invalid_parameter_is_logged_and_the_fmu_refuses_to_step(built, tmp_path):
+    """As any importer sees it: an fmi2Error log message naming instance.variable, value and
+    range when the FMU leaves initialization mode, then doStep ends the run (fmi2Discard)."""
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+
+    messages = []
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, category, text: messages.append((status, text)))
+    path = FMUS / "QuarterCar.fmu"
+    description = read_model_description(str(path))
+    fmu = FMU2Slave(guid=description.guid, unzipDirectory=extract(str(path), str(tmp_path / "plant")),
+                    modelIdentifier="QuarterCar", instanceName="car")
+    fmu.instantiate(callbacks=callbacks, loggingOn=True)
+    try:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        mass = [v.valueReference for v in description.modelVariables if v.name == "body.mass"]
+        fmu.setReal(mass, [-3.0])
+        fmu.exitInitializationMode()
+        assert (3, b"car.body.mass = -3.0: expected a finite number in (0, inf) kg") in messages
+        with pytest.raises(FMICallException) as error:
+            fmu.doStep(0.0, 1e-3)
+        assert error.value.status == 2  # fmi2Discard: the graceful end of a run
+    finally:
+        fmu.terminate()
+        fmu.freeInstance()
