@@ -15,10 +15,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from cosim.declarations import INPUT, OUTPUT, Variable, parameter, validate_fields
+from cosim.declarations import INPUT, LBF_PER_FT, LBF_PER_MA, OUTPUT, Variable, parameter, validate_fields
 
-LBF_PER_MA = 4448.22162  # N/A
-LBF_S_PER_FT = 14.5939029  # N s/m
 UNLIMITED_FORCE = 1e9  # N, the default limits: far beyond any force of this system
 
 INPUTS = (
@@ -36,7 +34,7 @@ class LinearActuatorParameters:
 
     time_constant: float = parameter("time_constant", 0.005, "s", "Actuator time constant (tau)",
                                      minimum=0.0, maximum=10.0, exclusive=True)
-    damping: float = parameter("damping", 50 * LBF_S_PER_FT, "N.s/m",
+    damping: float = parameter("damping", 50 * LBF_PER_FT, "N.s/m",
                                "Effective damping of the actuator (C1)", minimum=0.0)
     gain: float = parameter("gain", 360 * LBF_PER_MA, "N/A", "Actuator gain (G) for both current signs",
                             minimum=0.0)

@@ -11,9 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from cosim.declarations import INPUT, OUTPUT, Variable, parameter, validate_fields
-
-LBF_PER_MA = 4448.22162  # N/A
+from cosim.declarations import INPUT, LBF_PER_MA, OUTPUT, Variable, parameter, validate_fields
 
 SENSORS = ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a")
 INPUTS = (

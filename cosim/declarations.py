@@ -37,19 +37,25 @@ BASE_UNITS: dict[str, dict[str, int]] = {
     "rad/s": {"rad": 1, "s": -1},
 }
 
+# One of each of the thesis's units, in SI (SPEC section 2): ``20 * SLUG`` is in kg.
+SLUG = 14.5939029  # kg
+LBF = 4.44822162  # N
+INCH = 0.0254  # m
+LBF_PER_FT = 14.5939029  # N/m; also lb s/ft in N s/m and lb s^2/ft in N s^2/m
+LBF_PER_MA = 4448.22162  # N/A
+
 # The thesis's units, offered as display units: display value = factor * SI value.
-# 1 slug = 14.5939029 kg, 1 lbf = 4.44822162 N, 1 in = 0.0254 m, 1 ft = 0.3048 m.
 DISPLAY_UNITS: dict[str, tuple[tuple[str, float], ...]] = {
-    "m": (("in", 1 / 0.0254), ("mm", 1000.0)),
-    "m/s": (("in/s", 1 / 0.0254),),
-    "m/s2": (("in/s2", 1 / 0.0254),),
-    "kg": (("slug", 1 / 14.5939029),),
-    "N": (("lbf", 1 / 4.44822162),),
-    "N/m": (("lbf/ft", 1 / 14.5939029),),
-    "N.s/m": (("lbf.s/ft", 1 / 14.5939029),),
-    "N.s2/m": (("lbf.s2/ft", 1 / 14.5939029),),
+    "m": (("in", 1 / INCH), ("mm", 1000.0)),
+    "m/s": (("in/s", 1 / INCH),),
+    "m/s2": (("in/s2", 1 / INCH),),
+    "kg": (("slug", 1 / SLUG),),
+    "N": (("lbf", 1 / LBF),),
+    "N/m": (("lbf/ft", 1 / LBF_PER_FT),),
+    "N.s/m": (("lbf.s/ft", 1 / LBF_PER_FT),),
+    "N.s2/m": (("lbf.s2/ft", 1 / LBF_PER_FT),),
     "A": (("mA", 1000.0),),
-    "N/A": (("lbf/mA", 1 / 4448.22162),),
+    "N/A": (("lbf/mA", 1 / LBF_PER_MA),),
     "s": (("ms", 1000.0),),
 }
 

@@ -6,11 +6,12 @@ from pathlib import Path
 
 import numpy as np
 
+from cosim.declarations import INCH
 from cosim.metrics import step_metrics
 from cosim.plots import plot_step_responses, save_figure
 from cosim.results import Result, atomic_output
-from cosim.system import load_system
 from cosim.master import simulate
+from cosim.system import load_system
 
 
 def run_step_response(ssp: Path, configurations: list[str], height: float, step_time: float,
@@ -20,7 +21,7 @@ def run_step_response(ssp: Path, configurations: list[str], height: float, step_
     with load_system(ssp) as system:
         results = {name: simulate(system, name, road, stop_time, step_size) for name in configurations}
     csv_path = write_comparison_csv(results, out_dir / "step_response.csv")
-    title = f"road step {height * 1000:.1f} mm ({height / 0.0254:.2f} in) at {step_time} s, step {step_size * 1000:g} ms"
+    title = f"road step {height * 1000:.1f} mm ({height / INCH:.2f} in) at {step_time} s, step {step_size * 1000:g} ms"
     png_path = save_figure(plot_step_responses(results, title), out_dir / "step_response.png")
     print(format_table(results))
     print(f"wrote {csv_path}\nwrote {png_path}")

@@ -92,9 +92,13 @@ def _configuration_problems(system: System, configuration: str) -> list[str]:
     for instance, parameters in values.items():
         variables = system.components[instance].variables
         for name, value in parameters.items():
-            low, high = variables[name].min, variables[name].max
-            if isinstance(value, float) and ((low is not None and value < float(low))
-                                             or (high is not None and value > float(high))):
-                problems.append(f"{where}/{instance}.ssv: {instance}.{name} = {value!r} outside "
-                                f"[{low}, {high}] {variables[name].unit or ''}")
+            variable = variables[name]
+            if not isinstance(value, float):
+                continue
+            if variable.min is not None and value < float(variable.min):
+                problems.append(f"{where}/{instance}.ssv: {instance}.{name} = {value!r} is below its minimum "
+                                f"{variable.min} {variable.unit or ''}".rstrip())
+            if variable.max is not None and value > float(variable.max):
+                problems.append(f"{where}/{instance}.ssv: {instance}.{name} = {value!r} is above its maximum "
+                                f"{variable.max} {variable.unit or ''}".rstrip())
     return problems

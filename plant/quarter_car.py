@@ -17,11 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
-from cosim.declarations import INPUT, OUTPUT, Variable, parameter, validate_fields
-
-SLUG = 14.5939029  # kg
-LBF_PER_FT = 14.5939029  # N/m
-LBF_S_PER_FT = 14.5939029  # N s/m
+from cosim.declarations import INPUT, LBF_PER_FT, OUTPUT, SLUG, Variable, parameter, validate_fields
 
 INPUTS = (
     Variable("road.z", INPUT, "m", "Road elevation under the tire (x0), positive up"),
@@ -54,7 +50,7 @@ class QuarterCarParameters:
                                   minimum=0.0, exclusive=True)
     spring_stiffness: float = parameter("spring.stiffness", 1370 * LBF_PER_FT, "N/m",
                                         "Suspension spring stiffness (K2)", minimum=0.0, exclusive=True)
-    damper_damping: float = parameter("damper.damping", 136 * LBF_S_PER_FT, "N.s/m",
+    damper_damping: float = parameter("damper.damping", 136 * LBF_PER_FT, "N.s/m",
                                       "Shock absorber damping (B)", minimum=0.0)
     tire_stiffness: float = parameter("tire.stiffness", 10680 * LBF_PER_FT, "N/m",
                                       "Tire radial stiffness (K1)", minimum=0.0, exclusive=True)

@@ -67,3 +67,34 @@ def test_readme_python_example_runs(built, tmp_path, monkeypatch):
     exec(compile(example, "README.md", "exec"), namespace)
     assert namespace["result"]["plant.body.a"].size == 1001
     assert (tmp_path / "result.csv").is_file()
+
+
+def _edited_copy(target, edits):
+    import zipfile
+
+    with zipfile.ZipFile(SSP) as original, zipfile.ZipFile(target, "w") as copy:
+        for entry in original.infolist():
+            data = original.read(entry)
+            for old, new in edits.get(entry.filename, ()):
+                data = data.replace(old, new)
+            copy.writestr(entry, data)
+    return target
+
+
+def test_validate_exit_status_counts_the_problems_of_a_broken_ssp(built, tmp_path):
+    broken = _edited_copy(tmp_path / "broken.ssp", {"SystemStructure.ssd": [(
+        b'startElement="road" startConnector="z" endElement="plant" endConnector="road.z"',
+        b'startElement="road" startConnector="v" endElement="plant" endConnector="body.z"')]})
+    completed = _cli("validate", "--ssp", str(broken), cwd=tmp_path)
+    problems = completed.stdout.strip().splitlines()[:-1]
+    assert completed.returncode == len(problems) == 2, completed.stdout
+    assert "must join an output to an input, not an output to an output" in problems[0]
+    assert "input plant.road.z is not connected" in problems[1]
+
+
+def test_validate_checks_parameter_sets_against_the_fmus_bounds(built, tmp_path):
+    broken = _edited_copy(tmp_path / "broken.ssp", {"resources/parameters/passive/plant.ssv": [(
+        b'<ssv:Real value="291.878058"', b'<ssv:Real value="-291.878058"')]})
+    completed = _cli("validate", "--ssp", str(broken), cwd=tmp_path)
+    assert completed.returncode == 1, completed.stdout
+    assert "passive/plant.ssv: plant.body.mass = -291.878058 is below its minimum 0.0 kg" in completed.stdout
