@@ -7,14 +7,11 @@ from cosim.fmi_slave import DeclaredSlave
 class LinearActuatorFmu(DeclaredSlave):
     """First-order electrohydraulic actuator (eq. 4.4) with asymmetric gains and saturation."""
 
+    model_name = "LinearActuator"
     parameters_class = LinearActuatorParameters
     inputs = INPUTS
     outputs = OUTPUTS
     description = "Linear electrohydraulic actuator tau F' + F = -C1 Y' + G(i) i with force limits (SI units)"
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.modelName = "LinearActuator"
 
     def create_model(self, parameters):
         return LinearActuator(parameters)

@@ -7,14 +7,11 @@ from cosim.fmi_slave import DeclaredSlave
 class FeedbackControllerFmu(DeclaredSlave):
     """Static linear feedback of wheel and body motion to the valve current."""
 
+    model_name = "FeedbackController"
     parameters_class = FeedbackParameters
     inputs = INPUTS
     outputs = OUTPUTS
     description = "Linear feedback G_nom i = C2 x1'' + C3 x1' + C4 x2'' + C5 x2' - C6 (x1 - x2) (SI units)"
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.modelName = "FeedbackController"
 
     def create_model(self, parameters):
         return FeedbackController(parameters)

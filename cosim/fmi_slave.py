@@ -46,11 +46,12 @@ _TYPES = {"Real": Real, "Boolean": Boolean, "String": String}
 class DeclaredSlave(Fmi2Slave):
     """Base class of the project's FMU wrappers.
 
-    Subclasses set ``parameters_class`` (a frozen dataclass built with
+    Subclasses set ``model_name`` (the FMU's model identifier), ``parameters_class`` (a frozen dataclass built with
     :func:`cosim.declarations.parameter`), ``inputs`` and ``outputs`` (tuples of
     :class:`Variable`) and ``description``, and implement the hooks below.
     """
 
+    model_name: str
     parameters_class: type
     inputs: tuple[Variable, ...] = ()
     outputs: tuple[Variable, ...] = ()
@@ -58,6 +59,7 @@ class DeclaredSlave(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        self.modelName = self.model_name
         self.author = PROJECT
         self.license = LICENSE
         self.version = "0.1.0"

@@ -27,7 +27,7 @@ import numpy as np
 from cosim.errors import ConfigurationError, ParameterError, SimulationError
 from cosim.instance import FmuInstance, FmuFailure
 from cosim.results import Result
-from cosim.system import System
+from cosim.system import System, typed_value
 
 _TIME_RESOLUTION = 1e-9  # relative: how exactly stop - start must be a multiple of the step
 
@@ -67,23 +67,8 @@ def resolve_parameters(system: System, configuration: str | None = None,
         variable = component.variables.get(name) if component else None
         if variable is None or variable.causality != "parameter":
             raise ConfigurationError(f"unknown parameter {qualified!r}; known: {', '.join(system.parameter_names())}")
-        values[instance][name] = _convert(value, variable.type, qualified)
+        values[instance][name] = typed_value(variable.type, value, qualified)
     return values
-
-
-def _convert(value: Any, kind: str, name: str) -> Any:
-    if not isinstance(value, str):
-        return value
-    try:
-        if kind == "Real":
-            return float(value)
-        if kind == "Integer":
-            return int(value)
-        if kind == "Boolean":
-            return {"true": True, "1": True, "false": False, "0": False}[value.strip().lower()]
-    except (KeyError, ValueError):
-        raise ConfigurationError(f"{name}={value!r}: not a valid {kind}") from None
-    return value
 
 
 def communication_steps(start_time: float, stop_time: float, step_size: float) -> int:

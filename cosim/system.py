@@ -240,20 +240,25 @@ def _read_parameter_set(ssv: Path) -> dict[str, Any]:
 
 
 def _parameter_values(parameter_set) -> dict[str, Any]:
-    values = {}
-    for p in parameter_set.parameters:
-        values[p.name] = _typed(p.type, p.value, p.name)
-    return values
+    return {p.name: typed_value(p.type, p.value, p.name) for p in parameter_set.parameters}
 
 
-def _typed(kind: str, text: str, name: str) -> Any:
+def typed_value(kind: str, value: Any, name: str) -> Any:
+    """``value`` as FMI type ``kind`` (``Real``, ``Integer``, ``Boolean``, ``String``); text is
+    converted, anything else is returned as it is.
+
+    Raises:
+        ConfigurationError: for text that is not a valid ``kind``, naming ``name``.
+    """
+    if not isinstance(value, str):
+        return value
     try:
         if kind == "Real":
-            return float(text)
+            return float(value)
         if kind == "Integer":
-            return int(text)
+            return int(value)
         if kind == "Boolean":
-            return {"true": True, "false": False, "1": True, "0": False}[text.strip().lower()]
-        return text
+            return {"true": True, "false": False, "1": True, "0": False}[value.strip().lower()]
+        return value
     except (KeyError, ValueError):
-        raise ConfigurationError(f"parameter {name}: {text!r} is not a valid {kind}") from None
+        raise ConfigurationError(f"{name} = {value!r}: expected a {kind}") from None

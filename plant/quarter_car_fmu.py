@@ -7,14 +7,11 @@ from plant.quarter_car import INPUTS, OUTPUTS, QuarterCar, QuarterCarParameters
 class QuarterCarFmu(DeclaredSlave):
     """Linear 2-DOF quarter car, exact for inputs held over each communication step."""
 
+    model_name = "QuarterCar"
     parameters_class = QuarterCarParameters
     inputs = INPUTS
     outputs = OUTPUTS
     description = "Quarter car of one wheel station: body, wheel, spring, damper and linear tire (SI units)"
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.modelName = "QuarterCar"
 
     def create_model(self, parameters):
         return QuarterCar(parameters)

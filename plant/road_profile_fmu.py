@@ -7,13 +7,10 @@ from plant.road_profile import OUTPUTS, RoadProfile, RoadProfileParameters
 class RoadProfileFmu(DeclaredSlave):
     """Road elevation under the tire: flat, step or sine."""
 
+    model_name = "RoadProfile"
     parameters_class = RoadProfileParameters
     outputs = OUTPUTS
     description = "Road profile (flat, step or sine) under one wheel station (SI units)"
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.modelName = "RoadProfile"
 
     def create_model(self, parameters):
         return RoadProfile(parameters)

@@ -140,7 +140,7 @@ def _cli(*arguments, cwd):
     (["--set", "plant.tire.stiffness=nan"], "plant.tire.stiffness = nan"),
     (["--set", "plant.body.mas=300"], "unknown parameter 'plant.body.mas'"),
     (["--set", "plant.body.mass"], "expected NAME=VALUE"),
-    (["--set", "plant.body.mass=heavy"], "plant.body.mass='heavy': not a valid Real"),
+    (["--set", "plant.body.mass=heavy"], "plant.body.mass = 'heavy': expected a Real"),
     (["--ssp", "missing.ssp"], "no SSP file at missing.ssp"),
     (["--parameters", "sporty"], "unknown configuration 'sporty'"),
 ])
