@@ -1,4 +1,4 @@
-"""The ``suspension`` command: build, validate and co-simulate the FMU set.
+"""suspension: build, validate and co-simulate the active-suspension FMU set.
 
 Each sub-command registers its own parser and handler. Errors the project raises on
 purpose (bad names, values, files) print one ``error:`` paragraph and exit with
@@ -14,7 +14,7 @@ from pathlib import Path
 from cosim.build import REPOSITORY, SSP_NAME
 from cosim.errors import SuspensionError
 
-DEFAULT_SSP = REPOSITORY / "fmus" / SSP_NAME
+DEFAULT_SSP = Path("fmus") / SSP_NAME
 
 
 def _build(arguments) -> int:
@@ -70,7 +70,8 @@ def _assignments(items: list[str]) -> dict[str, str]:
 
 
 def _ssp_option(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--ssp", default=str(DEFAULT_SSP), help="SSP archive (default: %(default)s)")
+    parser.add_argument("--ssp", default=str(DEFAULT_SSP), help="SSP archive (default: %(default)s, as written "
+                        "by 'suspension build' in the repository)")
 
 
 def _run_options(parser: argparse.ArgumentParser, stop_time: float) -> None:
@@ -79,20 +80,24 @@ def _run_options(parser: argparse.ArgumentParser, stop_time: float) -> None:
                         help="communication step in s (default: %(default)s)")
 
 
+def _command(commands, name: str, summary: str) -> argparse.ArgumentParser:
+    return commands.add_parser(name, help=summary, description=summary[0].upper() + summary[1:] + ".")
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="suspension", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    build = commands.add_parser("build", help="build the four FMUs and the SSP archive")
+    build = _command(commands, "build", "build the four FMUs and the SSP archive")
     build.add_argument("--destination", default=str(REPOSITORY / "fmus"), help="output folder (default: %(default)s)")
     build.set_defaults(handler=_build)
 
-    validate = commands.add_parser("validate", help="check FMUs and SSP; exit status = number of problems")
+    validate = _command(commands, "validate", "check FMUs and SSP; exit status = number of problems")
     _ssp_option(validate)
     validate.add_argument("fmu", nargs="*", help="FMU files to check as well (default: those in the SSP)")
     validate.set_defaults(handler=_validate)
 
-    simulate = commands.add_parser("simulate", help="co-simulate one configuration of the SSP")
+    simulate = _command(commands, "simulate", "co-simulate one configuration of the SSP")
     _ssp_option(simulate)
     simulate.add_argument("--parameters", metavar="NAME",
                           help="configuration (parameter set) of the SSP; default: the SSD's own bindings")
@@ -105,7 +110,7 @@ def make_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--plot", metavar="FILE.png", help="plot body, suspension and actuator response")
     simulate.set_defaults(handler=_simulate)
 
-    step = commands.add_parser("step-response", help="road-step response of configurations, side by side")
+    step = _command(commands, "step-response", "road-step response of configurations, side by side")
     _ssp_option(step)
     step.add_argument("--parameters", nargs="+", default=["passive", "thesis-ch4-initial"], metavar="NAME",
                       help="configurations to compare (default: %(default)s)")

@@ -4,10 +4,10 @@ A component's FMU wrapper subclasses :class:`DeclaredSlave`, names its parameter
 dataclass and its connector declarations, and implements three small hooks
 (``create_model``, ``advance``, ``evaluate_outputs``). This class registers the FMI
 variables from the declarations, rebuilds the core when parameters change, checks the
-parameters when the FMU leaves initialization mode, turns every Python exception into
-an fmi2 log message that names the instance, and writes the complete model
-description that pythonfmu leaves out: units, display units, bounds, descriptions and
-ModelStructure dependencies.
+parameters when the FMU leaves initialization mode (an invalid one is logged as
+fmi2Error naming ``instance.variable``, its value and its range, and the FMU then
+refuses to step), and writes the complete model description that pythonfmu leaves
+out: units, display units, bounds, descriptions and ModelStructure dependencies.
 
 Bundled into every FMU: it imports only pythonfmu, the standard library and the other
 bundled modules (``cosim.errors``, ``cosim.declarations``).
@@ -46,9 +46,10 @@ _TYPES = {"Real": Real, "Boolean": Boolean, "String": String}
 class DeclaredSlave(Fmi2Slave):
     """Base class of the project's FMU wrappers.
 
-    Subclasses set ``model_name`` (the FMU's model identifier), ``parameters_class`` (a frozen dataclass built with
-    :func:`cosim.declarations.parameter`), ``inputs`` and ``outputs`` (tuples of
-    :class:`Variable`) and ``description``, and implement the hooks below.
+    Subclasses set ``model_name`` (the FMU's model identifier), ``parameters_class``
+    (a frozen dataclass built with :func:`cosim.declarations.parameter`), ``inputs`` and
+    ``outputs`` (tuples of :class:`Variable`) and ``description``, and implement the
+    hooks below.
     """
 
     model_name: str
@@ -207,8 +208,8 @@ class DeclaredSlave(Fmi2Slave):
 
     # -- model description ---------------------------------------------------------------
 
-    def to_xml(self, model_options: Dict[str, str] = dict()) -> Element:
-        root = super().to_xml(model_options)
+    def to_xml(self, model_options: Dict[str, str] | None = None) -> Element:
+        root = super().to_xml(model_options or {})
         used_units = self._annotate_variables(root)
         position = list(root).index(root.find("CoSimulation")) + 1
         root.insert(position, _unit_definitions(used_units))

@@ -186,14 +186,17 @@ def _connections(ssd, components: dict[str, Component], problems: list[str]) -> 
         start, end = found
         if start.causality != "output" or end.causality != "input":
             problems.append(f"{label}: must join an output to an input, "
-                            f"not a{'n' if start.causality[0] in 'aeiou' else ''} {start.causality} "
-                            f"to a{'n' if end.causality[0] in 'aeiou' else ''} {end.causality}")
+                            f"not {_with_article(start.causality)} to {_with_article(end.causality)}")
             continue
         if (start.unit or "") != (end.unit or ""):
             problems.append(f"{label}: units differ ({start.unit} -> {end.unit})")
             continue
         connections.append(Connection(source, target))
     return connections
+
+
+def _with_article(word: str) -> str:
+    return f"an {word}" if word[0] in "aeiou" else f"a {word}"
 
 
 def _variable(components: dict[str, Component], instance: str | None, name: str):

@@ -29,7 +29,7 @@ def test_validate_counts_problems(built, tmp_path):
 
 
 def test_simulate_writes_csv_and_plot(built, tmp_path):
-    completed = _cli("simulate", "--parameters", "thesis-ch4-initial", "--set", "road.height=0.0762",
+    completed = _cli("simulate", "--ssp", str(SSP), "--parameters", "thesis-ch4-initial", "--set", "road.height=0.0762",
                      "--stop-time", "1.0", "--out", "result.csv", "--plot", "result.png", cwd=tmp_path)
     assert completed.returncode == 0, completed.stderr
     with open(tmp_path / "result.csv") as handle:
@@ -43,7 +43,7 @@ def test_simulate_writes_csv_and_plot(built, tmp_path):
 
 
 def test_step_response_job(built, tmp_path):
-    completed = _cli("step-response", "--stop-time", "1.0", "--out-dir", "out", cwd=tmp_path)
+    completed = _cli("step-response", "--ssp", str(SSP), "--stop-time", "1.0", "--out-dir", "out", cwd=tmp_path)
     assert completed.returncode == 0, completed.stderr
     table = completed.stdout
     assert "passive" in table and "thesis-ch4-initial" in table

@@ -146,8 +146,8 @@ def _cli(*arguments, cwd):
 ])
 def test_cli_errors_are_clear_and_write_nothing(tmp_path, arguments, culprit):
     (tmp_path / "corrupt.ssp").write_bytes(b"not a zip")
-    completed = _cli("simulate", "--stop-time", "0.2", "--out", "result.csv", "--plot", "result.png",
-                     *arguments, cwd=tmp_path)
+    completed = _cli("simulate", "--ssp", str(SSP), "--stop-time", "0.2", "--out", "result.csv",
+                     "--plot", "result.png", *arguments, cwd=tmp_path)
     assert completed.returncode == 2
     assert culprit in completed.stderr
     assert "Traceback" not in completed.stderr + completed.stdout
