@@ -52,7 +52,7 @@ def test_thesis_display_units(built):
 class Driven:
     """One FMU alone under fmpy, addressed by name."""
 
-    def __init__(self, model: str, tmp_path, instance: str, parameters: dict | None = None):
+    def __init__(self, model: str, tmp_path, instance: str, parameters: dict | None = None, profile: str = ""):
         path = FMUS / f"{model}.fmu"
         self.description = read_model_description(str(path))
         self.references = {v.name: v.valueReference for v in self.description.modelVariables}
@@ -63,6 +63,8 @@ class Driven:
         self.fmu.enterInitializationMode()
         if parameters:
             self.fmu.setReal([self.references[k] for k in parameters], list(parameters.values()))
+        if profile:
+            self.fmu.setString([self.references["profile"]], [profile])
         self.fmu.exitInitializationMode()
 
     def set(self, **values):
@@ -81,9 +83,25 @@ def test_all_four_fmus_load_in_one_process(built, tmp_path):
     try:
         for d in driven:
             d.fmu.doStep(0.0, 1e-3)
+            outputs = [v.name for v in d.description.modelVariables if v.causality == "output"]
+            assert np.all(np.isfinite(d.get(*outputs))), d.description.modelName
     finally:
         for d in driven:
             d.close()
+
+
+def test_road_fmu_agrees_with_its_core(built, tmp_path):
+    from plant.road_profile import RoadProfile, RoadProfileParameters
+
+    core = RoadProfile(RoadProfileParameters(profile="sine", height=0.02, time=0.05, frequency=8.0))
+    road = Driven("RoadProfile", tmp_path, "road", {"height": 0.02, "time": 0.05, "frequency": 8.0}, "sine")
+    try:
+        for k in range(1, 200):
+            road.fmu.doStep((k - 1) * 1e-3, 1e-3)
+            expected = core.outputs(k * 1e-3)
+            assert road.get("z", "v") == pytest.approx([expected["z"], expected["v"]], rel=1e-12, abs=1e-15)
+    finally:
+        road.close()
 
 
 def test_quarter_car_fmu_agrees_with_its_core(built, tmp_path):
