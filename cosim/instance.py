@@ -30,9 +30,10 @@ class FmuFailure(SuspensionError, RuntimeError):
         self.reason = reason or message
 
 
-# pythonfmu keeps one logger per process, the callbacks of the latest instantiation, for
-# all its instances; so every instance shares one callback structure that lives as long
-# as the process, and messages are routed by the instance name the FMU reports.
+# pythonfmu 0.7 was seen to send the messages of all its instances in a process to the
+# callbacks of the latest instantiation; so every instance shares one callback structure
+# that lives as long as the process, and messages are routed by the instance name the FMU
+# reports with each message.
 _LOG_ROUTES: dict[str, list] = {}
 
 
@@ -68,13 +69,13 @@ class FmuInstance:
         self.messages: list[tuple[int, str]] = []
         self._references = {n: v.valueReference for n, v in component.variables.items()}
         _LOG_ROUTES[component.name] = self.messages
-        self._fmu = FMU2Slave(guid=component.model_description.guid,
-                              unzipDirectory=str(self._unzipped()),
-                              modelIdentifier=component.model_description.coSimulation.modelIdentifier,
-                              instanceName=component.name)
         self._alive = False
         self._usable = True
         self._fatal = False
+        self._fmu = self._call("loading the FMU", FMU2Slave, guid=component.model_description.guid,
+                               unzipDirectory=str(self._unzipped()),
+                               modelIdentifier=component.model_description.coSimulation.modelIdentifier,
+                               instanceName=component.name)
         self._call("fmi2Instantiate", self._fmu.instantiate, callbacks=_CALLBACKS, loggingOn=True)
         self._alive = True
 
@@ -148,7 +149,7 @@ class FmuInstance:
         """Terminate (when still usable) and free the instance; never raises.
 
         After fmi2Fatal, pythonfmu has already released the instance's Python object;
-        fmi2FreeInstance would release it a second time and corrupt the interpreter,
+        calling fmi2FreeInstance as well was seen to crash the interpreter later,
         so a fatal instance is left alone (its few bytes are not reclaimed).
         """
         if not self._alive or self._fatal:
