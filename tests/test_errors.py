@@ -159,3 +159,15 @@ def test_cli_corrupt_ssp(tmp_path):
     completed = _cli("simulate", "--ssp", "corrupt.ssp", "--out", "r.csv", cwd=tmp_path)
     assert completed.returncode == 2 and "corrupt.ssp is not an SSP archive" in completed.stderr
     assert not (tmp_path / "r.csv").exists()
+
+
+def test_cli_unconnected_input_names_it_and_writes_nothing(tmp_path):
+    broken = tmp_path / "broken.ssp"
+    _rewrite_ssd(SSP, broken, lambda ssd: ssd.replace(
+        '<ssd:Connection startElement="plant" startConnector="suspension.velocity" endElement="actuator" '
+        'endConnector="stroke.velocity"/>', ""))
+    completed = _cli("simulate", "--ssp", "broken.ssp", "--out", "r.csv", "--plot", "r.png", cwd=tmp_path)
+    assert completed.returncode == 2
+    assert "input actuator.stroke.velocity is not connected" in completed.stderr
+    assert "Traceback" not in completed.stderr + completed.stdout
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["broken.ssp"]
