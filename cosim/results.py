@@ -34,6 +34,12 @@ class Result:
         except ValueError:
             raise KeyError(f"no result column {name!r}; columns: {', '.join(self.columns)}") from None
 
+    def plot(self):
+        """A matplotlib Figure of body, suspension and actuator response (see cosim.plots)."""
+        from cosim.plots import plot_overview
+
+        return plot_overview(self)
+
     def to_csv(self, path: str | Path) -> Path:
         """Write the CSV whole or not at all (temporary file, then rename)."""
         path = Path(path)

@@ -67,6 +67,7 @@ def test_readme_python_example_runs(built, tmp_path, monkeypatch):
     exec(compile(example, "README.md", "exec"), namespace)
     assert namespace["result"]["plant.body.a"].size == 1001
     assert (tmp_path / "result.csv").is_file()
+    assert (tmp_path / "result.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def _edited_copy(target, edits):
