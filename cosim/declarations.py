@@ -196,7 +196,3 @@ def from_fmi_values(parameters_class: type, values: Mapping[str, Any], instance:
 def _qualified(instance: str, name: str) -> str:
     return f"{instance}.{name}" if instance else name
 
-
-def names(variables: Iterable[Variable]) -> list[str]:
-    """The FMI names of ``variables``."""
-    return [v.name for v in variables]

@@ -14,8 +14,6 @@ from pathlib import Path
 from cosim.errors import ConfigurationError
 from cosim.system import PARAMETERS_FOLDER, System, load_system
 
-_KIND_OF_CAUSALITY = {"input": "input", "output": "output", "parameter": "parameter"}
-
 
 def validate(ssp: Path, extra_fmus: list[Path] = ()) -> list[str]:
     """All problems found, each naming its file and variable; empty if none."""
@@ -60,7 +58,7 @@ def _connector_problems(ssp: Path, system: System) -> list[str]:
             if variable is None:
                 problems.append(f"{where}: {component.fmu_path.name} has no such variable")
                 continue
-            if _KIND_OF_CAUSALITY.get(variable.causality) != connector.kind:
+            if variable.causality != connector.kind:
                 problems.append(f"{where}: kind {connector.kind!r}, but the FMU variable is {variable.causality!r}")
             unit = units.get((element.name, connector.name))
             if unit is not None and unit != (variable.unit or ""):
