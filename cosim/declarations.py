@@ -143,13 +143,8 @@ def parameter_declarations(parameters_class: type) -> tuple[Variable, ...]:
     return tuple(f.metadata["fmi"] for f in dataclasses.fields(parameters_class))
 
 
-def validate_fields(parameters: Any, relations: Iterable[tuple[str, Any, str]] = ()) -> None:
+def validate_fields(parameters: Any) -> None:
     """Check every field of a parameters dataclass against its declaration.
-
-    Args:
-        parameters: the dataclass instance.
-        relations: further ``(name, value, expected)`` problems found by the caller
-            (conditions between parameters, such as ``force_min <= 0 <= force_max``).
 
     Raises:
         ParameterError: listing every invalid parameter at once.
@@ -161,7 +156,6 @@ def validate_fields(parameters: Any, relations: Iterable[tuple[str, Any, str]] =
         expected = declaration.problem(value)
         if expected is not None:
             problems.append((declaration.name, value, expected))
-    problems.extend(relations)
     if problems:
         raise_parameter_problems(problems)
 
