@@ -32,14 +32,14 @@ from cosim.system import System, typed_value
 _TIME_RESOLUTION = 1e-9  # relative: how exactly stop - start must be a multiple of the step
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Operation:
     """One FMI call of the propagation: get outputs into, or set inputs from, the row."""
 
     instance: str
     kind: str  # "get" or "set"
     names: tuple[str, ...]
-    slots: tuple[int, ...]  # get: where outputs go in the row; set: where the values come from
+    slots: np.ndarray  # row indices (0 is time): get: where outputs go; set: where values come from
 
 
 def resolve_parameters(system: System, configuration: str | None = None,
@@ -100,7 +100,7 @@ def propagation_schedule(system: System) -> tuple[list[str], list[Operation]]:
         ConfigurationError: for an algebraic loop, naming the variables in it.
     """
     columns = system.output_names()
-    slot = {name: i for i, name in enumerate(columns)}
+    slot = {name: i + 1 for i, name in enumerate(columns)}  # row index: column 0 is time
     source_of = {c.target: c.source for c in system.connections}
     graph: dict[tuple[str, str, str], set] = {}
     for component in system.components.values():
@@ -125,10 +125,10 @@ def propagation_schedule(system: System) -> tuple[list[str], list[Operation]]:
         for kind, instance in sorted({(k, i) for k, i, _ in batch}):
             names = tuple(n for k, i, n in batch if (k, i) == (kind, instance))
             if kind == "get":
-                slots = tuple(slot[f"{instance}.{n}"] for n in names)
+                slots = [slot[f"{instance}.{n}"] for n in names]
             else:
-                slots = tuple(slot["{}.{}".format(*source_of[(instance, n)])] for n in names)
-            operations.append(Operation(instance, kind, names, slots))
+                slots = [slot["{}.{}".format(*source_of[(instance, n)])] for n in names]
+            operations.append(Operation(instance, kind, names, np.array(slots, dtype=np.intp)))
         sorter.done(*batch)
     return columns, operations
 
@@ -198,6 +198,6 @@ def _propagate(instances: dict[str, FmuInstance], operations: list[Operation], r
     for operation in operations:
         instance = instances[operation.instance]
         if operation.kind == "get":
-            row[[s + 1 for s in operation.slots]] = instance.get_real(operation.names)
+            row[operation.slots] = instance.get_real(operation.names)
         else:
-            instance.set_real(operation.names, [row[s + 1] for s in operation.slots])
+            instance.set_real(operation.names, row[operation.slots])
