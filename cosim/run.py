@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Mapping
 
-from cosim.master import simulate
+from cosim.master import communication_steps, simulate
 from cosim.results import Result
 from cosim.system import load_system
 
@@ -16,12 +16,12 @@ def load_and_simulate(ssp: Path, configuration: str | None, overrides: Mapping[s
                       stop_time: float, step_size: float, start_time: float = 0.0) -> Result:
     """Co-simulate one configuration of the SSP at ``ssp`` and return its result."""
     with load_system(ssp) as system:
-        steps = (stop_time - start_time) / step_size if step_size > 0 else 0
+        steps = communication_steps(start_time, stop_time, step_size)
         if steps < _PROGRESS_FROM_STEPS:
             return simulate(system, configuration, overrides, stop_time, step_size, start_time)
         from tqdm import tqdm
 
-        with tqdm(total=round(steps), unit="step", desc=configuration or "simulate", leave=False) as bar:
+        with tqdm(total=steps, unit="step", desc=configuration or "simulate", leave=False) as bar:
             def progress(done: int, total: int) -> None:
                 if done % 1000 == 0 or done == total:
                     bar.update(done - bar.n)
