@@ -59,6 +59,7 @@ class System:
     connections: list[Connection]
     configurations: dict[str, str]
     directory: Path
+    description: Any = None  # fmpy's parsed SystemStructureDescription
 
     def parameter_names(self) -> list[str]:
         """Every parameter as ``instance.variable``."""
@@ -111,7 +112,7 @@ def load_system(path: str | Path) -> System:
         problems += _unconnected_inputs(components, connections)
         if problems:
             raise ConfigurationError(f"{path}: {len(problems)} problem(s):\n  " + "\n  ".join(problems), problems)
-        return System(path, components, connections, _configurations(directory), directory)
+        return System(path, components, connections, _configurations(directory), directory, ssd)
     except BaseException:
         shutil.rmtree(directory, ignore_errors=True)
         raise

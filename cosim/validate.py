@@ -25,16 +25,16 @@ def validate(ssp: Path, extra_fmus: list[Path] = ()) -> list[str]:
     with system:
         for component in system.components.values():
             problems += [f"{component.fmu_path.name}: {p}" for p in _fmu_problems(component.fmu_path)]
-        problems += _connector_problems(ssp, system)
+        problems += _connector_problems(system)
         for configuration in system.configurations:
             problems += _configuration_problems(system, configuration)
     return problems
 
 
 def _fmu_problems(fmu: Path) -> list[str]:
-    from fmpy.validation import validate_fmu
-
     import zipfile
+
+    from fmpy.validation import validate_fmu
 
     if not fmu.is_file():
         return [f"no FMU at {fmu}"]
@@ -43,14 +43,14 @@ def _fmu_problems(fmu: Path) -> list[str]:
     return validate_fmu(str(fmu))
 
 
-def _connector_problems(ssp: Path, system: System) -> list[str]:
-    from fmpy.ssp.ssd import find_components, read_ssd
+def _connector_problems(system: System) -> list[str]:
+    from fmpy.ssp.ssd import find_components
     from lxml import etree
 
     problems = []
-    ssd = read_ssd(str(ssp), validate=False)
+    # fmpy's reader keeps no connector units: read them from the unpacked SSD
     units = _ssd_connector_units(etree.parse(str(system.directory / "SystemStructure.ssd")))
-    for element in find_components(ssd.system):
+    for element in find_components(system.description.system):
         component = system.components[element.name]
         for connector in element.connectors:
             where = f"SystemStructure.ssd: connector {element.name}.{connector.name}"
