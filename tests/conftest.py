@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import shutil
+import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -15,6 +17,22 @@ MODELS = ("QuarterCar", "RoadProfile", "LinearActuator", "FeedbackController")
 CLI = Path(sys.executable).parent / "suspension"
 
 sys.path.insert(0, str(Path(__file__).parent))  # for tests/reference.py
+
+
+def run_cli(*arguments, cwd) -> subprocess.CompletedProcess:
+    """Run the ``suspension`` command as a user would, in ``cwd``."""
+    return subprocess.run([str(CLI), *arguments], capture_output=True, text=True, cwd=cwd, timeout=600)
+
+
+def edited_ssp(target: Path, edits: dict) -> Path:
+    """A copy of the built SSP at ``target`` with entries edited: {entry name: text -> text}."""
+    with zipfile.ZipFile(SSP) as original, zipfile.ZipFile(target, "w") as copy:
+        for entry in original.infolist():
+            data = original.read(entry)
+            if entry.filename in edits:
+                data = edits[entry.filename](data.decode()).encode()
+            copy.writestr(entry, data)
+    return target
 
 
 @pytest.fixture(scope="session")

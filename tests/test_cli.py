@@ -9,27 +9,23 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import CLI, REPOSITORY, SSP
-
-
-def _cli(*arguments, cwd):
-    return subprocess.run([str(CLI), *arguments], capture_output=True, text=True, cwd=cwd, timeout=600)
+from conftest import CLI, REPOSITORY, SSP, edited_ssp, run_cli
 
 
 def test_validate_finds_no_problem(built, tmp_path):
-    completed = _cli("validate", "--ssp", str(SSP), cwd=tmp_path)
+    completed = run_cli("validate", "--ssp", str(SSP), cwd=tmp_path)
     assert completed.returncode == 0, completed.stdout + completed.stderr
     assert completed.stdout.strip().endswith("0 problem(s)")
 
 
 def test_validate_counts_problems(built, tmp_path):
     (tmp_path / "broken.fmu").write_bytes(b"not an fmu")
-    completed = _cli("validate", "--ssp", str(SSP), "broken.fmu", cwd=tmp_path)
+    completed = run_cli("validate", "--ssp", str(SSP), "broken.fmu", cwd=tmp_path)
     assert completed.returncode >= 1 and "broken.fmu:" in completed.stdout
 
 
 def test_simulate_writes_csv_and_plot(built, tmp_path):
-    completed = _cli("simulate", "--ssp", str(SSP), "--parameters", "thesis-ch4-initial", "--set", "road.height=0.0762",
+    completed = run_cli("simulate", "--ssp", str(SSP), "--parameters", "thesis-ch4-initial", "--set", "road.height=0.0762",
                      "--stop-time", "1.0", "--out", "result.csv", "--plot", "result.png", cwd=tmp_path)
     assert completed.returncode == 0, completed.stderr
     with open(tmp_path / "result.csv") as handle:
@@ -43,7 +39,7 @@ def test_simulate_writes_csv_and_plot(built, tmp_path):
 
 
 def test_step_response_job(built, tmp_path):
-    completed = _cli("step-response", "--ssp", str(SSP), "--stop-time", "1.0", "--out-dir", "out", cwd=tmp_path)
+    completed = run_cli("step-response", "--ssp", str(SSP), "--stop-time", "1.0", "--out-dir", "out", cwd=tmp_path)
     assert completed.returncode == 0, completed.stderr
     table = completed.stdout
     assert "passive" in table and "thesis-ch4-initial" in table
@@ -70,23 +66,11 @@ def test_readme_python_example_runs(built, tmp_path, monkeypatch):
     assert (tmp_path / "result.png").read_bytes()[:4] == b"\x89PNG"
 
 
-def _edited_copy(target, edits):
-    import zipfile
-
-    with zipfile.ZipFile(SSP) as original, zipfile.ZipFile(target, "w") as copy:
-        for entry in original.infolist():
-            data = original.read(entry)
-            for old, new in edits.get(entry.filename, ()):
-                data = data.replace(old, new)
-            copy.writestr(entry, data)
-    return target
-
-
 def test_validate_exit_status_counts_the_problems_of_a_broken_ssp(built, tmp_path):
-    broken = _edited_copy(tmp_path / "broken.ssp", {"SystemStructure.ssd": [(
-        b'startElement="road" startConnector="z" endElement="plant" endConnector="road.z"',
-        b'startElement="road" startConnector="v" endElement="plant" endConnector="body.z"')]})
-    completed = _cli("validate", "--ssp", str(broken), cwd=tmp_path)
+    broken = edited_ssp(tmp_path / "broken.ssp", {"SystemStructure.ssd": lambda ssd: ssd.replace(
+        'startElement="road" startConnector="z" endElement="plant" endConnector="road.z"',
+        'startElement="road" startConnector="v" endElement="plant" endConnector="body.z"')})
+    completed = run_cli("validate", "--ssp", str(broken), cwd=tmp_path)
     problems = completed.stdout.strip().splitlines()[:-1]
     assert completed.returncode == len(problems) == 2, completed.stdout
     assert "must join an output to an input, not an output to an output" in problems[0]
@@ -94,8 +78,8 @@ def test_validate_exit_status_counts_the_problems_of_a_broken_ssp(built, tmp_pat
 
 
 def test_validate_checks_parameter_sets_against_the_fmus_bounds(built, tmp_path):
-    broken = _edited_copy(tmp_path / "broken.ssp", {"resources/parameters/passive/plant.ssv": [(
-        b'<ssv:Real value="291.878058"', b'<ssv:Real value="-291.878058"')]})
-    completed = _cli("validate", "--ssp", str(broken), cwd=tmp_path)
+    broken = edited_ssp(tmp_path / "broken.ssp", {"resources/parameters/passive/plant.ssv": lambda ssv: ssv.replace(
+        '<ssv:Real value="291.878058"', '<ssv:Real value="-291.878058"')})
+    completed = run_cli("validate", "--ssp", str(broken), cwd=tmp_path)
     assert completed.returncode == 1, completed.stdout
     assert "passive/plant.ssv: plant.body.mass = -291.878058 is below its minimum 0.0 kg" in completed.stdout

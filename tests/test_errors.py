@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import math
-import subprocess
 import zipfile
 
 import pytest
 
-from conftest import CLI, SSP
+from conftest import SSP, edited_ssp, run_cli
 from cosim import load_system, simulate
 from cosim.errors import ConfigurationError, ParameterError
 
@@ -60,29 +59,21 @@ def test_bad_times(system, stop, step, expected):
         simulate(system, "passive", stop_time=stop, step_size=step)
 
 
-def _rewrite_ssd(source, target, edit):
-    with zipfile.ZipFile(source) as original, zipfile.ZipFile(target, "w") as copy:
-        for entry in original.infolist():
-            data = original.read(entry)
-            if entry.filename == "SystemStructure.ssd":
-                data = edit(data.decode()).encode()
-            copy.writestr(entry, data)
-
-
 def test_unconnected_input_is_refused(tmp_path):
     broken = tmp_path / "broken.ssp"
-    _rewrite_ssd(SSP, broken, lambda ssd: ssd.replace(
+    edited_ssp(broken, {"SystemStructure.ssd": lambda ssd: ssd.replace(
         '<ssd:Connection startElement="controller" startConnector="current" endElement="actuator" '
-        'endConnector="current"/>', ""))
+        'endConnector="current"/>', "")})
     with pytest.raises(ConfigurationError, match=r"input actuator\.current is not connected"):
         load_system(broken)
 
 
 def test_unknown_variable_and_output_to_output_are_listed_together(tmp_path):
     broken = tmp_path / "broken.ssp"
-    _rewrite_ssd(SSP, broken, lambda ssd: ssd.replace('endConnector="road.z"', 'endConnector="road.zz"').replace(
+    edited_ssp(broken, {"SystemStructure.ssd": lambda ssd: ssd.replace(
+        'endConnector="road.z"', 'endConnector="road.zz"').replace(
         'startElement="actuator" startConnector="force" endElement="plant" endConnector="actuator.force"',
-        'startElement="actuator" startConnector="force" endElement="plant" endConnector="body.a"'))
+        'startElement="actuator" startConnector="force" endElement="plant" endConnector="body.a"')})
     with pytest.raises(ConfigurationError) as error:
         load_system(broken)
     message = str(error.value)
@@ -93,14 +84,15 @@ def test_unknown_variable_and_output_to_output_are_listed_together(tmp_path):
 
 def test_ssd_failing_its_schema_is_refused(tmp_path):
     broken = tmp_path / "broken.ssp"
-    _rewrite_ssd(SSP, broken, lambda ssd: ssd.replace("<ssd:Elements>", "<ssd:Elementz>", 1))
+    edited_ssp(broken, {"SystemStructure.ssd": lambda ssd: ssd.replace("<ssd:Elements>", "<ssd:Elementz>", 1)})
     with pytest.raises(ConfigurationError, match="invalid SystemStructure.ssd"):
         load_system(broken)
 
 
 def test_missing_fmu_is_named(tmp_path):
     broken = tmp_path / "broken.ssp"
-    _rewrite_ssd(SSP, broken, lambda ssd: ssd.replace("resources/QuarterCar.fmu", "resources/Missing.fmu"))
+    edited_ssp(broken, {"SystemStructure.ssd": lambda ssd: ssd.replace("resources/QuarterCar.fmu",
+                                                                   "resources/Missing.fmu")})
     with pytest.raises(ConfigurationError, match="component 'plant': its FMU 'resources/Missing.fmu' is not in"):
         load_system(broken)
 
@@ -130,10 +122,6 @@ def test_archive_entries_escaping_the_folder_are_refused(tmp_path):
     assert not (tmp_path.parent / "outside.txt").exists()
 
 
-def _cli(*arguments, cwd):
-    return subprocess.run([str(CLI), *arguments], capture_output=True, text=True, cwd=cwd, timeout=300)
-
-
 @pytest.mark.parametrize("arguments, culprit", [
     (["--set", "plant.body.mass=-5"], "plant.body.mass = -5.0"),
     (["--set", "actuator.time_constant=0"], "actuator.time_constant = 0.0"),
@@ -146,7 +134,7 @@ def _cli(*arguments, cwd):
 ])
 def test_cli_errors_are_clear_and_write_nothing(tmp_path, arguments, culprit):
     (tmp_path / "corrupt.ssp").write_bytes(b"not a zip")
-    completed = _cli("simulate", "--ssp", str(SSP), "--stop-time", "0.2", "--out", "result.csv",
+    completed = run_cli("simulate", "--ssp", str(SSP), "--stop-time", "0.2", "--out", "result.csv",
                      "--plot", "result.png", *arguments, cwd=tmp_path)
     assert completed.returncode == 2
     assert culprit in completed.stderr
@@ -156,17 +144,17 @@ def test_cli_errors_are_clear_and_write_nothing(tmp_path, arguments, culprit):
 
 def test_cli_corrupt_ssp(tmp_path):
     (tmp_path / "corrupt.ssp").write_bytes(b"not a zip")
-    completed = _cli("simulate", "--ssp", "corrupt.ssp", "--out", "r.csv", cwd=tmp_path)
+    completed = run_cli("simulate", "--ssp", "corrupt.ssp", "--out", "r.csv", cwd=tmp_path)
     assert completed.returncode == 2 and "corrupt.ssp is not an SSP archive" in completed.stderr
     assert not (tmp_path / "r.csv").exists()
 
 
 def test_cli_unconnected_input_names_it_and_writes_nothing(tmp_path):
     broken = tmp_path / "broken.ssp"
-    _rewrite_ssd(SSP, broken, lambda ssd: ssd.replace(
+    edited_ssp(broken, {"SystemStructure.ssd": lambda ssd: ssd.replace(
         '<ssd:Connection startElement="plant" startConnector="suspension.velocity" endElement="actuator" '
-        'endConnector="stroke.velocity"/>', ""))
-    completed = _cli("simulate", "--ssp", "broken.ssp", "--out", "r.csv", "--plot", "r.png", cwd=tmp_path)
+        'endConnector="stroke.velocity"/>', "")})
+    completed = run_cli("simulate", "--ssp", "broken.ssp", "--out", "r.csv", "--plot", "r.png", cwd=tmp_path)
     assert completed.returncode == 2
     assert "input actuator.stroke.velocity is not connected" in completed.stderr
     assert "Traceback" not in completed.stderr + completed.stdout
