@@ -60,6 +60,26 @@ def _make_callbacks() -> fmi2CallbackFunctions:
 _CALLBACKS = _make_callbacks()
 
 
+def release_library_state(fmu: FMU2Slave) -> None:
+    """Work around a pythonfmu 0.7 crash at process exit; call before ``freeInstance``.
+
+    pythonfmu's FMU library keeps its embedded-Python state in a static shared_ptr until
+    the library is finalized. At process exit the C++ static destructors run before the
+    libraries' finalizers, so the finalizer ``finalizePythonInterpreter`` releases state
+    that is already freed (valgrind: invalid read in finalizePythonInterpreter of a block
+    freed in __run_exit_handlers; glibc aborts with "corrupted double-linked list" in about
+    one exit in twenty here). The first library loaded in a process is never unloaded (its
+    unique C++ symbols are bound by the others), so it always meets that exit. Calling
+    ``finalizePythonInterpreter`` while the process is healthy releases the state once,
+    in order, and leaves nothing for the exit to release twice. Python-hosted only: the
+    state does not own the interpreter here.
+    """
+    finalize = getattr(getattr(fmu, "dll", None), "finalizePythonInterpreter", None)
+    if finalize is not None:
+        finalize.restype = None
+        finalize()
+
+
 class FmuInstance:
     """An instantiated FMU of the system, addressed by variable name."""
 
@@ -148,13 +168,20 @@ class FmuInstance:
     def free(self) -> None:
         """Terminate (when still usable) and free the instance; never raises.
 
-        After fmi2Fatal, pythonfmu has already released the instance's Python object;
-        calling fmi2FreeInstance as well was seen to crash the interpreter later,
-        so a fatal instance is left alone (its few bytes are not reclaimed).
+        The library's Python state is released first (see release_library_state). After
+        fmi2Fatal, pythonfmu has already released the instance's Python object; calling
+        fmi2FreeInstance as well was seen to crash the interpreter later, so a fatal
+        instance is not freed (its few bytes are not reclaimed).
         """
-        if not self._alive or self._fatal:
+        if not self._alive:
             return
         self._alive = False
+        try:
+            release_library_state(self._fmu)
+        except Exception:  # freeing is best effort once the run has failed
+            pass
+        if self._fatal:
+            return
         try:
             if self._usable:
                 self._fmu.terminate()
@@ -162,5 +189,5 @@ class FmuInstance:
             pass
         try:
             self._fmu.freeInstance()
-        except Exception:  # idem: freeing is best effort once the run has failed
+        except Exception:  # idem
             pass

@@ -9,6 +9,7 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
 from conftest import FMUS, MODELS
+from cosim.instance import release_library_state
 
 EXPECTED_DEPENDENCIES = {
     "QuarterCar": {"wheel.a": {"road.z", "actuator.force"}, "body.a": {"actuator.force"}, "body.z": set(),
@@ -75,6 +76,7 @@ class Driven:
 
     def close(self):
         self.fmu.terminate()
+        release_library_state(self.fmu)
         self.fmu.freeInstance()
 
 
@@ -176,4 +178,5 @@ def test_invalid_parameter_is_logged_and_the_fmu_refuses_to_step(built, tmp_path
         assert error.value.status == 2  # fmi2Discard: the graceful end of a run
     finally:
         fmu.terminate()
+        release_library_state(fmu)
         fmu.freeInstance()
