@@ -94,9 +94,10 @@ class DeclaredSlave(Fmi2Slave):
     # -- FMI life cycle -------------------------------------------------------------------
     #
     # Expected failures (invalid parameters) never raise: pythonfmu 0.7 turns any Python
-    # exception into fmi2Fatal, and that path has corrupted the host's heap here
-    # ("corrupted double-linked list" at exit). Instead the FMU logs the reason with
-    # status fmi2Error, reports NaN outputs, and refuses to step: doStep returns
+    # exception into fmi2Fatal and releases the instance's Python object, after which the
+    # fmi2FreeInstance that FMI requires crashed the host's garbage collector here.
+    # Instead the FMU logs the reason with status fmi2Error, reports NaN outputs, and
+    # refuses to step: doStep returns
     # fmi2Discard with fmi2Terminated, the graceful end of a run in FMI 2.0.
 
     def setup_experiment(self, start_time: float, stop_time=None, tolerance=None):

@@ -25,8 +25,9 @@ def test_validate_counts_problems(built, tmp_path):
 
 
 def test_simulate_writes_csv_and_plot(built, tmp_path):
-    completed = run_cli("simulate", "--ssp", str(SSP), "--parameters", "thesis-ch4-initial", "--set", "road.height=0.0762",
-                     "--stop-time", "1.0", "--out", "result.csv", "--plot", "result.png", cwd=tmp_path)
+    completed = run_cli("simulate", "--ssp", str(SSP), "--parameters", "thesis-ch4-initial",
+                        "--set", "road.height=0.0762", "--stop-time", "1.0", "--out", "result.csv",
+                        "--plot", "result.png", cwd=tmp_path)
     assert completed.returncode == 0, completed.stderr
     with open(tmp_path / "result.csv") as handle:
         header = next(csv.reader(handle))
