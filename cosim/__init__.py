@@ -15,7 +15,8 @@ def __getattr__(name):
     """The public API, imported on first use so that FMUs importing ``cosim`` stay light."""
     import importlib
 
-    exports = {"load_system": "cosim.system", "simulate": "cosim.master", "resolve_parameters": "cosim.master"}
+    exports = {"load_system": "cosim.system", "simulate": "cosim.master", "resolve_parameters": "cosim.master",
+               "parameter_values": "cosim.master", "LinearModel": "cosim.linear"}
     if name in exports:
         return getattr(importlib.import_module(exports[name]), name)
     raise AttributeError(f"module 'cosim' has no attribute {name!r}")

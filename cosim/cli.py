@@ -59,6 +59,38 @@ def _step_response(arguments) -> int:
     return 0
 
 
+def _describe(arguments) -> int:
+    from cosim.describe import describe_configuration
+
+    print(describe_configuration(Path(arguments.ssp), arguments.parameters, arguments.json))
+    return 0
+
+
+def _optimise(arguments) -> int:
+    from cosim.optimise import run_optimise
+
+    run_optimise(Path(arguments.ssp), arguments.base, arguments.own_stage1, arguments.horizon,
+                 None if arguments.no_verify else arguments.step_size,
+                 Path(arguments.write) if arguments.write else None)
+    return 0
+
+
+def _frequency_response(arguments) -> int:
+    from cosim.frequency_response import frequencies, run_frequency_response
+
+    omega = frequencies(arguments.min, arguments.max, arguments.points)
+    run_frequency_response(Path(arguments.ssp), arguments.parameters, _assignments(arguments.set), omega,
+                           arguments.step_size, arguments.amplitude, arguments.workers, Path(arguments.out_dir))
+    return 0
+
+
+def _report(arguments) -> int:
+    from cosim.report import write_report
+
+    write_report(Path(arguments.ssp), Path(arguments.out_dir), arguments.workers)
+    return 0
+
+
 def _assignments(items: list[str]) -> dict[str, str]:
     values = {}
     for item in items:
@@ -119,6 +151,61 @@ def make_parser() -> argparse.ArgumentParser:
     _run_options(step, 3.0)
     step.add_argument("--out-dir", default="out", help="folder for step_response.csv/.png (default: %(default)s)")
     step.set_defaults(handler=_step_response)
+
+    describe = _command(commands, "describe", "the system description: polynomial, poles, zeros, modes, parameters")
+    _ssp_option(describe)
+    describe.add_argument("--parameters", metavar="NAME",
+                          help="configuration to describe; without it, list the SSP's configurations")
+    describe.add_argument("--json", action="store_true", help="print JSON instead of text")
+    describe.set_defaults(handler=_describe)
+
+    from cosim.frequency_response import DEFAULT_AMPLITUDE, DEFAULT_STEP
+
+    response = _command(commands, "frequency-response",
+                        "|X2/X0| and |X1/X0| by sine dwell on the FMUs, beside the analytic eq. 4.21 and eq. 4.43")
+    _ssp_option(response)
+    response.add_argument("--parameters", nargs="+", default=["passive"], metavar="NAME",
+                          help="configurations (default: %(default)s)")
+    response.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                          help="override a parameter (SI units) in every configuration, repeatable")
+    response.add_argument("--min", type=float, default=0.5, help="lowest frequency in rad/s (default: %(default)s)")
+    response.add_argument("--max", type=float, default=500.0, help="highest frequency in rad/s (default: %(default)s)")
+    response.add_argument("--points", type=int, default=31, help="log-spaced frequencies (default: %(default)s)")
+    response.add_argument("--step-size", type=float, default=DEFAULT_STEP,
+                          help="communication step in s (default: %(default)s, within 0.25 dB of the analytic "
+                               "response up to 100 rad/s for the shipped design stages)")
+    response.add_argument("--amplitude", type=float, default=DEFAULT_AMPLITUDE,
+                          help="road sine amplitude in m (default: %(default)s = 1 in)")
+    response.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    response.add_argument("--out-dir", default="out",
+                          help="folder for frequency_response_<NAME>.csv and frequency_response.png "
+                               "(default: %(default)s)")
+    response.set_defaults(handler=_frequency_response)
+
+    from cosim.optimise import HORIZON
+
+    optimise = _command(commands, "optimise", "the thesis ch. IV parameter optimisation, stage by stage")
+    _ssp_option(optimise)
+    optimise.add_argument("--base", default="thesis-ch4-initial", metavar="NAME",
+                          help="configuration giving the car and the actuator gain (default: %(default)s)")
+    optimise.add_argument("--own-stage1", action="store_true",
+                          help="build stages 2-4 on this search's own (tau, C1) instead of the thesis's "
+                               "tau = 0.0012 s, C1 = 84 lb s/ft")
+    optimise.add_argument("--horizon", type=float, default=HORIZON,
+                          help="cost horizon in s after the road step (default: %(default)s)")
+    optimise.add_argument("--step-size", type=float, default=1e-4,
+                          help="communication step of the co-simulated check in s (default: %(default)s)")
+    optimise.add_argument("--no-verify", action="store_true", help="skip co-simulating the optimum")
+    optimise.add_argument("--write", nargs="?", const=str(REPOSITORY / "ssp" / "parameters"), metavar="DIR",
+                          help="write each stage as a configuration folder into DIR (default when given "
+                               "without DIR: %(const)s); then run 'suspension build'")
+    optimise.set_defaults(handler=_optimise)
+
+    report = _command(commands, "report", "the thesis report: step and frequency responses, design stages")
+    _ssp_option(report)
+    report.add_argument("--out-dir", default="out", help="folder for report.md and its plots (default: %(default)s)")
+    report.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    report.set_defaults(handler=_report)
     return parser
 
 

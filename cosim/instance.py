@@ -8,11 +8,13 @@ that returned fmi2Error or fmi2Fatal is not called again, except to be freed.
 from __future__ import annotations
 
 from ctypes import byref
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
+
+import numpy as np
 
 from fmpy.fmi1 import calloc, free
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real, fmi2True, fmi2ValueReference)
 
 from cosim.errors import SuspensionError
 
@@ -126,6 +128,10 @@ class FmuInstance:
         reasons = [m for s, m in self.messages[start:] if s >= 3 and "Fatal py exception" not in m]
         if status is None and not reasons:
             return value
+        self._fail(function, status, reasons, fallback if status is not None else "", when)
+
+    def _fail(self, function: str, status: int | None, reasons: list[str], fallback: str, when: str = "") -> None:
+        """Mark the instance unusable and raise FmuFailure for a failed call."""
         self._usable = False
         self._fatal = status == 4
         label = _STATUS[status] if status in range(6) else ("error (logged)" if status is None else "failed")
@@ -158,6 +164,58 @@ class FmuInstance:
 
     def do_step(self, time: float, step_size: float) -> None:
         self._call("fmi2DoStep", self._fmu.doStep, time, step_size, when=f"{time:.6g} s")
+
+    # The per-step calls: ctypes functions on prepared buffers, without fmpy's wrappers
+    # and list conversions. A status above warning, or an error logged during the call,
+    # fails the call exactly as _call does.
+
+    def _checked(self, function: str, status: int, start: int, when: str = "") -> None:
+        reasons = [m for s, m in self.messages[start:] if s >= 3 and "Fatal py exception" not in m]
+        if status > 1 or reasons:
+            self._fail(function, status if status > 1 else None, reasons, f"status {status}", when)
+
+    def stepper(self) -> Callable[[float, float], None]:
+        """A fast ``do_step(time, step_size)``."""
+        function, component, messages = self._fmu.dll.fmi2DoStep, self._fmu.component, self.messages
+
+        def do_step(time: float, step_size: float) -> None:
+            start = len(messages)
+            status = function(component, time, step_size, fmi2True)
+            if status or len(messages) != start:
+                self._checked("fmi2DoStep", status, start, f"{time:.6g} s")
+        return do_step
+
+    def real_reader(self, names: Sequence[str]) -> Callable[[], np.ndarray]:
+        """A fast getter of the Real variables ``names``; it returns a view of one reused buffer."""
+        count = len(names)
+        references = (fmi2ValueReference * count)(*[self._references[n] for n in names])
+        buffer = (fmi2Real * count)()
+        view = np.frombuffer(buffer, dtype=np.float64)
+        function, component, messages = self._fmu.dll.fmi2GetReal, self._fmu.component, self.messages
+
+        def read() -> np.ndarray:
+            start = len(messages)
+            status = function(component, references, count, buffer)
+            if status or len(messages) != start:
+                self._checked("fmi2GetReal", status, start)
+            return view
+        return read
+
+    def real_writer(self, names: Sequence[str]) -> Callable[[np.ndarray], None]:
+        """A fast setter of the Real variables ``names`` from a float64 array."""
+        count = len(names)
+        references = (fmi2ValueReference * count)(*[self._references[n] for n in names])
+        buffer = (fmi2Real * count)()
+        view = np.frombuffer(buffer, dtype=np.float64)
+        function, component, messages = self._fmu.dll.fmi2SetReal, self._fmu.component, self.messages
+
+        def write(values: np.ndarray) -> None:
+            view[:] = values
+            start = len(messages)
+            status = function(component, references, count, buffer)
+            if status or len(messages) != start:
+                self._checked("fmi2SetReal", status, start)
+        return write
 
     def get_real(self, names: Sequence[str]) -> list[float]:
         return self._call("fmi2GetReal", self._fmu.getReal, [self._references[n] for n in names])

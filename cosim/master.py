@@ -71,6 +71,14 @@ def resolve_parameters(system: System, configuration: str | None = None,
     return values
 
 
+def parameter_values(system: System, configuration: str | None = None,
+                     overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The resolved parameters as one mapping ``instance.variable`` -> value."""
+    return {f"{instance}.{name}": value
+            for instance, values in resolve_parameters(system, configuration, overrides).items()
+            for name, value in values.items()}
+
+
 def communication_steps(start_time: float, stop_time: float, step_size: float) -> int:
     """The number of steps of ``step_size`` from start to stop.
 
@@ -152,12 +160,20 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
         for name, component in system.components.items():
             instances[name] = FmuInstance(component)
         _initialize(instances, parameters, operations, data[0], start_time)
+        steppers = [instance.stepper() for instance in instances.values()]
+        calls = [(operation.kind == "get", _fast_call(instances[operation.instance], operation), operation.slots)
+                 for operation in operations]
         for k in range(steps):
             time = start_time + k * step_size
-            for instance in instances.values():
-                instance.do_step(time, step_size)
-            data[k + 1, 0] = start_time + (k + 1) * step_size
-            _propagate(instances, operations, data[k + 1])
+            for do_step in steppers:
+                do_step(time, step_size)
+            row = data[k + 1]
+            row[0] = start_time + (k + 1) * step_size
+            for is_get, call, slots in calls:  # _propagate, on the fast calls
+                if is_get:
+                    row[slots] = call()
+                else:
+                    call(row[slots])
             if progress is not None:
                 progress(k + 1, steps)
     except FmuFailure as failure:
@@ -191,6 +207,12 @@ def _initialize(instances: dict[str, FmuInstance], parameters: dict[str, dict[st
             instance.exit_initialization()
     except FmuFailure as failure:
         raise ParameterError(failure.reason) from None
+
+
+def _fast_call(instance: FmuInstance, operation: Operation):
+    if operation.kind == "get":
+        return instance.real_reader(operation.names)
+    return instance.real_writer(operation.names)
 
 
 def _propagate(instances: dict[str, FmuInstance], operations: list[Operation], row: np.ndarray) -> None:

@@ -52,6 +52,55 @@ def plot_step_responses(results: dict[str, Result], title: str) -> Figure:
     return figure
 
 
+def plot_frequency_responses(responses, title: str, reference: bool = True) -> Figure:
+    """Bode magnitude of X2/X0 (top) and X1/X0 (bottom): analytic lines, co-simulated markers."""
+    import numpy as np
+
+    from cosim.linear import decibels
+
+    figure = Figure(figsize=(9, 7.5), constrained_layout=True)
+    top, bottom = figure.subplots(2, 1, sharex=True)
+    for index, response in enumerate(responses):
+        colour = f"C{index}"
+        dense = np.logspace(np.log10(response.omega[0]), np.log10(response.omega[-1]), 600)
+        for axis, measured in ((top, response.body), (bottom, response.wheel)):
+            model = response.model.body_response(dense) if axis is top else response.model.wheel_response(dense)
+            axis.semilogx(dense, decibels(model), color=colour, linewidth=1.2,
+                          label=f"{response.configuration} (analytic)")
+            axis.semilogx(response.omega, decibels(measured), "o", color=colour, markersize=4, fillstyle="none",
+                          label=f"{response.configuration} (co-simulated)")
+    if reference and responses:
+        from cosim.linear import reference_response
+
+        dense = np.logspace(np.log10(responses[0].omega[0]), np.log10(responses[0].omega[-1]), 600)
+        top.semilogx(dense, decibels(reference_response(dense)), "k--", linewidth=1,
+                     label="reference model eq. 4.43")
+    top.set_ylabel("|X2/X0| body [dB]")
+    bottom.set_ylabel("|X1/X0| wheel [dB]")
+    bottom.set_xlabel("road frequency ω [rad/s]")
+    for axis in (top, bottom):
+        axis.grid(True, which="both", alpha=0.3)
+        axis.legend(fontsize=8)
+    figure.suptitle(title)
+    return figure
+
+
+def plot_tracking(trackings: dict, title: str) -> Figure:
+    """Body displacement per unit road step of several configurations against the reference model."""
+    figure = Figure(figsize=(9, 5.5), constrained_layout=True)
+    axis = figure.subplots()
+    for name, tracking in trackings.items():
+        axis.plot(tracking.time, tracking.body, label=f"{name} (co-simulated, J = {tracking.cost:.3g} s)")
+    first = next(iter(trackings.values()))
+    axis.plot(first.time, first.reference, "k--", linewidth=1.2, label="reference model eq. 4.43")
+    axis.set_xlabel("time after the road step [s]")
+    axis.set_ylabel("body displacement x2 / road step")
+    axis.grid(True, alpha=0.3)
+    axis.legend(fontsize=8)
+    figure.suptitle(title)
+    return figure
+
+
 def _road(results: dict[str, Result]):
     first = next(iter(results.values()))
     return first["time"], first["road.z"] * 1000.0

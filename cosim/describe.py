@@ -1,0 +1,85 @@
+"""``suspension describe``: the thesis's "system description program" for a configuration."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cosim.linear import LinearModel, decibels
+
+
+def describe_configuration(ssp: Path, configuration: str | None, as_json: bool = False) -> str:
+    """The description of ``configuration`` as text (or JSON), or the list of configurations."""
+    from cosim.master import parameter_values
+    from cosim.system import load_system
+
+    with load_system(ssp) as system:
+        if configuration is None:
+            if as_json:
+                return json.dumps(system.configurations, indent=2)
+            width = max(map(len, system.configurations), default=0)
+            return "\n".join(f"{name:{width}s}  {text}" for name, text in system.configurations.items())
+        values = parameter_values(system, configuration)
+    model = LinearModel.from_values(values)
+    description = describe_model(model, configuration, values)
+    return json.dumps(description, indent=2) if as_json else format_description(description)
+
+
+def describe_model(model: LinearModel, configuration: str, values: dict[str, Any]) -> dict[str, Any]:
+    """Everything ``describe`` reports, as JSON-ready data (complex numbers as [re, im])."""
+    description = model.description()
+    omega = np.logspace(-1, 3, 4001)
+    body = decibels(model.body_response(omega))
+    peak = int(np.argmax(body))
+    notes = []
+    if any(values.get(f"actuator.{name}", 0.0) not in (0.0, values.get("actuator.gain"))
+           for name in ("gain_positive", "gain_negative")):
+        notes.append("asymmetric actuator gains are nonlinear: the linear loop uses actuator.gain")
+    return {
+        "configuration": configuration,
+        "transfer_function": "X2/X0 = numerator / characteristic polynomial (eq. 4.21; coefficients of s^n ... s^0)",
+        **{key: value for key, value in description.items() if key not in ("poles", "zeros")},
+        "poles": [[p.real, p.imag] for p in description["poles"]],
+        "zeros": [[z.real, z.imag] for z in description["zeros"]],
+        "low_frequency_mode": model.low_frequency_mode(),
+        "peak_body_gain_db": float(body[peak]),
+        "peak_body_gain_frequency": float(omega[peak]),
+        "thesis_values": model.thesis_values(),
+        "parameters": {name: value for name, value in sorted(values.items())},
+        "notes": notes,
+    }
+
+
+def format_description(d: dict[str, Any]) -> str:
+    """The human-readable form of :func:`describe_model`'s data."""
+    lines = [f"configuration {d['configuration']}: road-to-body transfer function X2/X0, order {d['order']}"]
+    lines.append("characteristic polynomial (s^n ... s^0):")
+    lines.append("  SI [kg^2 s^k]:       " + "  ".join(f"{c:.6g}" for c in d["characteristic_polynomial_si"]))
+    lines.append("  thesis [slug^2 s^k]: " + "  ".join(f"{c:.6g}" for c in d["characteristic_polynomial_thesis"]))
+    lines.append("numerator:")
+    lines.append("  SI:                  " + "  ".join(f"{c:.6g}" for c in d["numerator_si"]))
+    lines.append("  thesis:              " + "  ".join(f"{c:.6g}" for c in d["numerator_thesis"]))
+    lines.append("poles [1/s]:   natural frequency [rad/s]   damping ratio")
+    for real, imag in d["poles"]:
+        natural = float(np.hypot(real, imag))
+        lines.append(f"  {_complex(real, imag):>24s}   {natural:10.4g}   {-real / natural if natural else 1.0:10.4g}")
+    lines.append("zeros [1/s]:")
+    lines += [f"  {_complex(real, imag):>24s}" for real, imag in d["zeros"]] or ["  none"]
+    mode = d["low_frequency_mode"]
+    lines.append(f"low-frequency (body) mode: {mode['natural_frequency']:.4g} rad/s, damping ratio "
+                 f"{mode['damping_ratio']:.4g}")
+    lines.append(f"static gain X2/X0 = {d['static_gain']:.6g}, X1/X0 = {d['wheel_static_gain']:.6g}")
+    lines.append(f"peak |X2/X0| = {d['peak_body_gain_db']:.3f} dB at {d['peak_body_gain_frequency']:.4g} rad/s")
+    lines.append("thesis units: " + ", ".join(f"{k} = {v:.6g}" for k, v in d["thesis_values"].items()))
+    lines.append("parameters (SI):")
+    width = max(map(len, d["parameters"]), default=0)
+    lines += [f"  {name:{width}s} = {value!r}" for name, value in d["parameters"].items()]
+    lines += [f"note: {note}" for note in d["notes"]]
+    return "\n".join(lines)
+
+
+def _complex(real: float, imag: float) -> str:
+    return f"{real:.4f}" if imag == 0 else f"{real:.4f} {'+' if imag > 0 else '-'} {abs(imag):.4f}j"

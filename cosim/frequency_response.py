@@ -1,0 +1,274 @@
+"""Frequency response by sine dwell: co-simulate the FMUs under a sine road, fit, compare.
+
+For each frequency the system is co-simulated from rest under x0 = A sin(w t). After
+the transient has decayed (SETTLE_E_FOLDS time constants of the loop's slowest pole,
+from the linear model of the same parameters), body and wheel displacement are fitted
+by least squares to a sin(w t) + b cos(w t) over a window of whole periods (at most
+MAX_WINDOW seconds); X/X0 = (a + j b) / A. Frequencies run in parallel worker
+processes, each with its own copy of the system.
+
+The analytic response of the same parameters (cosim.linear, eq. 4.21) and the
+reference model eq. 4.43 (unit DC gain) are computed beside it. Results are cached
+by the SSP's content and the run's settings, so an unchanged rerun costs nothing.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from cosim.errors import ConfigurationError, SimulationError
+from cosim.linear import LinearModel, decibels, reference_response
+
+DEFAULT_STEP = 1e-4  # s: co-simulated within 0.25 dB of the analytic response up to 100 rad/s (README)
+DEFAULT_AMPLITUDE = 0.0254  # m: the SAE comfort limits are stated for a 1 in sine road (thesis ch. II)
+SETTLE_E_FOLDS = 12.0  # the slowest transient has fallen to exp(-12) = 6e-6 of its start
+MAX_WINDOW = 2.0  # s: fit window, whole periods when shorter than this
+_CACHE_VERSION = 1
+
+
+@dataclass
+class FrequencyResponse:
+    """Co-simulated and analytic X2/X0 and X1/X0 of one configuration (complex)."""
+
+    configuration: str
+    omega: np.ndarray  # rad/s
+    body: np.ndarray  # co-simulated X2/X0
+    wheel: np.ndarray  # co-simulated X1/X0
+    analytic_body: np.ndarray
+    analytic_wheel: np.ndarray
+    step_size: float
+    model: LinearModel  # the analytic loop of the same parameters
+
+    @property
+    def reference(self) -> np.ndarray:
+        return reference_response(self.omega)
+
+    def max_difference_db(self, up_to: float = 100.0) -> float:
+        """Largest |co-simulated - analytic| in dB of X2/X0 and X1/X0 for omega <= up_to."""
+        keep = self.omega <= up_to * (1 + 1e-12)
+        return float(max(np.max(np.abs(decibels(self.body[keep]) - decibels(self.analytic_body[keep]))),
+                         np.max(np.abs(decibels(self.wheel[keep]) - decibels(self.analytic_wheel[keep])))))
+
+    def to_csv(self, path: Path) -> Path:
+        """omega, then magnitude [dB] and phase [deg] of each response, written whole or not at all."""
+        from cosim.results import atomic_output
+
+        columns = {"omega [rad/s]": self.omega}
+        for label, value in (("cosim X2/X0", self.body), ("analytic X2/X0", self.analytic_body),
+                             ("cosim X1/X0", self.wheel), ("analytic X1/X0", self.analytic_wheel),
+                             ("reference X2/X0", self.reference)):
+            columns[f"{label} [dB]"] = decibels(value)
+            columns[f"{label} phase [deg]"] = np.degrees(np.angle(value))
+        with atomic_output(path) as partial:
+            np.savetxt(partial, np.column_stack(list(columns.values())), delimiter=",",
+                       header=",".join(columns), comments="", fmt="%.10g")
+        return path
+
+
+def frequencies(minimum: float = 0.5, maximum: float = 500.0, points: int = 31) -> np.ndarray:
+    """Log-spaced angular frequencies [rad/s], both ends included."""
+    return np.logspace(math.log10(minimum), math.log10(maximum), points)
+
+
+def dwell_times(omega: float, step_size: float, decay_rate: float) -> tuple[float, float]:
+    """(start of the fit window, stop time) for one dwell, both whole numbers of steps."""
+    period = 2.0 * math.pi / omega
+    window = period * math.floor(MAX_WINDOW / period) if period <= MAX_WINDOW else MAX_WINDOW
+    steps_settle = math.ceil(SETTLE_E_FOLDS / decay_rate / step_size)
+    steps_window = max(math.ceil(window / step_size), 2)
+    return steps_settle * step_size, (steps_settle + steps_window) * step_size
+
+
+def fit_sine(time: np.ndarray, signal: np.ndarray, omega: float) -> complex:
+    """The complex amplitude a + j b of a sin(w t) + b cos(w t) fitted to ``signal``."""
+    basis = np.column_stack([np.sin(omega * time), np.cos(omega * time)])
+    (a, b), *_ = np.linalg.lstsq(basis, signal, rcond=None)
+    return complex(a, b)
+
+
+def dwell(system, configuration: str | None, overrides: Mapping[str, Any], omega: float, amplitude: float,
+          step_size: float, decay_rate: float) -> tuple[complex, complex]:
+    """Co-simulate one sine dwell and return the fitted (X2/X0, X1/X0)."""
+    from cosim.master import simulate
+
+    fit_start, stop = dwell_times(omega, step_size, decay_rate)
+    road = {"road.profile": "sine", "road.height": amplitude, "road.frequency": omega, "road.time": 0.0}
+    result = simulate(system, configuration, {**overrides, **road}, stop_time=stop, step_size=step_size)
+    time = result["time"]
+    window = time >= fit_start - 0.5 * step_size
+    return (fit_sine(time[window], result["plant.body.z"][window], omega) / amplitude,
+            fit_sine(time[window], result["plant.wheel.z"][window], omega) / amplitude)
+
+
+_WORKER_SYSTEM = None
+
+
+def _worker_start(ssp: str) -> None:
+    import atexit
+
+    from cosim.system import load_system
+
+    global _WORKER_SYSTEM
+    _WORKER_SYSTEM = load_system(ssp)
+    atexit.register(_WORKER_SYSTEM.close)
+
+
+def _worker_dwell(arguments: tuple) -> tuple[float, complex, complex] | tuple[float, str]:
+    from cosim.errors import SuspensionError
+
+    omega = arguments[2]
+    try:
+        return (omega, *dwell(_WORKER_SYSTEM, *arguments[:2], *arguments[2:]))
+    except SuspensionError as error:  # returned, not raised: our exceptions need not pickle
+        return (omega, str(error))
+
+
+def measure(ssp: Path, configuration: str | None, overrides: Mapping[str, Any] | None = None,
+            omega: np.ndarray | None = None, step_size: float = DEFAULT_STEP, amplitude: float = DEFAULT_AMPLITUDE,
+            workers: int | None = None, cache: Path | None = None, progress: bool = True) -> FrequencyResponse:
+    """The sine-dwell frequency response of ``configuration``, with the analytic one beside it.
+
+    Raises:
+        ConfigurationError: unknown configuration or parameter names, or a loop the
+            linear model cannot describe (then nothing is co-simulated).
+        SimulationError: a dwell failed; names the frequency and the reason.
+    """
+    from cosim.master import parameter_values
+    from cosim.system import load_system
+
+    overrides = dict(overrides or {})
+    omega = frequencies() if omega is None else np.asarray(omega, dtype=float)
+    if not (math.isfinite(step_size) and 0 < step_size <= 0.01):
+        raise ConfigurationError(f"step size = {step_size!r} s: expected a number in (0, 0.01] s")
+    if not (math.isfinite(amplitude) and 0 < abs(amplitude) <= 1.0):
+        raise ConfigurationError(f"amplitude = {amplitude!r} m: expected a number in (0, 1] m")
+    if omega.size == 0 or not np.all(np.isfinite(omega) & (omega > 0)):
+        raise ConfigurationError(f"frequencies {omega!r}: expected positive numbers of rad/s")
+    with load_system(ssp) as system:
+        model = LinearModel.from_values(parameter_values(system, configuration, overrides))
+    decay = model.slowest_decay_rate()
+    if not decay > 0:
+        raise SimulationError(f"configuration {configuration}: the linear loop is not stable (slowest pole "
+                              f"{-decay:.4g} 1/s), so a sine dwell has no steady state to measure")
+    name = configuration or "(SSD bindings)"
+    key = _cache_key(ssp, configuration, overrides, omega, step_size, amplitude)
+    cached = _read_cache(cache, key) if cache else None
+    if cached is None:
+        body, wheel = _run_dwells(ssp, configuration, overrides, omega, amplitude, step_size, decay, workers,
+                                  progress, name)
+        if cache:
+            _write_cache(cache, key, body, wheel)
+    else:
+        body, wheel = cached
+    return FrequencyResponse(name, omega, body, wheel, model.body_response(omega), model.wheel_response(omega),
+                             step_size, model)
+
+
+def _run_dwells(ssp, configuration, overrides, omega, amplitude, step_size, decay, workers, progress, name):
+    from tqdm import tqdm
+
+    tasks = [(configuration, overrides, float(w), amplitude, step_size, decay) for w in omega]
+    workers = max(1, min(workers or os.cpu_count() or 1, len(tasks)))
+    results: dict[float, Any] = {}
+    with tqdm(total=len(tasks), unit="freq", desc=f"sine dwell {name}", disable=not progress, leave=False) as bar:
+        if workers == 1:
+            _worker_start(str(ssp))
+            try:
+                for task in tasks:
+                    results[task[2]] = _worker_dwell(task)[1:]
+                    bar.update()
+            finally:
+                _WORKER_SYSTEM.close()
+        else:
+            import multiprocessing
+
+            # spawn, not fork: a forked child would inherit loaded FMU libraries and their Python state.
+            context = multiprocessing.get_context("spawn")
+            try:
+                with ProcessPoolExecutor(workers, mp_context=context, initializer=_worker_start,
+                                         initargs=(str(ssp),)) as pool:
+                    futures = [pool.submit(_worker_dwell, task) for task in tasks]
+                    for future in as_completed(futures):
+                        outcome = future.result()
+                        results[outcome[0]] = outcome[1:]
+                        bar.update()
+            except BrokenProcessPool:
+                raise SimulationError("a sine-dwell worker process died; from a script, call measure() under "
+                                      "'if __name__ == \"__main__\":' (worker processes are spawned), or pass "
+                                      "workers=1") from None
+    failures = [(w, r[0]) for w, r in results.items() if isinstance(r[0], str)]
+    if failures:
+        w, reason = min(failures)
+        raise SimulationError(f"sine dwell at {w:.4g} rad/s failed: {reason}")
+    body = np.array([results[float(w)][0] for w in omega])
+    wheel = np.array([results[float(w)][1] for w in omega])
+    return body, wheel
+
+
+def _cache_key(ssp: Path, configuration, overrides, omega, step_size, amplitude) -> str:
+    digest = hashlib.sha256()
+    with open(ssp, "rb") as archive:
+        for block in iter(lambda: archive.read(1 << 20), b""):
+            digest.update(block)
+    settings = {"version": _CACHE_VERSION, "configuration": configuration, "overrides": sorted(overrides.items()),
+                "omega": [float(w) for w in omega], "step": step_size, "amplitude": amplitude,
+                "settle": SETTLE_E_FOLDS, "window": MAX_WINDOW}
+    digest.update(json.dumps(settings, default=str).encode())
+    return digest.hexdigest()[:24]
+
+
+def _read_cache(cache: Path, key: str):
+    path = cache / f"frequency_response_{key}.npz"
+    if not path.is_file():
+        return None
+    try:
+        with np.load(path) as data:
+            return data["body"], data["wheel"]
+    except (OSError, ValueError, KeyError):  # a damaged cache entry is recomputed
+        return None
+
+
+def _write_cache(cache: Path, key: str, body: np.ndarray, wheel: np.ndarray) -> None:
+    from cosim.results import atomic_output
+
+    with atomic_output(cache / f"frequency_response_{key}.npz") as partial:
+        with open(partial, "wb") as handle:
+            np.savez(handle, body=body, wheel=wheel)
+
+
+def run_frequency_response(ssp: Path, configurations: list[str], overrides: Mapping[str, Any], omega: np.ndarray,
+                           step_size: float, amplitude: float, workers: int | None, out_dir: Path,
+                           cache: Path | None = None) -> list[FrequencyResponse]:
+    """``suspension frequency-response``: measure, write a CSV per configuration and one plot, print a table."""
+    from cosim.plots import plot_frequency_responses, save_figure
+
+    responses = []
+    for configuration in configurations:
+        response = measure(ssp, configuration, overrides, omega, step_size, amplitude, workers, cache)
+        responses.append(response)
+        print(f"wrote {response.to_csv(out_dir / f'frequency_response_{configuration}.csv')}")
+    title = f"sine dwell, {amplitude * 1000:g} mm road, step {step_size * 1000:g} ms"
+    print(f"wrote {save_figure(plot_frequency_responses(responses, title), out_dir / 'frequency_response.png')}")
+    print(format_comparison(responses))
+    return responses
+
+
+def format_comparison(responses: list[FrequencyResponse]) -> str:
+    """Per configuration: peak |X2/X0| co-simulated and analytic, largest difference up to 100 rad/s."""
+    lines = [f"{'configuration':24s} {'peak |X2/X0| [dB]':>18s} {'at [rad/s]':>11s} {'analytic [dB]':>14s} "
+             f"{'max |diff| <= 100 rad/s [dB]':>29s}"]
+    for r in responses:
+        peak = int(np.argmax(np.abs(r.body)))
+        lines.append(f"{r.configuration:24s} {decibels(r.body[peak]):18.3f} {r.omega[peak]:11.4g} "
+                     f"{decibels(r.analytic_body[peak]):14.3f} {r.max_difference_db():29.3f}")
+    return "\n".join(lines)

@@ -1,0 +1,257 @@
+"""The linear closed loop derived from the component parameters (thesis ch. IV, eq. 4.21).
+
+The three components are written as the thesis's "system description program" saw
+them, and joined the way the SSP joins the FMUs:
+
+* plant, eq. 4.40/4.41 (corrected, SPEC 5.3-5.4): states [x1, x1', x2, x2'], inputs
+  [x0, F], outputs [x1, x1', x1'', x2, x2', x2''];
+* actuator, eq. 4.4: tau F' + F = -C1 (x2' - x1') + G i;
+* controller, eq. 4.20: G_nom i = C2 x1'' + C3 x1' + C4 x2'' + C5 x2' - C6 (x1 - x2).
+
+The closed loop has states [x1, x1', x2, x2', F] and the road x0 as its input. It is
+the analytic reference of the co-simulation (same parameters, no coupling error); the
+asymmetric gains and force limits of the actuator are nonlinear and not part of it.
+
+Typical use::
+
+    model = LinearModel.from_values(parameter_values(system, "thesis-ch4-initial"))
+    model.body_response(omega)      # X2/X0, complex
+    model.description()             # polynomial, poles, zeros, modes (a dict)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any, Mapping
+
+import numpy as np
+
+from cosim.declarations import SLUG
+from cosim.errors import ConfigurationError
+
+# Closed-loop outputs, in row order of LinearModel.c / .d.
+OUTPUTS = ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a", "suspension.deflection", "actuator.force")
+STATES = ("wheel.z", "wheel.v", "body.z", "body.v", "actuator.force")
+
+# eq. 4.43 scaled by 750 to unit DC gain (SPEC 5.7): the ch. IV reference model.
+REFERENCE_NUMERATOR = 750.0 * np.array([1.0, 1205.0, 3200.0])
+REFERENCE_DENOMINATOR = np.array([1.0, 130.5, 7784.0, 147000.0, 1051000.0, 2400000.0])
+
+
+@dataclass(frozen=True)
+class LinearParameters:
+    """The parameters of the linear loop, SI, with their ``instance.variable`` names."""
+
+    wheel_mass: float  # plant.wheel.mass, M1 [kg]
+    body_mass: float  # plant.body.mass, M2 [kg]
+    spring: float  # plant.spring.stiffness, K2 [N/m]
+    damper: float  # plant.damper.damping, B [N s/m]
+    tire: float  # plant.tire.stiffness, K1 [N/m]
+    time_constant: float  # actuator.time_constant, tau [s]
+    damping: float  # actuator.damping, C1 [N s/m]
+    gain: float  # actuator.gain, G [N/A]
+    c2: float  # controller.gain.wheel_acceleration [N s2/m]
+    c3: float  # controller.gain.wheel_velocity [N s/m]
+    c4: float  # controller.gain.body_acceleration [N s2/m]
+    c5: float  # controller.gain.body_velocity [N s/m]
+    c6: float  # controller.gain.deflection [N/m]
+    actuator_gain: float  # controller.actuator_gain, G_nom [N/A]
+
+
+NAMES = {
+    "wheel_mass": "plant.wheel.mass", "body_mass": "plant.body.mass", "spring": "plant.spring.stiffness",
+    "damper": "plant.damper.damping", "tire": "plant.tire.stiffness", "time_constant": "actuator.time_constant",
+    "damping": "actuator.damping", "gain": "actuator.gain", "c2": "controller.gain.wheel_acceleration",
+    "c3": "controller.gain.wheel_velocity", "c4": "controller.gain.body_acceleration",
+    "c5": "controller.gain.body_velocity", "c6": "controller.gain.deflection",
+    "actuator_gain": "controller.actuator_gain",
+}
+
+# The thesis's symbols and the factor from SI to thesis units (lb, ft, slug, s).
+THESIS_SYMBOLS = {"time_constant": ("tau", "s", 1.0), "damping": ("C1", "lb s/ft", SLUG),
+                  "c2": ("C2", "lb s2/ft", SLUG), "c3": ("C3", "lb s/ft", SLUG), "c4": ("C4", "lb s2/ft", SLUG),
+                  "c5": ("C5", "lb s/ft", SLUG), "c6": ("C6", "lb/ft", SLUG)}
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """x' = a x + b x0, y = c x + d x0 with the states STATES and outputs OUTPUTS."""
+
+    parameters: LinearParameters
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    d: np.ndarray
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Any]) -> "LinearModel":
+        """Build the loop from ``instance.variable`` values (as in the SSP's parameter sets).
+
+        Raises:
+            ConfigurationError: when a parameter of the linear loop is missing (another
+                actuator or controller than the linear ones) or not a positive mass,
+                stiffness or time constant.
+        """
+        missing = [qualified for qualified in NAMES.values() if qualified not in values]
+        if missing:
+            raise ConfigurationError("the linear analysis needs the parameters of QuarterCar, LinearActuator and "
+                                     f"FeedbackController; missing: {', '.join(missing)}")
+        p = LinearParameters(**{field: float(values[qualified]) for field, qualified in NAMES.items()})
+        for field in ("wheel_mass", "body_mass", "tire", "time_constant", "actuator_gain"):
+            if not getattr(p, field) > 0:
+                raise ConfigurationError(f"{NAMES[field]} = {getattr(p, field)!r}: expected a positive number")
+        return cls(p, *_closed_loop(p))
+
+    def with_thesis_values(self, **thesis_values: float) -> "LinearModel":
+        """The same loop with some of tau, C1..C6 replaced, given in thesis units."""
+        by_symbol = {symbol: (field, factor) for field, (symbol, _, factor) in THESIS_SYMBOLS.items()}
+        changes = {}
+        for symbol, value in thesis_values.items():
+            field, factor = by_symbol[symbol]
+            changes[field] = value * factor
+        values = {NAMES[f.name]: getattr(self.parameters, f.name) for f in fields(self.parameters)}
+        values.update({NAMES[field]: value for field, value in changes.items()})
+        return LinearModel.from_values(values)
+
+    def thesis_values(self) -> dict[str, float]:
+        """tau, C1..C6 in the thesis's units."""
+        return {symbol: getattr(self.parameters, field) / factor
+                for field, (symbol, _, factor) in THESIS_SYMBOLS.items()}
+
+    def response(self, output: str, omega: np.ndarray) -> np.ndarray:
+        """The complex frequency response output/X0 at ``omega`` [rad/s]."""
+        row = OUTPUTS.index(output)
+        s = 1j * np.asarray(omega, dtype=float)
+        identity = np.eye(len(STATES))
+        columns = np.broadcast_to(self.b[:, None], (s.size, len(STATES), 1))
+        solved = np.linalg.solve(s[:, None, None] * identity - self.a, columns)[..., 0]
+        return solved @ self.c[row] + self.d[row]
+
+    def body_response(self, omega: np.ndarray) -> np.ndarray:
+        """X2/X0 at ``omega`` [rad/s]."""
+        return self.response("body.z", omega)
+
+    def wheel_response(self, omega: np.ndarray) -> np.ndarray:
+        """X1/X0 at ``omega`` [rad/s]."""
+        return self.response("wheel.z", omega)
+
+    def state_space(self):
+        """The loop as a python-control StateSpace (input road_z, outputs as OUTPUTS with '_')."""
+        import control
+
+        return control.ss(self.a, self.b[:, None], self.c, self.d[:, None], inputs=["road_z"],
+                          outputs=[name.replace(".", "_") for name in OUTPUTS],
+                          states=[name.replace(".", "_") for name in STATES])
+
+    def body_transfer_function(self):
+        """X2/X0 as a python-control TransferFunction, with cancelling pole-zero pairs removed.
+
+        The passive car's actuator carries no force, so its lag pole cancels and the
+        fourth-order eq. 2.4 remains; any active loop keeps the fifth order of eq. 4.21.
+        """
+        import control
+
+        row = OUTPUTS.index("body.z")
+        system = control.ss(self.a, self.b[:, None], self.c[row:row + 1], self.d[row:row + 1, None])
+        return control.tf(system).minreal(tol=1e-7)
+
+    def description(self) -> dict[str, Any]:
+        """The thesis's "system description": polynomials, poles, zeros, modes, static gain."""
+        transfer = self.body_transfer_function()
+        numerator = np.atleast_1d(np.squeeze(transfer.num[0][0]))
+        denominator = np.atleast_1d(np.squeeze(transfer.den[0][0]))
+        numerator = numerator / denominator[0]
+        denominator = denominator / denominator[0]
+        # python-control leaves rounding residue (~1e-12 relative) in place of absent terms.
+        numerator = numerator[np.argmax(np.abs(numerator) > 1e-9 * np.max(np.abs(numerator))):]
+        # Scale to the thesis's form: the leading coefficient is M1 M2 (tau for the active loop).
+        p = self.parameters
+        leading = p.wheel_mass * p.body_mass * (p.time_constant if denominator.size == 6 else 1.0)
+        poles = _sorted_roots(denominator)
+        zeros = _sorted_roots(numerator)
+        return {
+            "order": int(denominator.size - 1),
+            "characteristic_polynomial_si": list(leading * denominator),
+            "characteristic_polynomial_thesis": list(leading * denominator / SLUG ** 2),
+            "numerator_si": list(leading * numerator),
+            "numerator_thesis": list(leading * numerator / SLUG ** 2),
+            "poles": poles,
+            "zeros": zeros,
+            "modes": [_mode(pole) for pole in poles if pole.imag >= 0],
+            "static_gain": float(np.real(self.body_response(np.array([0.0]))[0])),
+            "wheel_static_gain": float(np.real(self.wheel_response(np.array([0.0]))[0])),
+        }
+
+    def low_frequency_mode(self) -> dict[str, float]:
+        """The body mode: the quadratic factor of the two poles nearest the origin.
+
+        For a complex pair these are its natural frequency and damping ratio; for two
+        real poles p1, p2 the equivalent wn = sqrt(p1 p2), zeta = -(p1 + p2) / (2 wn)
+        (overdamped when above 1), as the thesis's eq. 4.42 approximates the loop.
+        """
+        first, second = self.description()["poles"][:2]
+        natural = float(np.sqrt(abs(first * second)))
+        return {"natural_frequency": natural, "damping_ratio": float(-(first + second).real / (2.0 * natural))}
+
+    def slowest_decay_rate(self) -> float:
+        """The smallest -Re(pole) of the loop [1/s]: how fast transients die out."""
+        return float(-np.max(np.linalg.eigvals(self.a).real))
+
+
+def _closed_loop(p: LinearParameters) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Join plant, actuator and controller: (a, b, c, d) of the closed loop."""
+    m1, m2, k1, k2, damper = p.wheel_mass, p.body_mass, p.tire, p.spring, p.damper
+    # Plant, eq. 4.40 and 4.41: columns of (states [x1, v1, x2, v2], inputs [x0, F]).
+    a_plant = np.array([[0.0, 1.0, 0.0, 0.0],
+                        [-(k1 + k2) / m1, -damper / m1, k2 / m1, damper / m1],
+                        [0.0, 0.0, 0.0, 1.0],
+                        [k2 / m2, damper / m2, -k2 / m2, -damper / m2]])
+    b_plant = np.array([[0.0, 0.0], [k1 / m1, -1.0 / m1], [0.0, 0.0], [0.0, 1.0 / m2]])
+    c_plant = np.vstack([np.eye(4)[:2], a_plant[1], np.eye(4)[2:], a_plant[3]])  # x1 v1 a1 x2 v2 a2
+    d_plant = np.vstack([np.zeros((2, 2)), b_plant[1], np.zeros((2, 2)), b_plant[3]])
+    # Controller, eq. 4.20, on the plant outputs [x1, v1, a1, x2, v2, a2].
+    k = np.array([-p.c6, p.c3, p.c2, p.c6, p.c5, p.c4]) / p.actuator_gain
+    # Actuator, eq. 4.4: tau F' = -F - C1 (v2 - v1) + G i, with i = k (c x + d [x0, F]).
+    stroke_velocity = np.array([0.0, -1.0, 0.0, 1.0])
+    tau = p.time_constant
+    a = np.zeros((5, 5))
+    a[:4, :4], a[:4, 4] = a_plant, b_plant[:, 1]
+    a[4, :4] = (-p.damping * stroke_velocity + p.gain * k @ c_plant) / tau
+    a[4, 4] = (-1.0 + p.gain * k @ d_plant[:, 1]) / tau
+    b = np.concatenate([b_plant[:, 0], [p.gain * k @ d_plant[:, 0] / tau]])
+    c = np.zeros((len(OUTPUTS), 5))
+    c[:6, :4], c[:6, 4] = c_plant, d_plant[:, 1]
+    c[6, :4] = [-1.0, 0.0, 1.0, 0.0]  # Y = x2 - x1
+    c[7, 4] = 1.0
+    d = np.concatenate([d_plant[:, 0], [0.0, 0.0]])
+    return a, b, c, d
+
+
+def reference_transfer_function():
+    """The reference model eq. 4.43 with unit DC gain, as a python-control TransferFunction."""
+    import control
+
+    return control.tf(REFERENCE_NUMERATOR, REFERENCE_DENOMINATOR)
+
+
+def reference_response(omega: np.ndarray) -> np.ndarray:
+    """The reference model's X2/X0 at ``omega`` [rad/s]."""
+    s = 1j * np.asarray(omega, dtype=float)
+    return np.polyval(REFERENCE_NUMERATOR, s) / np.polyval(REFERENCE_DENOMINATOR, s)
+
+
+def _sorted_roots(coefficients: np.ndarray) -> list[complex]:
+    roots = np.roots(coefficients) if coefficients.size > 1 else np.array([])
+    roots = [complex(r.real, 0.0 if abs(r.imag) < 1e-9 * max(1.0, abs(r)) else r.imag) for r in roots]
+    return sorted(roots, key=lambda r: (abs(r), -r.imag))
+
+
+def _mode(pole: complex) -> dict[str, float]:
+    natural = abs(pole)
+    return {"real": pole.real, "imag": pole.imag, "natural_frequency": natural,
+            "damping_ratio": -pole.real / natural if natural > 0 else 1.0}
+
+
+def decibels(value: np.ndarray) -> np.ndarray:
+    """20 log10 |value|."""
+    return 20.0 * np.log10(np.abs(value))

@@ -1,0 +1,57 @@
+"""Write configurations: SSP parameter sets (.ssv), one per component instance.
+
+A new configuration is written as a copy of an existing one with some values
+changed, so that it keeps every parameter, its unit and the SSV layout.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Mapping
+
+from cosim.errors import ConfigurationError
+
+SSV_NAMESPACE = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+
+
+def write_configuration(source: Path, target: Path, description: str, values: Mapping[str, float]) -> Path:
+    """Copy the configuration folder ``source`` to ``target`` with ``values`` changed.
+
+    ``values`` maps ``instance.variable`` to a Real value (SI). The folder is replaced
+    whole, never left half-written.
+
+    Raises:
+        ConfigurationError: for a name that the source configuration does not set.
+    """
+    from lxml import etree
+
+    remaining = dict(values)
+    documents = {}
+    for ssv in sorted(source.glob("*.ssv")):
+        document = etree.parse(str(ssv))
+        root = document.getroot()
+        root.set("name", target.name)
+        root.set("description", description)
+        for parameter in root.iter(f"{{{SSV_NAMESPACE}}}Parameter"):
+            qualified = f"{ssv.stem}.{parameter.get('name')}"
+            if qualified in remaining:
+                real = parameter.find(f"{{{SSV_NAMESPACE}}}Real")
+                if real is None:
+                    raise ConfigurationError(f"{ssv}: {qualified} is not a Real parameter")
+                real.set("value", repr(float(remaining.pop(qualified))))
+        documents[ssv.name] = document
+    if remaining:
+        raise ConfigurationError(f"configuration {source.name} does not set {', '.join(sorted(remaining))}")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
+    try:
+        for name, document in documents.items():
+            document.write(str(staging / name), xml_declaration=True, encoding="UTF-8", pretty_print=True)
+        if target.exists():
+            shutil.rmtree(target)
+        staging.rename(target)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return target

@@ -1,0 +1,232 @@
+"""``suspension report`` (the main job of ``make run``): the thesis's ch. II-IV results from the FMUs.
+
+Writes ``report.md`` and its plots into one folder: the road-step responses, the passive
+frequency response (thesis Fig. 3), the ch. IV design stages (Figs. 10-13) with a table
+per stage, and the invariant point, each co-simulated on the built FMUs beside the
+analytic loop and the thesis's numbers. Sine dwells are cached in ``<out>/cache``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from cosim.frequency_response import DEFAULT_STEP, FrequencyResponse, frequencies, measure
+from cosim.linear import LinearModel, decibels
+from cosim.optimise import HORIZON, STAGES, THESIS_STAGE_ONE, Tracking, cosimulated_tracking, tracking_cost
+
+PASSIVE_STEP = 1e-3  # s: the passive car is exact for held inputs, so the dwell needs no finer step
+REPORT_POINTS = 25  # frequencies per response, 0.5-500 rad/s
+HIGH_BAND = 30.0  # rad/s: peaks below are the body's, above the wheel hop's
+
+# What the thesis says of each configuration, for the table (ch. II, IV; SPEC 5.8-5.9).
+THESIS_REMARKS = {
+    "passive": "body mode 8.3 rad/s (8.05 for its own parameters, SPEC 5.8), wheel hop ~75 rad/s",
+    "thesis-ch4-initial": "eq. 4.42 (C4 = C6 = 0): ~7.6 rad/s, damping ~0.8",
+    "thesis-ch4-stage1": "tau = 1.2 ms, C1 = 84 lb s/ft",
+    "thesis-ch4-optimised": "Fig. 10: good time-domain match, high resonant peak at wheel hop",
+    "thesis-ch4-stage3": "Fig. 12: low frequencies kept, resonant peak slightly higher",
+    "thesis-ch4-stage4": "Fig. 13: wheel-hop peak lower, low frequencies much worse",
+}
+
+
+@dataclass
+class Design:
+    """One configuration of the report, analysed and co-simulated."""
+
+    configuration: str
+    model: LinearModel
+    cost: float
+    tracking: Tracking | None = None
+    response: FrequencyResponse | None = None
+
+
+def write_report(ssp: Path, out_dir: Path, workers: int | None = None) -> Path:
+    """Co-simulate everything the report shows and write ``out_dir/report.md``."""
+    from cosim.master import parameter_values
+    from cosim.plots import plot_frequency_responses, plot_tracking, save_figure
+    from cosim.results import atomic_output
+    from cosim.step_response import format_table, run_step_response
+    from cosim.system import load_system
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    cache = out_dir / "cache"
+    steps = run_step_response(ssp, ["passive", "thesis-ch4-initial", "thesis-ch4-optimised"], 0.1016, 0.1, 3.0,
+                              1e-3, out_dir)
+    names = ["passive", "thesis-ch4-initial", *(stage.configuration for stage in STAGES)]
+    with load_system(ssp) as system:
+        missing = [name for name in names if name not in system.configurations]
+        if missing:
+            from cosim.errors import ConfigurationError
+
+            raise ConfigurationError(f"{ssp} lacks the configurations {', '.join(missing)}; rebuild it with "
+                                     "'suspension build'")
+        designs = {}
+        for name in names:
+            model = LinearModel.from_values(parameter_values(system, name))
+            designs[name] = Design(name, model, tracking_cost(model))
+            print(f"report: road step of {name} against the reference model")
+            designs[name].tracking = cosimulated_tracking(system, name, step_size=DEFAULT_STEP)
+    omega = frequencies(0.5, 500.0, REPORT_POINTS)
+    for name, design in designs.items():
+        step = PASSIVE_STEP if name == "passive" else DEFAULT_STEP
+        design.response = measure(ssp, name, omega=omega, step_size=step, workers=workers, cache=cache)
+    invariant = {name: _invariant_point(ssp, name, design.model, cache) for name, design in designs.items()}
+
+    figures = {
+        "fig3_passive.png": plot_frequency_responses([designs["passive"].response],
+                                                     "Fig. 3: passive car, |X/X0| (sine dwell, 1 ms)"),
+        "fig10_stage2.png": plot_frequency_responses([designs["thesis-ch4-optimised"].response],
+                                                     "Fig. 10: stage 2 (C6, C3), thesis-ch4-optimised"),
+        "fig11_step.png": plot_tracking({n: d.tracking for n, d in designs.items() if n != "passive"},
+                                        "Fig. 11: body response to a unit road step against eq. 4.43"),
+        "fig12_stage3.png": plot_frequency_responses([designs["thesis-ch4-stage3"].response],
+                                                     "Fig. 12: stage 3 (C2, C5 added)"),
+        "fig13_stage4.png": plot_frequency_responses([designs["thesis-ch4-stage4"].response],
+                                                     "Fig. 13: stage 4 (C4 added)"),
+        "stages_frequency_response.png": plot_frequency_responses(
+            [designs[n].response for n in names[1:]], "ch. IV design stages, co-simulated and analytic"),
+    }
+    for file, figure in figures.items():
+        save_figure(figure, out_dir / file)
+    text = _markdown(designs, invariant, format_table(steps))
+    path = out_dir / "report.md"
+    with atomic_output(path) as partial:
+        partial.write_text(text)
+    print(f"wrote {path} and {len(figures)} figures")
+    return path
+
+
+def _invariant_point(ssp: Path, name: str, model: LinearModel, cache: Path) -> tuple[float, float, float]:
+    """(omega1, co-simulated |X2/X0| dB, analytic dB) at omega1 = sqrt(K1/M1)."""
+    p = model.parameters
+    omega1 = math.sqrt(p.tire / p.wheel_mass)
+    # Newton between the masses holds exactly for held forces too, so 1 ms measures it exactly.
+    response = measure(ssp, name, omega=[omega1], step_size=PASSIVE_STEP, workers=1, cache=cache, progress=False)
+    return omega1, float(decibels(response.body[0])), float(decibels(response.analytic_body[0]))
+
+
+def band_peaks(model: LinearModel) -> tuple[tuple[float, float], tuple[float, float]]:
+    """((dB, rad/s) of the largest |X2/X0| below HIGH_BAND, and from HIGH_BAND to 300 rad/s)."""
+    low = np.logspace(-1, math.log10(HIGH_BAND), 2000)
+    high = np.logspace(math.log10(HIGH_BAND), math.log10(300.0), 2000)
+    result = []
+    for omega in (low, high):
+        gain = decibels(model.body_response(omega))
+        index = int(np.argmax(gain))
+        result.append((float(gain[index]), float(omega[index])))
+    return result[0], result[1]
+
+
+def _markdown(designs: dict[str, Design], invariant: dict, step_table: str) -> str:
+    passive = designs["passive"]
+    description = passive.model.description()
+    poles = ", ".join(_pole(p) for p in description["poles"] if p.imag >= 0)
+    mass_ratio = decibels(passive.model.parameters.wheel_mass / passive.model.parameters.body_mass)
+    largest = max(designs.values(), key=lambda d: d.response.max_difference_db())
+    lines = [
+        "# Active suspension: thesis ch. II-IV reproduced on the FMUs",
+        "",
+        "Made by `suspension report` (`make run`): every curve marked co-simulated comes from the built FMUs "
+        "in `fmus/ActiveSuspension.ssp`, run by the project's fmpy master; the analytic curves are the linear "
+        "loop of the same parameters (eq. 4.21); the reference model is eq. 4.43 scaled to unit DC gain.",
+        "",
+        "## Road step (+4 in at 0.1 s, 1 ms step)",
+        "",
+        "![road-step responses](step_response.png)",
+        "",
+        "```",
+        step_table,
+        "```",
+        "",
+        "## Passive car (thesis Fig. 3)",
+        "",
+        f"Poles {poles} 1/s (thesis, corrected: -2.82 ± 7.54j and -34.6 ± 66.7j). The passive car is exact "
+        f"for held inputs, so its dwell runs at {PASSIVE_STEP * 1000:g} ms: the largest difference from eq. 2.4 "
+        f"(corrected) up to 100 rad/s is {passive.response.max_difference_db():.4f} dB; above, the held road "
+        "sample costs sin(ωh/2)/(ωh/2) (0.09 dB at 500 rad/s).",
+        "",
+        "![passive frequency response](fig3_passive.png)",
+        "",
+        "## Ch. IV design stages",
+        "",
+        f"Cost J = ∫ (x2 − x2,ref)² dt over {HORIZON:g} s for a unit road step (s); 'analytic' from the linear "
+        f"loop, 'co-simulated' from the FMUs at {DEFAULT_STEP * 1000:g} ms. Gains in thesis units (tau in ms, "
+        "C1, C3, C5 in lb s/ft, C2, C4 in lb s²/ft, C6 in lb/ft). Body mode: the two poles nearest the origin "
+        "(for two real poles the equivalent ωn = √(p1 p2)). Peaks of |X2/X0| below and above "
+        f"{HIGH_BAND:g} rad/s.",
+        "",
+        "| configuration | tau | C1 | C2 | C3 | C4 | C5 | C6 | J analytic | J co-sim | body ωn [rad/s] | ζ "
+        "| body peak [dB @ rad/s] | wheel-hop peak [dB @ rad/s] | thesis |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, design in designs.items():
+        v = design.model.thesis_values()
+        mode = design.model.low_frequency_mode()
+        (low_db, low_w), (high_db, high_w) = band_peaks(design.model)
+        gains = " | ".join(f"{v[k]:.4g}" for k in ("C1", "C2", "C3", "C4", "C5", "C6"))
+        lines.append(f"| {name} | {v['tau'] * 1000:.4g} | {gains} | {design.cost:.4g} | {design.tracking.cost:.4g} "
+                     f"| {mode['natural_frequency']:.3g} | {mode['damping_ratio']:.3g} | {low_db:.2f} @ {low_w:.3g} "
+                     f"| {high_db:.2f} @ {high_w:.3g} | {THESIS_REMARKS.get(name, '')} |")
+    ours = designs["thesis-ch4-stage1"]
+    thesis_cost = tracking_cost(ours.model.with_thesis_values(**THESIS_STAGE_ONE))
+    ours_values = ours.model.thesis_values()
+    lines += [
+        "",
+        f"The thesis's own stage-one actuator (tau = 1.2 ms, C1 = 84 lb s/ft, gains zero) costs J = "
+        f"{thesis_cost:.4g} against {ours.cost:.4g} at our optimum; stages 2-4 "
+        "are built on the thesis's values, as the thesis built its kept design (see README, Gain optimisation).",
+        "",
+        "![Fig. 10](fig10_stage2.png)",
+        "",
+        "![Fig. 11](fig11_step.png)",
+        "",
+        "![Fig. 12](fig12_stage3.png)",
+        "",
+        "![Fig. 13](fig13_stage4.png)",
+        "",
+        "![all stages](stages_frequency_response.png)",
+        "",
+        "## Invariant point (eq. 4.44)",
+        "",
+        f"At ω1 = √(K1/M1) every force between the masses leaves |X2/X0| = M1/M2 = {mass_ratio:.4f} dB.",
+        "",
+        "| configuration | ω1 [rad/s] | co-simulated [dB] | analytic [dB] |",
+        "|---|---|---|---|",
+        *(f"| {name} | {w:.4f} | {cosim:.4f} | {analytic:.4f} |" for name, (w, cosim, analytic) in invariant.items()),
+        "",
+        "## Co-simulated against analytic",
+        "",
+        "Largest |difference| of |X2/X0| and |X1/X0| up to 100 rad/s:",
+        "",
+        "| configuration | step [ms] | max difference [dB] |",
+        "|---|---|---|",
+        *(f"| {name} | {d.response.step_size * 1000:g} | {d.response.max_difference_db():.3f} |"
+          for name, d in designs.items()),
+        "",
+        f"The largest is {largest.response.max_difference_db():.3f} dB ({largest.configuration}). The held "
+        "current and force between the FMUs make a first-order coupling error; thesis-ch4-initial, with wheel-"
+        "acceleration feedback around a 5 ms actuator, is the most sensitive to it.",
+        "",
+        "## Differences from the thesis",
+        "",
+        f"- Stage 1: our (tau, C1) optimum is tau = {ours_values['tau'] * 1000:.3g} ms (the lower bound is "
+        f"1 ms), C1 = {ours_values['C1']:.3g} lb s/ft, not 1.2 ms and 84; the cost is flat there (the thesis's "
+        f"point costs {(thesis_cost / ours.cost - 1) * 100:.1f} % more). The thesis's performance index "
+        "(a quadratic form in its state vector) and horizon are not given, so ours, the squared body-displacement "
+        "error over 3 s, can rank flat optima differently.",
+        "- Stage 2: the thesis does not print its C6 and C3; ours are found again on its stage-one actuator.",
+        "- The thesis's body frequency 8.3 rad/s is 8.05 rad/s for its own parameters (SPEC 5.8), and eq. 2.4 "
+        "as printed has wrong coefficients (SPEC 5.1-5.2); the figures here use the corrected forms.",
+        "- The thesis's 7.6 rad/s and damping 0.8 for the initial design come from eq. 4.42 with C4 = C6 = 0; "
+        "with the initial C6 = 970 lb/ft the two body poles are real.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _pole(p: complex) -> str:
+    return f"{p.real:.2f}" if p.imag == 0 else f"{p.real:.2f} ± {abs(p.imag):.2f}j"
