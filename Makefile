@@ -1,4 +1,4 @@
-# make run: set up .venv, build the FMUs and the SSP, co-simulate the thesis step responses.
+# make run: set up .venv, build the FMUs and the SSP, co-simulate the thesis results into out/report.md.
 # make test: the same set-up, then the whole test suite on the built FMUs.
 PYTHON ?= python3
 VENV := .venv
@@ -12,7 +12,7 @@ FMU_SOURCES := $(wildcard plant/*.py actuator/*.py controller/*.py) \
 .PHONY: run test build clean
 
 run: $(BUILT)
-	$(BIN)/suspension step-response --out-dir out
+	$(BIN)/suspension report --out-dir out
 
 test: $(BUILT)
 	$(BIN)/python -m pytest

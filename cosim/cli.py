@@ -182,7 +182,7 @@ def make_parser() -> argparse.ArgumentParser:
                                "(default: %(default)s)")
     response.set_defaults(handler=_frequency_response)
 
-    from cosim.optimise import HORIZON
+    from cosim.optimise import HORIZON, VERIFY_STEP
 
     optimise = _command(commands, "optimise", "the thesis ch. IV parameter optimisation, stage by stage")
     _ssp_option(optimise)
@@ -193,7 +193,7 @@ def make_parser() -> argparse.ArgumentParser:
                                "tau = 0.0012 s, C1 = 84 lb s/ft")
     optimise.add_argument("--horizon", type=float, default=HORIZON,
                           help="cost horizon in s after the road step (default: %(default)s)")
-    optimise.add_argument("--step-size", type=float, default=1e-4,
+    optimise.add_argument("--step-size", type=float, default=VERIFY_STEP,
                           help="communication step of the co-simulated check in s (default: %(default)s)")
     optimise.add_argument("--no-verify", action="store_true", help="skip co-simulating the optimum")
     optimise.add_argument("--write", nargs="?", const=str(REPOSITORY / "ssp" / "parameters"), metavar="DIR",

@@ -57,11 +57,11 @@ def format_description(d: dict[str, Any]) -> str:
     """The human-readable form of :func:`describe_model`'s data."""
     lines = [f"configuration {d['configuration']}: road-to-body transfer function X2/X0, order {d['order']}"]
     lines.append("characteristic polynomial (s^n ... s^0):")
-    lines.append("  SI [kg^2 s^k]:       " + "  ".join(f"{c:.6g}" for c in d["characteristic_polynomial_si"]))
-    lines.append("  thesis [slug^2 s^k]: " + "  ".join(f"{c:.6g}" for c in d["characteristic_polynomial_thesis"]))
+    lines.append("  SI [kg^2 s^k]:       " + "  ".join(f"{c:.8g}" for c in d["characteristic_polynomial_si"]))
+    lines.append("  thesis [slug^2 s^k]: " + "  ".join(f"{c:.8g}" for c in d["characteristic_polynomial_thesis"]))
     lines.append("numerator:")
-    lines.append("  SI:                  " + "  ".join(f"{c:.6g}" for c in d["numerator_si"]))
-    lines.append("  thesis:              " + "  ".join(f"{c:.6g}" for c in d["numerator_thesis"]))
+    lines.append("  SI:                  " + "  ".join(f"{c:.8g}" for c in d["numerator_si"]))
+    lines.append("  thesis:              " + "  ".join(f"{c:.8g}" for c in d["numerator_thesis"]))
     lines.append("poles [1/s]:   natural frequency [rad/s]   damping ratio")
     for real, imag in d["poles"]:
         natural = float(np.hypot(real, imag))

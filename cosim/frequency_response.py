@@ -29,10 +29,10 @@ import numpy as np
 from cosim.errors import ConfigurationError, SimulationError
 from cosim.linear import LinearModel, decibels, reference_response
 
-DEFAULT_STEP = 1e-4  # s: co-simulated within 0.25 dB of the analytic response up to 100 rad/s (README)
+DEFAULT_STEP = 5e-5  # s: co-simulated within 0.25 dB of the analytic response up to 100 rad/s (README)
 DEFAULT_AMPLITUDE = 0.0254  # m: the SAE comfort limits are stated for a 1 in sine road (thesis ch. II)
-SETTLE_E_FOLDS = 12.0  # the slowest transient has fallen to exp(-12) = 6e-6 of its start
-MAX_WINDOW = 2.0  # s: fit window, whole periods when shorter than this
+SETTLE_E_FOLDS = 10.0  # the slowest transient has fallen to exp(-10) = 5e-5 of its start
+MAX_WINDOW = 1.0  # s: fit window, whole periods when shorter than this
 _CACHE_VERSION = 1
 
 

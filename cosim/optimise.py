@@ -32,6 +32,7 @@ import scipy.signal
 from cosim.linear import REFERENCE_DENOMINATOR, REFERENCE_NUMERATOR, LinearModel, OUTPUTS
 
 HORIZON = 3.0  # s: the reference model's slowest pole (-4.43 /s) has decayed to 2e-6 by then
+VERIFY_STEP = 1e-4  # s: co-simulated J within 2 % of the analytic J for the shipped stages
 
 # Search bounds in thesis units, and why (see the README's "Gain optimisation").
 BOUNDS = {
@@ -124,7 +125,8 @@ def optimise_parameters(model: LinearModel, free: tuple[str, ...], target=None, 
 
     def log_cost(x: np.ndarray) -> float:
         cost = tracking_cost(model.with_thesis_values(**dict(zip(free, x))), target, horizon)
-        return math.log(cost) if 0 < cost < math.inf else 1e3
+        # Rounding can leave a perfect match a hair below zero; unstable trials overflow to inf.
+        return math.log(max(cost, 0.0) + 1e-30) if cost < math.inf else 1e3
 
     result = scipy.optimize.differential_evolution(log_cost, box, seed=seed, tol=1e-8, atol=0.0, maxiter=400,
                                                    popsize=20, polish=True, init="sobol")
@@ -166,7 +168,7 @@ class Tracking:
 
 
 def cosimulated_tracking(system, configuration: str, overrides: Mapping[str, float] | None = None,
-                         horizon: float = HORIZON, step_size: float = 1e-4, height: float = 0.1016) -> Tracking:
+                         horizon: float = HORIZON, step_size: float = VERIFY_STEP, height: float = 0.1016) -> Tracking:
     """Co-simulate the FMUs over a road step of ``height`` at t = 0; J normalised to a unit step."""
     from cosim.master import simulate
 

@@ -16,11 +16,14 @@ import numpy as np
 
 from cosim.frequency_response import DEFAULT_STEP, FrequencyResponse, frequencies, measure
 from cosim.linear import LinearModel, decibels
-from cosim.optimise import HORIZON, STAGES, THESIS_STAGE_ONE, Tracking, cosimulated_tracking, tracking_cost
+from cosim.optimise import HORIZON, STAGES, THESIS_STAGE_ONE, VERIFY_STEP, Tracking, cosimulated_tracking, tracking_cost
 
 PASSIVE_STEP = 1e-3  # s: the passive car is exact for held inputs, so the dwell needs no finer step
 REPORT_POINTS = 25  # frequencies per response, 0.5-500 rad/s
 HIGH_BAND = 30.0  # rad/s: peaks below are the body's, above the wheel hop's
+# Not dwelt: with wheel-acceleration feedback around a 5 ms actuator its held-value coupling
+# error stays above 0.25 dB down to 0.03 ms steps, where a sweep would take many minutes.
+ANALYTIC_ONLY = ("thesis-ch4-initial",)
 
 # What the thesis says of each configuration, for the table (ch. II, IV; SPEC 5.8-5.9).
 THESIS_REMARKS = {
@@ -69,9 +72,11 @@ def write_report(ssp: Path, out_dir: Path, workers: int | None = None) -> Path:
             model = LinearModel.from_values(parameter_values(system, name))
             designs[name] = Design(name, model, tracking_cost(model))
             print(f"report: road step of {name} against the reference model")
-            designs[name].tracking = cosimulated_tracking(system, name, step_size=DEFAULT_STEP)
+            designs[name].tracking = cosimulated_tracking(system, name, step_size=VERIFY_STEP)
     omega = frequencies(0.5, 500.0, REPORT_POINTS)
     for name, design in designs.items():
+        if name in ANALYTIC_ONLY:
+            continue
         step = PASSIVE_STEP if name == "passive" else DEFAULT_STEP
         design.response = measure(ssp, name, omega=omega, step_size=step, workers=workers, cache=cache)
     invariant = {name: _invariant_point(ssp, name, design.model, cache) for name, design in designs.items()}
@@ -88,7 +93,8 @@ def write_report(ssp: Path, out_dir: Path, workers: int | None = None) -> Path:
         "fig13_stage4.png": plot_frequency_responses([designs["thesis-ch4-stage4"].response],
                                                      "Fig. 13: stage 4 (C4 added)"),
         "stages_frequency_response.png": plot_frequency_responses(
-            [designs[n].response for n in names[1:]], "ch. IV design stages, co-simulated and analytic"),
+            [designs[n].response for n in names[1:] if designs[n].response],
+            "ch. IV design stages, co-simulated and analytic"),
     }
     for file, figure in figures.items():
         save_figure(figure, out_dir / file)
@@ -109,16 +115,17 @@ def _invariant_point(ssp: Path, name: str, model: LinearModel, cache: Path) -> t
     return omega1, float(decibels(response.body[0])), float(decibels(response.analytic_body[0]))
 
 
-def band_peaks(model: LinearModel) -> tuple[tuple[float, float], tuple[float, float]]:
-    """((dB, rad/s) of the largest |X2/X0| below HIGH_BAND, and from HIGH_BAND to 300 rad/s)."""
-    low = np.logspace(-1, math.log10(HIGH_BAND), 2000)
-    high = np.logspace(math.log10(HIGH_BAND), math.log10(300.0), 2000)
-    result = []
-    for omega in (low, high):
-        gain = decibels(model.body_response(omega))
-        index = int(np.argmax(gain))
-        result.append((float(gain[index]), float(omega[index])))
-    return result[0], result[1]
+def peaks(model: LinearModel) -> dict[str, tuple[float, float] | None]:
+    """(dB, rad/s) of: the largest |X2/X0|; the largest local maximum of |X2/X0| from HIGH_BAND
+    to 300 rad/s (the wheel-hop resonance, None when |X2/X0| only falls there); the largest |X1/X0|."""
+    omega = np.logspace(-1, 3, 8001)
+    body, wheel = decibels(model.body_response(omega)), decibels(model.wheel_response(omega))
+    inside = (omega >= HIGH_BAND) & (omega <= 300.0)
+    local = np.flatnonzero(inside[1:-1] & (body[1:-1] > body[:-2]) & (body[1:-1] > body[2:])) + 1
+    hop = max(local, key=lambda i: body[i]) if local.size else None
+    at = lambda values, i: (float(values[i]), float(omega[i]))  # noqa: E731
+    return {"body": at(body, int(np.argmax(body))), "hop": None if hop is None else at(body, hop),
+            "wheel": at(wheel, int(np.argmax(wheel)))}
 
 
 def _markdown(designs: dict[str, Design], invariant: dict, step_table: str) -> str:
@@ -126,7 +133,8 @@ def _markdown(designs: dict[str, Design], invariant: dict, step_table: str) -> s
     description = passive.model.description()
     poles = ", ".join(_pole(p) for p in description["poles"] if p.imag >= 0)
     mass_ratio = decibels(passive.model.parameters.wheel_mass / passive.model.parameters.body_mass)
-    largest = max(designs.values(), key=lambda d: d.response.max_difference_db())
+    measured = {name: d for name, d in designs.items() if d.response is not None}
+    largest = max(measured.values(), key=lambda d: d.response.max_difference_db())
     lines = [
         "# Active suspension: thesis ch. II-IV reproduced on the FMUs",
         "",
@@ -154,23 +162,26 @@ def _markdown(designs: dict[str, Design], invariant: dict, step_table: str) -> s
         "## Ch. IV design stages",
         "",
         f"Cost J = ∫ (x2 − x2,ref)² dt over {HORIZON:g} s for a unit road step (s); 'analytic' from the linear "
-        f"loop, 'co-simulated' from the FMUs at {DEFAULT_STEP * 1000:g} ms. Gains in thesis units (tau in ms, "
+        f"loop, 'co-simulated' from the FMUs at {VERIFY_STEP * 1000:g} ms. Gains in thesis units (tau in ms, "
         "C1, C3, C5 in lb s/ft, C2, C4 in lb s²/ft, C6 in lb/ft). Body mode: the two poles nearest the origin "
-        "(for two real poles the equivalent ωn = √(p1 p2)). Peaks of |X2/X0| below and above "
-        f"{HIGH_BAND:g} rad/s.",
+        "(for two real poles the equivalent ωn = √(p1 p2)). Peaks in dB @ rad/s: the largest |X2/X0|, the "
+        f"wheel-hop resonance of |X2/X0| (its local maximum between {HIGH_BAND:g} and 300 rad/s; none when "
+        "|X2/X0| only falls there) and the largest |X1/X0|.",
         "",
         "| configuration | tau | C1 | C2 | C3 | C4 | C5 | C6 | J analytic | J co-sim | body ωn [rad/s] | ζ "
-        "| body peak [dB @ rad/s] | wheel-hop peak [dB @ rad/s] | thesis |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| peak X2/X0 | wheel-hop X2/X0 | peak X1/X0 | thesis |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, design in designs.items():
         v = design.model.thesis_values()
         mode = design.model.low_frequency_mode()
-        (low_db, low_w), (high_db, high_w) = band_peaks(design.model)
+        found = peaks(design.model)
+        shown = {key: _peak(value) for key, value in found.items()}
         gains = " | ".join(f"{v[k]:.4g}" for k in ("C1", "C2", "C3", "C4", "C5", "C6"))
         lines.append(f"| {name} | {v['tau'] * 1000:.4g} | {gains} | {design.cost:.4g} | {design.tracking.cost:.4g} "
-                     f"| {mode['natural_frequency']:.3g} | {mode['damping_ratio']:.3g} | {low_db:.2f} @ {low_w:.3g} "
-                     f"| {high_db:.2f} @ {high_w:.3g} | {THESIS_REMARKS.get(name, '')} |")
+                     f"| {mode['natural_frequency']:.3g} | {mode['damping_ratio']:.3g} | {shown['body']} "
+                     f"| {shown['hop']} | {shown['wheel']} | {THESIS_REMARKS.get(name, '')} |")
+    kept, passive_peaks = peaks(designs["thesis-ch4-optimised"].model), peaks(designs["passive"].model)
     ours = designs["thesis-ch4-stage1"]
     thesis_cost = tracking_cost(ours.model.with_thesis_values(**THESIS_STAGE_ONE))
     ours_values = ours.model.thesis_values()
@@ -205,11 +216,13 @@ def _markdown(designs: dict[str, Design], invariant: dict, step_table: str) -> s
         "| configuration | step [ms] | max difference [dB] |",
         "|---|---|---|",
         *(f"| {name} | {d.response.step_size * 1000:g} | {d.response.max_difference_db():.3f} |"
-          for name, d in designs.items()),
+          for name, d in measured.items()),
         "",
         f"The largest is {largest.response.max_difference_db():.3f} dB ({largest.configuration}). The held "
-        "current and force between the FMUs make a first-order coupling error; thesis-ch4-initial, with wheel-"
-        "acceleration feedback around a 5 ms actuator, is the most sensitive to it.",
+        "current and force between the FMUs make a first-order coupling error, which sets the step. "
+        "thesis-ch4-initial, with wheel-acceleration feedback around a 5 ms actuator, is the most sensitive to "
+        "it (about 6 dB near 70 rad/s at 1 ms, 0.8 dB at 0.1 ms), so it is not dwelt here; its road step above "
+        "and its invariant point are co-simulated.",
         "",
         "## Differences from the thesis",
         "",
@@ -218,7 +231,14 @@ def _markdown(designs: dict[str, Design], invariant: dict, step_table: str) -> s
         f"point costs {(thesis_cost / ours.cost - 1) * 100:.1f} % more). The thesis's performance index "
         "(a quadratic form in its state vector) and horizon are not given, so ours, the squared body-displacement "
         "error over 3 s, can rank flat optima differently.",
-        "- Stage 2: the thesis does not print its C6 and C3; ours are found again on its stage-one actuator.",
+        "- Stage 2: the thesis does not print its C6 and C3; ours are found again on its stage-one actuator. "
+        f"Its |X2/X0| has only a shallow maximum near the invariant point ({_peak(kept['hop'])}), as the thesis "
+        "says it 'remains at -20 db'; the high resonant peak is the wheel's |X1/X0| "
+        f"({_peak(kept['wheel'])}, {kept['wheel'][0] - passive_peaks['wheel'][0]:.1f} dB above the passive car's "
+        "largest), where the thesis reads a rise of about 22 dB.",
+        "- Stages 3 and 4: as in the thesis, C2 and C5 keep the low frequencies and raise a resonant peak (here "
+        "near 110 rad/s); C4 lowers that peak only slightly and raises the body peak a little, where the thesis "
+        "saw the low-frequency response deteriorate greatly. Our C4 is small, since its J barely improves.",
         "- The thesis's body frequency 8.3 rad/s is 8.05 rad/s for its own parameters (SPEC 5.8), and eq. 2.4 "
         "as printed has wrong coefficients (SPEC 5.1-5.2); the figures here use the corrected forms.",
         "- The thesis's 7.6 rad/s and damping 0.8 for the initial design come from eq. 4.42 with C4 = C6 = 0; "
@@ -226,6 +246,10 @@ def _markdown(designs: dict[str, Design], invariant: dict, step_table: str) -> s
         "",
     ]
     return "\n".join(lines)
+
+
+def _peak(peak: tuple[float, float] | None) -> str:
+    return "none" if peak is None else f"{peak[0]:.1f} dB at {peak[1]:.3g} rad/s"
 
 
 def _pole(p: complex) -> str:
