@@ -74,7 +74,8 @@ def test_eq_4_21_frequency_response_of_every_active_configuration(models):
     for name, model in models.items():
         if name == "passive":
             continue
-        numerator, denominator = _eq_4_21(**model.thesis_values())
+        v = model.thesis_values()
+        numerator, denominator = _eq_4_21(v["tau"], v["C1"], v["C2"], v["C3"], v["C4"], v["C5"], v["C6"])
         s = 1j * np.array([1.0, 8.0, 73.0, 200.0])
         assert model.body_response(s.imag) == pytest.approx(np.polyval(numerator, s) / np.polyval(denominator, s),
                                                             rel=1e-6), name

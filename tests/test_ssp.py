@@ -35,7 +35,7 @@ def test_ssd_and_ssv_validate_against_the_ssp_1_0_schemas():
     ssd_schema, ssv_schema = _schema("SystemStructureDescription.xsd"), _schema("SystemStructureParameterValues.xsd")
     assert ssd_schema.validate(etree.parse(str(REPOSITORY / "ssp" / "SystemStructure.ssd"))), ssd_schema.error_log
     files = glob.glob(str(REPOSITORY / "ssp" / "parameters" / "*" / "*.ssv"))
-    assert len(files) == 8
+    assert len(files) == 4 * 6  # four instances, six configurations
     for ssv in files:
         assert ssv_schema.validate(etree.parse(ssv)), (ssv, ssv_schema.error_log)
 
