@@ -43,67 +43,77 @@ class Design:
     configuration: str
     model: LinearModel
     cost: float
-    tracking: Tracking | None = None
-    response: FrequencyResponse | None = None
+    tracking: Tracking
+    response: FrequencyResponse | None = None  # None for ANALYTIC_ONLY
 
 
 def write_report(ssp: Path, out_dir: Path, workers: int | None = None) -> Path:
     """Co-simulate everything the report shows and write ``out_dir/report.md``."""
-    from cosim.master import parameter_values
-    from cosim.plots import plot_frequency_responses, plot_tracking, save_figure
+    from cosim.plots import save_figure
     from cosim.results import atomic_output
     from cosim.step_response import format_table, run_step_response
-    from cosim.system import load_system
 
     out_dir.mkdir(parents=True, exist_ok=True)
-    cache = out_dir / "cache"
     steps = run_step_response(ssp, ["passive", "thesis-ch4-initial", "thesis-ch4-optimised"], 0.1016, 0.1, 3.0,
                               1e-3, out_dir)
+    designs = analyse(ssp, workers, out_dir / "cache")
+    invariant = {name: _invariant_point(ssp, name, design.model, out_dir / "cache")
+                 for name, design in designs.items()}
+    figures = _figures(designs)
+    for file, figure in figures.items():
+        save_figure(figure, out_dir / file)
+    sections = (_header(format_table(steps)), _passive_section(designs["passive"]), _stage_section(designs),
+                _invariant_section(invariant, designs["passive"]), _accuracy_section(designs), _differences_section(designs))
+    path = out_dir / "report.md"
+    with atomic_output(path) as partial:
+        partial.write_text("\n".join(line for section in sections for line in section))
+    print(f"wrote {path} and {len(figures)} figures")
+    return path
+
+
+def analyse(ssp: Path, workers: int | None, cache: Path | None) -> dict[str, Design]:
+    """Every configuration of the report: its linear loop and J, a co-simulated road step, a sine dwell."""
+    from cosim.errors import ConfigurationError
+    from cosim.master import parameter_values
+    from cosim.system import load_system
+
     names = ["passive", "thesis-ch4-initial", *(stage.configuration for stage in STAGES)]
+    designs = {}
     with load_system(ssp) as system:
         missing = [name for name in names if name not in system.configurations]
         if missing:
-            from cosim.errors import ConfigurationError
-
             raise ConfigurationError(f"{ssp} lacks the configurations {', '.join(missing)}; rebuild it with "
                                      "'suspension build'")
-        designs = {}
         for name in names:
             model = LinearModel.from_values(parameter_values(system, name))
-            designs[name] = Design(name, model, tracking_cost(model))
             print(f"report: road step of {name} against the reference model")
-            designs[name].tracking = cosimulated_tracking(system, name, step_size=VERIFY_STEP)
+            designs[name] = Design(name, model, tracking_cost(model),
+                                   cosimulated_tracking(system, name, step_size=VERIFY_STEP))
     omega = frequencies(0.5, 500.0, REPORT_POINTS)
     for name, design in designs.items():
-        if name in ANALYTIC_ONLY:
-            continue
-        step = PASSIVE_STEP if name == "passive" else DEFAULT_STEP
-        design.response = measure(ssp, name, omega=omega, step_size=step, workers=workers, cache=cache)
-    invariant = {name: _invariant_point(ssp, name, design.model, cache) for name, design in designs.items()}
+        if name not in ANALYTIC_ONLY:
+            step = PASSIVE_STEP if name == "passive" else DEFAULT_STEP
+            design.response = measure(ssp, name, omega=omega, step_size=step, workers=workers, cache=cache)
+    return designs
 
-    figures = {
-        "fig3_passive.png": plot_frequency_responses([designs["passive"].response],
-                                                     "Fig. 3: passive car, |X/X0| (sine dwell, 1 ms)"),
-        "fig10_stage2.png": plot_frequency_responses([designs["thesis-ch4-optimised"].response],
-                                                     "Fig. 10: stage 2 (C6, C3), thesis-ch4-optimised"),
+
+def _figures(designs: dict[str, Design]) -> dict:
+    from cosim.plots import plot_frequency_responses, plot_tracking
+
+    def response(name: str, title: str):
+        return plot_frequency_responses([designs[name].response], title)
+
+    return {
+        "fig3_passive.png": response("passive", "Fig. 3: passive car, |X/X0| (sine dwell, 1 ms)"),
+        "fig10_stage2.png": response("thesis-ch4-optimised", "Fig. 10: stage 2 (C6, C3), thesis-ch4-optimised"),
         "fig11_step.png": plot_tracking({n: d.tracking for n, d in designs.items() if n != "passive"},
                                         "Fig. 11: body response to a unit road step against eq. 4.43"),
-        "fig12_stage3.png": plot_frequency_responses([designs["thesis-ch4-stage3"].response],
-                                                     "Fig. 12: stage 3 (C2, C5 added)"),
-        "fig13_stage4.png": plot_frequency_responses([designs["thesis-ch4-stage4"].response],
-                                                     "Fig. 13: stage 4 (C4 added)"),
+        "fig12_stage3.png": response("thesis-ch4-stage3", "Fig. 12: stage 3 (C2, C5 added)"),
+        "fig13_stage4.png": response("thesis-ch4-stage4", "Fig. 13: stage 4 (C4 added)"),
         "stages_frequency_response.png": plot_frequency_responses(
-            [designs[n].response for n in names[1:] if designs[n].response],
+            [d.response for n, d in designs.items() if n != "passive" and d.response],
             "ch. IV design stages, co-simulated and analytic"),
     }
-    for file, figure in figures.items():
-        save_figure(figure, out_dir / file)
-    text = _markdown(designs, invariant, format_table(steps))
-    path = out_dir / "report.md"
-    with atomic_output(path) as partial:
-        partial.write_text(text)
-    print(f"wrote {path} and {len(figures)} figures")
-    return path
 
 
 def _invariant_point(ssp: Path, name: str, model: LinearModel, cache: Path) -> tuple[float, float, float]:
@@ -128,14 +138,8 @@ def peaks(model: LinearModel) -> dict[str, tuple[float, float] | None]:
             "wheel": at(wheel, int(np.argmax(wheel)))}
 
 
-def _markdown(designs: dict[str, Design], invariant: dict, step_table: str) -> str:
-    passive = designs["passive"]
-    description = passive.model.description()
-    poles = ", ".join(_pole(p) for p in description["poles"] if p.imag >= 0)
-    mass_ratio = decibels(passive.model.parameters.wheel_mass / passive.model.parameters.body_mass)
-    measured = {name: d for name, d in designs.items() if d.response is not None}
-    largest = max(measured.values(), key=lambda d: d.response.max_difference_db())
-    lines = [
+def _header(step_table: str) -> list[str]:
+    return [
         "# Active suspension: thesis ch. II-IV reproduced on the FMUs",
         "",
         "Made by `suspension report` (`make run`): every curve marked co-simulated comes from the built FMUs "
@@ -150,6 +154,12 @@ def _markdown(designs: dict[str, Design], invariant: dict, step_table: str) -> s
         step_table,
         "```",
         "",
+    ]
+
+
+def _passive_section(passive: Design) -> list[str]:
+    poles = ", ".join(_pole(p) for p in passive.model.description()["poles"] if p.imag >= 0)
+    return [
         "## Passive car (thesis Fig. 3)",
         "",
         f"Poles {poles} 1/s (thesis, corrected: -2.82 ± 7.54j and -34.6 ± 66.7j). The passive car is exact "
@@ -159,6 +169,11 @@ def _markdown(designs: dict[str, Design], invariant: dict, step_table: str) -> s
         "",
         "![passive frequency response](fig3_passive.png)",
         "",
+    ]
+
+
+def _stage_section(designs: dict[str, Design]) -> list[str]:
+    lines = [
         "## Ch. IV design stages",
         "",
         f"Cost J = ∫ (x2 − x2,ref)² dt over {HORIZON:g} s for a unit road step (s); 'analytic' from the linear "
@@ -175,40 +190,45 @@ def _markdown(designs: dict[str, Design], invariant: dict, step_table: str) -> s
     for name, design in designs.items():
         v = design.model.thesis_values()
         mode = design.model.low_frequency_mode()
-        found = peaks(design.model)
-        shown = {key: _peak(value) for key, value in found.items()}
+        shown = {key: _peak(value) for key, value in peaks(design.model).items()}
         gains = " | ".join(f"{v[k]:.4g}" for k in ("C1", "C2", "C3", "C4", "C5", "C6"))
         lines.append(f"| {name} | {v['tau'] * 1000:.4g} | {gains} | {design.cost:.4g} | {design.tracking.cost:.4g} "
                      f"| {mode['natural_frequency']:.3g} | {mode['damping_ratio']:.3g} | {shown['body']} "
                      f"| {shown['hop']} | {shown['wheel']} | {THESIS_REMARKS.get(name, '')} |")
-    kept, passive_peaks = peaks(designs["thesis-ch4-optimised"].model), peaks(designs["passive"].model)
     ours = designs["thesis-ch4-stage1"]
-    thesis_cost = tracking_cost(ours.model.with_thesis_values(**THESIS_STAGE_ONE))
-    ours_values = ours.model.thesis_values()
-    lines += [
+    return lines + [
         "",
         f"The thesis's own stage-one actuator (tau = 1.2 ms, C1 = 84 lb s/ft, gains zero) costs J = "
-        f"{thesis_cost:.4g} against {ours.cost:.4g} at our optimum; stages 2-4 "
+        f"{_thesis_stage_one_cost(ours):.4g} against {ours.cost:.4g} at our optimum; stages 2-4 "
         "are built on the thesis's values, as the thesis built its kept design (see README, Gain optimisation).",
         "",
-        "![Fig. 10](fig10_stage2.png)",
-        "",
-        "![Fig. 11](fig11_step.png)",
-        "",
-        "![Fig. 12](fig12_stage3.png)",
-        "",
-        "![Fig. 13](fig13_stage4.png)",
-        "",
-        "![all stages](stages_frequency_response.png)",
-        "",
+        *(f"![{figure}]({figure}.png)\n" for figure in ("fig10_stage2", "fig11_step", "fig12_stage3",
+                                                         "fig13_stage4", "stages_frequency_response")),
+    ]
+
+
+def _thesis_stage_one_cost(stage_one: Design) -> float:
+    return tracking_cost(stage_one.model.with_thesis_values(**THESIS_STAGE_ONE))
+
+
+def _invariant_section(invariant: dict[str, tuple[float, float, float]], passive: Design) -> list[str]:
+    ratio = decibels(passive.model.parameters.wheel_mass / passive.model.parameters.body_mass)
+    return [
         "## Invariant point (eq. 4.44)",
         "",
-        f"At ω1 = √(K1/M1) every force between the masses leaves |X2/X0| = M1/M2 = {mass_ratio:.4f} dB.",
+        f"At ω1 = √(K1/M1) every force between the masses leaves |X2/X0| = M1/M2 = {ratio:.4f} dB.",
         "",
         "| configuration | ω1 [rad/s] | co-simulated [dB] | analytic [dB] |",
         "|---|---|---|---|",
         *(f"| {name} | {w:.4f} | {cosim:.4f} | {analytic:.4f} |" for name, (w, cosim, analytic) in invariant.items()),
         "",
+    ]
+
+
+def _accuracy_section(designs: dict[str, Design]) -> list[str]:
+    measured = {name: d for name, d in designs.items() if d.response is not None}
+    largest = max(measured.values(), key=lambda d: d.response.max_difference_db())
+    return [
         "## Co-simulated against analytic",
         "",
         "Largest |difference| of |X2/X0| and |X1/X0| up to 100 rad/s:",
@@ -224,17 +244,25 @@ def _markdown(designs: dict[str, Design], invariant: dict, step_table: str) -> s
         "it (about 6 dB near 70 rad/s at 1 ms, 0.8 dB at 0.1 ms), so it is not dwelt here; its road step above "
         "and its invariant point are co-simulated.",
         "",
+    ]
+
+
+def _differences_section(designs: dict[str, Design]) -> list[str]:
+    kept, passive = peaks(designs["thesis-ch4-optimised"].model), peaks(designs["passive"].model)
+    ours = designs["thesis-ch4-stage1"]
+    values = ours.model.thesis_values()
+    return [
         "## Differences from the thesis",
         "",
-        f"- Stage 1: our (tau, C1) optimum is tau = {ours_values['tau'] * 1000:.3g} ms (the lower bound is "
-        f"1 ms), C1 = {ours_values['C1']:.3g} lb s/ft, not 1.2 ms and 84; the cost is flat there (the thesis's "
-        f"point costs {(thesis_cost / ours.cost - 1) * 100:.1f} % more). The thesis's performance index "
-        "(a quadratic form in its state vector) and horizon are not given, so ours, the squared body-displacement "
-        "error over 3 s, can rank flat optima differently.",
+        f"- Stage 1: our (tau, C1) optimum is tau = {values['tau'] * 1000:.3g} ms (the lower bound is "
+        f"1 ms), C1 = {values['C1']:.3g} lb s/ft, not 1.2 ms and 84; the cost is flat there (the thesis's "
+        f"point costs {(_thesis_stage_one_cost(ours) / ours.cost - 1) * 100:.1f} % more). The thesis's performance "
+        "index (a quadratic form in its state vector) and horizon are not given, so ours, the squared "
+        "body-displacement error over 3 s, can rank flat optima differently.",
         "- Stage 2: the thesis does not print its C6 and C3; ours are found again on its stage-one actuator. "
         f"Its |X2/X0| has only a shallow maximum near the invariant point ({_peak(kept['hop'])}), as the thesis "
         "says it 'remains at -20 db'; the high resonant peak is the wheel's |X1/X0| "
-        f"({_peak(kept['wheel'])}, {kept['wheel'][0] - passive_peaks['wheel'][0]:.1f} dB above the passive car's "
+        f"({_peak(kept['wheel'])}, {kept['wheel'][0] - passive['wheel'][0]:.1f} dB above the passive car's "
         "largest), where the thesis reads a rise of about 22 dB.",
         "- Stages 3 and 4: as in the thesis, C2 and C5 keep the low frequencies and raise a resonant peak (here "
         "near 110 rad/s); C4 lowers that peak only slightly and raises the body peak a little, where the thesis "
@@ -245,7 +273,6 @@ def _markdown(designs: dict[str, Design], invariant: dict, step_table: str) -> s
         "with the initial C6 = 970 lb/ft the two body poles are real.",
         "",
     ]
-    return "\n".join(lines)
 
 
 def _peak(peak: tuple[float, float] | None) -> str:
