@@ -75,6 +75,10 @@ def plot_frequency_responses(responses, title: str, reference: bool = True) -> F
         dense = np.logspace(np.log10(responses[0].omega[0]), np.log10(responses[0].omega[-1]), 600)
         top.semilogx(dense, decibels(reference_response(dense)), "k--", linewidth=1,
                      label="reference model eq. 4.43")
+    if responses:
+        p = responses[0].model.parameters
+        top.plot([np.sqrt(p.tire / p.wheel_mass)], [decibels(p.wheel_mass / p.body_mass)], "kx", markersize=9,
+                 label="invariant point (√(K1/M1), M1/M2)")
     top.set_ylabel("|X2/X0| body [dB]")
     bottom.set_ylabel("|X1/X0| wheel [dB]")
     bottom.set_xlabel("road frequency ω [rad/s]")
