@@ -76,7 +76,15 @@ class FrequencyResponse:
 
 
 def frequencies(minimum: float = 0.5, maximum: float = 500.0, points: int = 31) -> np.ndarray:
-    """Log-spaced angular frequencies [rad/s], both ends included."""
+    """Log-spaced angular frequencies [rad/s], both ends included.
+
+    Raises:
+        ConfigurationError: unless 0 < minimum <= maximum (finite) and points >= 1.
+    """
+    if not (math.isfinite(minimum) and math.isfinite(maximum) and 0 < minimum <= maximum):
+        raise ConfigurationError(f"frequencies {minimum!r} to {maximum!r} rad/s: expected 0 < min <= max")
+    if points < 1 or (points == 1 and minimum != maximum):
+        raise ConfigurationError(f"points = {points!r}: expected at least 2 (or 1 with min = max)")
     return np.logspace(math.log10(minimum), math.log10(maximum), points)
 
 

@@ -29,6 +29,7 @@ import scipy.linalg
 import scipy.optimize
 import scipy.signal
 
+from cosim.errors import ConfigurationError
 from cosim.linear import REFERENCE_DENOMINATOR, REFERENCE_NUMERATOR, LinearModel, OUTPUTS
 
 HORIZON = 3.0  # s: the reference model's slowest pole (-4.43 /s) has decayed to 2e-6 by then
@@ -214,6 +215,8 @@ def run_optimise(ssp, base: str, own_stage_one: bool, horizon: float, step_size:
     from cosim.parameter_sets import write_configuration
     from cosim.system import load_system
 
+    if not (math.isfinite(horizon) and 0 < horizon <= 60):
+        raise ConfigurationError(f"horizon = {horizon!r} s: expected a number in (0, 60] s")
     with load_system(ssp) as system:
         start = LinearModel.from_values(parameter_values(system, base))
         results = optimise_stages(start, own_stage_one=own_stage_one, horizon=horizon, progress=print)

@@ -202,3 +202,5 @@ def test_frequency_response_cli_writes_csv_and_plot(built, tmp_path):
     assert (tmp_path / "out" / "frequency_response.png").read_bytes()[:4] == b"\x89PNG"
     bad = run_cli("frequency-response", "--ssp", str(SSP), "--step-size", "-1", cwd=tmp_path)
     assert bad.returncode == 2 and "step size = -1.0 s" in bad.stderr
+    bad = run_cli("frequency-response", "--ssp", str(SSP), "--min", "-1", cwd=tmp_path)
+    assert bad.returncode == 2 and "expected 0 < min <= max" in bad.stderr and "Traceback" not in bad.stderr
