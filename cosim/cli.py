@@ -1,4 +1,4 @@
-"""suspension: build, validate and co-simulate the active-suspension FMU set.
+"""suspension: build, validate, co-simulate and analyse the active-suspension FMU set.
 
 Each sub-command registers its own parser and handler. Errors the project raises on
 purpose (bad names, values, files) print one ``error:`` paragraph and exit with
