@@ -131,14 +131,20 @@ def _worker_start(ssp: str) -> None:
     atexit.register(_WORKER_SYSTEM.close)
 
 
-def _worker_dwell(arguments: tuple) -> tuple[float, complex, complex] | tuple[float, str]:
-    from cosim.errors import SuspensionError
+def _worker_dwell(arguments: tuple) -> tuple:
+    return _dwell_outcome(_WORKER_SYSTEM, arguments)
 
+
+def _dwell_outcome(system, arguments: tuple) -> tuple:
+    """(omega, X2/X0, X1/X0), or (omega, message) when the dwell failed: returned, not raised,
+    since exceptions need not pickle across processes."""
     omega = arguments[2]
     try:
-        return (omega, *dwell(_WORKER_SYSTEM, *arguments[:2], *arguments[2:]))
-    except SuspensionError as error:  # returned, not raised: our exceptions need not pickle
-        return (omega, str(error))
+        return (omega, *dwell(system, *arguments))
+    except Exception as error:  # any failure of one dwell is reported with its frequency
+        from cosim.errors import SuspensionError
+
+        return (omega, str(error) if isinstance(error, SuspensionError) else f"{type(error).__name__}: {error}")
 
 
 def measure(ssp: Path, configuration: str | None, overrides: Mapping[str, Any] | None = None,
@@ -190,13 +196,12 @@ def _run_dwells(ssp, configuration, overrides, omega, amplitude, step_size, deca
     results: dict[float, Any] = {}
     with tqdm(total=len(tasks), unit="freq", desc=f"sine dwell {name}", disable=not progress, leave=False) as bar:
         if workers == 1:
-            _worker_start(str(ssp))
-            try:
+            from cosim.system import load_system
+
+            with load_system(ssp) as system:
                 for task in tasks:
-                    results[task[2]] = _worker_dwell(task)[1:]
+                    results[task[2]] = _dwell_outcome(system, task)[1:]
                     bar.update()
-            finally:
-                _WORKER_SYSTEM.close()
         else:
             import multiprocessing
 
