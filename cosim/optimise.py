@@ -116,7 +116,8 @@ def tracking_cost(model: LinearModel, target=None, horizon: float = HORIZON) -> 
             cost = h @ w @ h + d * d * horizon + 2.0 * d * (h @ integral)
         except (np.linalg.LinAlgError, ValueError):
             return math.inf
-    return float(cost) if np.isfinite(cost) and cost >= 0 else math.inf
+    # An integral of a square: a value below zero is rounding around a perfect match.
+    return max(float(cost), 0.0) if np.isfinite(cost) else math.inf
 
 
 def optimise_parameters(model: LinearModel, free: tuple[str, ...], target=None, horizon: float = HORIZON,
@@ -126,8 +127,8 @@ def optimise_parameters(model: LinearModel, free: tuple[str, ...], target=None, 
 
     def log_cost(x: np.ndarray) -> float:
         cost = tracking_cost(model.with_thesis_values(**dict(zip(free, x))), target, horizon)
-        # Rounding can leave a perfect match a hair below zero; unstable trials overflow to inf.
-        return math.log(max(cost, 0.0) + 1e-30) if cost < math.inf else 1e3
+        # Unstable trials can overflow to inf; log(0) of a perfect match is kept finite.
+        return math.log(cost + 1e-30) if cost < math.inf else 1e3
 
     result = scipy.optimize.differential_evolution(log_cost, box, seed=seed, tol=1e-8, atol=0.0, maxiter=400,
                                                    popsize=20, polish=True, init="sobol")
