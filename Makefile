@@ -7,7 +7,7 @@ INSTALLED := $(VENV)/.installed
 BUILT := fmus/.built
 FMU_SOURCES := $(wildcard plant/*.py actuator/*.py controller/*.py) \
 	cosim/__init__.py cosim/errors.py cosim/declarations.py cosim/fmi_slave.py cosim/build.py \
-	ssp/SystemStructure.ssd $(wildcard ssp/parameters/*/*.ssv)
+	$(wildcard ssp/*.ssd) $(wildcard ssp/parameters/*/*.ssv)
 
 .PHONY: run test build clean
 

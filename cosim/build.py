@@ -1,8 +1,8 @@
-"""Build the four FMUs with pythonfmu and pack them with the SSD and parameter sets.
+"""Build the FMUs with pythonfmu and pack them with the SSD and parameter sets.
 
 ``suspension build`` writes ``fmus/<Model>.fmu`` for each component and
-``fmus/ActiveSuspension.ssp`` (SystemStructure.ssd at the root, FMUs and .ssv files
-under ``resources/``). Every file is written to a temporary name and renamed when
+``fmus/ActiveSuspension.ssp`` (SystemStructure.ssd and the variant SSDs at the root,
+FMUs and .ssv files under ``resources/``). Every file is written to a temporary name and renamed when
 complete, so an interrupted build never leaves a half-written archive.
 """
 
@@ -36,6 +36,7 @@ COMPONENTS = (
     ComponentBuild("QuarterCar", "plant/quarter_car_fmu.py", ("numpy", "scipy")),
     ComponentBuild("RoadProfile", "plant/road_profile_fmu.py", ()),
     ComponentBuild("LinearActuator", "actuator/linear_actuator_fmu.py", ()),
+    ComponentBuild("HydraulicActuator", "actuator/hydraulic_actuator_fmu.py", ()),
     ComponentBuild("FeedbackController", "controller/feedback_controller_fmu.py", ()),
 )
 
@@ -66,6 +67,9 @@ def pack_ssp(fmu_paths: list[Path], destination: Path, source: Path = SSP_SOURCE
     with atomic_output(target) as partial:
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
             archive.write(source / "SystemStructure.ssd", "SystemStructure.ssd")
+            for variant in sorted(source.glob("*.ssd")):  # variant SSDs, one per configuration they run
+                if variant.name != "SystemStructure.ssd":
+                    archive.write(variant, variant.name)
             for ssv in sorted((source / "parameters").glob("*/*.ssv")):
                 archive.write(ssv, f"resources/parameters/{ssv.parent.name}/{ssv.name}")
             for fmu in fmu_paths:

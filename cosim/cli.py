@@ -84,6 +84,19 @@ def _frequency_response(arguments) -> int:
     return 0
 
 
+def _size_actuator(arguments) -> int:
+    from actuator.hydraulic_sizing import Choices
+    from cosim.actuator_sizing import run_size_actuator
+
+    targets = {"time_constant": arguments.time_constant, "damping": arguments.damping, "gain": arguments.gain}
+    choices = Choices(ram_area=arguments.ram_area, supply_pressure=arguments.supply_pressure,
+                      return_pressure=arguments.return_pressure, solenoid_gain=arguments.solenoid_gain,
+                      spool_travel=arguments.spool_travel, leakage=arguments.leakage,
+                      bulk_modulus=arguments.bulk_modulus, density=arguments.density)
+    run_size_actuator(targets, choices, Path(arguments.write) if arguments.write else None)
+    return 0
+
+
 def _report(arguments) -> int:
     from cosim.report import write_report
 
@@ -201,12 +214,39 @@ def make_parser() -> argparse.ArgumentParser:
                                "without DIR: %(const)s); then run 'suspension build'")
     optimise.set_defaults(handler=_optimise)
 
+    _size_actuator_parser(commands)
+
     report = _command(commands, "report", "the thesis report: step and frequency responses, design stages")
     _ssp_option(report)
     report.add_argument("--out-dir", default="out", help="folder for report.md and its plots (default: %(default)s)")
     report.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
     report.set_defaults(handler=_report)
     return parser
+
+
+def _size_actuator_parser(commands) -> None:
+    from actuator.hydraulic_sizing import THESIS_CH4, Choices
+
+    sizing = _command(commands, "size-actuator",
+                      "size the hydraulic actuator (thesis ch. III) to a linear one (tau, C1, G), eqs. 4.5-4.7")
+    chosen = Choices()
+    for option, default, text in (
+            ("--time-constant", THESIS_CH4["time_constant"], "tau in s"),
+            ("--damping", THESIS_CH4["damping"], "C1 in N s/m (84 lb s/ft)"),
+            ("--gain", THESIS_CH4["gain"], "G in N/A (360 lb/mA)"),
+            ("--ram-area", chosen.ram_area, "ram area A in m2 (1 in2)"),
+            ("--supply-pressure", chosen.supply_pressure, "absolute supply pressure in Pa"),
+            ("--return-pressure", chosen.return_pressure, "absolute return pressure in Pa"),
+            ("--solenoid-gain", chosen.solenoid_gain, "k0 in m/A, within 0.00508-0.0203 (0.0002-0.0008 in/mA)"),
+            ("--spool-travel", chosen.spool_travel, "spool travel limit in m (0.015 in)"),
+            ("--leakage", chosen.leakage, "leakage across the piston in m3/(s Pa)"),
+            ("--bulk-modulus", chosen.bulk_modulus, "fluid bulk modulus in Pa"),
+            ("--density", chosen.density, "fluid density in kg/m3")):
+        sizing.add_argument(option, type=float, default=default, help=f"{text} (default: %(default).6g)")
+    sizing.add_argument("--write", nargs="?", const=str(REPOSITORY / "ssp" / "parameters"), metavar="DIR",
+                        help="write the configuration thesis-ch4-optimised-hydraulic into DIR (default when "
+                             "given without DIR: %(const)s); then run 'suspension build'")
+    sizing.set_defaults(handler=_size_actuator)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -35,6 +35,13 @@ BASE_UNITS: dict[str, dict[str, int]] = {
     "A": {"A": 1},
     "N/A": {"kg": 1, "m": 1, "s": -2, "A": -1},
     "rad/s": {"rad": 1, "s": -1},
+    "Pa": {"kg": 1, "m": -1, "s": -2},
+    "m2": {"m": 2},
+    "m3": {"m": 3},
+    "m3/s": {"m": 3, "s": -1},
+    "kg/m3": {"kg": 1, "m": -3},
+    "m/A": {"m": 1, "A": -1},
+    "m3/(s.Pa)": {"kg": -1, "m": 4, "s": 1},
 }
 
 # One of each of the thesis's units, in SI (SPEC section 2): ``20 * SLUG`` is in kg.
@@ -57,6 +64,11 @@ DISPLAY_UNITS: dict[str, tuple[tuple[str, float], ...]] = {
     "A": (("mA", 1000.0),),
     "N/A": (("lbf/mA", 1 / LBF_PER_MA),),
     "s": (("ms", 1000.0),),
+    "Pa": (("MPa", 1e-6), ("psi", 1 / 6894.757293168)),
+    "m2": (("in2", 1 / INCH ** 2),),
+    "m3": (("in3", 1 / INCH ** 3), ("l", 1000.0)),
+    "m3/s": (("l/min", 60000.0), ("in3/s", 1 / INCH ** 3)),
+    "m/A": (("in/mA", 1 / (INCH * 1000.0)),),
 }
 
 

@@ -10,7 +10,8 @@ them, and joined the way the SSP joins the FMUs:
 
 The closed loop has states [x1, x1', x2, x2', F] and the road x0 as its input. It is
 the analytic reference of the co-simulation (same parameters, no coupling error); the
-asymmetric gains and force limits of the actuator are nonlinear and not part of it.
+asymmetric gains and force limits of the actuator are nonlinear and not part of it. A
+HydraulicActuator enters through its linearisation at the centre (eqs. 4.5-4.7).
 
 Typical use::
 
@@ -92,6 +93,7 @@ class LinearModel:
                 actuator or controller than the linear ones) or not a positive mass,
                 stiffness or time constant.
         """
+        values = _with_hydraulic_linearisation(values)
         missing = [qualified for qualified in NAMES.values() if qualified not in values]
         if missing:
             raise ConfigurationError("the linear analysis needs the parameters of QuarterCar, LinearActuator and "
@@ -196,6 +198,26 @@ class LinearModel:
     def slowest_decay_rate(self) -> float:
         """The smallest -Re(pole) of the loop [1/s]: how fast transients die out."""
         return float(-np.max(np.linalg.eigvals(self.a).real))
+
+
+def _with_hydraulic_linearisation(values: Mapping[str, Any]) -> Mapping[str, Any]:
+    """For HydraulicActuator parameters, add the tau, C1 and G of its centre linearisation."""
+    if "actuator.time_constant" in values or "actuator.ram.area" not in values:
+        return values
+    from dataclasses import fields as dataclass_fields
+
+    from actuator.hydraulic_actuator import HydraulicActuatorParameters
+    from cosim.errors import ParameterError
+
+    names = {f.metadata["fmi"].name: f.name for f in dataclass_fields(HydraulicActuatorParameters)}
+    given = {names[key[len("actuator."):]]: value for key, value in values.items()
+             if key.startswith("actuator.") and key[len("actuator."):] in names}
+    try:
+        linear = HydraulicActuatorParameters(**given).linearised()
+    except ParameterError as error:
+        raise ConfigurationError(f"actuator: {error}") from None
+    return {**values, "actuator.time_constant": linear["time_constant"], "actuator.damping": linear["damping"],
+            "actuator.gain": linear["gain"]}
 
 
 def _closed_loop(p: LinearParameters) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

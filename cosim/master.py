@@ -53,6 +53,7 @@ def resolve_parameters(system: System, configuration: str | None = None,
         ConfigurationError: for a name that is not a parameter of the system (listing
             the known ones) or a value that does not convert.
     """
+    system = system.for_configuration(configuration)
     values = system.configuration_values(configuration)
     problems = []
     for instance, parameters in values.items():
@@ -151,6 +152,7 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
         ParameterError: a component rejected its parameters, naming ``instance.variable``.
         SimulationError: a component failed during the run, naming it and the time.
     """
+    system = system.for_configuration(configuration)
     parameters = resolve_parameters(system, configuration, overrides)
     steps = communication_steps(start_time, stop_time, step_size)
     columns, operations = propagation_schedule(system)

@@ -27,6 +27,8 @@ def write_configuration(source: Path, target: Path, description: str, values: Ma
     """
     from lxml import etree
 
+    if not any(source.glob("*.ssv")):
+        raise ConfigurationError(f"no parameter set (.ssv files) in {source}")
     remaining = dict(values)
     documents = {}
     for ssv in sorted(source.glob("*.ssv")):
@@ -55,3 +57,29 @@ def write_configuration(source: Path, target: Path, description: str, values: Ma
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     return target
+
+
+def write_parameter_set(path: Path, set_name: str, description: str, values: Mapping[str, tuple[float, str]]) -> Path:
+    """Write one .ssv of Real parameters: ``values`` maps a name to (value, unit), SI.
+
+    The units are declared with their SI base units (cosim.declarations.BASE_UNITS).
+    """
+    from lxml import etree
+
+    from cosim.declarations import BASE_UNITS
+    from cosim.results import atomic_output
+
+    ssc = "http://ssp-standard.org/SSP1/SystemStructureCommon"
+    root = etree.Element(f"{{{SSV_NAMESPACE}}}ParameterSet", nsmap={"ssc": ssc, "ssv": SSV_NAMESPACE},
+                         version="1.0", name=set_name, description=description)
+    parameters = etree.SubElement(root, f"{{{SSV_NAMESPACE}}}Parameters")
+    for name, (value, unit) in values.items():
+        parameter = etree.SubElement(parameters, f"{{{SSV_NAMESPACE}}}Parameter", name=name)
+        etree.SubElement(parameter, f"{{{SSV_NAMESPACE}}}Real", value=repr(float(value)), unit=unit)
+    units = etree.SubElement(root, f"{{{SSV_NAMESPACE}}}Units")
+    for unit in sorted({unit for _, unit in values.values()}):
+        element = etree.SubElement(units, f"{{{ssc}}}Unit", name=unit)
+        etree.SubElement(element, f"{{{ssc}}}BaseUnit", {k: str(v) for k, v in BASE_UNITS[unit].items()})
+    with atomic_output(path) as partial:
+        etree.ElementTree(root).write(str(partial), xml_declaration=True, encoding="UTF-8", pretty_print=True)
+    return path

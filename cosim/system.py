@@ -13,6 +13,7 @@ SSD's own parameter bindings apply.
 
 from __future__ import annotations
 
+import io
 import shutil
 import tempfile
 import zipfile
@@ -60,6 +61,12 @@ class System:
     configurations: dict[str, str]
     directory: Path
     description: Any = None  # fmpy's parsed SystemStructureDescription
+    variants: dict[str, "System"] = field(default_factory=dict)  # configuration -> its variant SSD's system
+    ssd_name: str = SSD_NAME  # the SSD file of this system in the archive
+
+    def for_configuration(self, configuration: str | None) -> "System":
+        """The system that runs ``configuration``: its variant, or this one."""
+        return self.variants.get(configuration, self) if configuration else self
 
     def parameter_names(self) -> list[str]:
         """Every parameter as ``instance.variable``."""
@@ -95,7 +102,11 @@ class System:
 
 
 def load_system(path: str | Path) -> System:
-    """Unpack, parse and check the SSP at ``path``.
+    """Unpack, parse and check the SSP at ``path``, with every variant SSD it holds.
+
+    A variant is an SSD at the archive root beside SystemStructure.ssd, named after the
+    configuration it runs (``thesis-ch4-optimised-hydraulic.ssd``): that configuration
+    then uses the variant's components, for example another actuator FMU.
 
     Raises:
         ConfigurationError: listing every problem found (missing or corrupt archive,
@@ -106,16 +117,34 @@ def load_system(path: str | Path) -> System:
     directory = Path(tempfile.mkdtemp(prefix="suspension_ssp_"))
     try:
         _safe_extract(path, directory)
-        ssd = _read_ssd(path)
-        components, problems = _load_components(ssd, directory, path)
-        connections = _connections(ssd, components, problems)
-        problems += _unconnected_inputs(components, connections)
+        configurations = _configurations(directory)
+        system, problems = _system(path, directory, SSD_NAME, configurations)
+        for name in _variant_names(path):
+            variant, found = _system(path, directory, f"{name}.ssd", configurations)
+            problems += [f"{name}.ssd: {problem}" for problem in found]
+            if name not in configurations:
+                problems.append(f"{name}.ssd: no parameter set resources/parameters/{name}/ for this variant")
+            system.variants[name] = variant
         if problems:
             raise ConfigurationError(f"{path}: {len(problems)} problem(s):\n  " + "\n  ".join(problems), problems)
-        return System(path, components, connections, _configurations(directory), directory, ssd)
+        return system
     except BaseException:
         shutil.rmtree(directory, ignore_errors=True)
         raise
+
+
+def _system(path: Path, directory: Path, ssd_name: str, configurations: dict[str, str]) -> tuple[System, list[str]]:
+    ssd = _read_ssd(path, ssd_name)
+    components, problems = _load_components(ssd, directory, path)
+    connections = _connections(ssd, components, problems)
+    problems += _unconnected_inputs(components, connections)
+    return System(path, components, connections, configurations, directory, ssd, ssd_name=ssd_name), problems
+
+
+def _variant_names(path: Path) -> list[str]:
+    with zipfile.ZipFile(path) as archive:
+        return sorted(PurePosixPath(n).stem for n in archive.namelist()
+                      if n.endswith(".ssd") and "/" not in n and n != SSD_NAME)
 
 
 def _check_archive(path: Path) -> None:
@@ -142,13 +171,24 @@ def _safe_extract(path: Path, directory: Path) -> None:
         archive.extractall(directory)
 
 
-def _read_ssd(path: Path):
+def _read_ssd(path: Path, name: str = SSD_NAME):
+    """Parse and schema-check the SSD ``name`` of the archive (fmpy reads SystemStructure.ssd only,
+    so a variant is handed to it as the SystemStructure.ssd of an archive in memory that holds
+    the parameter sets too)."""
     from fmpy.ssp.ssd import read_ssd
 
+    source = str(path)
+    if name != SSD_NAME:
+        source = io.BytesIO()
+        with zipfile.ZipFile(path) as archive, zipfile.ZipFile(source, "w") as copy:
+            copy.writestr(SSD_NAME, archive.read(name))
+            for entry in archive.namelist():
+                if entry.endswith(".ssv"):
+                    copy.writestr(entry, archive.read(entry))
     try:
-        return read_ssd(str(path), validate=True)
+        return read_ssd(source, validate=True)
     except Exception as error:  # fmpy raises bare Exception for schema and parse errors
-        raise ConfigurationError(f"{path}: invalid {SSD_NAME}: {error}") from None
+        raise ConfigurationError(f"{path}: invalid {name}: {error}") from None
 
 
 def _load_components(ssd, directory: Path, path: Path) -> tuple[dict[str, Component], list[str]]:

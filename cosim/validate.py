@@ -1,6 +1,6 @@
 """``suspension validate``: every problem of the FMUs and the SSP, as a list.
 
-Checks: each FMU with fmpy's validator; the SSD against the SSP 1.0 schema and for
+Checks: each FMU with fmpy's validator; the SSD and each variant SSD against the SSP 1.0 schema and for
 consistent connections (known variables, output to input, equal units, every input
 connected); each SSD connector against its FMU's variable (kind and unit); each
 configuration's parameter sets against the schema, the FMUs' parameter names and
@@ -23,9 +23,12 @@ def validate(ssp: Path, extra_fmus: list[Path] = ()) -> list[str]:
     except ConfigurationError as error:
         return problems + list(error.problems)
     with system:
-        for component in system.components.values():
-            problems += [f"{component.fmu_path.name}: {p}" for p in _fmu_problems(component.fmu_path)]
-        problems += _connector_problems(system)
+        systems = [system, *system.variants.values()]
+        fmus = dict.fromkeys(c.fmu_path for variant in systems for c in variant.components.values())
+        for fmu in fmus:
+            problems += [f"{fmu.name}: {p}" for p in _fmu_problems(fmu)]
+        for variant in systems:
+            problems += _connector_problems(variant)
         for configuration in system.configurations:
             problems += _configuration_problems(system, configuration)
     return problems
@@ -49,11 +52,11 @@ def _connector_problems(system: System) -> list[str]:
 
     problems = []
     # fmpy's reader keeps no connector units: read them from the unpacked SSD
-    units = _ssd_connector_units(etree.parse(str(system.directory / "SystemStructure.ssd")))
+    units = _ssd_connector_units(etree.parse(str(system.directory / system.ssd_name)))
     for element in find_components(system.description.system):
         component = system.components[element.name]
         for connector in element.connectors:
-            where = f"SystemStructure.ssd: connector {element.name}.{connector.name}"
+            where = f"{system.ssd_name}: connector {element.name}.{connector.name}"
             variable = component.variables.get(connector.name)
             if variable is None:
                 problems.append(f"{where}: {component.fmu_path.name} has no such variable")
@@ -87,8 +90,9 @@ def _configuration_problems(system: System, configuration: str) -> list[str]:
     except ConfigurationError as error:
         return [f"{where}: {error}"]
     problems = []
+    components = system.for_configuration(configuration).components
     for instance, parameters in values.items():
-        variables = system.components[instance].variables
+        variables = components[instance].variables
         for name, value in parameters.items():
             variable = variables[name]
             if not isinstance(value, float):

@@ -1,0 +1,24 @@
+"""FMU wrapper of the hydraulic actuator: maps connectors to :mod:`actuator.hydraulic_actuator`."""
+
+from actuator.hydraulic_actuator import INPUTS, OUTPUTS, HydraulicActuator, HydraulicActuatorParameters
+from cosim.fmi_slave import DeclaredSlave
+
+
+class HydraulicActuatorFmu(DeclaredSlave):
+    """Solenoid, four-way open-centre spool valve and ram (thesis ch. III), same connectors as LinearActuator."""
+
+    model_name = "HydraulicActuator"
+    parameters_class = HydraulicActuatorParameters
+    inputs = INPUTS
+    outputs = OUTPUTS
+    description = ("Electrohydraulic actuator: solenoid, underlapped four-way spool valve with orifice flow, "
+                   "compressible chambers with leakage, ram force A (pA - pB) (SI units, absolute pressures)")
+
+    def create_model(self, parameters):
+        return HydraulicActuator(parameters)
+
+    def advance(self, time, step_size):
+        self.model.step(self.input_values["current"], self.input_values["stroke.velocity"], step_size)
+
+    def evaluate_outputs(self):
+        return self.model.outputs()
