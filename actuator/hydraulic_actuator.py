@@ -46,9 +46,9 @@ INPUTS = (
 OUTPUTS = (
     Variable("force", OUTPUT, "N", "Actuator force F = A (pA - pB), positive pushes the body up and the wheel down"),
     Variable("pressure", OUTPUT, "Pa", "Load pressure pA - pB across the ram"),
-    Variable("flow", OUTPUT, "m3/s", "Valve load flow into chamber A, q1 - q2 (eq. 3.5's q)"),
-    Variable("supply.flow", OUTPUT, "m3/s", "Flow drawn from the supply, q1 + q3"),
-    Variable("spool.position", OUTPUT, "m", "Spool displacement x = k0 i within its travel"),
+    Variable("flow", OUTPUT, "m3/s", "Valve load flow into chamber A, q1 - q2 (eq. 3.5's q), at the last step's spool"),
+    Variable("supply.flow", OUTPUT, "m3/s", "Flow drawn from the supply, q1 + q3, at the last step's spool"),
+    Variable("spool.position", OUTPUT, "m", "Spool displacement x = k0 i within its travel, over the last step"),
 )
 
 _GAMMA = 1.0 + 1.0 / math.sqrt(2.0)  # ROS2 (Verwer et al. 1999): L-stable, second order

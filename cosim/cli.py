@@ -133,7 +133,7 @@ def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="suspension", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    build = _command(commands, "build", "build the four FMUs and the SSP archive")
+    build = _command(commands, "build", "build the FMUs and the SSP archive")
     build.add_argument("--destination", default=str(REPOSITORY / "fmus"), help="output folder (default: %(default)s)")
     build.set_defaults(handler=_build)
 

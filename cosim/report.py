@@ -2,8 +2,9 @@
 
 Writes ``report.md`` and its plots into one folder: the road-step responses, the passive
 frequency response (thesis Fig. 3), the ch. IV design stages (Figs. 10-13) with a table
-per stage, and the invariant point, each co-simulated on the built FMUs beside the
-analytic loop and the thesis's numbers. Sine dwells are cached in ``<out>/cache``.
+per stage, the invariant point and the ch. III hydraulic actuator, each co-simulated on
+the built FMUs beside the analytic loop and the thesis's numbers. Sine dwells are cached
+in ``<out>/cache``.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import numpy as np
 from cosim.frequency_response import DEFAULT_STEP, FrequencyResponse, frequencies, measure
 from cosim.linear import LinearModel, decibels
 from cosim.optimise import HORIZON, STAGES, THESIS_STAGE_ONE, VERIFY_STEP, Tracking, cosimulated_tracking, tracking_cost
+from cosim.report_hydraulic import hydraulic_section
 
 PASSIVE_STEP = 1e-3  # s: the passive car is exact for held inputs, so the dwell needs no finer step
 REPORT_POINTS = 25  # frequencies per response, 0.5-500 rad/s
@@ -62,12 +64,15 @@ def write_report(ssp: Path, out_dir: Path, workers: int | None = None) -> Path:
     figures = _figures(designs)
     for file, figure in figures.items():
         save_figure(figure, out_dir / file)
+    print("report: the hydraulic actuator (ch. III)")
+    hydraulic = hydraulic_section(ssp, out_dir)
     sections = (_header(format_table(steps)), _passive_section(designs["passive"]), _stage_section(designs),
-                _invariant_section(invariant, designs["passive"]), _accuracy_section(designs), _differences_section(designs))
+                _invariant_section(invariant, designs["passive"]), _accuracy_section(designs), hydraulic,
+                _differences_section(designs))
     path = out_dir / "report.md"
     with atomic_output(path) as partial:
         partial.write_text("\n".join(line for section in sections for line in section))
-    print(f"wrote {path} and {len(figures)} figures")
+    print(f"wrote {path} and {len(figures) + 2} figures")
     return path
 
 

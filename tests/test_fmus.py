@@ -15,6 +15,8 @@ EXPECTED_DEPENDENCIES = {
     "QuarterCar": {"wheel.a": {"road.z", "actuator.force"}, "body.a": {"actuator.force"}, "body.z": set(),
                    "tire.force": {"road.z"}, "suspension.velocity": set()},
     "LinearActuator": {"force": set()},
+    "HydraulicActuator": {"force": set(), "pressure": set(), "flow": set(), "supply.flow": set(),
+                          "spool.position": set()},
     "FeedbackController": {"current": {"wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a"}},
     "RoadProfile": {"z": set(), "v": set()},
 }
