@@ -149,3 +149,16 @@ def test_size_actuator_cli(built, tmp_path):
     assert (written / "actuator.ssv").read_text() == shipped.read_text()
     bad = run_cli("size-actuator", "--solenoid-gain", "0.1", cwd=tmp_path)
     assert bad.returncode == 2 and "solenoid gain = 0.1 m/A" in bad.stderr
+
+
+def test_a_broken_variant_ssd_is_reported_by_name(built, tmp_path):
+    from conftest import edited_ssp
+
+    from cosim import load_system
+    from cosim.errors import ConfigurationError
+
+    broken = edited_ssp(tmp_path / "broken.ssp", {"thesis-ch4-optimised-hydraulic.ssd":
+                                                  lambda text: text.replace("HydraulicActuator.fmu", "Missing.fmu")})
+    with pytest.raises(ConfigurationError, match="thesis-ch4-optimised-hydraulic.ssd: component 'actuator': "
+                                                 "its FMU 'resources/Missing.fmu' is not in the archive"):
+        load_system(broken)

@@ -26,16 +26,20 @@ def test_archive_layout(built):
     names = zipfile.ZipFile(SSP).namelist()
     assert "SystemStructure.ssd" in names
     assert {f"resources/{m}.fmu" for m in MODELS} <= set(names)
-    for configuration in ("passive", "thesis-ch4-initial"):
+    for configuration in ("passive", "thesis-ch4-initial", "thesis-ch4-optimised-hydraulic"):
         for instance in ("road", "plant", "actuator", "controller"):
             assert f"resources/parameters/{configuration}/{instance}.ssv" in names
+    assert "thesis-ch4-optimised-hydraulic.ssd" in names  # the variant SSD, at the root
 
 
 def test_ssd_and_ssv_validate_against_the_ssp_1_0_schemas():
     ssd_schema, ssv_schema = _schema("SystemStructureDescription.xsd"), _schema("SystemStructureParameterValues.xsd")
-    assert ssd_schema.validate(etree.parse(str(REPOSITORY / "ssp" / "SystemStructure.ssd"))), ssd_schema.error_log
+    ssds = glob.glob(str(REPOSITORY / "ssp" / "*.ssd"))
+    assert len(ssds) == 2  # SystemStructure.ssd and the hydraulic variant
+    for ssd in ssds:
+        assert ssd_schema.validate(etree.parse(ssd)), (ssd, ssd_schema.error_log)
     files = glob.glob(str(REPOSITORY / "ssp" / "parameters" / "*" / "*.ssv"))
-    assert len(files) == 4 * 6  # four instances, six configurations
+    assert len(files) == 4 * 7  # four instances, seven configurations
     for ssv in files:
         assert ssv_schema.validate(etree.parse(ssv)), (ssv, ssv_schema.error_log)
 
