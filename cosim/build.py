@@ -1,13 +1,14 @@
 """Build the FMUs with pythonfmu and pack them with the SSD and parameter sets.
 
 ``suspension build`` writes ``fmus/<Model>.fmu`` for each component and
-``fmus/ActiveSuspension.ssp`` (SystemStructure.ssd and the variant SSDs at the root,
-FMUs and .ssv files under ``resources/``). Every file is written to a temporary name and renamed when
+``fmus/ActiveSuspension.ssp``: SystemStructure.ssd (bound to ``passive``) and one variant
+SSD per configuration at the root, FMUs and .ssv files under ``resources/``. Every file is written to a temporary name and renamed when
 complete, so an interrupted build never leaves a half-written archive.
 """
 
 from __future__ import annotations
 
+import re
 import shutil
 import tempfile
 import zipfile
@@ -67,14 +68,29 @@ def pack_ssp(fmu_paths: list[Path], destination: Path, source: Path = SSP_SOURCE
     with atomic_output(target) as partial:
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
             archive.write(source / "SystemStructure.ssd", "SystemStructure.ssd")
-            for variant in sorted(source.glob("*.ssd")):  # variant SSDs, one per configuration they run
-                if variant.name != "SystemStructure.ssd":
-                    archive.write(variant, variant.name)
+            for name, text in variant_ssds(source).items():
+                archive.writestr(f"{name}.ssd", text)
             for ssv in sorted((source / "parameters").glob("*/*.ssv")):
                 archive.write(ssv, f"resources/parameters/{ssv.parent.name}/{ssv.name}")
             for fmu in fmu_paths:
                 archive.write(fmu, f"resources/{fmu.name}")
     return target
+
+
+def variant_ssds(source: Path = SSP_SOURCE) -> dict[str, str]:
+    """One SSD per configuration, named after it, so that any SSP tool can run any configuration.
+
+    A configuration with its own ``ssp/<name>.ssd`` (another component, as the hydraulic
+    variant) ships that file; every other one gets SystemStructure.ssd with its parameter
+    bindings pointed at ``resources/parameters/<name>/``.
+    """
+    template = (source / "SystemStructure.ssd").read_text()
+    variants = {}
+    for folder in sorted(p for p in (source / "parameters").iterdir() if p.is_dir()):
+        own = source / f"{folder.name}.ssd"
+        variants[folder.name] = own.read_text() if own.is_file() else re.sub(
+            r'source="resources/parameters/[^/"]+/', f'source="resources/parameters/{folder.name}/', template)
+    return variants
 
 
 def build_all(destination: Path = REPOSITORY / "fmus", progress=print) -> list[Path]:

@@ -39,7 +39,7 @@ def _simulate(arguments) -> int:
     from cosim.run import load_and_simulate
 
     result = load_and_simulate(Path(arguments.ssp), arguments.parameters, _assignments(arguments.set),
-                               arguments.stop_time, arguments.step_size, arguments.start_time)
+                               arguments.stop_time, arguments.step_size, arguments.start_time, arguments.coupling)
     if arguments.out:
         print(f"wrote {result.to_csv(arguments.out)}")
     if arguments.plot:
@@ -130,6 +130,8 @@ def _command(commands, name: str, summary: str) -> argparse.ArgumentParser:
 
 
 def make_parser() -> argparse.ArgumentParser:
+    from cosim.master import COUPLINGS
+
     parser = argparse.ArgumentParser(prog="suspension", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
@@ -151,6 +153,9 @@ def make_parser() -> argparse.ArgumentParser:
                                "e.g. --set road.profile=step --set road.height=0.1016 --set road.time=0.1")
     simulate.add_argument("--start-time", type=float, default=0.0, help="start time in s (default: %(default)s)")
     _run_options(simulate, 3.0)
+    simulate.add_argument("--coupling", choices=COUPLINGS, default="gauss-seidel",
+                          help="gauss-seidel: dependency-ordered propagation at each communication point "
+                               "(default); jacobi: plain fixed-step Jacobi, as libcosim runs it")
     simulate.add_argument("--out", metavar="FILE.csv", help="write every output: time, then instance.variable")
     simulate.add_argument("--plot", metavar="FILE.png", help="plot body, suspension and actuator response")
     simulate.set_defaults(handler=_simulate)

@@ -30,6 +30,7 @@ from cosim.results import Result
 from cosim.system import System, typed_value
 
 _TIME_RESOLUTION = 1e-9  # relative: how exactly stop - start must be a multiple of the step
+COUPLINGS = ("gauss-seidel", "jacobi")
 
 
 @dataclass(frozen=True, eq=False)
@@ -144,40 +145,34 @@ def propagation_schedule(system: System) -> tuple[list[str], list[Operation]]:
 
 def simulate(system: System, configuration: str | None = None, overrides: Mapping[str, Any] | None = None,
              stop_time: float = 3.0, step_size: float = 1e-3, start_time: float = 0.0,
-             progress: Callable[[int, int], None] | None = None) -> Result:
+             progress: Callable[[int, int], None] | None = None, coupling: str = "gauss-seidel") -> Result:
     """Co-simulate ``system`` and return every output at every communication point.
+
+    ``coupling`` is ``gauss-seidel`` (the default: dependency-ordered propagation at each
+    communication point) or ``jacobi`` (plain fixed-step Jacobi, as libcosim runs it).
 
     Raises:
         ConfigurationError: bad names, options or system structure (before anything runs).
         ParameterError: a component rejected its parameters, naming ``instance.variable``.
         SimulationError: a component failed during the run, naming it and the time.
     """
+    if coupling not in COUPLINGS:
+        raise ConfigurationError(f"coupling = {coupling!r}: expected one of {', '.join(COUPLINGS)}")
     system = system.for_configuration(configuration)
     parameters = resolve_parameters(system, configuration, overrides)
     steps = communication_steps(start_time, stop_time, step_size)
     columns, operations = propagation_schedule(system)
-    data = np.empty((steps + 1, len(columns) + 1))
+    data = np.zeros((steps + 1, len(columns) + 1))
+    data[:, 0] = start_time + np.arange(steps + 1) * step_size
     instances: dict[str, FmuInstance] = {}
     try:
         for name, component in system.components.items():
             instances[name] = FmuInstance(component)
-        _initialize(instances, parameters, operations, data[0], start_time)
-        steppers = [instance.stepper() for instance in instances.values()]
-        calls = [(operation.kind == "get", _fast_call(instances[operation.instance], operation), operation.slots)
-                 for operation in operations]
-        for k in range(steps):
-            time = start_time + k * step_size
-            for do_step in steppers:
-                do_step(time, step_size)
-            row = data[k + 1]
-            row[0] = start_time + (k + 1) * step_size
-            for is_get, call, slots in calls:  # _propagate, on the fast calls
-                if is_get:
-                    row[slots] = call()
-                else:
-                    call(row[slots])
-            if progress is not None:
-                progress(k + 1, steps)
+        _check_parameters(instances, parameters, start_time)
+        if coupling == "jacobi":
+            _run_jacobi(instances, operations, data, step_size, progress)
+        else:
+            _run_gauss_seidel(instances, operations, data, step_size, progress)
     except FmuFailure as failure:
         raise SimulationError(str(failure)) from None
     finally:
@@ -186,13 +181,10 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
     return Result(["time", *columns], data, configuration=configuration or "", step_size=step_size)
 
 
-def _initialize(instances: dict[str, FmuInstance], parameters: dict[str, dict[str, Any]],
-                operations: list[Operation], row: np.ndarray, start_time: float) -> None:
-    """Set parameters, exchange initial values and leave initialization mode.
-
-    Every instance checks its parameters before any value is exchanged, so that all
-    invalid parameters of the system are reported together.
-    """
+def _check_parameters(instances: dict[str, FmuInstance], parameters: dict[str, dict[str, Any]],
+                      start_time: float) -> None:
+    """Set the parameters and enter initialization mode; every instance checks its parameters
+    before any value is exchanged, so that all invalid parameters are reported together."""
     problems = []
     for name, instance in instances.items():
         try:
@@ -202,13 +194,70 @@ def _initialize(instances: dict[str, FmuInstance], parameters: dict[str, dict[st
             problems.append(failure.reason)
     if problems:
         raise ParameterError("\n".join(problems))
+
+
+def _run_gauss_seidel(instances: dict[str, FmuInstance], operations: list[Operation], data: np.ndarray,
+                      step_size: float, progress) -> None:
+    """Initial values and every communication point propagated in dependency order."""
     try:
-        row[0] = start_time
-        _propagate(instances, operations, row)
+        _propagate(instances, operations, data[0])
         for instance in instances.values():
             instance.exit_initialization()
     except FmuFailure as failure:
         raise ParameterError(failure.reason) from None
+    steppers = [instance.stepper() for instance in instances.values()]
+    calls = [(operation.kind == "get", _fast_call(instances[operation.instance], operation), operation.slots)
+             for operation in operations]
+    steps = len(data) - 1
+    for k in range(steps):
+        for do_step in steppers:
+            do_step(data[k, 0], step_size)
+        row = data[k + 1]
+        for is_get, call, slots in calls:  # _propagate, on the fast calls
+            if is_get:
+                row[slots] = call()
+            else:
+                call(row[slots])
+        if progress is not None:
+            progress(k + 1, steps)
+
+
+def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], data: np.ndarray,
+                step_size: float, progress) -> None:
+    """Plain fixed-step Jacobi, as libcosim's fixed-step algorithm runs it.
+
+    Initialization: as many iterations as there are FMUs of "set every input from the last
+    outputs, then get every output". Each step: set every input from the outputs of the
+    previous communication point, step every FMU, get every output.
+    """
+    sets = [(_fast_call(instances[o.instance], o), o.slots) for o in operations if o.kind == "set"]
+    gets = [(_fast_call(instances[o.instance], o), o.slots) for o in operations if o.kind == "get"]
+    row = data[0]
+    try:
+        for _ in instances:
+            outputs = row.copy()
+            for call, slots in sets:
+                call(row[slots])
+            for call, slots in gets:
+                outputs[slots] = call()
+            row[:] = outputs
+        for instance in instances.values():
+            instance.exit_initialization()
+        for call, slots in gets:
+            row[slots] = call()
+    except FmuFailure as failure:
+        raise ParameterError(failure.reason) from None
+    steppers = [instance.stepper() for instance in instances.values()]
+    steps = len(data) - 1
+    for k in range(steps):
+        for call, slots in sets:
+            call(data[k, slots])
+        for do_step in steppers:
+            do_step(data[k, 0], step_size)
+        for call, slots in gets:
+            data[k + 1, slots] = call()
+        if progress is not None:
+            progress(k + 1, steps)
 
 
 def _fast_call(instance: FmuInstance, operation: Operation):

@@ -116,7 +116,7 @@ def load_system(path: str | Path) -> System:
     _check_archive(path)
     directory = Path(tempfile.mkdtemp(prefix="suspension_ssp_"))
     try:
-        _safe_extract(path, directory)
+        safe_extract(path, directory)
         configurations = _configurations(directory)
         system, problems = _system(path, directory, SSD_NAME, configurations)
         for name in _variant_names(path):
@@ -157,7 +157,7 @@ def _check_archive(path: Path) -> None:
             raise ConfigurationError(f"{path} has no {SSD_NAME} at its root")
 
 
-def _safe_extract(path: Path, directory: Path) -> None:
+def safe_extract(path: Path, directory: Path) -> None:
     """Unpack refusing entries that would land outside ``directory``, within a size limit."""
     with zipfile.ZipFile(path) as archive:
         total = 0
@@ -191,8 +191,22 @@ def _read_ssd(path: Path, name: str = SSD_NAME):
         raise ConfigurationError(f"{path}: invalid {name}: {error}") from None
 
 
-def _load_components(ssd, directory: Path, path: Path) -> tuple[dict[str, Component], list[str]]:
+# (FMU, mtime) -> model description: the variants of one archive share their FMU files.
+_DESCRIPTIONS: dict[tuple[Path, float], Any] = {}
+
+
+def _model_description(fmu: Path):
     from fmpy import read_model_description
+
+    key = (fmu, fmu.stat().st_mtime)
+    if key not in _DESCRIPTIONS:
+        if len(_DESCRIPTIONS) > 64:  # unpacked archives come and go: keep the cache small
+            _DESCRIPTIONS.clear()
+        _DESCRIPTIONS[key] = read_model_description(str(fmu), validate=False)
+    return _DESCRIPTIONS[key]
+
+
+def _load_components(ssd, directory: Path, path: Path) -> tuple[dict[str, Component], list[str]]:
     from fmpy.ssp.ssd import find_components
 
     components, problems = {}, []
@@ -202,7 +216,7 @@ def _load_components(ssd, directory: Path, path: Path) -> tuple[dict[str, Compon
             problems.append(f"component {element.name!r}: its FMU {element.source!r} is not in the archive")
             continue
         try:
-            description = read_model_description(str(fmu), validate=False)
+            description = _model_description(fmu)
         except Exception as error:  # a corrupt FMU: zip or XML errors of any kind
             problems.append(f"component {element.name!r}: cannot read {element.source}: {error}")
             continue

@@ -1,0 +1,41 @@
+"""The SSP in a third-party engine: libcosim loads it with its own SSP loader and runs every
+configuration; the master's plain Jacobi mode gives the same numbers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import SSP
+
+from cosim import simulate
+from cosim.libcosim_engine import run_libcosim
+
+CONFIGURATIONS = ["passive", "thesis-ch4-initial", "thesis-ch4-stage1", "thesis-ch4-optimised", "thesis-ch4-stage3",
+                  "thesis-ch4-stage4", "thesis-ch4-optimised-hydraulic"]
+
+
+def test_every_shipped_configuration_is_tested(system):
+    assert sorted(system.configurations) == sorted(CONFIGURATIONS)
+
+
+@pytest.mark.parametrize("configuration", CONFIGURATIONS)
+def test_libcosim_equals_the_jacobi_mode(system, configuration):
+    """Every Real output at every step within 1e-9 of its largest magnitude (same step, 0.5 s)."""
+    theirs = run_libcosim(SSP, configuration, stop_time=0.5, step_size=1e-3)
+    ours = simulate(system, configuration, stop_time=0.5, step_size=1e-3, coupling="jacobi")
+    assert sorted(theirs.columns) == sorted(ours.columns)
+    assert theirs["time"] == pytest.approx(ours["time"][1:], abs=1e-12)
+    for column in ours.columns[1:]:
+        scale = max(np.max(np.abs(ours[column])), 1e-12)
+        difference = np.max(np.abs(theirs[column] - ours[column][1:])) / scale
+        assert difference < 1e-9, (column, difference)
+
+
+def test_jacobi_differs_from_gauss_seidel_by_the_coupling_error(system):
+    """A check that the two modes are not the same code path: Jacobi holds the actuator force one
+    step longer, so with feedback the body acceleration differs, by less than its coupling error."""
+    jacobi = simulate(system, "thesis-ch4-optimised", stop_time=0.5, step_size=1e-3, coupling="jacobi")
+    seidel = simulate(system, "thesis-ch4-optimised", stop_time=0.5, step_size=1e-3)
+    difference = np.max(np.abs(jacobi["plant.body.a"] - seidel["plant.body.a"])) / np.max(np.abs(seidel["plant.body.a"]))
+    assert 1e-4 < difference < 0.5
