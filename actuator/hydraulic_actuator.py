@@ -157,6 +157,15 @@ class HydraulicActuator:
         jacobian = ((k * (-d1 - d2 - p.leakage), k * p.leakage), (k * p.leakage, k * (-d3 - d4 - p.leakage)))
         return (rate_a, rate_b), jacobian
 
+    def get_state(self) -> dict:
+        """The complete internal state as plain floats."""
+        return {"pressures": list(self.pressures), "spool": self.spool, "stroke_velocity": self._stroke_velocity}
+
+    def set_state(self, state: dict) -> None:
+        self.pressures = tuple(float(p) for p in state["pressures"])
+        self.spool = float(state["spool"])
+        self._stroke_velocity = float(state["stroke_velocity"])
+
     def step(self, current: float, stroke_velocity: float, step_size: float) -> None:
         """Advance the chamber pressures over ``step_size`` seconds with both inputs held."""
         self.spool = self.spool_position(current)

@@ -69,6 +69,13 @@ class LinearActuator:
         p = self.parameters
         return -p.damping * stroke_velocity + p.gain_for(current) * current
 
+    def get_state(self) -> dict:
+        """The complete internal state as plain floats (the decay factor is a cache)."""
+        return {"force": self.force}
+
+    def set_state(self, state: dict) -> None:
+        self.force = float(state["force"])
+
     def step(self, current: float, stroke_velocity: float, step_size: float) -> None:
         """Advance the force over ``step_size`` seconds with both inputs held."""
         decay = self._decay.get(step_size)

@@ -56,7 +56,8 @@ def build_fmu(component: ComponentBuild, destination: Path) -> Path:
         requirements = staging / "requirements.txt"
         requirements.write_text("".join(f"{name}\n" for name in ("pythonfmu", *component.requirements)))
         partial = staging / f"{component.model}.fmu"
-        FmuBuilder.build_FMU(script, dest=partial, project_files=[script.parent, runtime, requirements])
+        FmuBuilder.build_FMU(script, dest=partial, project_files=[script.parent, runtime, requirements],
+                             canGetAndSetFMUstate=True, canSerializeFMUstate=True)
         target = destination / f"{component.model}.fmu"
         shutil.move(str(partial), target)
     return target

@@ -138,6 +138,29 @@ class DeclaredSlave(Fmi2Slave):
     def set_boolean(self, vrs, values):
         self._reported(super().set_boolean, vrs, values)
 
+    # -- FMU state (fmi2GetFMUstate, fmi2SetFMUstate, serialisation) -----------------------
+    #
+    # The state is the slave's complete state as plain JSON values: time, parameters,
+    # inputs, the life-cycle flags and the model core's own state (get_state/set_state of
+    # the core; a stateless core has none). Restoring rebuilds the core from the saved
+    # parameters, then sets its state: caches are recomputed, bit for bit.
+
+    def _get_fmu_state(self) -> Dict[str, Any]:
+        model = self.model if self._ensure_model() else None
+        getter = getattr(model, "get_state", None)
+        return {"time": self.time, "parameters": dict(self.parameter_values), "inputs": dict(self.input_values),
+                "initialized": self._initialized, "model": getter() if getter else None}
+
+    def _set_fmu_state(self, state: Dict[str, Any]) -> None:
+        self.time = state["time"]
+        self.parameter_values = dict(state["parameters"])
+        self.input_values = dict(state["inputs"])
+        self._initialized = state["initialized"]
+        self._parameters_changed = True
+        self._output_cache = None
+        if self._ensure_model() and state["model"] is not None:
+            self.model.set_state(state["model"])
+
     # -- internals -------------------------------------------------------------------------
 
     def _reported(self, function, *args):

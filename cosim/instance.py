@@ -102,11 +102,21 @@ class FmuInstance:
         self._alive = True
 
     def _unzipped(self):
-        from fmpy import extract
+        """The FMU unpacked beside it (once per archive), by the same guarded unpacking as the SSP."""
+        import shutil
+        import tempfile
+        from pathlib import Path
+
+        from cosim.system import safe_extract
 
         folder = self.component.fmu_path.with_suffix("")
         if not folder.is_dir():
-            extract(str(self.component.fmu_path), str(folder))
+            staging = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
+            try:
+                safe_extract(self.component.fmu_path, staging)
+                staging.rename(folder)
+            finally:
+                shutil.rmtree(staging, ignore_errors=True)
         return folder
 
     def _call(self, function: str, method, *args, when: str = "", **kwargs):

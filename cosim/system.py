@@ -157,18 +157,40 @@ def _check_archive(path: Path) -> None:
             raise ConfigurationError(f"{path} has no {SSD_NAME} at its root")
 
 
-def safe_extract(path: Path, directory: Path) -> None:
-    """Unpack refusing entries that would land outside ``directory``, within a size limit."""
-    with zipfile.ZipFile(path) as archive:
-        total = 0
-        for entry in archive.infolist():
-            name = PurePosixPath(entry.filename)
-            if name.is_absolute() or ".." in name.parts or "\\" in entry.filename:
-                raise ConfigurationError(f"{path}: archive entry {entry.filename!r} would escape the archive folder")
-            total += entry.file_size
-            if total > MAX_ARCHIVE_BYTES:
-                raise ConfigurationError(f"{path}: unpacks to more than {MAX_ARCHIVE_BYTES} bytes")
-        archive.extractall(directory)
+def safe_extract(path: Path, directory: Path, limit: int = MAX_ARCHIVE_BYTES) -> None:
+    """Unpack the zip archive (SSP or FMU) at ``path`` into ``directory``.
+
+    Raises:
+        ConfigurationError: for an entry that would land outside ``directory`` (an
+            absolute path, ``..``, a backslash or drive letter), an archive that would
+            unpack to more than ``limit`` bytes (as its entries declare it, and as they
+            are read), or a damaged archive; nothing outside ``directory`` is written.
+    """
+    try:
+        with zipfile.ZipFile(path) as archive:
+            entries = archive.infolist()
+            for entry in entries:
+                name = PurePosixPath(entry.filename)
+                if name.is_absolute() or ".." in name.parts or "\\" in entry.filename or ":" in entry.filename:
+                    raise ConfigurationError(f"{path}: archive entry {entry.filename!r} would escape the archive "
+                                             "folder; entries must be relative paths inside it")
+            if sum(entry.file_size for entry in entries) > limit:
+                raise ConfigurationError(f"{path}: unpacks to more than the limit of {limit} bytes")
+            written = 0
+            for entry in entries:
+                target = directory / entry.filename
+                if entry.is_dir():
+                    target.mkdir(parents=True, exist_ok=True)
+                    continue
+                target.parent.mkdir(parents=True, exist_ok=True)
+                with archive.open(entry) as source, open(target, "wb") as sink:
+                    for block in iter(lambda: source.read(1 << 20), b""):
+                        written += len(block)
+                        if written > limit:  # entries that lie about their size
+                            raise ConfigurationError(f"{path}: unpacks to more than the limit of {limit} bytes")
+                        sink.write(block)
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, OSError) as error:
+        raise ConfigurationError(f"{path}: damaged archive: {error}") from None
 
 
 def _read_ssd(path: Path, name: str = SSD_NAME):

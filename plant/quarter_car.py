@@ -97,6 +97,14 @@ class QuarterCar:
             self._discretisations[step_size] = cached
         return cached
 
+    def get_state(self) -> dict:
+        """The complete internal state as plain floats (the discretisations are a cache
+        that a restored model recomputes bit for bit)."""
+        return {"state": [float(x) for x in self.state]}
+
+    def set_state(self, state: dict) -> None:
+        self.state = np.array(state["state"], dtype=float)
+
     def step(self, road_z: float, force: float, step_size: float) -> None:
         """Advance the state by ``step_size`` with road elevation and force held."""
         ad, bd = self.discretisation(step_size)
