@@ -102,4 +102,11 @@ def build_all(destination: Path = REPOSITORY / "fmus", progress=print) -> list[P
         progress(f"building {destination / component.model}.fmu")
         fmus.append(build_fmu(component, destination))
     progress(f"packing {destination / SSP_NAME}")
-    return [*fmus, pack_ssp(fmus, destination)]
+    ssp = pack_ssp(fmus, destination)
+    from cosim import __version__
+    from cosim.cross_check import write as write_cross_check
+
+    progress(f"writing the FMI cross-check files under {destination / 'cross-check'}")
+    for fmu in fmus:
+        write_cross_check(fmu, destination / "cross-check", __version__)
+    return [*fmus, ssp]

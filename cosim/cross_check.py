@@ -1,0 +1,115 @@
+"""FMI cross-check artefacts: a reference result, input and options file for each FMU.
+
+``suspension build`` writes, in the layout of the FMI cross-check repository,
+
+    fmus/cross-check/fmus/2.0/cs/linux64/suspension/<version>/<Model>/
+        <Model>.fmu  <Model>_in.csv  <Model>_ref.csv  <Model>_ref.opt  ReadMe.md
+
+so that any importing tool can re-simulate each FMU alone and compare. The inputs are
+smooth deterministic signals sampled at the communication points; the reference is
+computed by the FMU's own Python slave run in-process (no FMU binary, no importer), with
+every parameter at its default, recorded as importers record: an output at t_k+1 is read
+after the step, before the inputs of t_k+1 are set. CSVs follow the cross-check rules: a header of quoted
+names, ``time`` first, comma-separated numbers.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import shutil
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from cosim.results import atomic_output
+
+START, STOP, STEP = 0.0, 2.0, 1e-3
+TOOL, PLATFORM = "suspension", "linux64"
+
+SLAVES = {
+    "QuarterCar": ("plant.quarter_car_fmu", "QuarterCarFmu"),
+    "RoadProfile": ("plant.road_profile_fmu", "RoadProfileFmu"),
+    "LinearActuator": ("actuator.linear_actuator_fmu", "LinearActuatorFmu"),
+    "HydraulicActuator": ("actuator.hydraulic_actuator_fmu", "HydraulicActuatorFmu"),
+    "FeedbackController": ("controller.feedback_controller_fmu", "FeedbackControllerFmu"),
+}
+
+_ACTUATOR_INPUTS = {"current": lambda t: 0.004 * math.sin(20.0 * t) + 0.002 * (t >= 1.0),
+                    "stroke.velocity": lambda t: 0.2 * math.cos(7.0 * t)}
+# Input signals per model, functions of time [s] in SI units.
+INPUTS: dict[str, dict[str, Callable[[float], float]]] = {
+    "QuarterCar": {"road.z": lambda t: 0.05 * math.sin(5.0 * t) + 0.02 * (t >= 0.5),
+                   "actuator.force": lambda t: 500.0 * math.sin(17.0 * t)},
+    "RoadProfile": {},
+    "LinearActuator": _ACTUATOR_INPUTS,
+    "HydraulicActuator": _ACTUATOR_INPUTS,
+    "FeedbackController": {"wheel.z": lambda t: 0.01 * math.sin(3.0 * t), "wheel.v": lambda t: 0.03 * math.cos(3.0 * t),
+                           "wheel.a": lambda t: -0.09 * math.sin(3.0 * t), "body.z": lambda t: 0.02 * math.sin(t),
+                           "body.v": lambda t: 0.02 * math.cos(t), "body.a": lambda t: -0.02 * math.sin(t)},
+}
+
+
+def folder(root: Path, model: str, version: str) -> Path:
+    """The cross-check folder of ``model`` under ``root``."""
+    return root / "fmus" / "2.0" / "cs" / PLATFORM / TOOL / version / model
+
+
+def reference(model: str) -> tuple[list[str], np.ndarray, list[str], np.ndarray]:
+    """(input names, input rows, output names, output rows) with ``time`` first, from the slave in-process."""
+    module, name = SLAVES[model]
+    slave = getattr(importlib.import_module(module), name)(instance_name="cross_check")
+    variables = {v.name: v for v in slave.vars.values()}
+    inputs = list(INPUTS[model])
+    outputs = [d.name for d in slave.outputs]
+    count = round((STOP - START) / STEP)
+    times = START + STEP * np.arange(count + 1)
+    input_rows = np.array([[t, *(INPUTS[model][n](t) for n in inputs)] for t in times])
+    slave.setup_experiment(START)
+    slave.enter_initialization_mode()
+    slave.exit_initialization_mode()
+    input_references = [variables[n].value_reference for n in inputs]
+    output_references = [variables[n].value_reference for n in outputs]
+    output_rows = np.empty((count + 1, len(outputs) + 1))
+    # As importers such as fmpy record: inputs of t_k set, step, outputs read at t_k+1
+    # before the inputs of t_k+1 are set (so outputs with feed-through see the held inputs).
+    for k, t in enumerate(times):
+        if inputs:
+            slave.set_real(input_references, list(input_rows[k, 1:]))
+        if k == 0:
+            output_rows[0] = [t, *slave.get_real(output_references)]
+        if k < count:
+            slave.do_step(t, STEP)
+            output_rows[k + 1] = [times[k + 1], *slave.get_real(output_references)]
+    return ["time", *inputs], input_rows, ["time", *outputs], output_rows
+
+
+def write(fmu: Path, root: Path, version: str) -> Path:
+    """Write the cross-check folder of the built ``fmu``; return it."""
+    model = fmu.stem
+    target = folder(root, model, version)
+    target.mkdir(parents=True, exist_ok=True)
+    input_names, input_rows, output_names, output_rows = reference(model)
+    shutil.copy2(fmu, target / fmu.name)
+    if len(input_names) > 1:
+        _write_csv(target / f"{model}_in.csv", input_names, input_rows)
+    _write_csv(target / f"{model}_ref.csv", output_names, output_rows)
+    _write_text(target / f"{model}_ref.opt", f"StepSize,{STEP!r}\nStartTime,{START!r}\nStopTime,{STOP!r}\nRelTol,1e-4\n")
+    _write_text(target / "ReadMe.md", f"# {model}\n\nBuilt by `suspension build` (pythonfmu). Reference: the FMU's "
+                                      "Python slave run in-process with default parameters and the inputs of "
+                                      f"`{model}_in.csv` held over each {STEP:g} s step.\n")
+    return target
+
+
+def _write_csv(path: Path, names: list[str], rows: np.ndarray) -> None:
+    with atomic_output(path) as partial:
+        with open(partial, "w") as handle:
+            handle.write(",".join(f'"{n}"' for n in names) + "\n")
+            for row in rows:
+                handle.write(",".join(repr(float(x)) for x in row) + "\n")
+
+
+def _write_text(path: Path, text: str) -> None:
+    with atomic_output(path) as partial:
+        partial.write_text(text)

@@ -1,0 +1,35 @@
+"""The FMI cross-check files written by the build: valid, and reproduced by fmpy.simulate_fmu."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from fmpy.cross_check.validate_vendor_repo import validate_test_fmu
+from fmpy.util import read_csv, read_ref_opt_file
+
+from conftest import FMUS, MODELS
+
+from cosim import __version__
+from cosim.cross_check import folder
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_cross_check_files_are_valid_and_reproduced(built, model):
+    directory = folder(FMUS / "cross-check", model, __version__)
+    assert validate_test_fmu(str(directory)) == []
+    options = read_ref_opt_file(str(directory / f"{model}_ref.opt"))
+    reference = read_csv(str(directory / f"{model}_ref.csv"))
+    inputs = directory / f"{model}_in.csv"
+    result = simulate_fmu(str(directory / f"{model}.fmu"), fmi_type="CoSimulation",
+                          start_time=options["StartTime"], stop_time=options["StopTime"],
+                          step_size=options["StepSize"], output_interval=options["StepSize"],
+                          input=read_csv(str(inputs)) if inputs.is_file() else None,
+                          output=list(reference.dtype.names[1:]))
+    assert len(result) == len(reference)
+    assert result["time"] == pytest.approx(reference["time"], abs=1e-12)
+    for name in reference.dtype.names[1:]:
+        scale = max(np.max(np.abs(reference[name])), 1e-12)
+        assert np.max(np.abs(result[name] - reference[name])) / scale < 1e-9, name
+    if model not in ("RoadProfile", "FeedbackController"):  # defaults: a flat road, zero gains
+        assert any(np.ptp(reference[name]) > 0 for name in reference.dtype.names[1:])
