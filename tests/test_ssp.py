@@ -75,3 +75,16 @@ def test_parameter_sets_are_the_thesis_values_in_si(configuration_parameters, co
     for name, expected in {**CAR, **THESIS[configuration]}.items():
         assert values[name] == pytest.approx(expected, rel=1e-12, abs=1e-12), name
     assert values["road.profile"] == "step"
+
+
+def test_validate_reports_leaving_the_portable_subset(built, tmp_path):
+    """Another prefix for the SSD namespace is valid SSP, but libcosim matches 'ssd:' as text."""
+    from conftest import edited_ssp
+
+    from cosim.validate import validate
+
+    renamed = edited_ssp(tmp_path / "renamed.ssp", {"SystemStructure.ssd": lambda text: text.replace(
+        "ssd:", "s:").replace("xmlns:ssd=", "xmlns:s=").replace("</ssd:", "</s:")})
+    problems = validate(renamed)
+    assert any("SystemStructure.ssd: portable SSP subset: element" in p and "uses prefix 's'" in p for p in problems)
+    assert not [p for p in validate(SSP)]
