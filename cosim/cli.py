@@ -97,6 +97,16 @@ def _size_actuator(arguments) -> int:
     return 0
 
 
+def _sweep(arguments) -> int:
+    from cosim.sweep import run_sweep_command
+
+    roads = arguments.road or ["step:0.1016", "step:-0.1016"]
+    run_sweep_command(Path(arguments.ssp), arguments.parameters, arguments.grid, arguments.random, arguments.samples,
+                      arguments.seed, roads, arguments.stop_time, arguments.step_size, arguments.workers,
+                      arguments.scheduler, Path(arguments.out_dir))
+    return 0
+
+
 def _report(arguments) -> int:
     from cosim.report import write_report
 
@@ -220,6 +230,7 @@ def make_parser() -> argparse.ArgumentParser:
     optimise.set_defaults(handler=_optimise)
 
     _size_actuator_parser(commands)
+    _sweep_parser(commands)
 
     report = _command(commands, "report", "the thesis report: step and frequency responses, design stages")
     _ssp_option(report)
@@ -227,6 +238,30 @@ def make_parser() -> argparse.ArgumentParser:
     report.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
     report.set_defaults(handler=_report)
     return parser
+
+
+def _sweep_parser(commands) -> None:
+    sweep = _command(commands, "sweep", "a grid or random design over parameters times road inputs, on Dask")
+    _ssp_option(sweep)
+    sweep.add_argument("--parameters", metavar="NAME", default="thesis-ch4-optimised",
+                       help="configuration every case starts from (default: %(default)s)")
+    sweep.add_argument("--grid", action="append", default=[], metavar="NAME=VALUES",
+                       help="grid axis: NAME=V1,V2,... or NAME=LOW:HIGH:COUNT (SI units), repeatable; "
+                            "e.g. --grid controller.gain.deflection=-8000:0:5")
+    sweep.add_argument("--random", action="append", default=[], metavar="NAME=LOW:HIGH",
+                       help="uniform random axis, repeatable; --samples draws per grid point")
+    sweep.add_argument("--samples", type=int, default=10, help="random samples (default: %(default)s)")
+    sweep.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    sweep.add_argument("--road", action="append", default=None, metavar="ROAD",
+                       help="road input: step:HEIGHT[:TIME] or sine:AMPLITUDE:FREQUENCY (m, s, rad/s), repeatable "
+                            "(default: step:0.1016 and step:-0.1016)")
+    _run_options(sweep, 3.0)
+    sweep.add_argument("--workers", type=int, default=None,
+                       help="worker processes of the local Dask cluster (default: one per core; 1: no Dask)")
+    sweep.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                       help="run on this existing dask.distributed cluster instead")
+    sweep.add_argument("--out-dir", default="out", help="folder for sweep.parquet and sweep.csv (default: %(default)s)")
+    sweep.set_defaults(handler=_sweep)
 
 
 def _size_actuator_parser(commands) -> None:

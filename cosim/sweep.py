@@ -1,0 +1,274 @@
+"""``suspension sweep``: a design of experiments over parameters and roads, on Dask.
+
+A sweep is a design (a grid, or seeded random samples, over any ``instance.variable``
+parameters) times a list of road inputs; every case is one co-simulation of the SSP and
+one row of the result table: the case number, its parameters and road, its status
+(``ok`` or ``failed`` with the error) and its metrics. Cases run on a dask.distributed
+cluster: by default a local one with a worker process per core, or an existing one
+given by its scheduler address. A failing case is recorded and the sweep goes on; the
+same design and seed give the same table, whatever runs it.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+
+from cosim.errors import ConfigurationError, SuspensionError
+
+METRICS = ("ise_body_acceleration", "rms_body_acceleration", "peak_suspension_deflection", "peak_tire_force",
+           "rms_tire_force", "airborne_time")
+UNITS = {"ise_body_acceleration": "m2/s3", "rms_body_acceleration": "m/s2", "peak_suspension_deflection": "m",
+         "peak_tire_force": "N", "rms_tire_force": "N", "airborne_time": "s"}
+
+
+@dataclass(frozen=True)
+class Road:
+    """A road input of the sweep: a RoadProfile setting."""
+
+    profile: str  # step or sine
+    height: float  # m: step height or sine amplitude
+    frequency: float = 0.0  # rad/s, sine only
+    time: float = 0.1  # s: step time or sine start
+
+    @classmethod
+    def parse(cls, text: str) -> "Road":
+        """``step:HEIGHT[:TIME]`` or ``sine:AMPLITUDE:FREQUENCY``, SI units (m, rad/s, s)."""
+        parts = text.split(":")
+        try:
+            if parts[0] == "step" and len(parts) in (2, 3):
+                return cls("step", float(parts[1]), 0.0, float(parts[2]) if len(parts) == 3 else 0.1)
+            if parts[0] == "sine" and len(parts) == 3:
+                return cls("sine", float(parts[1]), float(parts[2]), 0.0)
+        except ValueError:
+            pass
+        raise ConfigurationError(f"road {text!r}: expected step:HEIGHT[:TIME] or sine:AMPLITUDE:FREQUENCY "
+                                 "(m, s, rad/s), e.g. step:0.1016 or sine:0.0254:8")
+
+    def overrides(self) -> dict[str, Any]:
+        return {"road.profile": self.profile, "road.height": self.height, "road.time": self.time,
+                "road.frequency": self.frequency}
+
+    def label(self) -> str:
+        return f"step {self.height:g} m" if self.profile == "step" else f"sine {self.height:g} m {self.frequency:g} rad/s"
+
+
+@dataclass(frozen=True)
+class Case:
+    index: int
+    parameters: Mapping[str, float]
+    road: Road
+
+
+def grid_design(axes: Mapping[str, Iterable[float]]) -> list[dict[str, float]]:
+    """Every combination of the values of each parameter (the first name varies slowest)."""
+    names = list(axes)
+    return [dict(zip(names, values)) for values in itertools.product(*(list(axes[n]) for n in names))]
+
+
+def random_design(ranges: Mapping[str, tuple[float, float]], samples: int, seed: int) -> list[dict[str, float]]:
+    """``samples`` points drawn uniformly within each (low, high), reproducible by ``seed``."""
+    if samples < 1:
+        raise ConfigurationError(f"samples = {samples!r}: expected at least 1")
+    generator = np.random.default_rng(seed)
+    names = list(ranges)
+    draws = generator.uniform([ranges[n][0] for n in names], [ranges[n][1] for n in names], (samples, len(names)))
+    return [dict(zip(names, (float(x) for x in row))) for row in draws]
+
+
+def cases(design: list[dict[str, float]], roads: list[Road]) -> list[Case]:
+    """The design times the roads, numbered."""
+    return [Case(i, point, road) for i, (point, road) in enumerate(itertools.product(design, roads))]
+
+
+# -- one case, in whichever process runs it -------------------------------------------------
+
+_SYSTEMS: dict[str, Any] = {}
+
+
+def _system(ssp: str):
+    """The SSP loaded once per process (workers keep it for all their cases)."""
+    if ssp not in _SYSTEMS:
+        import atexit
+
+        from cosim.system import load_system
+
+        _SYSTEMS[ssp] = load_system(ssp)
+        atexit.register(_SYSTEMS[ssp].close)
+    return _SYSTEMS[ssp]
+
+
+def run_case(ssp: str, configuration: str | None, case: Case, stop_time: float, step_size: float) -> dict[str, Any]:
+    """Co-simulate one case; its row: metrics, or status ``failed`` and the error. Never raises
+    for a failure of the case itself."""
+    from cosim.master import simulate
+
+    row: dict[str, Any] = {"case": case.index, **case.parameters, "road.profile": case.road.profile,
+                           "road.height": case.road.height, "road.frequency": case.road.frequency}
+    try:
+        result = simulate(_system(ssp), configuration, {**case.road.overrides(), **case.parameters},
+                          stop_time=stop_time, step_size=step_size)
+        row.update(status="ok", error="", **case_metrics(result))
+    except SuspensionError as error:
+        row.update(status="failed", error=str(error).splitlines()[0], **{m: math.nan for m in METRICS})
+    return row
+
+
+def case_metrics(result) -> dict[str, float]:
+    """Integral-square and RMS body acceleration, peak deflection, peak and RMS dynamic tire force
+    (from static equilibrium), time with the tire off the road."""
+    time = result["time"]
+    duration = time[-1] - time[0]
+    acceleration, tire = result["plant.body.a"], result["plant.tire.force"]
+    ise = float(np.trapezoid(acceleration ** 2, time))
+    contact = result["plant.tire.contact"]
+    return {"ise_body_acceleration": ise, "rms_body_acceleration": math.sqrt(ise / duration),
+            "peak_suspension_deflection": float(np.max(np.abs(result["plant.suspension.deflection"]))),
+            "peak_tire_force": float(np.max(np.abs(tire))),
+            "rms_tire_force": math.sqrt(float(np.trapezoid(tire ** 2, time)) / duration),
+            "airborne_time": float(np.trapezoid(1.0 - contact, time))}
+
+
+# -- the sweep ------------------------------------------------------------------------------
+
+def run_sweep(ssp: Path, configuration: str | None, all_cases: list[Case], stop_time: float, step_size: float,
+              workers: int | None = None, scheduler: str | None = None, progress: bool = True) -> list[dict]:
+    """Every case's row, in case order. ``workers=1`` without a scheduler runs in this process;
+    otherwise on ``scheduler`` or on a local cluster of ``workers`` processes (default: one per core).
+
+    Raises:
+        ConfigurationError: unknown parameter names or options, found before anything runs.
+    """
+    _check(ssp, configuration, all_cases, stop_time, step_size)
+    from tqdm import tqdm
+
+    rows = []
+    with tqdm(total=len(all_cases), unit="case", desc="sweep", disable=not progress, leave=False) as bar:
+        if scheduler is None and (workers or os.cpu_count() or 1) == 1:
+            for case in all_cases:
+                rows.append(run_case(str(ssp), configuration, case, stop_time, step_size))
+                bar.update()
+        else:
+            rows = _run_on_dask(str(ssp), configuration, all_cases, stop_time, step_size, workers, scheduler, bar)
+    return sorted(rows, key=lambda row: row["case"])
+
+
+def _run_on_dask(ssp, configuration, all_cases, stop_time, step_size, workers, scheduler, bar) -> list[dict]:
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+    try:
+        with Client(cluster or scheduler) as client:
+            futures = client.map(run_case, [ssp] * len(all_cases), [configuration] * len(all_cases), all_cases,
+                                 [stop_time] * len(all_cases), [step_size] * len(all_cases), pure=False)
+            rows = []
+            for future in as_completed(futures):
+                rows.append(future.result())
+                bar.update()
+            return rows
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def _check(ssp: Path, configuration: str | None, all_cases: list[Case], stop_time: float, step_size: float) -> None:
+    from cosim.master import communication_steps, resolve_parameters
+    from cosim.system import load_system
+
+    if not all_cases:
+        raise ConfigurationError("the sweep has no cases: give --grid or --random values and at least one --road")
+    communication_steps(0.0, stop_time, step_size)
+    with load_system(ssp) as system:
+        names = {name for case in all_cases for name in case.parameters}
+        resolve_parameters(system, configuration, {name: 0.0 for name in names})
+
+
+def write_table(rows: list[dict], out_dir: Path) -> tuple[Path, Path]:
+    """``sweep.parquet`` and ``sweep.csv``: one row per case, written whole or not at all."""
+    import pyarrow as pa
+    import pyarrow.csv
+    import pyarrow.parquet
+
+    from cosim.results import atomic_output
+
+    columns = list(rows[0]) if rows else []
+    table = pa.table({name: [row.get(name) for row in rows] for name in columns})
+    paths = out_dir / "sweep.parquet", out_dir / "sweep.csv"
+    with atomic_output(paths[0]) as partial:
+        pyarrow.parquet.write_table(table, str(partial))
+    with atomic_output(paths[1]) as partial:
+        pyarrow.csv.write_csv(table, str(partial))
+    return paths
+
+
+def format_summary(rows: list[dict]) -> str:
+    """Counts, and the best case by integral-square body acceleration."""
+    ok = [row for row in rows if row["status"] == "ok"]
+    lines = [f"{len(rows)} cases: {len(ok)} ok, {len(rows) - len(ok)} failed"]
+    for row in rows:
+        if row["status"] != "ok":
+            lines.append(f"  case {row['case']} failed: {row['error']}")
+    if ok:
+        best = min(ok, key=lambda row: row["ise_body_acceleration"])
+        shown = {k: v for k, v in best.items() if k not in ("status", "error")}
+        lines.append("lowest ISE body acceleration: " + ", ".join(
+            f"{k} = {v:.6g}" if isinstance(v, float) else f"{k} = {v}" for k, v in shown.items()))
+    return "\n".join(lines)
+
+
+def parse_grid(items: list[str]) -> dict[str, list[float]]:
+    """``NAME=V1,V2,...`` or ``NAME=LOW:HIGH:COUNT`` (evenly spaced) per item."""
+    axes = {}
+    for item in items:
+        name, _, values = item.partition("=")
+        try:
+            if values.count(":") == 2:
+                low, high, count = values.split(":")
+                axes[name.strip()] = [float(x) for x in np.linspace(float(low), float(high), int(count))]
+            else:
+                axes[name.strip()] = [float(x) for x in values.split(",")]
+        except ValueError:
+            axes[name.strip()] = []
+        if not name.strip() or not axes[name.strip()]:
+            raise ConfigurationError(f"--grid {item!r}: expected NAME=V1,V2,... or NAME=LOW:HIGH:COUNT")
+    return axes
+
+
+def parse_ranges(items: list[str]) -> dict[str, tuple[float, float]]:
+    """``NAME=LOW:HIGH`` per item."""
+    ranges = {}
+    for item in items:
+        name, _, values = item.partition("=")
+        try:
+            low, high = (float(x) for x in values.split(":"))
+        except ValueError:
+            raise ConfigurationError(f"--random {item!r}: expected NAME=LOW:HIGH") from None
+        ranges[name.strip()] = (low, high)
+    return ranges
+
+
+def run_sweep_command(ssp: Path, configuration: str | None, grid: list[str], random: list[str], samples: int,
+                      seed: int, roads: list[str], stop_time: float, step_size: float, workers: int | None,
+                      scheduler: str | None, out_dir: Path) -> list[dict]:
+    """``suspension sweep``: build the design, run it, write the table, print a summary."""
+    design = grid_design(parse_grid(grid)) if grid else [{}]
+    if random:
+        sampled = random_design(parse_ranges(random), samples, seed)
+        design = [{**point, **draw} for point in design for draw in sampled]
+    all_cases = cases(design, [Road.parse(road) for road in roads])
+    print(f"{len(all_cases)} cases ({len(design)} design points x {len(roads)} roads), "
+          f"{'scheduler ' + scheduler if scheduler else 'local cluster' if workers != 1 else 'this process'}")
+    rows = run_sweep(ssp, configuration, all_cases, stop_time, step_size, workers, scheduler)
+    for path in write_table(rows, out_dir):
+        print(f"wrote {path}")
+    print(format_summary(rows))
+    return rows
