@@ -74,6 +74,8 @@ class DeclaredSlave(Fmi2Slave):
         self._parameters_changed = True
         self._initialized = False
         self._output_cache: Dict[str, float] | None = None
+        self._real_getters: Dict[int, Any] = {}
+        self._real_setters: Dict[int, Any] = {}
         for declaration in (*self.outputs, *self.inputs, *parameter_declarations(self.parameters_class)):
             self._register(declaration)
 
@@ -108,29 +110,54 @@ class DeclaredSlave(Fmi2Slave):
         self._initialized = True
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        def step():
-            if not self._ensure_model():
-                self.log(f"{self.instance_name}: cannot step with invalid parameters: {self._rejection}",
-                         Fmi2Status.error)
-                return False
+        try:
+            if self.model is None or self._parameters_changed:
+                if not self._ensure_model():
+                    self.log(f"{self.instance_name}: cannot step with invalid parameters: {self._rejection}",
+                             Fmi2Status.error)
+                    return False
             self.advance(current_time, step_size)
             self.time = current_time + step_size
             self._output_cache = None
             return True
+        except Exception as error:  # every failure must reach the importer's log
+            self._log_exception(error)
+            raise
 
-        return self._reported(step)
+    # get_real and set_real are the calls of every step: straight to the variables' getters
+    # and setters (pythonfmu's generic versions check every variable's type on every call).
 
     def get_real(self, vrs):
-        return self._reported(super().get_real, vrs)
+        try:
+            getters = self._real_getters or self._index_reals()[0]
+            return [getters[vr]() for vr in vrs]
+        except Exception as error:  # an unknown or non-Real reference, or a bug
+            self._log_exception(error)
+            raise
+
+    def set_real(self, vrs, values):
+        try:
+            setters = self._real_setters or self._index_reals()[1]
+            for vr, value in zip(vrs, values):
+                setters[vr](value)
+        except Exception as error:  # idem
+            self._log_exception(error)
+            raise
+
+    def _index_reals(self):
+        reals = {vr: v for vr, v in self.vars.items() if isinstance(v, Real)}
+        self._real_getters = {vr: v.getter for vr, v in reals.items()}
+        self._real_setters = {vr: v.setter for vr, v in reals.items() if v.setter is not None}
+        return self._real_getters, self._real_setters
+
+    def _log_exception(self, error: Exception) -> None:
+        self.log(f"{self.instance_name}: {type(error).__name__}: {error}", Fmi2Status.error)
 
     def get_string(self, vrs):
         return self._reported(super().get_string, vrs)
 
     def get_boolean(self, vrs):
         return self._reported(super().get_boolean, vrs)
-
-    def set_real(self, vrs, values):
-        self._reported(super().set_real, vrs, values)
 
     def set_string(self, vrs, values):
         self._reported(super().set_string, vrs, values)
@@ -170,7 +197,7 @@ class DeclaredSlave(Fmi2Slave):
         try:
             return function(*args)
         except Exception as error:  # every failure must reach the importer's log
-            self.log(f"{self.instance_name}: {type(error).__name__}: {error}", Fmi2Status.error)
+            self._log_exception(error)
             raise
 
     def _ensure_model(self) -> bool:
@@ -198,10 +225,6 @@ class DeclaredSlave(Fmi2Slave):
             self._output_cache = self.evaluate_outputs()
         return self._output_cache[name]
 
-    def _set_input(self, name: str, value: float) -> None:
-        self.input_values[name] = value
-        self._output_cache = None
-
     def _set_parameter(self, name: str, value: Any) -> None:
         if self._initialized:
             self.log(f"{self.instance_name}.{name} is a fixed parameter: set it before initialization "
@@ -219,11 +242,20 @@ class DeclaredSlave(Fmi2Slave):
             description=declaration.description or None,
         )
         if declaration.causality == OUTPUT:
-            options["getter"] = lambda: self._output(name)
+            def output() -> float:  # the cached evaluation, without a further call when it is fresh
+                cache = self._output_cache
+                return self._output(name) if cache is None else cache[name]
+
+            options["getter"] = output
         elif declaration.causality == INPUT:
             self.input_values[name] = declaration.start
+
+            def set_input(value: float) -> None:  # runs for every input at every step: kept to two lines
+                self.input_values[name] = value
+                self._output_cache = None
+
             options["getter"] = lambda: self.input_values[name]
-            options["setter"] = lambda value: self._set_input(name, value)
+            options["setter"] = set_input
         else:
             self.parameter_values[name] = declaration.start
             options["getter"] = lambda: self.parameter_values[name]

@@ -130,17 +130,39 @@ def propagation_schedule(system: System) -> tuple[list[str], list[Operation]]:
         loop = " -> ".join(f"{i}.{n}" for _, i, n in error.args[1])
         raise ConfigurationError(f"algebraic loop through direct feed-through: {loop}") from None
     operations = []
-    while sorter.is_active():
-        batch = sorted(sorter.get_ready())
-        for kind, instance in sorted({(k, i) for k, i, _ in batch}):
-            names = tuple(n for k, i, n in batch if (k, i) == (kind, instance))
-            if kind == "get":
-                slots = [slot[f"{instance}.{n}"] for n in names]
-            else:
-                slots = [slot["{}.{}".format(*source_of[(instance, n)])] for n in names]
-            operations.append(Operation(instance, kind, names, np.array(slots, dtype=np.intp)))
-        sorter.done(*batch)
+    for kind, instance, names in _grouped_calls(sorter, graph):
+        if kind == "get":
+            slots = [slot[f"{instance}.{n}"] for n in names]
+        else:
+            slots = [slot["{}.{}".format(*source_of[(instance, n)])] for n in names]
+        operations.append(Operation(instance, kind, names, np.array(slots, dtype=np.intp)))
     return columns, operations
+
+
+def _grouped_calls(sorter: TopologicalSorter, graph: dict) -> list[tuple[str, str, tuple[str, ...]]]:
+    """Dependency order in as few FMI calls as it allows: one call takes all the ready gets (or
+    sets) of one instance, and a call is put off while more of the same instance's gets or sets
+    are still to become ready (a state output can wait for the outputs fed through), so the
+    plant, for example, is set once and read once per communication point."""
+    remaining: dict[tuple[str, str], int] = {}
+    for kind, instance, _ in graph:
+        remaining[(kind, instance)] = remaining.get((kind, instance), 0) + 1
+    ready: set = set()
+    calls = []
+    while sorter.is_active():
+        ready |= set(sorter.get_ready())
+        groups: dict[tuple[str, str], list[str]] = {}
+        for kind, instance, name in sorted(ready):
+            groups.setdefault((kind, instance), []).append(name)
+        complete = [g for g in sorted(groups) if len(groups[g]) == remaining.get(g, 0)]
+        kind, instance = complete[0] if complete else max(sorted(groups), key=lambda g: len(groups[g]))
+        names = tuple(groups[(kind, instance)])
+        calls.append((kind, instance, names))
+        nodes = [(kind, instance, n) for n in names]
+        ready.difference_update(nodes)
+        remaining[(kind, instance)] = remaining.get((kind, instance), 0) - len(nodes)
+        sorter.done(*nodes)
+    return calls
 
 
 def simulate(system: System, configuration: str | None = None, overrides: Mapping[str, Any] | None = None,

@@ -82,6 +82,10 @@ class QuarterCar:
         self.a, self.b = state_space(parameters)
         self.state = np.zeros(4)
         self._discretisations: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self._rows: dict[float, tuple] = {}
+        self._spring, self._damper, self._tire = (parameters.spring_stiffness, parameters.damper_damping,
+                                                  parameters.tire_stiffness)
+        self._wheel_mass, self._body_mass = parameters.wheel_mass, parameters.body_mass
 
     def discretisation(self, step_size: float) -> tuple[np.ndarray, np.ndarray]:
         """Ad, Bd of the zero-order-hold discretisation for ``step_size`` seconds (cached)."""
@@ -107,17 +111,23 @@ class QuarterCar:
 
     def step(self, road_z: float, force: float, step_size: float) -> None:
         """Advance the state by ``step_size`` with road elevation and force held."""
-        ad, bd = self.discretisation(step_size)
-        self.state = ad @ self.state + bd @ np.array([road_z, force])
+        rows = self._rows.get(step_size)
+        if rows is None:  # Ad | Bd as rows of plain floats: NumPy costs more than it saves on 4 x 6
+            ad, bd = self.discretisation(step_size)
+            rows = tuple(tuple(float(x) for x in (*ad[i], *bd[i])) for i in range(4))
+            self._rows = {step_size: rows}
+        x1, v1, x2, v2 = self.state
+        self.state = np.array([r[0] * x1 + r[1] * v1 + r[2] * x2 + r[3] * v2 + r[4] * road_z + r[5] * force
+                               for r in rows])
 
     def outputs(self, road_z: float, force: float) -> dict[str, float]:
         """All outputs (SI) for the current state and the given inputs."""
         x1, v1, x2, v2 = (float(x) for x in self.state)
-        derivative = self.a @ self.state + self.b @ np.array([road_z, force])
-        p = self.parameters
+        suspension = self._spring * (x1 - x2) + self._damper * (v1 - v2)
+        tire = self._tire * (road_z - x1)
         return {
-            "wheel.z": x1, "wheel.v": v1, "wheel.a": float(derivative[1]),
-            "body.z": x2, "body.v": v2, "body.a": float(derivative[3]),
+            "wheel.z": x1, "wheel.v": v1, "wheel.a": (tire - suspension - force) / self._wheel_mass,
+            "body.z": x2, "body.v": v2, "body.a": (suspension + force) / self._body_mass,
             "suspension.deflection": x2 - x1, "suspension.velocity": v2 - v1,
-            "tire.force": p.tire_stiffness * (road_z - x1), "tire.contact": 1.0,
+            "tire.force": tire, "tire.contact": 1.0,
         }

@@ -1,0 +1,209 @@
+"""Throughput of one co-simulated step, side by side, in one run (the machine is shared: read ratios).
+
+    (a) the master on the full system (four FMUs, thesis-ch4-optimised, 1 ms, 10 s simulated)
+    (b) the FMI-call floor: the same get, set and doStep calls in the same order, straight to the
+        C functions of FMUs that do nothing (built here from the real FMUs' variable lists);
+        (b') the master itself on those null FMUs
+    (c) libcosim on the same SSP at the same step
+    (d) a monolithic NumPy reference of the same linear equations (exact discretisation)
+
+Prints microseconds per step, the ratios the performance issue asks for, and the real-time
+factor. Run:  .venv/bin/python benchmarks/throughput.py [--stop-time 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import tempfile
+import time
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+REPOSITORY = Path(__file__).resolve().parent.parent
+SSP = REPOSITORY / "fmus" / "ActiveSuspension.ssp"
+CONFIGURATION = "thesis-ch4-optimised"
+STEP = 1e-3
+
+NULL_SLAVE = '''
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real, String
+
+VARIABLES = {variables!r}
+DEPENDENCIES = {dependencies!r}  # as the real FMU declares them, so the loop has no algebraic loop
+
+
+class {name}(Fmi2Slave):
+    """Does nothing: the variables of {model}, each a stored value."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.values = {{}}
+        for variable, kind, causality in VARIABLES:
+            self.values[variable] = "" if kind == "String" else 0.0
+            options = dict(causality=getattr(Fmi2Causality, causality),
+                           getter=lambda v=variable: self.values[v])
+            if causality != "output":
+                options["setter"] = lambda value, v=variable: self.values.__setitem__(v, value)
+            if causality == "parameter":
+                options["variability"] = Fmi2Variability.fixed
+            self.register_variable((String if kind == "String" else Real)(variable, **options), nested=False)
+
+    def do_step(self, current_time, step_size):
+        return True
+
+    def to_xml(self, model_options=None):
+        root = super().to_xml(model_options or {{}})
+        index = {{variable: i + 1 for i, (variable, _, _) in enumerate(VARIABLES)}}
+        for unknown in root.find("ModelStructure").find("Outputs"):
+            depends = DEPENDENCIES.get(VARIABLES[int(unknown.get("index")) - 1][0], [])
+            unknown.set("dependencies", " ".join(str(index[d]) for d in depends))
+            unknown.set("dependenciesKind", " ".join("dependent" for _ in depends))
+        return root
+'''
+
+
+def build_null_ssp(folder: Path) -> Path:
+    """A copy of the SSP whose FMUs do nothing but keep every variable (names, types, causality)."""
+    from fmpy import read_model_description
+    from pythonfmu import FmuBuilder
+
+    null_ssp = folder / "Null.ssp"
+    with zipfile.ZipFile(SSP) as original, zipfile.ZipFile(null_ssp, "w") as copy:
+        for entry in original.infolist():
+            data = original.read(entry)
+            if entry.filename.endswith(".fmu"):
+                model = Path(entry.filename).stem
+                real = folder / f"{model}.fmu"
+                real.write_bytes(data)
+                description = read_model_description(str(real))
+                variables = [(v.name, v.type, v.causality) for v in description.modelVariables]
+                dependencies = {o.variable.name: [d.name for d in o.dependencies or []] for o in description.outputs}
+                script = folder / f"null_{model.lower()}.py"
+                script.write_text(NULL_SLAVE.format(variables=variables, dependencies=dependencies,
+                                                    name=f"Null{model}", model=model))
+                built = FmuBuilder.build_FMU(script, dest=folder)
+                data = Path(built).read_bytes()
+            copy.writestr(entry, data)
+    return null_ssp
+
+
+def per_step(seconds: float, steps: int) -> float:
+    return seconds / steps * 1e6
+
+
+def master(ssp: Path, steps: int) -> float:
+    from cosim import load_system, simulate
+
+    with load_system(ssp) as system:
+        simulate(system, CONFIGURATION, stop_time=0.05, step_size=STEP)  # warm-up: imports, first load
+        start = time.perf_counter()
+        simulate(system, CONFIGURATION, stop_time=steps * STEP, step_size=STEP)
+        return per_step(time.perf_counter() - start, steps)
+
+
+def call_floor(null_ssp: Path, steps: int) -> float:
+    """The master's calls, in its order, as a bare loop over prepared ctypes calls."""
+    from cosim import load_system
+    from cosim.instance import FmuInstance
+    from cosim.master import propagation_schedule, resolve_parameters
+
+    with load_system(null_ssp) as system:
+        system = system.for_configuration(CONFIGURATION)
+        parameters = resolve_parameters(system, CONFIGURATION)
+        _, operations = propagation_schedule(system)
+        instances = {name: FmuInstance(component) for name, component in system.components.items()}
+        try:
+            for name, instance in instances.items():
+                instance.enter_initialization(parameters[name], 0.0)
+                instance.exit_initialization()
+            steppers = [instance.stepper() for instance in instances.values()]
+            calls = [(o.kind == "get", (instances[o.instance].real_reader(o.names) if o.kind == "get"
+                                        else instances[o.instance].real_writer(o.names)), o.slots)
+                     for o in operations]
+            row = np.zeros(max(int(o.slots.max()) for o in operations) + 1)
+            start = time.perf_counter()
+            for k in range(steps):
+                for do_step in steppers:
+                    do_step(k * STEP, STEP)
+                for is_get, call, slots in calls:
+                    if is_get:
+                        call()
+                    else:
+                        call(row[slots])
+            return per_step(time.perf_counter() - start, steps)
+        finally:
+            for instance in instances.values():
+                instance.free()
+
+
+def libcosim(steps: int, folder: Path) -> float:
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+
+    log_output_level(CosimLogLevel.WARNING)
+    unpacked = folder / "unpacked"
+    zipfile.ZipFile(SSP).extractall(unpacked)
+    execution = CosimExecution.from_ssp_file(str(unpacked / f"{CONFIGURATION}.ssd"), step_size=round(STEP * 1e9))
+    execution.step(10)  # warm-up
+    start = time.perf_counter()
+    execution.step(steps)
+    elapsed = time.perf_counter() - start
+    del execution
+    return per_step(elapsed, steps)
+
+
+def monolithic(steps: int) -> float:
+    """The closed loop of the same parameters as one discrete linear system, in a NumPy loop."""
+    from scipy.linalg import expm
+
+    from cosim import LinearModel, load_system, parameter_values
+
+    with load_system(SSP) as system:
+        model = LinearModel.from_values(parameter_values(system, CONFIGURATION))
+    n = len(model.b)
+    augmented = np.zeros((n + 1, n + 1))
+    augmented[:n, :n], augmented[:n, n] = model.a, model.b
+    transition = expm(augmented * STEP)
+    ad, bd = transition[:n, :n], transition[:n, n]
+    state, outputs = np.zeros(n), np.empty((steps, len(model.d)))
+    start = time.perf_counter()
+    for k in range(steps):
+        road = 0.1016 if k >= 100 else 0.0
+        state = ad @ state + bd * road
+        outputs[k] = model.c @ state + model.d * road
+    return per_step(time.perf_counter() - start, steps)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--stop-time", type=float, default=10.0, help="simulated seconds (default: %(default)s)")
+    arguments = parser.parse_args()
+    steps = round(arguments.stop_time / STEP)
+    folder = Path(tempfile.mkdtemp(prefix="throughput_"))
+    try:
+        print("building null FMUs ...", flush=True)
+        null_ssp = build_null_ssp(folder)
+        figures = {
+            "(a) master, full system": master(SSP, steps),
+            "(b) FMI-call floor (null FMUs, bare calls)": call_floor(null_ssp, steps),
+            "(b') master on the null FMUs": master(null_ssp, steps),
+            "(c) libcosim, same SSP": libcosim(steps, folder),
+            "(d) monolithic NumPy": monolithic(steps),
+        }
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    print(f"\n{steps} steps of {STEP * 1000:g} ms ({arguments.stop_time:g} s simulated), {CONFIGURATION}\n")
+    print(f"{'':46s} {'us/step':>9s} {'x real time':>12s}")
+    for label, value in figures.items():
+        print(f"{label:46s} {value:9.1f} {STEP * 1e6 / value:12.1f}")
+    a, b, c = (figures[k] for k in ("(a) master, full system", "(b) FMI-call floor (null FMUs, bare calls)",
+                                     "(c) libcosim, same SSP"))
+    print(f"\n(a) / (b)  = {a / b:.2f}   (target <= 1.3)")
+    print(f"(c) / (a)  = {c / a:.1f}   (target >= 8)")
+    print(f"real time  = {STEP * 1e6 / a:.1f} x   (target >= 25)")
+
+
+if __name__ == "__main__":
+    main()
