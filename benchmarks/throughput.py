@@ -131,7 +131,7 @@ def call_floor(null_ssp: Path, steps: int) -> float:
                     if is_get:
                         call()
                     else:
-                        call(row[slots])
+                        call(row, slots)
             return per_step(time.perf_counter() - start, steps)
         finally:
             for instance in instances.values():

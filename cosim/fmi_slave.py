@@ -76,6 +76,8 @@ class DeclaredSlave(Fmi2Slave):
         self._output_cache: Dict[str, float] | None = None
         self._real_getters: Dict[int, Any] = {}
         self._real_setters: Dict[int, Any] = {}
+        self._output_names: Dict[int, str] = {}
+        self._output_declarations = {d.name for d in self.outputs}
         for declaration in (*self.outputs, *self.inputs, *parameter_declarations(self.parameters_class)):
             self._register(declaration)
 
@@ -129,6 +131,11 @@ class DeclaredSlave(Fmi2Slave):
 
     def get_real(self, vrs):
         try:
+            cache = self._output_cache
+            if cache is not None:  # outputs only, evaluated already: no call per variable
+                names = self._output_names
+                if all(vr in names for vr in vrs):
+                    return [cache[names[vr]] for vr in vrs]
             getters = self._real_getters or self._index_reals()[0]
             return [getters[vr]() for vr in vrs]
         except Exception as error:  # an unknown or non-Real reference, or a bug
@@ -146,6 +153,7 @@ class DeclaredSlave(Fmi2Slave):
 
     def _index_reals(self):
         reals = {vr: v for vr, v in self.vars.items() if isinstance(v, Real)}
+        self._output_names = {vr: v.name for vr, v in reals.items() if v.name in self._output_declarations}
         self._real_getters = {vr: v.getter for vr, v in reals.items()}
         self._real_setters = {vr: v.setter for vr, v in reals.items() if v.setter is not None}
         return self._real_getters, self._real_setters

@@ -211,16 +211,17 @@ class FmuInstance:
             return view
         return read
 
-    def real_writer(self, names: Sequence[str]) -> Callable[[np.ndarray], None]:
-        """A fast setter of the Real variables ``names`` from a float64 array."""
+    def real_writer(self, names: Sequence[str]) -> Callable[[np.ndarray, np.ndarray], None]:
+        """A fast setter of the Real variables ``names``: ``write(row, slots)`` sets them to
+        ``row[slots]``, gathered straight into the call's buffer (no array per call)."""
         count = len(names)
         references = (fmi2ValueReference * count)(*[self._references[n] for n in names])
         buffer = (fmi2Real * count)()
         view = np.frombuffer(buffer, dtype=np.float64)
         function, component, messages = self._fmu.dll.fmi2SetReal, self._fmu.component, self.messages
 
-        def write(values: np.ndarray) -> None:
-            view[:] = values
+        def write(row: np.ndarray, slots: np.ndarray) -> None:
+            np.take(row, slots, out=view)
             start = len(messages)
             status = function(component, references, count, buffer)
             if status or len(messages) != start:

@@ -239,7 +239,7 @@ def _run_gauss_seidel(instances: dict[str, FmuInstance], operations: list[Operat
             if is_get:
                 row[slots] = call()
             else:
-                call(row[slots])
+                call(row, slots)
         if progress is not None:
             progress(k + 1, steps)
 
@@ -259,7 +259,7 @@ def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], 
         for _ in instances:
             outputs = row.copy()
             for call, slots in sets:
-                call(row[slots])
+                call(row, slots)
             for call, slots in gets:
                 outputs[slots] = call()
             row[:] = outputs
@@ -273,7 +273,7 @@ def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], 
     steps = len(data) - 1
     for k in range(steps):
         for call, slots in sets:
-            call(data[k, slots])
+            call(data[k], slots)
         for do_step in steppers:
             do_step(data[k, 0], step_size)
         for call, slots in gets:
