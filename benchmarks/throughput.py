@@ -7,8 +7,9 @@
     (c) libcosim on the same SSP at the same step
     (d) a monolithic NumPy reference of the same linear equations (exact discretisation)
 
-Prints microseconds per step, the ratios the performance issue asks for, and the real-time
-factor. Run:  .venv/bin/python benchmarks/throughput.py [--stop-time 10]
+Prints microseconds per step (the best of --repeat interleaved runs), the ratios the
+performance issue asks for, and the real-time factor.
+Run:  .venv/bin/python benchmarks/throughput.py [--stop-time 10] [--repeat 3]
 """
 
 from __future__ import annotations
@@ -179,22 +180,28 @@ def monolithic(steps: int) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--stop-time", type=float, default=10.0, help="simulated seconds (default: %(default)s)")
+    parser.add_argument("--repeat", type=int, default=3, help="runs of each, the fastest counts (default: %(default)s)")
     arguments = parser.parse_args()
     steps = round(arguments.stop_time / STEP)
     folder = Path(tempfile.mkdtemp(prefix="throughput_"))
     try:
         print("building null FMUs ...", flush=True)
         null_ssp = build_null_ssp(folder)
-        figures = {
-            "(a) master, full system": master(SSP, steps),
-            "(b) FMI-call floor (null FMUs, bare calls)": call_floor(null_ssp, steps),
-            "(b') master on the null FMUs": master(null_ssp, steps),
-            "(c) libcosim, same SSP": libcosim(steps, folder),
-            "(d) monolithic NumPy": monolithic(steps),
+        measures = {
+            "(a) master, full system": lambda: master(SSP, steps),
+            "(b) FMI-call floor (null FMUs, bare calls)": lambda: call_floor(null_ssp, steps),
+            "(b') master on the null FMUs": lambda: master(null_ssp, steps),
+            "(c) libcosim, same SSP": lambda: libcosim(steps, folder),
+            "(d) monolithic NumPy": lambda: monolithic(steps),
         }
+        figures = {label: float("inf") for label in measures}
+        for _ in range(arguments.repeat):  # interleaved, best of each: the machine is shared
+            for label, measure in measures.items():
+                figures[label] = min(figures[label], measure())
     finally:
         shutil.rmtree(folder, ignore_errors=True)
-    print(f"\n{steps} steps of {STEP * 1000:g} ms ({arguments.stop_time:g} s simulated), {CONFIGURATION}\n")
+    print(f"\n{steps} steps of {STEP * 1000:g} ms ({arguments.stop_time:g} s simulated), {CONFIGURATION}, "
+          f"best of {arguments.repeat}\n")
     print(f"{'':46s} {'us/step':>9s} {'x real time':>12s}")
     for label, value in figures.items():
         print(f"{label:46s} {value:9.1f} {STEP * 1e6 / value:12.1f}")

@@ -131,12 +131,14 @@ class DeclaredSlave(Fmi2Slave):
 
     def get_real(self, vrs):
         try:
-            cache = self._output_cache
-            if cache is not None:  # outputs only, evaluated already: no call per variable
-                names = self._output_names
-                if all(vr in names for vr in vrs):
-                    return [cache[names[vr]] for vr in vrs]
             getters = self._real_getters or self._index_reals()[0]
+            names = self._output_names
+            if all(vr in names for vr in vrs):  # outputs only: evaluate once, no call per variable
+                cache = self._output_cache
+                if cache is None and self._ensure_model():
+                    cache = self._output_cache = self.evaluate_outputs()
+                if cache is not None:
+                    return [cache[names[vr]] for vr in vrs]
             return [getters[vr]() for vr in vrs]
         except Exception as error:  # an unknown or non-Real reference, or a bug
             self._log_exception(error)

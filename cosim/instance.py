@@ -221,7 +221,7 @@ class FmuInstance:
         function, component, messages = self._fmu.dll.fmi2SetReal, self._fmu.component, self.messages
 
         def write(row: np.ndarray, slots: np.ndarray) -> None:
-            np.take(row, slots, out=view)
+            row.take(slots, out=view)  # the ndarray method: numpy.take adds a Python layer
             start = len(messages)
             status = function(component, references, count, buffer)
             if status or len(messages) != start:
