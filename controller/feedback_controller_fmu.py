@@ -1,6 +1,6 @@
 """FMU wrapper of the feedback law: maps connectors to :mod:`controller.feedback_controller`."""
 
-from controller.feedback_controller import INPUTS, OUTPUTS, SENSORS, FeedbackController, FeedbackParameters
+from controller.feedback_controller import INPUTS, OUTPUTS, FeedbackController, FeedbackParameters
 from cosim.fmi_slave import DeclaredSlave
 
 
@@ -20,4 +20,6 @@ class FeedbackControllerFmu(DeclaredSlave):
         pass  # a static law: nothing to integrate
 
     def evaluate_outputs(self):
-        return {"current": self.model.current(*(self.input_values[name] for name in SENSORS))}
+        v = self.input_values  # named one by one: this runs at every communication point
+        return {"current": self.model.current(v["wheel.z"], v["wheel.v"], v["wheel.a"], v["body.z"], v["body.v"],
+                                              v["body.a"])}

@@ -77,7 +77,9 @@ class DeclaredSlave(Fmi2Slave):
         self._real_getters: Dict[int, Any] = {}
         self._real_setters: Dict[int, Any] = {}
         self._output_names: Dict[int, str] = {}
+        self._input_names: Dict[int, str] = {}
         self._output_declarations = {d.name for d in self.outputs}
+        self._input_declarations = {d.name for d in self.inputs}
         for declaration in (*self.outputs, *self.inputs, *parameter_declarations(self.parameters_class)):
             self._register(declaration)
 
@@ -147,6 +149,12 @@ class DeclaredSlave(Fmi2Slave):
     def set_real(self, vrs, values):
         try:
             setters = self._real_setters or self._index_reals()[1]
+            names, inputs = self._input_names, self.input_values
+            if all(vr in names for vr in vrs):  # inputs only: no call per variable
+                for vr, value in zip(vrs, values):
+                    inputs[names[vr]] = value
+                self._output_cache = None
+                return
             for vr, value in zip(vrs, values):
                 setters[vr](value)
         except Exception as error:  # idem
@@ -156,6 +164,7 @@ class DeclaredSlave(Fmi2Slave):
     def _index_reals(self):
         reals = {vr: v for vr, v in self.vars.items() if isinstance(v, Real)}
         self._output_names = {vr: v.name for vr, v in reals.items() if v.name in self._output_declarations}
+        self._input_names = {vr: v.name for vr, v in reals.items() if v.name in self._input_declarations}
         self._real_getters = {vr: v.getter for vr, v in reals.items()}
         self._real_setters = {vr: v.setter for vr, v in reals.items() if v.setter is not None}
         return self._real_getters, self._real_setters

@@ -231,13 +231,14 @@ def _run_gauss_seidel(instances: dict[str, FmuInstance], operations: list[Operat
     calls = [(operation.kind == "get", _fast_call(instances[operation.instance], operation), operation.slots)
              for operation in operations]
     steps = len(data) - 1
+    times = data[:, 0].tolist()  # Python floats: ctypes converts them faster than NumPy scalars
     for k in range(steps):
         for do_step in steppers:
-            do_step(data[k, 0], step_size)
+            do_step(times[k], step_size)
         row = data[k + 1]
         for is_get, call, slots in calls:  # _propagate, on the fast calls
             if is_get:
-                row[slots] = call()
+                row.put(slots, call())
             else:
                 call(row, slots)
         if progress is not None:

@@ -80,7 +80,7 @@ class QuarterCar:
     def __init__(self, parameters: QuarterCarParameters):
         self.parameters = parameters
         self.a, self.b = state_space(parameters)
-        self.state = np.zeros(4)
+        self._x = (0.0, 0.0, 0.0, 0.0)  # x1, x1', x2, x2' as plain floats
         self._discretisations: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self._rows: dict[float, tuple] = {}
         self._spring, self._damper, self._tire = (parameters.spring_stiffness, parameters.damper_damping,
@@ -101,13 +101,22 @@ class QuarterCar:
             self._discretisations[step_size] = cached
         return cached
 
+    @property
+    def state(self) -> np.ndarray:
+        """[x1, x1', x2, x2'] in m and m/s."""
+        return np.array(self._x)
+
+    @state.setter
+    def state(self, value) -> None:
+        self._x = tuple(float(x) for x in value)
+
     def get_state(self) -> dict:
         """The complete internal state as plain floats (the discretisations are a cache
         that a restored model recomputes bit for bit)."""
-        return {"state": [float(x) for x in self.state]}
+        return {"state": list(self._x)}
 
     def set_state(self, state: dict) -> None:
-        self.state = np.array(state["state"], dtype=float)
+        self.state = state["state"]
 
     def step(self, road_z: float, force: float, step_size: float) -> None:
         """Advance the state by ``step_size`` with road elevation and force held."""
@@ -116,13 +125,12 @@ class QuarterCar:
             ad, bd = self.discretisation(step_size)
             rows = tuple(tuple(float(x) for x in (*ad[i], *bd[i])) for i in range(4))
             self._rows = {step_size: rows}
-        x1, v1, x2, v2 = self.state
-        self.state = np.array([r[0] * x1 + r[1] * v1 + r[2] * x2 + r[3] * v2 + r[4] * road_z + r[5] * force
-                               for r in rows])
+        x1, v1, x2, v2 = self._x
+        self._x = tuple(r[0] * x1 + r[1] * v1 + r[2] * x2 + r[3] * v2 + r[4] * road_z + r[5] * force for r in rows)
 
     def outputs(self, road_z: float, force: float) -> dict[str, float]:
         """All outputs (SI) for the current state and the given inputs."""
-        x1, v1, x2, v2 = (float(x) for x in self.state)
+        x1, v1, x2, v2 = self._x
         suspension = self._spring * (x1 - x2) + self._damper * (v1 - v2)
         tire = self._tire * (road_z - x1)
         return {
