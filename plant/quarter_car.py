@@ -126,7 +126,11 @@ class QuarterCar:
             rows = tuple(tuple(float(x) for x in (*ad[i], *bd[i])) for i in range(4))
             self._rows = {step_size: rows}
         x1, v1, x2, v2 = self._x
-        self._x = tuple(r[0] * x1 + r[1] * v1 + r[2] * x2 + r[3] * v2 + r[4] * road_z + r[5] * force for r in rows)
+        a, b, c, d = rows  # written out: a generator costs more than the arithmetic here
+        self._x = (a[0] * x1 + a[1] * v1 + a[2] * x2 + a[3] * v2 + a[4] * road_z + a[5] * force,
+                   b[0] * x1 + b[1] * v1 + b[2] * x2 + b[3] * v2 + b[4] * road_z + b[5] * force,
+                   c[0] * x1 + c[1] * v1 + c[2] * x2 + c[3] * v2 + c[4] * road_z + c[5] * force,
+                   d[0] * x1 + d[1] * v1 + d[2] * x2 + d[3] * v2 + d[4] * road_z + d[5] * force)
 
     def outputs(self, road_z: float, force: float) -> dict[str, float]:
         """All outputs (SI) for the current state and the given inputs."""
