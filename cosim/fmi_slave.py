@@ -251,6 +251,7 @@ class DeclaredSlave(Fmi2Slave):
             return
         self.parameter_values[name] = value
         self._parameters_changed = True
+        self._output_cache = None  # outputs read before now came from the old parameters
 
     def _register(self, declaration: Variable) -> None:
         name = declaration.name

@@ -107,3 +107,31 @@ def test_reset_returns_to_the_initial_state(built, tmp_path, model):
         assert not np.array_equal(first, changed)
     finally:
         driven.close()
+
+
+def test_outputs_follow_a_parameter_set_after_a_read(built, tmp_path):
+    """A host may read outputs in initialization mode, then set a parameter: no stale value."""
+    from fmpy import read_model_description as describe
+    from fmpy.fmi2 import FMU2Slave
+    from fmpy import extract
+
+    from cosim.instance import release_library_state
+
+    path = FMUS / "RoadProfile.fmu"
+    description = describe(str(path))
+    references = {v.name: v.valueReference for v in description.modelVariables}
+    fmu = FMU2Slave(guid=description.guid, unzipDirectory=extract(str(path), str(tmp_path / "road")),
+                    modelIdentifier=description.coSimulation.modelIdentifier, instanceName="road")
+    fmu.instantiate()
+    try:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.setString([references["profile"]], ["step"])
+        assert fmu.getReal([references["z"]]) == [0.0]
+        fmu.setReal([references["height"]], [0.05])
+        assert fmu.getReal([references["z"]]) == [0.05]
+        fmu.exitInitializationMode()
+    finally:
+        fmu.terminate()
+        release_library_state(fmu)
+        fmu.freeInstance()
