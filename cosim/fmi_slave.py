@@ -134,13 +134,14 @@ class DeclaredSlave(Fmi2Slave):
     def get_real(self, vrs):
         try:
             getters = self._real_getters or self._index_reals()[0]
-            names = self._output_names
-            if all(vr in names for vr in vrs):  # outputs only: evaluate once, no call per variable
-                cache = self._output_cache
-                if cache is None and self._ensure_model():
-                    cache = self._output_cache = self.evaluate_outputs()
-                if cache is not None:
+            names, cache = self._output_names, self._output_cache
+            if cache is None and vrs and vrs[0] in names and self._ensure_model():
+                cache = self._output_cache = self.evaluate_outputs()
+            if cache is not None:
+                try:  # outputs only, the usual case: evaluated once, no call per variable
                     return [cache[names[vr]] for vr in vrs]
+                except KeyError:  # an input or parameter among them
+                    pass
             return [getters[vr]() for vr in vrs]
         except Exception as error:  # an unknown or non-Real reference, or a bug
             self._log_exception(error)
@@ -150,13 +151,13 @@ class DeclaredSlave(Fmi2Slave):
         try:
             setters = self._real_setters or self._index_reals()[1]
             names, inputs = self._input_names, self.input_values
-            if all(vr in names for vr in vrs):  # inputs only: no call per variable
+            self._output_cache = None
+            try:  # inputs only, the usual case: no call per variable
                 for vr, value in zip(vrs, values):
                     inputs[names[vr]] = value
-                self._output_cache = None
-                return
-            for vr, value in zip(vrs, values):
-                setters[vr](value)
+            except KeyError:  # a parameter among them: through the setters, which check
+                for vr, value in zip(vrs, values):
+                    setters[vr](value)
         except Exception as error:  # idem
             self._log_exception(error)
             raise

@@ -159,6 +159,12 @@ def run_sweep(ssp: Path, configuration: str | None, all_cases: list[Case], stop_
     return sorted(rows, key=lambda row: row["case"])
 
 
+def run_cases(ssp: str, configuration: str | None, chunk: list[Case], stop_time: float,
+              step_size: float) -> list[dict[str, Any]]:
+    """The rows of several cases: one Dask task, so that scheduling costs little per case."""
+    return [run_case(ssp, configuration, case, stop_time, step_size) for case in chunk]
+
+
 def _run_on_dask(ssp, configuration, all_cases, stop_time, step_size, workers, scheduler, bar) -> list[dict]:
     from distributed import Client, LocalCluster, as_completed
 
@@ -168,12 +174,17 @@ def _run_on_dask(ssp, configuration, all_cases, stop_time, step_size, workers, s
                                dashboard_address=None)
     try:
         with Client(cluster or scheduler) as client:
-            futures = client.map(run_case, [ssp] * len(all_cases), [configuration] * len(all_cases), all_cases,
-                                 [stop_time] * len(all_cases), [step_size] * len(all_cases), pure=False)
+            # About eight tasks per worker: few enough to keep the scheduler's share small,
+            # enough to balance the load and to move the progress bar.
+            size = max(1, math.ceil(len(all_cases) / (8 * max(1, len(client.scheduler_info()["workers"])))))
+            chunks = [all_cases[i:i + size] for i in range(0, len(all_cases), size)]
+            futures = client.map(run_cases, [ssp] * len(chunks), [configuration] * len(chunks), chunks,
+                                 [stop_time] * len(chunks), [step_size] * len(chunks), pure=False)
             rows = []
             for future in as_completed(futures):
-                rows.append(future.result())
-                bar.update()
+                chunk_rows = future.result()
+                rows += chunk_rows
+                bar.update(len(chunk_rows))
             return rows
     finally:
         if cluster is not None:
