@@ -190,7 +190,7 @@ def safe_extract(path: Path, directory: Path, limit: int = MAX_ARCHIVE_BYTES) ->
                             raise ConfigurationError(f"{path}: unpacks to more than the limit of {limit} bytes")
                         sink.write(block)
     except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, OSError) as error:
-        raise ConfigurationError(f"{path}: damaged archive: {error}") from None
+        raise ConfigurationError(f"{path}: cannot unpack (damaged archive, or no room to write it): {error}") from None
 
 
 def _read_ssd(path: Path, name: str = SSD_NAME):
