@@ -108,7 +108,7 @@ def call_floor(null_ssp: Path, steps: int) -> float:
     """The master's calls, in its order, as a bare loop over prepared ctypes calls."""
     from cosim import load_system
     from cosim.instance import FmuInstance
-    from cosim.master import propagation_schedule, resolve_parameters
+    from cosim.master import fast_call, propagation_schedule, resolve_parameters
 
     with load_system(null_ssp) as system:
         system = system.for_configuration(CONFIGURATION)
@@ -120,9 +120,7 @@ def call_floor(null_ssp: Path, steps: int) -> float:
                 instance.enter_initialization(parameters[name], 0.0)
                 instance.exit_initialization()
             steppers = [instance.stepper() for instance in instances.values()]
-            calls = [(o.kind == "get", (instances[o.instance].real_reader(o.names) if o.kind == "get"
-                                        else instances[o.instance].real_writer(o.names)), o.slots)
-                     for o in operations]
+            calls = [(o.kind == "get", fast_call(instances[o.instance], o), o.slots) for o in operations]
             row = np.zeros(max(int(o.slots.max()) for o in operations) + 1)
             start = time.perf_counter()
             for k in range(steps):

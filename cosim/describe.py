@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from cosim.linear import LinearModel, decibels
+from cosim.linear import LinearModel
 
 
 def describe_configuration(ssp: Path, configuration: str | None, as_json: bool = False) -> str:
@@ -31,9 +31,7 @@ def describe_configuration(ssp: Path, configuration: str | None, as_json: bool =
 def describe_model(model: LinearModel, configuration: str, values: dict[str, Any]) -> dict[str, Any]:
     """Everything ``describe`` reports, as JSON-ready data (complex numbers as [re, im])."""
     description = model.description()
-    omega = np.logspace(-1, 3, 4001)
-    body = decibels(model.body_response(omega))
-    peak = int(np.argmax(body))
+    peak_db, peak_omega = model.peaks()["body"]
     notes = []
     if any(values.get(f"actuator.{name}", 0.0) not in (0.0, values.get("actuator.gain"))
            for name in ("gain_positive", "gain_negative")):
@@ -45,8 +43,8 @@ def describe_model(model: LinearModel, configuration: str, values: dict[str, Any
         "poles": [[p.real, p.imag] for p in description["poles"]],
         "zeros": [[z.real, z.imag] for z in description["zeros"]],
         "low_frequency_mode": model.low_frequency_mode(),
-        "peak_body_gain_db": float(body[peak]),
-        "peak_body_gain_frequency": float(omega[peak]),
+        "peak_body_gain_db": peak_db,
+        "peak_body_gain_frequency": peak_omega,
         "thesis_values": model.thesis_values(),
         "parameters": {name: value for name, value in sorted(values.items())},
         "notes": notes,

@@ -195,12 +195,16 @@ class FmuInstance:
                 self._checked("fmi2DoStep", status, start, f"{time:.6g} s")
         return do_step
 
-    def real_reader(self, names: Sequence[str]) -> Callable[[], np.ndarray]:
-        """A fast getter of the Real variables ``names``; it returns a view of one reused buffer."""
+    def _prepared(self, names: Sequence[str]):
+        """(count, value references, ctypes buffer, NumPy view of it) for a call on ``names``."""
         count = len(names)
         references = (fmi2ValueReference * count)(*[self._references[n] for n in names])
         buffer = (fmi2Real * count)()
-        view = np.frombuffer(buffer, dtype=np.float64)
+        return count, references, buffer, np.frombuffer(buffer, dtype=np.float64)
+
+    def real_reader(self, names: Sequence[str]) -> Callable[[], np.ndarray]:
+        """A fast getter of the Real variables ``names``; it returns a view of one reused buffer."""
+        count, references, buffer, view = self._prepared(names)
         function, component, messages = self._fmu.dll.fmi2GetReal, self._fmu.component, self.messages
 
         def read() -> np.ndarray:
@@ -214,10 +218,7 @@ class FmuInstance:
     def real_writer(self, names: Sequence[str]) -> Callable[[np.ndarray, np.ndarray], None]:
         """A fast setter of the Real variables ``names``: ``write(row, slots)`` sets them to
         ``row[slots]``, gathered straight into the call's buffer (no array per call)."""
-        count = len(names)
-        references = (fmi2ValueReference * count)(*[self._references[n] for n in names])
-        buffer = (fmi2Real * count)()
-        view = np.frombuffer(buffer, dtype=np.float64)
+        count, references, buffer, view = self._prepared(names)
         function, component, messages = self._fmu.dll.fmi2SetReal, self._fmu.component, self.messages
 
         def write(row: np.ndarray, slots: np.ndarray) -> None:

@@ -22,7 +22,8 @@ Typical use::
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, replace
+from functools import cached_property
 from typing import Any, Mapping
 
 import numpy as np
@@ -72,6 +73,8 @@ NAMES = {
 THESIS_SYMBOLS = {"time_constant": ("tau", "s", 1.0), "damping": ("C1", "lb s/ft", SLUG),
                   "c2": ("C2", "lb s2/ft", SLUG), "c3": ("C3", "lb s/ft", SLUG), "c4": ("C4", "lb s2/ft", SLUG),
                   "c5": ("C5", "lb s/ft", SLUG), "c6": ("C6", "lb/ft", SLUG)}
+# thesis symbol -> (LinearParameters field, factor to SI)
+SYMBOL_FIELDS = {symbol: (field, factor) for field, (symbol, _, factor) in THESIS_SYMBOLS.items()}
 
 
 @dataclass(frozen=True)
@@ -98,22 +101,25 @@ class LinearModel:
         if missing:
             raise ConfigurationError("the linear analysis needs the parameters of QuarterCar, LinearActuator and "
                                      f"FeedbackController; missing: {', '.join(missing)}")
-        p = LinearParameters(**{field: float(values[qualified]) for field, qualified in NAMES.items()})
+        return cls.from_parameters(LinearParameters(**{field: float(values[qualified])
+                                                       for field, qualified in NAMES.items()}))
+
+    @classmethod
+    def from_parameters(cls, p: LinearParameters) -> "LinearModel":
+        """Build the loop from checked parameters (positive masses, tire, tau and G_nom)."""
         for field in ("wheel_mass", "body_mass", "tire", "time_constant", "actuator_gain"):
             if not getattr(p, field) > 0:
                 raise ConfigurationError(f"{NAMES[field]} = {getattr(p, field)!r}: expected a positive number")
         return cls(p, *_closed_loop(p))
 
     def with_thesis_values(self, **thesis_values: float) -> "LinearModel":
-        """The same loop with some of tau, C1..C6 replaced, given in thesis units."""
-        by_symbol = {symbol: (field, factor) for field, (symbol, _, factor) in THESIS_SYMBOLS.items()}
+        """The same loop with some of tau, C1..C6 replaced, given in thesis units (the
+        optimiser's inner loop: the parameters are replaced, not rebuilt from names)."""
         changes = {}
         for symbol, value in thesis_values.items():
-            field, factor = by_symbol[symbol]
+            field, factor = SYMBOL_FIELDS[symbol]
             changes[field] = value * factor
-        values = {NAMES[f.name]: getattr(self.parameters, f.name) for f in fields(self.parameters)}
-        values.update({NAMES[field]: value for field, value in changes.items()})
-        return LinearModel.from_values(values)
+        return LinearModel.from_parameters(replace(self.parameters, **changes))
 
     def thesis_values(self) -> dict[str, float]:
         """tau, C1..C6 in the thesis's units."""
@@ -158,7 +164,12 @@ class LinearModel:
         return control.tf(system).minreal(tol=1e-7)
 
     def description(self) -> dict[str, Any]:
-        """The thesis's "system description": polynomials, poles, zeros, modes, static gain."""
+        """The thesis's "system description": polynomials, poles, zeros, modes, static gain
+        (computed once per model; do not change the returned dict)."""
+        return self._description
+
+    @cached_property
+    def _description(self) -> dict[str, Any]:
         transfer = self.body_transfer_function()
         numerator = np.atleast_1d(np.squeeze(transfer.num[0][0]))
         denominator = np.atleast_1d(np.squeeze(transfer.den[0][0]))
@@ -194,6 +205,19 @@ class LinearModel:
         first, second = self.description()["poles"][:2]
         natural = float(np.sqrt(abs(first * second)))
         return {"natural_frequency": natural, "damping_ratio": float(-(first + second).real / (2.0 * natural))}
+
+    def peaks(self, high_band: float = 30.0) -> dict[str, tuple[float, float] | None]:
+        """(dB, rad/s) of: the largest |X2/X0| over 0.1-1000 rad/s; the largest local maximum of
+        |X2/X0| from ``high_band`` to 300 rad/s (the wheel-hop resonance; None when |X2/X0|
+        only falls there); the largest |X1/X0|."""
+        omega = np.logspace(-1, 3, 8001)
+        body, wheel = decibels(self.body_response(omega)), decibels(self.wheel_response(omega))
+        inside = (omega >= high_band) & (omega <= 300.0)
+        local = np.flatnonzero(inside[1:-1] & (body[1:-1] > body[:-2]) & (body[1:-1] > body[2:])) + 1
+        hop = max(local, key=lambda i: body[i]) if local.size else None
+        at = lambda values, i: (float(values[i]), float(omega[i]))  # noqa: E731
+        return {"body": at(body, int(np.argmax(body))), "hop": None if hop is None else at(body, hop),
+                "wheel": at(wheel, int(np.argmax(wheel)))}
 
     def slowest_decay_rate(self) -> float:
         """The smallest -Re(pole) of the loop [1/s]: how fast transients die out."""

@@ -228,7 +228,7 @@ def _run_gauss_seidel(instances: dict[str, FmuInstance], operations: list[Operat
     except FmuFailure as failure:
         raise ParameterError(failure.reason) from None
     steppers = [instance.stepper() for instance in instances.values()]
-    calls = [(operation.kind == "get", _fast_call(instances[operation.instance], operation), operation.slots)
+    calls = [(operation.kind == "get", fast_call(instances[operation.instance], operation), operation.slots)
              for operation in operations]
     steps = len(data) - 1
     times = data[:, 0].tolist()  # Python floats: ctypes converts them faster than NumPy scalars
@@ -253,8 +253,8 @@ def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], 
     outputs, then get every output". Each step: set every input from the outputs of the
     previous communication point, step every FMU, get every output.
     """
-    sets = [(_fast_call(instances[o.instance], o), o.slots) for o in operations if o.kind == "set"]
-    gets = [(_fast_call(instances[o.instance], o), o.slots) for o in operations if o.kind == "get"]
+    sets = [(fast_call(instances[o.instance], o), o.slots) for o in operations if o.kind == "set"]
+    gets = [(fast_call(instances[o.instance], o), o.slots) for o in operations if o.kind == "get"]
     row = data[0]
     try:
         for _ in instances:
@@ -283,7 +283,9 @@ def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], 
             progress(k + 1, steps)
 
 
-def _fast_call(instance: FmuInstance, operation: Operation):
+def fast_call(instance: FmuInstance, operation: Operation):
+    """The prepared ctypes call of ``operation``: a reader (returns the values) or a writer
+    (``write(row, slots)``)."""
     if operation.kind == "get":
         return instance.real_reader(operation.names)
     return instance.real_writer(operation.names)

@@ -153,10 +153,9 @@ def optimise_stages(base: LinearModel, stages=STAGES, own_stage_one: bool = Fals
 
 def si_overrides(model: LinearModel, names: tuple[str, ...] = ("tau", "C1", *FEEDBACK)) -> dict[str, float]:
     """``instance.variable`` SI values of the thesis symbols ``names`` of ``model``."""
-    from cosim.linear import NAMES, THESIS_SYMBOLS
+    from cosim.linear import NAMES, SYMBOL_FIELDS
 
-    by_symbol = {symbol: field for field, (symbol, _, _) in THESIS_SYMBOLS.items()}
-    return {NAMES[by_symbol[name]]: getattr(model.parameters, by_symbol[name]) for name in names}
+    return {NAMES[SYMBOL_FIELDS[name][0]]: getattr(model.parameters, SYMBOL_FIELDS[name][0]) for name in names}
 
 
 @dataclass(frozen=True)

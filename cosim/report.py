@@ -13,8 +13,6 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from cosim.frequency_response import DEFAULT_STEP, FrequencyResponse, frequencies, measure
 from cosim.linear import LinearModel, decibels
 from cosim.optimise import HORIZON, STAGES, THESIS_STAGE_ONE, VERIFY_STEP, Tracking, cosimulated_tracking, tracking_cost
@@ -130,19 +128,6 @@ def _invariant_point(ssp: Path, name: str, model: LinearModel, cache: Path) -> t
     return omega1, float(decibels(response.body[0])), float(decibels(response.analytic_body[0]))
 
 
-def peaks(model: LinearModel) -> dict[str, tuple[float, float] | None]:
-    """(dB, rad/s) of: the largest |X2/X0|; the largest local maximum of |X2/X0| from HIGH_BAND
-    to 300 rad/s (the wheel-hop resonance, None when |X2/X0| only falls there); the largest |X1/X0|."""
-    omega = np.logspace(-1, 3, 8001)
-    body, wheel = decibels(model.body_response(omega)), decibels(model.wheel_response(omega))
-    inside = (omega >= HIGH_BAND) & (omega <= 300.0)
-    local = np.flatnonzero(inside[1:-1] & (body[1:-1] > body[:-2]) & (body[1:-1] > body[2:])) + 1
-    hop = max(local, key=lambda i: body[i]) if local.size else None
-    at = lambda values, i: (float(values[i]), float(omega[i]))  # noqa: E731
-    return {"body": at(body, int(np.argmax(body))), "hop": None if hop is None else at(body, hop),
-            "wheel": at(wheel, int(np.argmax(wheel)))}
-
-
 def _header(step_table: str) -> list[str]:
     return [
         "# Active suspension: thesis ch. II-IV reproduced on the FMUs",
@@ -195,7 +180,7 @@ def _stage_section(designs: dict[str, Design]) -> list[str]:
     for name, design in designs.items():
         v = design.model.thesis_values()
         mode = design.model.low_frequency_mode()
-        shown = {key: _peak(value) for key, value in peaks(design.model).items()}
+        shown = {key: _peak(value) for key, value in design.model.peaks(HIGH_BAND).items()}
         gains = " | ".join(f"{v[k]:.4g}" for k in ("C1", "C2", "C3", "C4", "C5", "C6"))
         lines.append(f"| {name} | {v['tau'] * 1000:.4g} | {gains} | {design.cost:.4g} | {design.tracking.cost:.4g} "
                      f"| {mode['natural_frequency']:.3g} | {mode['damping_ratio']:.3g} | {shown['body']} "
@@ -253,7 +238,7 @@ def _accuracy_section(designs: dict[str, Design]) -> list[str]:
 
 
 def _differences_section(designs: dict[str, Design]) -> list[str]:
-    kept, passive = peaks(designs["thesis-ch4-optimised"].model), peaks(designs["passive"].model)
+    kept, passive = designs["thesis-ch4-optimised"].model.peaks(HIGH_BAND), designs["passive"].model.peaks(HIGH_BAND)
     ours = designs["thesis-ch4-stage1"]
     values = ours.model.thesis_values()
     return [

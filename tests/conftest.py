@@ -55,10 +55,9 @@ def system(built):
 @pytest.fixture(scope="session")
 def configuration_parameters(system):
     """``instance.variable`` -> SI value, for each shipped configuration."""
-    from cosim import resolve_parameters
+    from cosim import parameter_values
 
-    return {name: {f"{i}.{n}": v for i, values in resolve_parameters(system, name).items() for n, v in values.items()}
-            for name in system.configurations}
+    return {name: parameter_values(system, name) for name in system.configurations}
 
 
 @pytest.fixture
