@@ -19,11 +19,12 @@ SSV_NAMESPACE = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 def write_configuration(source: Path, target: Path, description: str, values: Mapping[str, float]) -> Path:
     """Copy the configuration folder ``source`` to ``target`` with ``values`` changed.
 
-    ``values`` maps ``instance.variable`` to a Real value (SI). The folder is replaced
-    whole, never left half-written.
+    ``values`` maps ``instance.variable`` to a Real value (SI) or, for a Boolean
+    parameter, a bool. The folder is replaced whole, never left half-written.
 
     Raises:
-        ConfigurationError: for a name that the source configuration does not set.
+        ConfigurationError: for a name that the source configuration does not set, or
+            a value of another type than the parameter's.
     """
     from lxml import etree
 
@@ -39,10 +40,12 @@ def write_configuration(source: Path, target: Path, description: str, values: Ma
         for parameter in root.iter(f"{{{SSV_NAMESPACE}}}Parameter"):
             qualified = f"{ssv.stem}.{parameter.get('name')}"
             if qualified in remaining:
-                real = parameter.find(f"{{{SSV_NAMESPACE}}}Real")
-                if real is None:
-                    raise ConfigurationError(f"{ssv}: {qualified} is not a Real parameter")
-                real.set("value", repr(float(remaining.pop(qualified))))
+                value = remaining.pop(qualified)
+                kind = "Boolean" if isinstance(value, bool) else "Real"
+                typed = parameter.find(f"{{{SSV_NAMESPACE}}}{kind}")
+                if typed is None:
+                    raise ConfigurationError(f"{ssv}: {qualified} is not a {kind} parameter")
+                typed.set("value", ("true" if value else "false") if kind == "Boolean" else repr(float(value)))
         documents[ssv.name] = document
     if remaining:
         raise ConfigurationError(f"configuration {source.name} does not set {', '.join(sorted(remaining))}")

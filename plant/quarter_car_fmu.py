@@ -5,13 +5,15 @@ from plant.quarter_car import INPUTS, OUTPUTS, QuarterCar, QuarterCarParameters
 
 
 class QuarterCarFmu(DeclaredSlave):
-    """Linear 2-DOF quarter car, exact for inputs held over each communication step."""
+    """2-DOF quarter car, exact for inputs held over each communication step; with
+    ``tire.liftoff`` the wheel leaves the road, the contact changes located inside the step."""
 
     model_name = "QuarterCar"
     parameters_class = QuarterCarParameters
     inputs = INPUTS
     outputs = OUTPUTS
-    description = "Quarter car of one wheel station: body, wheel, spring, damper and linear tire (SI units)"
+    description = ("Quarter car of one wheel station: body, wheel, spring, damper and tire, linear or with "
+                   "lift-off (SI units)")
 
     def create_model(self, parameters):
         return QuarterCar(parameters)

@@ -2,6 +2,9 @@
 
 * :func:`monolithic_step`: the whole closed loop (quarter car, eq. 4.4 actuator, linear
   feedback) as one ODE, solved by scipy at tight tolerance, for a road step.
+* :func:`hybrid_step`: the same loop with the ch. V nonlinearities (tire lift-off,
+  asymmetric actuator gains, force limits) as a hybrid system: each mode integrated
+  by DOP853 until scipy's event location finds the next mode change.
 * :func:`passive_body_response`: the corrected eq. 2.4, |X2/X0| of the passive car.
 """
 
@@ -56,6 +59,89 @@ def monolithic_step(p: dict[str, float], height: float, step_time: float, times:
     a1, a2 = accelerations(states, height)
     out["wheel.z"][after], out["body.z"][after] = states[0], states[2]
     out["wheel.a"][after], out["body.a"][after] = a1, a2
+    return out
+
+
+def hybrid_step(p: dict[str, float], height: float, step_time: float, times: np.ndarray) -> dict[str, np.ndarray]:
+    """Like :func:`monolithic_step`, with lift-off (``plant.tire.liftoff``), G(i) and force limits.
+
+    Modes: tire in contact or airborne; actuator force free, held at F_max or at F_min.
+    Also returns ``tire.contact`` and ``actuator.force``.
+    """
+    m1, m2 = p["plant.wheel.mass"], p["plant.body.mass"]
+    k1, k2, b = p["plant.tire.stiffness"], p["plant.spring.stiffness"], p["plant.damper.damping"]
+    liftoff = bool(p.get("plant.tire.liftoff", False))
+    weight = (m1 + m2) * p.get("plant.gravity", 9.80665)
+    tau, c1, g = p["actuator.time_constant"], p["actuator.damping"], p["actuator.gain"]
+    g_pos = p.get("actuator.gain_positive", 0.0) or g
+    g_neg = p.get("actuator.gain_negative", 0.0) or g
+    f_max, f_min = p.get("actuator.force_max", 1e9), p.get("actuator.force_min", -1e9)
+    c2, c3 = p["controller.gain.wheel_acceleration"], p["controller.gain.wheel_velocity"]
+    c4, c5 = p["controller.gain.body_acceleration"], p["controller.gain.body_velocity"]
+    c6, g_nom = p["controller.gain.deflection"], p["controller.actuator_gain"]
+
+    def load(x):
+        return weight + k1 * (height - x[0])
+
+    def accelerations(x, contact):
+        x1, v1, x2, v2, force = x
+        suspension = k2 * (x1 - x2) + b * (v1 - v2)
+        tire = k1 * (height - x1) if contact else -weight
+        return (tire - suspension - force) / m1, (suspension + force) / m2
+
+    def target(x, contact):
+        x1, v1, x2, v2, force = x
+        a1, a2 = accelerations(x, contact)
+        current = (c2 * a1 + c3 * v1 + c4 * a2 + c5 * v2 - c6 * (x1 - x2)) / g_nom
+        return -c1 * (v2 - v1) + (g_pos if current >= 0 else g_neg) * current
+
+    def rhs(x, contact, saturated):
+        a1, a2 = accelerations(x, contact)
+        rate = 0.0 if saturated else (target(x, contact) - x[4]) / tau
+        return np.array([x[1], a1, x[3], a2, rate])
+
+    def events(contact, saturated):
+        """(function, direction, new mode) of each way out of the mode."""
+        found = []
+        if liftoff:
+            found.append((lambda t, x: load(x), -1 if contact else 1, (not contact, saturated)))
+        if saturated == 0:
+            found += [(lambda t, x: x[4] - f_max, 1, (contact, 1)), (lambda t, x: x[4] - f_min, -1, (contact, -1))]
+        else:
+            limit = f_max if saturated > 0 else f_min
+            found.append((lambda t, x: target(x, contact) - limit, -saturated, (contact, 0)))
+        return found
+
+    mode = (not liftoff or load(np.zeros(5)) > 0, 0)
+    t, x, segments = step_time, np.zeros(5), []
+    while t < times[-1]:
+        candidates = events(*mode)
+        functions = []
+        for function, direction, _ in candidates:
+            function.terminal, function.direction = True, direction
+            functions.append(function)
+        solution = solve_ivp(lambda _, y: rhs(y, *mode), (t, times[-1]), x, method="DOP853", rtol=1e-11,
+                             atol=1e-13, dense_output=True, events=functions)
+        segments.append((t, solution.t[-1], solution.sol, mode))
+        if solution.status != 1:
+            break
+        fired = next(i for i, hit in enumerate(solution.t_events) if hit.size)
+        t, x, mode = solution.t[-1], solution.y[:, -1].copy(), candidates[fired][2]
+        if mode[1]:
+            x[4] = f_max if mode[1] > 0 else f_min
+
+    names = ("wheel.z", "wheel.a", "body.z", "body.a", "tire.contact", "actuator.force")
+    out = {name: np.zeros_like(times) for name in names}
+    out["tire.contact"][:] = 1.0
+    for begin, end, dense, (contact, _) in segments:
+        inside = (times >= begin - 1e-12) & (times <= end + 1e-12)
+        if not inside.any():
+            continue
+        states = np.column_stack([dense(time) for time in times[inside]])
+        a1, a2 = accelerations(states, contact)
+        out["wheel.z"][inside], out["body.z"][inside], out["actuator.force"][inside] = states[0], states[2], states[4]
+        out["wheel.a"][inside], out["body.a"][inside] = a1, a2
+        out["tire.contact"][inside] = 1.0 if contact else 0.0
     return out
 
 
