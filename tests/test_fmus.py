@@ -55,7 +55,8 @@ def test_thesis_display_units(built):
 class Driven:
     """One FMU alone under fmpy, addressed by name."""
 
-    def __init__(self, model: str, tmp_path, instance: str, parameters: dict | None = None, profile: str = ""):
+    def __init__(self, model: str, tmp_path, instance: str, parameters: dict | None = None, profile: str = "",
+                 booleans: dict | None = None):
         path = FMUS / f"{model}.fmu"
         self.description = read_model_description(str(path))
         self.references = {v.name: v.valueReference for v in self.description.modelVariables}
@@ -68,6 +69,8 @@ class Driven:
             self.fmu.setReal([self.references[k] for k in parameters], list(parameters.values()))
         if profile:
             self.fmu.setString([self.references["profile"]], [profile])
+        if booleans:
+            self.fmu.setBoolean([self.references[k] for k in booleans], list(booleans.values()))
         self.fmu.exitInitializationMode()
 
     def set(self, **values):
