@@ -107,6 +107,23 @@ def _sweep(arguments) -> int:
     return 0
 
 
+def _step_study(arguments) -> int:
+    from cosim.declarations import INCH
+    from cosim.nonlinear import run_step_study
+
+    run_step_study(Path(arguments.ssp), arguments.parameters, [h * INCH for h in arguments.heights],
+                   arguments.step_size, arguments.stop_time, not arguments.linear_tire, Path(arguments.out_dir))
+    return 0
+
+
+def _optimise_ch5(arguments) -> int:
+    from cosim.nonlinear import run_optimise_ch5
+
+    run_optimise_ch5(Path(arguments.ssp), arguments.base, arguments.step_size,
+                     Path(arguments.write) if arguments.write else None)
+    return 0
+
+
 def _report(arguments) -> int:
     from cosim.report import write_report
 
@@ -231,6 +248,7 @@ def make_parser() -> argparse.ArgumentParser:
 
     _size_actuator_parser(commands)
     _sweep_parser(commands)
+    _chapter_five_parsers(commands)
 
     report = _command(commands, "report", "the thesis report: step and frequency responses, design stages")
     _ssp_option(report)
@@ -262,6 +280,40 @@ def _sweep_parser(commands) -> None:
                        help="run on this existing dask.distributed cluster instead")
     sweep.add_argument("--out-dir", default="out", help="folder for sweep.parquet and sweep.csv (default: %(default)s)")
     sweep.set_defaults(handler=_sweep)
+
+
+def _chapter_five_parsers(commands) -> None:
+    from cosim.nonlinear import ASYMMETRIC, BASE, CANCELLATION, STEP
+
+    study = _command(commands, "step-study", "thesis ch. V: +-3 in and +-4 in road steps with tire lift-off; "
+                     "J(t) (Fig. 17), peaks and airborne time")
+    _ssp_option(study)
+    study.add_argument("--parameters", nargs="+", default=[BASE, ASYMMETRIC, "passive", CANCELLATION], metavar="NAME",
+                       help="configurations; the first is the reference of the 'J change' column "
+                            "(default: %(default)s)")
+    study.add_argument("--heights", nargs="+", type=float, default=[3.0, -3.0, 4.0, -4.0], metavar="INCHES",
+                       help="road step heights in inches (default: %(default)s)")
+    study.add_argument("--stop-time", type=float, default=3.0, help="stop time in s; the step is at 0.1 s "
+                       "(default: %(default)s)")
+    study.add_argument("--step-size", type=float, default=STEP,
+                       help="communication step in s (default: %(default)s, J within 0.6 %% of the monolithic "
+                            "hybrid solution)")
+    study.add_argument("--linear-tire", action="store_true",
+                       help="keep each configuration's own tire setting instead of switching lift-off on")
+    study.add_argument("--out-dir", default="out", help="folder for step_study.csv/.png (default: %(default)s)")
+    study.set_defaults(handler=_step_study)
+
+    optimise = _command(commands, "optimise-ch5", "thesis ch. V searches: the asymmetric actuator gains and the "
+                        "force limits of spring-and-damper cancellation")
+    _ssp_option(optimise)
+    optimise.add_argument("--base", default=BASE, metavar="NAME",
+                          help="the ch. IV design to start from (default: %(default)s)")
+    optimise.add_argument("--step-size", type=float, default=STEP,
+                          help="communication step in s (default: %(default)s)")
+    optimise.add_argument("--write", nargs="?", const=str(REPOSITORY / "ssp" / "parameters"), metavar="DIR",
+                          help="write thesis-ch5-asymmetric and the three thesis-ch5-cancellation configurations "
+                               "into DIR (default when given without DIR: %(const)s); then run 'suspension build'")
+    optimise.set_defaults(handler=_optimise_ch5)
 
 
 def _size_actuator_parser(commands) -> None:

@@ -115,3 +115,78 @@ def save_figure(figure: Figure, path: Path) -> Path:
     with atomic_output(path) as partial:
         figure.savefig(partial, format="png", dpi=110)
     return path
+
+
+def _by_height(runs) -> dict[float, list]:
+    grouped: dict[float, list] = {}
+    for run in runs:
+        grouped.setdefault(run.height, []).append(run)
+    return grouped
+
+
+def _height_title(height: float) -> str:
+    from cosim.declarations import INCH
+
+    return f"{'bump' if height > 0 else 'dip'}: road step {height / INCH:+.0f} in"
+
+
+def plot_integral_square(runs, title: str) -> Figure:
+    """J(t), the running integral of body acceleration squared, one panel per road step (Fig. 17)."""
+    from cosim.metrics import integral_square
+
+    grouped = _by_height(runs)
+    columns = 2 if len(grouped) > 1 else 1
+    rows = -(-len(grouped) // columns)
+    figure = Figure(figsize=(9, 3.2 * rows + 0.6), constrained_layout=True)
+    axes = figure.subplots(rows, columns, squeeze=False).ravel()
+    for axis, (height, group) in zip(axes, grouped.items()):
+        for run in group:
+            axis.plot(run.result["time"], integral_square(run.result), label=run.configuration)
+        axis.set_title(_height_title(height))
+        axis.set_ylabel("J(t) [m²/s³]")
+        axis.set_xlabel("time [s]")
+        axis.grid(True, alpha=0.3)
+        axis.legend(fontsize="small")
+    for axis in axes[len(grouped):]:
+        axis.set_visible(False)
+    figure.suptitle(title)
+    return figure
+
+
+def plot_body_and_axle(runs, title: str) -> Figure:
+    """Body and axle displacement in inches, one panel per road step (thesis Figs. 19-21)."""
+    from cosim.declarations import INCH
+
+    grouped = _by_height(runs)
+    figure = Figure(figsize=(9, 3.0 * len(grouped) + 0.6), constrained_layout=True)
+    axes = figure.subplots(len(grouped), 1, sharex=True, squeeze=False)[:, 0]
+    for axis, (height, group) in zip(axes, grouped.items()):
+        for run in group:
+            prefix = f"{run.configuration}: " if len(group) > 1 else ""
+            axis.plot(run.result["time"], run.result["plant.body.z"] / INCH, label=f"{prefix}body x2")
+            axis.plot(run.result["time"], run.result["plant.wheel.z"] / INCH, label=f"{prefix}axle x1", alpha=0.8)
+        axis.plot(group[0].result["time"], group[0].result["road.z"] / INCH, "k:", linewidth=1, label="road x0")
+        axis.set_title(_height_title(height))
+        axis.set_ylabel("displacement [in]")
+        axis.grid(True, alpha=0.3)
+        axis.legend(fontsize="small")
+    axes[-1].set_xlabel("time [s]")
+    figure.suptitle(title)
+    return figure
+
+
+def plot_body_accelerations(runs, title: str) -> Figure:
+    """Body acceleration of several configurations, one panel per road step (thesis Fig. 22)."""
+    grouped = _by_height(runs)
+    figure = Figure(figsize=(9, 3.0 * len(grouped) + 0.6), constrained_layout=True)
+    axes = figure.subplots(len(grouped), 1, sharex=True, squeeze=False)[:, 0]
+    for axis, (height, group) in zip(axes, grouped.items()):
+        for run in group:
+            axis.plot(run.result["time"], run.result["plant.body.a"], label=run.configuration)
+        axis.set_title(_height_title(height))
+        axis.set_ylabel("body acceleration x2'' [m/s²]")
+        axis.grid(True, alpha=0.3)
+        axis.legend(fontsize="small")
+    axes[-1].set_xlabel("time [s]")
+    figure.suptitle(title)
+    return figure

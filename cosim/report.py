@@ -1,10 +1,11 @@
-"""``suspension report`` (the main job of ``make run``): the thesis's ch. II-IV results from the FMUs.
+"""``suspension report`` (the main job of ``make run``): the thesis's ch. II-V results from the FMUs.
 
 Writes ``report.md`` and its plots into one folder: the road-step responses, the passive
 frequency response (thesis Fig. 3), the ch. IV design stages (Figs. 10-13) with a table
-per stage, the invariant point and the ch. III hydraulic actuator, each co-simulated on
-the built FMUs beside the analytic loop and the thesis's numbers. Sine dwells are cached
-in ``<out>/cache``.
+per stage, the invariant point, the ch. III hydraulic actuator and ch. V (lift-off, the
+asymmetric actuator, force cancellation: Figs. 17, 19-22), each co-simulated on the
+built FMUs beside the analytic loop and the thesis's numbers. Sine dwells are cached in
+``<out>/cache``.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from cosim.frequency_response import DEFAULT_STEP, FrequencyResponse, frequencie
 from cosim.linear import LinearModel, decibels
 from cosim.optimise import HORIZON, STAGES, THESIS_STAGE_ONE, VERIFY_STEP, Tracking, cosimulated_tracking, tracking_cost
 from cosim.report_hydraulic import hydraulic_section
+from cosim.report_nonlinear import NONLINEAR_FIGURES, nonlinear_section
 
 PASSIVE_STEP = 1e-3  # s: the passive car is exact for held inputs, so the dwell needs no finer step
 REPORT_POINTS = 25  # frequencies per response, 0.5-500 rad/s
@@ -64,13 +66,15 @@ def write_report(ssp: Path, out_dir: Path, workers: int | None = None) -> Path:
         save_figure(figure, out_dir / file)
     print("report: the hydraulic actuator (ch. III)")
     hydraulic = hydraulic_section(ssp, out_dir)
+    print("report: large steps with tire lift-off (ch. V)")
+    nonlinear = nonlinear_section(ssp, out_dir)
     sections = (_header(format_table(steps)), _passive_section(designs["passive"]), _stage_section(designs),
                 _invariant_section(invariant, designs["passive"]), _accuracy_section(designs), hydraulic,
-                _differences_section(designs))
+                _differences_section(designs), nonlinear)
     path = out_dir / "report.md"
     with atomic_output(path) as partial:
         partial.write_text("\n".join(line for section in sections for line in section))
-    print(f"wrote {path} and {len(figures) + 2} figures")
+    print(f"wrote {path} and {len(figures) + 2 + NONLINEAR_FIGURES} figures")
     return path
 
 
@@ -130,7 +134,7 @@ def _invariant_point(ssp: Path, name: str, model: LinearModel, cache: Path) -> t
 
 def _header(step_table: str) -> list[str]:
     return [
-        "# Active suspension: thesis ch. II-IV reproduced on the FMUs",
+        "# Active suspension: thesis ch. II-V reproduced on the FMUs",
         "",
         "Made by `suspension report` (`make run`): every curve marked co-simulated comes from the built FMUs "
         "in `fmus/ActiveSuspension.ssp`, run by the project's fmpy master; the analytic curves are the linear "
@@ -242,7 +246,7 @@ def _differences_section(designs: dict[str, Design]) -> list[str]:
     ours = designs["thesis-ch4-stage1"]
     values = ours.model.thesis_values()
     return [
-        "## Differences from the thesis",
+        "## Differences from the thesis (ch. II-IV)",
         "",
         f"- Stage 1: our (tau, C1) optimum is tau = {values['tau'] * 1000:.3g} ms (the lower bound is "
         f"1 ms), C1 = {values['C1']:.3g} lb s/ft, not 1.2 ms and 84; the cost is flat there (the thesis's "

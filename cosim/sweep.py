@@ -21,6 +21,7 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 
 from cosim.errors import ConfigurationError, SuspensionError
+from cosim.metrics import airborne_time
 
 METRICS = ("ise_body_acceleration", "rms_body_acceleration", "peak_suspension_deflection", "peak_tire_force",
            "rms_tire_force", "airborne_time")
@@ -127,12 +128,11 @@ def case_metrics(result) -> dict[str, float]:
     duration = time[-1] - time[0]
     acceleration, tire = result["plant.body.a"], result["plant.tire.force"]
     ise = float(np.trapezoid(acceleration ** 2, time))
-    contact = result["plant.tire.contact"]
     return {"ise_body_acceleration": ise, "rms_body_acceleration": math.sqrt(ise / duration),
             "peak_suspension_deflection": float(np.max(np.abs(result["plant.suspension.deflection"]))),
             "peak_tire_force": float(np.max(np.abs(tire))),
             "rms_tire_force": math.sqrt(float(np.trapezoid(tire ** 2, time)) / duration),
-            "airborne_time": float(np.trapezoid(1.0 - contact, time))}
+            "airborne_time": airborne_time(result)}
 
 
 # -- the sweep ------------------------------------------------------------------------------

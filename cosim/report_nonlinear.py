@@ -1,0 +1,203 @@
+"""The report's ch. V section: lift-off, the asymmetric actuator and force cancellation, from the FMUs."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from cosim.declarations import INCH, LBF, LBF_PER_MA
+from cosim.nonlinear import (
+    ASYMMETRIC,
+    BASE,
+    CANCELLATION,
+    CANCELLATION_BUMP,
+    CANCELLATION_DIP,
+    CANCELLATION_HEIGHT,
+    HEIGHTS,
+    STEP,
+    THESIS_GAINS,
+    THESIS_REDUCTIONS,
+    StepRun,
+    asymmetric_overrides,
+    format_study,
+    gain_margin,
+    simulate_step,
+    step_study,
+)
+
+NONLINEAR_FIGURES = 5  # PNG files the section writes
+
+# What the thesis says of Figs. 19-22 (ch. V), for the cancellation table.
+CANCELLATION_REMARKS = {
+    "passive": "Fig. 19: the passive response",
+    CANCELLATION_DIP: "Fig. 20: the dip absorbed almost entirely; the bump rises ~6 in, 3 in steady state",
+    CANCELLATION_BUMP: "the mirror case (limits for the bump)",
+    CANCELLATION: "Fig. 21: little improvement over passive for both signs",
+}
+
+
+def nonlinear_section(ssp: Path, out_dir: Path) -> list[str]:
+    """Markdown lines of the ch. V section; writes its five figures into ``out_dir``."""
+    from cosim.master import parameter_values
+    from cosim.plots import plot_body_accelerations, plot_body_and_axle, plot_integral_square, save_figure
+    from cosim.system import load_system
+
+    cancellations = ("passive", CANCELLATION_DIP, CANCELLATION_BUMP, CANCELLATION)
+    with load_system(ssp) as system:
+        study = step_study(system, [BASE, ASYMMETRIC, "passive"], HEIGHTS)
+        steps = (CANCELLATION_HEIGHT, -CANCELLATION_HEIGHT)
+        cancelled = step_study(system, cancellations, steps)
+        thesis_gains = asymmetric_overrides(THESIS_GAINS["negative"] * LBF_PER_MA, THESIS_GAINS["positive"] * LBF_PER_MA)
+        with_thesis_gains = {h: simulate_step(system, BASE, h, overrides=thesis_gains) for h in THESIS_REDUCTIONS}
+        halved = {h: simulate_step(system, BASE, h, STEP / 2) for h in THESIS_REDUCTIONS}
+        values = {name: parameter_values(system, name) for name in (BASE, ASYMMETRIC, *cancellations)}
+    margin = gain_margin(values[BASE])
+
+    def runs(configurations, heights, source=study):
+        return [r for r in source if r.configuration in configurations and r.height in heights]
+
+    figures = {
+        "ch5_integral_square.png": plot_integral_square(
+            runs((BASE, ASYMMETRIC), THESIS_REDUCTIONS), "J(t) with the symmetric and the asymmetric actuator "
+            "(thesis Fig. 17), tire lift-off on"),
+        "ch5_passive.png": plot_body_and_axle(runs(("passive",), steps, cancelled),
+                                              "passive car, 3 in road steps (thesis Fig. 19)"),
+        "ch5_cancellation_dip.png": plot_body_and_axle(runs((CANCELLATION_DIP,), steps, cancelled),
+                                                       f"{CANCELLATION_DIP}: limits for the dip (thesis Fig. 20)"),
+        "ch5_cancellation.png": plot_body_and_axle(runs((CANCELLATION,), steps, cancelled),
+                                                   f"{CANCELLATION}: limits for both steps (thesis Fig. 21)"),
+        "ch5_body_acceleration.png": plot_body_accelerations(runs(("passive", CANCELLATION), steps, cancelled),
+                                                             "body acceleration, passive and active (thesis Fig. 22)"),
+    }
+    for name, figure in figures.items():
+        save_figure(figure, out_dir / name)
+    return [*_study_lines(study), *_asymmetric_lines(study, values, with_thesis_gains, margin, halved),
+            *_cancellation_lines(cancelled, values), *_difference_lines(study, margin, cancelled, values[ASYMMETRIC])]
+
+
+def _j(runs: list[StepRun], configuration: str, height: float) -> float:
+    return next(r for r in runs if r.configuration == configuration and r.height == height) \
+        .metrics.integral_square_body_acceleration
+
+
+def _study_lines(study: list[StepRun]) -> list[str]:
+    return [
+        "", "## Chapter V: large road steps with tire lift-off", "",
+        "Every run below has the unilateral tire on (`plant.tire.liftoff`): the wheel leaves the road when the "
+        "total tire load (M1 + M2) g + K1 (x0 - x1) would pull, and the plant locates each contact change inside "
+        "the communication step. J is the integral of body acceleration squared over the 3 s run, co-simulated at "
+        f"{STEP * 1000:g} ms. 'J change' is against {BASE} (the symmetric actuator, G = 360 lb/mA) over the same "
+        "step. Y is the suspension deflection, 'airborne' the time without tire contact.", "",
+        "```", format_study(study, BASE), "```",
+    ]
+
+
+def _asymmetric_lines(study, values, with_thesis_gains, margin: float, halved) -> list[str]:
+    asymmetric = values[ASYMMETRIC]
+    g_neg, g_pos = asymmetric["actuator.gain_negative"] / LBF_PER_MA, asymmetric["actuator.gain_positive"] / LBF_PER_MA
+    lines = [
+        "", "### The asymmetric actuator (Figs. 16-17)", "",
+        "The thesis adjusted two potentiometers on the analog computer: the total actuator gain (both current signs) "
+        "and the gain of positive currents alone. `suspension optimise-ch5` does the same two-parameter search "
+        f"(Nelder-Mead from the symmetric actuator) on {BASE} with lift-off, minimising J(+4 in) + J(-4 in): the "
+        "two step signs are combined by adding their J, as one integrator fed by both runs would.", "",
+        "| | G_neg [lb/mA] | G_pos [lb/mA] | J change, +4 in | J change, -4 in |",
+        "|---|---|---|---|---|",
+        f"| thesis (Fig. 16-17) | {THESIS_GAINS['negative']:.0f} | {THESIS_GAINS['positive']:.0f} | "
+        f"{THESIS_REDUCTIONS[4 * INCH]:+.0%} | {THESIS_REDUCTIONS[-4 * INCH]:+.0%} |",
+        f"| ours, {ASYMMETRIC} | {g_neg:.1f} | {g_pos:.1f} | "
+        f"{_j(study, ASYMMETRIC, 4 * INCH) / _j(study, BASE, 4 * INCH) - 1:+.1%} | "
+        f"{_j(study, ASYMMETRIC, -4 * INCH) / _j(study, BASE, -4 * INCH) - 1:+.1%} |",
+    ]
+    thesis_j = {h: run.metrics.integral_square_body_acceleration for h, run in with_thesis_gains.items()}
+    lines.append(f"| the thesis's gains in our loop | {THESIS_GAINS['negative']:.0f} | {THESIS_GAINS['positive']:.0f} | "
+                 + " | ".join(_change(thesis_j[h], _j(study, BASE, h)) for h in THESIS_REDUCTIONS) + " |")
+    lines += [
+        "", f"Our {BASE} loop turns unstable when the actuator gain exceeds {margin:.3f} times G "
+        f"({margin * 360:.0f} lb/mA, from the poles of the linear loop): its C3 and C6 are our own ch. IV optimum, "
+        "which the thesis did not print, and they leave less gain margin than the thesis's loop must have had.",
+        "", "Accuracy of these J: the held-value coupling error is first order in the step (issue 9); halving the "
+        "step changes J of " + BASE + " by "
+        + ", ".join(f"{halved[h].metrics.integral_square_body_acceleration / _j(study, BASE, h) - 1:+.2%}"
+                    f" ({h / INCH:+.0f} in)" for h in halved)
+        + ". For a first-order error that puts each J about twice as far from the step-free value, well below the "
+        "changes between configurations.",
+        "", "![J(t)](ch5_integral_square.png)",
+    ]
+    return lines
+
+
+def _change(value: float, base: float) -> str:
+    if not math.isfinite(value) or value > 1e3 * base:
+        return f"unstable (J = {value:.3g} m2/s3)"
+    return f"{value / base - 1:+.1%}"
+
+
+def _cancellation_lines(cancelled: list[StepRun], values) -> list[str]:
+    base = values[BASE]
+    damping = (base["plant.damper.damping"] + base["actuator.damping"]) / 14.5939029
+    lines = [
+        "", "### Force cancellation with saturation (Figs. 18-22)", "",
+        f"The controller feeds back C6 = K2 = 1370 lb/ft, C3 = -(B + C1) = {-damping:.0f} lb s/ft and "
+        f"C5 = B + C1 = {damping:.0f} lb s/ft, so that the actuator cancels the spring and damper forces on the "
+        "body; the actuator force is limited to [F_min, F_max]. The limits were found by `suspension optimise-ch5`, "
+        "minimising the body-displacement ISE (integral of x2^2: cancellation aims to hold the body at its inertial "
+        "position; J alone only falls as the limits widen): first one limit per step sign with the other at 0 "
+        "(the thesis's diode), then both together for both 3 in steps.", "",
+        "| configuration | F_max [lb] | F_min [lb] | step | body max [in] | body min [in] | body at 3 s [in] | "
+        "ISE x2 [in² s] | J [m²/s³] | peak x2'' [m/s²] | thesis |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for run in cancelled:
+        v = values[run.configuration]
+        z = run.result["plant.body.z"] / INCH
+        upper, lower = (v.get("actuator.force_max"), v.get("actuator.force_min")) if run.configuration != "passive" \
+            else (None, None)
+        limits = ("-", "-") if upper is None else (f"{upper / LBF:.0f}", f"{lower / LBF:.0f}")
+        m = run.metrics
+        lines.append(f"| {run.configuration} | {limits[0]} | {limits[1]} | {run.height / INCH:+.0f} in | "
+                     f"{z.max():.2f} | {z.min():.2f} | {z[-1]:.2f} | {run.body_displacement_ise / INCH ** 2:.3g} | "
+                     f"{m.integral_square_body_acceleration:.3g} | {m.peak_body_acceleration:.3g} | "
+                     f"{CANCELLATION_REMARKS[run.configuration] if run.height > 0 else ''} |")
+    lines += ["", "![passive](ch5_passive.png)", "", "![cancellation, dip](ch5_cancellation_dip.png)", "",
+              "![cancellation, both](ch5_cancellation.png)", "", "![body acceleration](ch5_body_acceleration.png)"]
+    return lines
+
+
+def _difference_lines(study, margin: float, cancelled, values: dict) -> list[str]:
+    def run_of(configuration, height):
+        return next(r for r in cancelled if r.configuration == configuration and r.height == height)
+
+    dip_bump = run_of(CANCELLATION_DIP, CANCELLATION_HEIGHT).result["plant.body.z"] / INCH
+    dip_dip = run_of(CANCELLATION_DIP, -CANCELLATION_HEIGHT)
+    passive_dip = run_of("passive", -CANCELLATION_HEIGHT)
+    both = sum(run_of(CANCELLATION, s * CANCELLATION_HEIGHT).body_displacement_ise for s in (1, -1))
+    passive = sum(run_of("passive", s * CANCELLATION_HEIGHT).body_displacement_ise for s in (1, -1))
+    both_peak = max(run_of(CANCELLATION, s * CANCELLATION_HEIGHT).metrics.peak_body_acceleration for s in (1, -1))
+    passive_peak = max(run_of("passive", s * CANCELLATION_HEIGHT).metrics.peak_body_acceleration for s in (1, -1))
+    reductions = {h: _j(study, ASYMMETRIC, h) / _j(study, BASE, h) - 1 for h in THESIS_REDUCTIONS}
+    g_neg, g_pos = values["actuator.gain_negative"] / LBF_PER_MA, values["actuator.gain_positive"] / LBF_PER_MA
+    higher = "negative" if g_neg > g_pos else "positive"
+    return [
+        "", "### Differences from the thesis (ch. V)", "",
+        f"- Asymmetric gains: our optimum cuts J by {-reductions[4 * INCH]:.1%} (+4 in) and "
+        f"{-reductions[-4 * INCH]:.1%} (-4 in) against the thesis's 33 % and 17 %, with G_neg = {g_neg:.0f} and "
+        f"G_pos = {g_pos:.0f} lb/mA instead of 415 and 710. The search is bounded by stability: our loop has a gain "
+        f"margin of {margin:.2f}, and the thesis's 710 lb/mA makes it unstable. As in the thesis both gains rise "
+        f"above 360 lb/mA and the bump gains more than the dip; unlike the thesis, the {higher} gain is the higher "
+        "one here (adding the two J weights the bump, whose J is about twice the dip's).",
+        f"- Cancellation, limits for the dip: the 3 in dip leaves the body within {abs(dip_dip.result['plant.body.z'].min()) / INCH:.2f} in "
+        f"of its position (passive: {abs(passive_dip.result['plant.body.z'].min()) / INCH:.2f} in), and the 3 in bump "
+        f"then lifts the body to {dip_bump.max():.1f} in with {dip_bump[-1]:.1f} in at 3 s; the thesis saw "
+        "the dip absorbed almost entirely and a rise of about 6 in with 3 in steady state. Here the body still "
+        "follows part of the fall: while the wheel drops, the damper force B Y' adds to the spring's and exceeds "
+        "F_max, so the actuator saturates until the wheel lands.",
+        f"- Cancellation, limits for both steps: body-displacement ISE {both / INCH ** 2:.3g} in² s against "
+        f"{passive / INCH ** 2:.3g} for the passive car, and peak body acceleration {both_peak:.3g} against "
+        f"{passive_peak:.3g} m/s²: as in the thesis, little improvement over the passive system, and the initial "
+        "peak is reduced very little.",
+        "- The thesis's figures are images and its analog runs are not tabulated, so the comparison is with the "
+        "numbers and remarks of its text.",
+    ]
