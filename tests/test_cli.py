@@ -84,3 +84,25 @@ def test_validate_checks_parameter_sets_against_the_fmus_bounds(built, tmp_path)
     completed = run_cli("validate", "--ssp", str(broken), cwd=tmp_path)
     assert completed.returncode == 1, completed.stdout
     assert "passive/plant.ssv: plant.body.mass = -291.878058 is below its minimum 0.0 kg" in completed.stdout
+
+
+def test_step_study_prints_writes_and_compares(built, tmp_path):
+    completed = run_cli("step-study", "--ssp", str(SSP), "--parameters", "thesis-ch4-optimised",
+                        "thesis-ch5-asymmetric", "--heights", "-4", "--stop-time", "1.0", "--step-size", "0.001",
+                        "--out-dir", "study", cwd=tmp_path)
+    assert completed.returncode == 0, completed.stderr
+    rows = list(csv.DictReader(open(tmp_path / "study" / "step_study.csv")))
+    assert [r["configuration"] for r in rows] == ["thesis-ch4-optimised", "thesis-ch5-asymmetric"]
+    assert float(rows[0]["step_height_m"]) == pytest.approx(-0.1016)
+    assert float(rows[0]["airborne_time_s"]) > 0.03  # lift-off switched on for the ch. IV design too
+    change = float(rows[1]["ise_body_acceleration_m2_s3"]) / float(rows[0]["ise_body_acceleration_m2_s3"]) - 1
+    assert f"{change:+.1%}" in completed.stdout
+    assert (tmp_path / "study" / "step_study.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_step_study_names_an_unknown_configuration(built, tmp_path):
+    completed = run_cli("step-study", "--ssp", str(SSP), "--parameters", "no-such-design", "--heights", "3",
+                        "--out-dir", "study", cwd=tmp_path)
+    assert completed.returncode == 2
+    assert "no-such-design" in completed.stderr and "thesis-ch5-asymmetric" in completed.stderr
+    assert not (tmp_path / "study").exists()
