@@ -17,6 +17,7 @@ import io
 import shutil
 import tempfile
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import Any
@@ -189,7 +190,7 @@ def safe_extract(path: Path, directory: Path, limit: int = MAX_ARCHIVE_BYTES) ->
                         if written > limit:  # entries that lie about their size
                             raise ConfigurationError(f"{path}: unpacks to more than the limit of {limit} bytes")
                         sink.write(block)
-    except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, OSError) as error:
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, zlib.error, EOFError, OSError) as error:
         raise ConfigurationError(f"{path}: cannot unpack (damaged archive, or no room to write it): {error}") from None
 
 

@@ -59,10 +59,14 @@ def test_size_limit(built, tmp_path):
     assert not any(tmp_path.iterdir())
 
 
-def test_a_damaged_archive_is_an_error_not_a_crash(built, tmp_path):
+@pytest.mark.parametrize("where", [0.3, 0.5, 0.7])
+def test_a_damaged_archive_is_an_error_not_a_crash(built, tmp_path, where):
+    """Zeros across compressed data show as a CRC error or as a broken deflate stream
+    (zlib.error), depending on where they fall: both must be a ConfigurationError."""
     damaged = tmp_path / "damaged.ssp"
     data = bytearray(SSP.read_bytes())
-    data[len(data) // 2: len(data) // 2 + 4096] = bytes(4096)  # zeros across the FMUs' compressed data
+    start = int(len(data) * where)
+    data[start: start + 4096] = bytes(4096)
     damaged.write_bytes(bytes(data))
     with pytest.raises(ConfigurationError):
         safe_extract(damaged, tmp_path / "out")
