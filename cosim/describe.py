@@ -36,6 +36,10 @@ def describe_model(model: LinearModel, configuration: str, values: dict[str, Any
     if any(values.get(f"actuator.{name}", 0.0) not in (0.0, values.get("actuator.gain"))
            for name in ("gain_positive", "gain_negative")):
         notes.append("asymmetric actuator gains are nonlinear: the linear loop uses actuator.gain")
+    if values.get("plant.tire.liftoff"):
+        notes.append("tire lift-off is nonlinear: the linear loop is the car with the tire in contact")
+    if values.get("actuator.force_max", 1e9) < 1e9 or values.get("actuator.force_min", -1e9) > -1e9:
+        notes.append("force limits are nonlinear: the linear loop is the unsaturated actuator")
     return {
         "configuration": configuration,
         "transfer_function": "X2/X0 = numerator / characteristic polynomial (eq. 4.21; coefficients of s^n ... s^0)",
