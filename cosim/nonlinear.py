@@ -24,10 +24,10 @@ from typing import Callable, Iterable
 import numpy as np
 
 from cosim.declarations import INCH, LBF, LBF_PER_MA
-from cosim.metrics import StepMetrics, integral_square, step_metrics
+from cosim.metrics import StepMetrics, step_metrics
 from cosim.results import Result
 
-# s: J co-simulated at this step is within 0.6 % of the hybrid monolithic solution for
+# s: J co-simulated at this step is within 0.7 % of the hybrid monolithic solution for
 # thesis-ch4-optimised at +-4 in (the held-value coupling error is first order; issue 9).
 STEP = 2e-4
 STEP_TIME, STOP_TIME = 0.1, 3.0  # s

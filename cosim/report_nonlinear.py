@@ -5,9 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import numpy as np
-
-from cosim.declarations import INCH, LBF, LBF_PER_MA
+from cosim.declarations import INCH, LBF, LBF_PER_FT, LBF_PER_MA
 from cosim.nonlinear import (
     ASYMMETRIC,
     BASE,
@@ -137,7 +135,7 @@ def _change(value: float, base: float) -> str:
 
 def _cancellation_lines(cancelled: list[StepRun], values) -> list[str]:
     base = values[BASE]
-    damping = (base["plant.damper.damping"] + base["actuator.damping"]) / 14.5939029
+    damping = (base["plant.damper.damping"] + base["actuator.damping"]) / LBF_PER_FT
     lines = [
         "", "### Force cancellation with saturation (Figs. 18-22)", "",
         f"The controller feeds back C6 = K2 = 1370 lb/ft, C3 = -(B + C1) = {-damping:.0f} lb s/ft and "
