@@ -296,7 +296,7 @@ def _chapter_five_parsers(commands) -> None:
     study.add_argument("--stop-time", type=float, default=3.0, help="stop time in s; the step is at 0.1 s "
                        "(default: %(default)s)")
     study.add_argument("--step-size", type=float, default=STEP,
-                       help="communication step in s (default: %(default)s, J within 0.7 %% of the monolithic "
+                       help="communication step in s (default: %(default)s, J within 1 %% of the monolithic "
                             "hybrid solution)")
     study.add_argument("--linear-tire", action="store_true",
                        help="keep each configuration's own tire setting instead of switching lift-off on")

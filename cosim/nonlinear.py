@@ -27,8 +27,8 @@ from cosim.declarations import INCH, LBF, LBF_PER_MA
 from cosim.metrics import StepMetrics, step_metrics
 from cosim.results import Result
 
-# s: J co-simulated at this step is within 0.7 % of the hybrid monolithic solution for
-# thesis-ch4-optimised at +-4 in (the held-value coupling error is first order; issue 9).
+# s: J co-simulated at this step is within 1 % of the hybrid monolithic solution (0.5-0.9 %
+# measured for the ch. V configurations at +-4 in; the held-value coupling error is first order).
 STEP = 2e-4
 STEP_TIME, STOP_TIME = 0.1, 3.0  # s
 HEIGHTS = (3 * INCH, -3 * INCH, 4 * INCH, -4 * INCH)  # m, the thesis's road steps

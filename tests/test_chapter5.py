@@ -18,7 +18,7 @@ from reference import hybrid_step
 def test_step_study_j_matches_the_hybrid_reference(system, configuration_parameters, configuration, inches):
     """J at the study's step against the located hybrid monolithic solution (lift-off,
     asymmetric gains, force limits): the held-value coupling error is first order, measured
-    0.3-0.6 % at 0.2 ms; the limit is 1 %."""
+    0.5-0.9 % at 0.2 ms; the limit is 1 %."""
     run = simulate_step(system, configuration, inches * INCH)
     time = np.linspace(0.0, 3.0, 300001)
     parameters = {**configuration_parameters[configuration], "plant.tire.liftoff": True}
