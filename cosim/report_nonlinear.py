@@ -178,14 +178,15 @@ def _difference_lines(study, margin: float, cancelled, values: dict) -> list[str
     reductions = {h: _j(study, ASYMMETRIC, h) / _j(study, BASE, h) - 1 for h in THESIS_REDUCTIONS}
     g_neg, g_pos = values["actuator.gain_negative"] / LBF_PER_MA, values["actuator.gain_positive"] / LBF_PER_MA
     higher = "negative" if g_neg > g_pos else "positive"
+    more, less = ("bump", "dip") if reductions[4 * INCH] < reductions[-4 * INCH] else ("dip", "bump")
     return [
         "", "### Differences from the thesis (ch. V)", "",
         f"- Asymmetric gains: our optimum cuts J by {-reductions[4 * INCH]:.1%} (+4 in) and "
         f"{-reductions[-4 * INCH]:.1%} (-4 in) against the thesis's 33 % and 17 %, with G_neg = {g_neg:.0f} and "
-        f"G_pos = {g_pos:.0f} lb/mA instead of 415 and 710. The search is bounded by stability: our loop has a gain "
+        f"G_pos = {g_pos:.0f} lb/mA instead of 415 and 710. The search is limited by stability: our loop has a gain "
         f"margin of {margin:.2f}, and the thesis's 710 lb/mA makes it unstable. As in the thesis both gains rise "
-        f"above 360 lb/mA and the bump gains more than the dip; unlike the thesis, the {higher} gain is the higher "
-        "one here (adding the two J weights the bump, whose J is about twice the dip's).",
+        f"above 360 lb/mA and the {more} gains more than the {less}; unlike the thesis, the {higher} gain is the "
+        "higher one here (adding the two J weights the bump, whose J is about twice the dip's).",
         f"- Cancellation, limits for the dip: the 3 in dip leaves the body within {abs(dip_dip.result['plant.body.z'].min()) / INCH:.2f} in "
         f"of its position (passive: {abs(passive_dip.result['plant.body.z'].min()) / INCH:.2f} in), and the 3 in bump "
         f"then lifts the body to {dip_bump.max():.1f} in with {dip_bump[-1]:.1f} in at 3 s; the thesis saw "
