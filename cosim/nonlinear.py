@@ -308,6 +308,7 @@ def tune_cancellation(system, base: str = BASE, height: float = CANCELLATION_HEI
 
 def run_optimise_ch5(ssp: Path, base: str, step_size: float, write_to: Path | None) -> None:
     """``suspension optimise-ch5``: both searches, printed; with ``write_to`` written as configurations."""
+    from cosim.master import parameter_values
     from cosim.system import load_system
 
     with load_system(ssp) as system:
@@ -315,19 +316,13 @@ def run_optimise_ch5(ssp: Path, base: str, step_size: float, write_to: Path | No
         asymmetric = optimise_asymmetric(system, base, step_size=step_size)
         print("force cancellation: limits minimising the body-displacement ISE over 3 in steps")
         tunings = tune_cancellation(system, base, step_size=step_size)
-        base_values = _base_values(system, base)
+        base_values = parameter_values(system, base)
     print(format_asymmetric(asymmetric))
     print(format_cancellation(tunings))
     if write_to is not None:
         for path in write_configurations(write_to, base, base_values, asymmetric, tunings):
             print(f"wrote {path}")
         print("run 'suspension build' to pack them into the SSP")
-
-
-def _base_values(system, base: str) -> dict:
-    from cosim.master import parameter_values
-
-    return parameter_values(system, base)
 
 
 def format_asymmetric(optimum: AsymmetricOptimum) -> str:

@@ -153,40 +153,40 @@ def plot_integral_square(runs, title: str) -> Figure:
     return figure
 
 
-def plot_body_and_axle(runs, title: str) -> Figure:
-    """Body and axle displacement in inches, one panel per road step (thesis Figs. 19-21)."""
-    from cosim.declarations import INCH
-
+def _panels_per_height(runs, title: str, ylabel: str, draw) -> Figure:
+    """One panel per road step, stacked, ``draw(axis, group)`` filling each."""
     grouped = _by_height(runs)
     figure = Figure(figsize=(9, 3.0 * len(grouped) + 0.6), constrained_layout=True)
     axes = figure.subplots(len(grouped), 1, sharex=True, squeeze=False)[:, 0]
     for axis, (height, group) in zip(axes, grouped.items()):
+        draw(axis, group)
+        axis.set_title(_height_title(height))
+        axis.set_ylabel(ylabel)
+        axis.grid(True, alpha=0.3)
+        axis.legend(fontsize="small")
+    axes[-1].set_xlabel("time [s]")
+    figure.suptitle(title)
+    return figure
+
+
+def plot_body_and_axle(runs, title: str) -> Figure:
+    """Body and axle displacement in inches, one panel per road step (thesis Figs. 19-21)."""
+    from cosim.declarations import INCH
+
+    def draw(axis, group):
         for run in group:
             prefix = f"{run.configuration}: " if len(group) > 1 else ""
             axis.plot(run.result["time"], run.result["plant.body.z"] / INCH, label=f"{prefix}body x2")
             axis.plot(run.result["time"], run.result["plant.wheel.z"] / INCH, label=f"{prefix}axle x1", alpha=0.8)
         axis.plot(group[0].result["time"], group[0].result["road.z"] / INCH, "k:", linewidth=1, label="road x0")
-        axis.set_title(_height_title(height))
-        axis.set_ylabel("displacement [in]")
-        axis.grid(True, alpha=0.3)
-        axis.legend(fontsize="small")
-    axes[-1].set_xlabel("time [s]")
-    figure.suptitle(title)
-    return figure
+
+    return _panels_per_height(runs, title, "displacement [in]", draw)
 
 
 def plot_body_accelerations(runs, title: str) -> Figure:
     """Body acceleration of several configurations, one panel per road step (thesis Fig. 22)."""
-    grouped = _by_height(runs)
-    figure = Figure(figsize=(9, 3.0 * len(grouped) + 0.6), constrained_layout=True)
-    axes = figure.subplots(len(grouped), 1, sharex=True, squeeze=False)[:, 0]
-    for axis, (height, group) in zip(axes, grouped.items()):
+    def draw(axis, group):
         for run in group:
             axis.plot(run.result["time"], run.result["plant.body.a"], label=run.configuration)
-        axis.set_title(_height_title(height))
-        axis.set_ylabel("body acceleration x2'' [m/s²]")
-        axis.grid(True, alpha=0.3)
-        axis.legend(fontsize="small")
-    axes[-1].set_xlabel("time [s]")
-    figure.suptitle(title)
-    return figure
+
+    return _panels_per_height(runs, title, "body acceleration x2'' [m/s²]", draw)
