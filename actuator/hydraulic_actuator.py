@@ -29,7 +29,12 @@ tau = V / (2 beta (L + Cp)), C1 = A^2 / (L + Cp), G = Cx A k0 / (L + Cp).
 Integration: the chamber pressures are stiff where an orifice's pressure drop is small
 (its conductance grows without bound) and where cavitation starts, so each
 communication step is split into sub-steps of at most ``solver.max_step`` and advanced by
-the L-stable second-order Rosenbrock method ROS2 with the exact 2x2 Jacobian.
+the L-stable second-order Rosenbrock method ROS2 with the exact 2x2 Jacobian. The
+inputs are held, or the quadratics of their derivative connectors evaluated at each
+stage's time (ROS2 keeps its order for any Jacobian, so time enters only through f).
+
+The actuator reports der(force) = A (pA' - pB') and der(force,2) for the current inputs
+and their derivatives, from the same right-hand side and its Jacobian.
 """
 
 from __future__ import annotations
@@ -37,18 +42,26 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from cosim.declarations import INCH, INPUT, OUTPUT, Variable, parameter, raise_parameter_problems, validate_fields
+from cosim.declarations import (INCH, INPUT, OUTPUT, Variable, parameter, raise_parameter_problems, validate_fields,
+                                with_derivatives)
 
-INPUTS = (
+INPUTS = with_derivatives((
     Variable("current", INPUT, "A", "Valve solenoid current (i)"),
     Variable("stroke.velocity", INPUT, "m/s", "Ram stroke velocity Y' = x2' - x1'"),
-)
+))
 OUTPUTS = (
     Variable("force", OUTPUT, "N", "Actuator force F = A (pA - pB), positive pushes the body up and the wheel down"),
     Variable("pressure", OUTPUT, "Pa", "Load pressure pA - pB across the ram"),
-    Variable("flow", OUTPUT, "m3/s", "Valve load flow into chamber A, q1 - q2 (eq. 3.5's q), at the last step's spool"),
-    Variable("supply.flow", OUTPUT, "m3/s", "Flow drawn from the supply, q1 + q3, at the last step's spool"),
-    Variable("spool.position", OUTPUT, "m", "Spool displacement x = k0 i within its travel, over the last step"),
+    Variable("flow", OUTPUT, "m3/s", "Valve load flow into chamber A, q1 - q2 (eq. 3.5's q), at the spool of "
+             "the last step's end"),
+    Variable("supply.flow", OUTPUT, "m3/s", "Flow drawn from the supply, q1 + q3, at the spool of the last "
+             "step's end"),
+    Variable("spool.position", OUTPUT, "m", "Spool displacement x = k0 i within its travel, at the end of the "
+             "last step"),
+    Variable("der(force)", OUTPUT, "N/s", "Force rate A (pA' - pB') for the current inputs",
+             depends_on=("current", "stroke.velocity")),
+    Variable("der(force,2)", OUTPUT, "N/s2", "Second derivative of the force",
+             depends_on=("current", "stroke.velocity", "der(current)", "der(stroke.velocity)")),
 )
 
 _GAMMA = 1.0 + 1.0 / math.sqrt(2.0)  # ROS2 (Verwer et al. 1999): L-stable, second order
@@ -166,35 +179,76 @@ class HydraulicActuator:
         self.spool = float(state["spool"])
         self._stroke_velocity = float(state["stroke_velocity"])
 
-    def step(self, current: float, stroke_velocity: float, step_size: float) -> None:
-        """Advance the chamber pressures over ``step_size`` seconds with both inputs held."""
-        self.spool = self.spool_position(current)
-        self._stroke_velocity = stroke_velocity
+    def step(self, current: float, stroke_velocity: float, step_size: float,
+             current_rates: tuple[float, float] = (0.0, 0.0), velocity_rates: tuple[float, float] = (0.0, 0.0)) -> None:
+        """Advance the chamber pressures over ``step_size`` seconds for the inputs
+        u + r s + q s^2 / 2 with ``*_rates`` = (r, q); held inputs by default."""
         count = max(1, math.ceil(step_size / self.parameters.max_step - 1e-9))
         h = step_size / count
+        (ir, iq), (vr, vq) = current_rates, velocity_rates
+
+        def inputs(s: float) -> tuple[float, float]:
+            return (self.spool_position(current + s * (ir + 0.5 * s * iq)),
+                    stroke_velocity + s * (vr + 0.5 * s * vq))
+
         pressure_a, pressure_b = self.pressures
-        for _ in range(count):
-            pressure_a, pressure_b = self._ros2(self.spool, stroke_velocity, pressure_a, pressure_b, h)
+        stage = inputs(0.0)
+        for n in range(count):
+            end = inputs((n + 1) * h)
+            pressure_a, pressure_b = self._ros2(stage, end, pressure_a, pressure_b, h)
+            stage = end
+        self.spool, self._stroke_velocity = stage
         self.pressures = (pressure_a, pressure_b)
 
-    def _ros2(self, spool: float, stroke_velocity: float, pressure_a: float, pressure_b: float, h: float):
-        (fa, fb), ((jaa, jab), (jba, jbb)) = self._rates(spool, stroke_velocity, pressure_a, pressure_b)
+    def _ros2(self, begin: tuple[float, float], end: tuple[float, float], pressure_a: float, pressure_b: float,
+              h: float):
+        """One ROS2 step; ``begin`` and ``end`` are (spool, stroke velocity) at its two stages."""
+        (fa, fb), ((jaa, jab), (jba, jbb)) = self._rates(*begin, pressure_a, pressure_b)
         # (I - gamma h J) is the same for both stages: solve 2x2 by Cramer's rule.
         m11, m12, m21, m22 = 1.0 - _GAMMA * h * jaa, -_GAMMA * h * jab, -_GAMMA * h * jba, 1.0 - _GAMMA * h * jbb
         determinant = m11 * m22 - m12 * m21
         k1a, k1b = (m22 * fa - m12 * fb) / determinant, (m11 * fb - m21 * fa) / determinant
-        (ga, gb), _ = self._rates(spool, stroke_velocity, max(pressure_a + h * k1a, 0.0),
-                                  max(pressure_b + h * k1b, 0.0))
+        (ga, gb), _ = self._rates(*end, max(pressure_a + h * k1a, 0.0), max(pressure_b + h * k1b, 0.0))
         ra, rb = ga - 2.0 * k1a, gb - 2.0 * k1b
         k2a, k2b = (m22 * ra - m12 * rb) / determinant, (m11 * rb - m21 * ra) / determinant
         # Zero absolute pressure is the floor: below it the fluid cavitates.
         return (max(pressure_a + h * (1.5 * k1a + 0.5 * k2a), 0.0),
                 max(pressure_b + h * (1.5 * k1b + 0.5 * k2b), 0.0))
 
-    def outputs(self) -> dict[str, float]:
-        """Force [N] and the hydraulic states; all follow from the state and the held spool."""
+    def force_derivatives(self, current: float, stroke_velocity: float, current_rate: float,
+                          stroke_acceleration: float) -> tuple[float, float]:
+        """(F', F'') for the current pressures and inputs: A (pA' - pB') and its time
+        derivative through the Jacobian, the spool's motion and the stroke acceleration.
+        A chamber on the cavitation floor that would fall further has rate 0."""
+        p = self.parameters
+        spool = self.spool_position(current)
+        pressure_a, pressure_b = self.pressures
+        (fa, fb), ((jaa, jab), (jba, jbb)) = self._rates(spool, stroke_velocity, pressure_a, pressure_b)
+        fa = 0.0 if pressure_a <= 0.0 and fa < 0.0 else fa
+        fb = 0.0 if pressure_b <= 0.0 and fb < 0.0 else fb
+        spool_rate = p.solenoid_gain * current_rate if abs(p.solenoid_gain * current) < p.spool_travel else 0.0
+        # d(pA', pB')/d spool: each edge's flow per unit of opening, where the edge is open
+        edge = p.port_width
+        per_opening = [self._flow(edge, drop)[0] for drop in (p.supply_pressure - pressure_a, pressure_a - p.return_pressure,
+                                                             p.supply_pressure - pressure_b, pressure_b - p.return_pressure)]
+        opening, closing = p.underlap + spool > 0.0, p.underlap - spool > 0.0
+        dq = (per_opening[0] if opening else 0.0, -per_opening[1] if closing else 0.0,
+              -per_opening[2] if closing else 0.0, per_opening[3] if opening else 0.0)
+        k = self._stiffness
+        da_dspool, db_dspool = k * (dq[0] - dq[1]), k * (dq[2] - dq[3])
+        rate_a = jaa * fa + jab * fb + da_dspool * spool_rate - k * p.ram_area * stroke_acceleration
+        rate_b = jba * fa + jbb * fb + db_dspool * spool_rate + k * p.ram_area * stroke_acceleration
+        return p.ram_area * (fa - fb), p.ram_area * (rate_a - rate_b)
+
+    def outputs(self, current: float = 0.0, stroke_velocity: float = 0.0,
+                current_rates: tuple[float, float] = (0.0, 0.0),
+                velocity_rates: tuple[float, float] = (0.0, 0.0)) -> dict[str, float]:
+        """Force [N] and the hydraulic states, which follow from the state and the spool of
+        the last step's end, and the force's derivatives for the given inputs."""
         p = self.parameters
         pressure_a, pressure_b = self.pressures
         (q1, q2, q3, _), _ = self.valve_flows(self.spool, pressure_a, pressure_b)
+        rate, second = self.force_derivatives(current, stroke_velocity, current_rates[0], velocity_rates[0])
         return {"force": p.ram_area * (pressure_a - pressure_b), "pressure": pressure_a - pressure_b,
-                "flow": q1 - q2, "supply.flow": q1 + q3, "spool.position": self.spool}
+                "flow": q1 - q2, "supply.flow": q1 + q3, "spool.position": self.spool,
+                "der(force)": rate, "der(force,2)": second}

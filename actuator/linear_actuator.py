@@ -8,6 +8,16 @@ For current and stroke velocity held over a step the lag has the exact solution
 F(t + h) = u + (F(t) - u) exp(-h / tau), u = -C1 Y' + G(i) i. The solution moves
 monotonically towards u, so clipping it to [F_min, F_max] is the exact solution of the
 saturated lag: the force stops at the limit and never winds up beyond it.
+
+With derivative connectors the inputs are quadratics in the time s since the step
+began, and so is the target u(s) between the sign changes of i(s). The lag's exact
+solution for a quadratic target is P(s) + (F(0) - P(0)) exp(-s / tau) with
+P = u - tau u' + tau^2 u''. The step is taken piece by piece: the current's zero
+crossings switch G(i); the force's arrival at a limit is located by Brent's method; and
+it leaves the limit where the target comes back inside, a root of the quadratic.
+
+The actuator also reports der(force) and der(force,2), exact for the current inputs and
+their derivatives (0 while the force rests on a limit).
 """
 
 from __future__ import annotations
@@ -15,17 +25,26 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from cosim.declarations import INPUT, LBF_PER_FT, LBF_PER_MA, OUTPUT, Variable, parameter, validate_fields
+from scipy.optimize import brentq
+
+from cosim.declarations import (INPUT, LBF_PER_FT, LBF_PER_MA, OUTPUT, Variable, parameter, validate_fields,
+                                with_derivatives)
 
 UNLIMITED_FORCE = 1e9  # N, the default limits: far beyond any force of this system
 
-INPUTS = (
+INPUTS = with_derivatives((
     Variable("current", INPUT, "A", "Valve solenoid current (i)"),
     Variable("stroke.velocity", INPUT, "m/s", "Ram stroke velocity Y' = x2' - x1'"),
-)
+))
 OUTPUTS = (
     Variable("force", OUTPUT, "N", "Actuator force (F), positive pushes the body up and the wheel down"),
+    Variable("der(force)", OUTPUT, "N/s", "Force rate F' = (u - F) / tau, 0 on a limit",
+             depends_on=("current", "stroke.velocity")),
+    Variable("der(force,2)", OUTPUT, "N/s2", "Second derivative of the force, 0 on a limit",
+             depends_on=("current", "stroke.velocity", "der(current)", "der(stroke.velocity)")),
 )
+_SAMPLES = 8  # points of a free piece checked for a limit crossing
+_MAX_PIECES = 64
 
 
 @dataclass(frozen=True)
@@ -57,12 +76,14 @@ class LinearActuatorParameters:
 
 
 class LinearActuator:
-    """The force state of the lag and its exact step for held inputs."""
+    """The force state of the lag and its exact step for held or quadratic inputs."""
 
     def __init__(self, parameters: LinearActuatorParameters):
         self.parameters = parameters
         self.force = 0.0
         self._decay: dict[float, float] = {}
+        p = parameters
+        self._asymmetric = p.gain_for(1.0) != p.gain_for(-1.0)
 
     def target(self, current: float, stroke_velocity: float) -> float:
         """u = -C1 Y' + G(i) i, the force the lag tends to [N]."""
@@ -76,16 +97,114 @@ class LinearActuator:
     def set_state(self, state: dict) -> None:
         self.force = float(state["force"])
 
-    def step(self, current: float, stroke_velocity: float, step_size: float) -> None:
-        """Advance the force over ``step_size`` seconds with both inputs held."""
-        decay = self._decay.get(step_size)
-        if decay is None:
-            decay = math.exp(-step_size / self.parameters.time_constant)
-            self._decay = {step_size: decay}
-        target = self.target(current, stroke_velocity)
-        force = target + (self.force - target) * decay
-        self.force = min(max(force, self.parameters.force_min), self.parameters.force_max)
+    def step(self, current: float, stroke_velocity: float, step_size: float,
+             current_rates: tuple[float, float] = (0.0, 0.0), velocity_rates: tuple[float, float] = (0.0, 0.0)) -> None:
+        """Advance the force over ``step_size`` seconds for the inputs u + r s + q s^2 / 2 with
+        ``*_rates`` = (r, q); held inputs by default."""
+        if current_rates == (0.0, 0.0) and velocity_rates == (0.0, 0.0):
+            decay = self._decay.get(step_size)
+            if decay is None:
+                decay = math.exp(-step_size / self.parameters.time_constant)
+                self._decay = {step_size: decay}
+            target = self.target(current, stroke_velocity)
+            force = target + (self.force - target) * decay
+            self.force = min(max(force, self.parameters.force_min), self.parameters.force_max)
+            return
+        i, y = (current, *current_rates), (stroke_velocity, *velocity_rates)
+        cuts = sorted(_roots(i, step_size)) if self._asymmetric else []
+        begin = 0.0
+        for end in (*cuts, step_size):
+            if end > begin:
+                ii, yy = _shifted(i, begin), _shifted(y, begin)
+                middle = _value(ii, 0.5 * (end - begin))
+                gain = self.parameters.gain_for(middle)
+                damping = self.parameters.damping
+                self._lag(tuple(gain * a - damping * b for a, b in zip(ii, yy)), end - begin)
+            begin = end
 
-    def outputs(self) -> dict[str, float]:
-        """The force [N]: a state, with no direct feed-through from the inputs."""
-        return {"force": self.force}
+    def _lag(self, target: tuple[float, float, float], duration: float) -> None:
+        """The saturated lag over ``duration`` for the quadratic ``target`` (coefficients)."""
+        p, tau = self.parameters, self.parameters.time_constant
+        force, elapsed = self.force, 0.0
+        for _ in range(_MAX_PIECES):
+            remaining = duration - elapsed
+            if remaining <= 0.0:
+                break
+            u = _shifted(target, elapsed)
+            limit = _resting_limit(force, u, p.force_min, p.force_max)
+            if limit is not None:  # resting on a limit until the target comes back inside
+                leave = [r for r in _roots((u[0] - limit, u[1], u[2]), remaining) if r > 0.0]
+                force = limit
+                if not leave:
+                    break
+                elapsed += min(leave)
+                continue
+            particular = (u[0] - tau * u[1] + tau * tau * u[2], u[1] - tau * u[2], u[2])
+            start = force - particular[0]
+
+            def free(s, particular=particular, start=start):
+                return _value(particular, s) + start * math.exp(-s / tau)
+
+            previous, hit = 0.0, None
+            for n in range(1, _SAMPLES + 1):
+                s = remaining * n / _SAMPLES
+                value = free(s)
+                if value > p.force_max or value < p.force_min:
+                    hit = (previous, s, p.force_max if value > p.force_max else p.force_min)
+                    break
+                previous = s
+            if hit is None:
+                force = free(remaining)
+                break
+            low, high, limit = hit
+            crossing = brentq(lambda s: free(s) - limit, low, high, xtol=1e-15, rtol=8.9e-16) if free(low) != limit else low
+            force, elapsed = limit, elapsed + max(crossing, 1e-15)
+        self.force = min(max(force, p.force_min), p.force_max)
+
+    def outputs(self, current: float = 0.0, stroke_velocity: float = 0.0,
+                current_rates: tuple[float, float] = (0.0, 0.0),
+                velocity_rates: tuple[float, float] = (0.0, 0.0)) -> dict[str, float]:
+        """The force [N], a state with no direct feed-through, and its first two derivatives
+        for the given inputs."""
+        p, tau = self.parameters, self.parameters.time_constant
+        gain = p.gain_for(current if current != 0.0 else current_rates[0])
+        target = -p.damping * stroke_velocity + gain * current
+        target_rate = -p.damping * velocity_rates[0] + gain * current_rates[0]
+        if _resting_limit(self.force, (target, target_rate, 0.0), p.force_min, p.force_max) is not None:
+            return {"force": self.force, "der(force)": 0.0, "der(force,2)": 0.0}
+        rate = (target - self.force) / tau
+        return {"force": self.force, "der(force)": rate, "der(force,2)": (target_rate - rate) / tau}
+
+
+def _resting_limit(force: float, target: tuple, force_min: float, force_max: float) -> float | None:
+    """The limit the force rests on (it is there and the target pushes beyond), or None."""
+    if force >= force_max and (target[0] > force_max or (target[0] == force_max and target[1] >= 0.0)):
+        return force_max
+    if force <= force_min and (target[0] < force_min or (target[0] == force_min and target[1] <= 0.0)):
+        return force_min
+    return None
+
+
+def _value(c: tuple, s: float) -> float:
+    """c0 + c1 s + c2 s^2 / 2."""
+    return c[0] + s * (c[1] + 0.5 * s * c[2])
+
+
+def _shifted(c: tuple, s: float) -> tuple[float, float, float]:
+    """The same quadratic's coefficients ``s`` seconds later."""
+    return (_value(c, s), c[1] + s * c[2], c[2])
+
+
+def _roots(c: tuple, length: float) -> list[float]:
+    """The zeros of c0 + c1 s + c2 s^2 / 2 inside (0, length)."""
+    a, b, k = 0.5 * c[2], c[1], c[0]
+    if a == 0.0:
+        roots = [-k / b] if b != 0.0 else []
+    else:
+        discriminant = b * b - 4.0 * a * k
+        if discriminant < 0.0:
+            return []
+        root = math.sqrt(discriminant)
+        q = -0.5 * (b + math.copysign(root, b))  # the stable form of the quadratic formula
+        roots = [q / a] + ([k / q] if q != 0.0 else [])
+    return [r for r in roots if 0.0 < r < length]

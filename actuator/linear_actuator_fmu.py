@@ -17,7 +17,11 @@ class LinearActuatorFmu(DeclaredSlave):
         return LinearActuator(parameters)
 
     def advance(self, time, step_size):
-        self.model.step(self.input_values["current"], self.input_values["stroke.velocity"], step_size)
+        v = self.input_values
+        self.model.step(v["current"], v["stroke.velocity"], step_size, self.rates("current"),
+                        self.rates("stroke.velocity"))
 
     def evaluate_outputs(self):
-        return self.model.outputs()
+        v = self.input_values
+        return self.model.outputs(v["current"], v["stroke.velocity"], self.rates("current"),
+                                  self.rates("stroke.velocity"))

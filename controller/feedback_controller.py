@@ -5,25 +5,33 @@
 G_nom is the actuator gain the controller assumes; with the actuator's gain equal to
 it, the actuator's force target is exactly the right-hand side. The law is static:
 the current depends directly on every input (direct feed-through), with no state.
+Being linear, it maps the sensors' derivative connectors to the current's derivatives
+by the same gains: der(current) and der(current,2).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from cosim.declarations import INPUT, LBF_PER_MA, OUTPUT, Variable, parameter, validate_fields
+from cosim.declarations import (INPUT, LBF_PER_MA, OUTPUT, Variable, derivative_name, parameter, validate_fields,
+                                with_derivatives)
 
 SENSORS = ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a")
-INPUTS = (
+INPUTS = with_derivatives((
     Variable("wheel.z", INPUT, "m", "Measured wheel displacement (x1)"),
     Variable("wheel.v", INPUT, "m/s", "Measured wheel velocity (x1')"),
     Variable("wheel.a", INPUT, "m/s2", "Measured wheel acceleration (x1'')"),
     Variable("body.z", INPUT, "m", "Measured body displacement (x2)"),
     Variable("body.v", INPUT, "m/s", "Measured body velocity (x2')"),
     Variable("body.a", INPUT, "m/s2", "Measured body acceleration (x2'')"),
-)
+))
+SENSOR_RATES = tuple(derivative_name(n) for n in SENSORS)
+SENSOR_SECOND = tuple(derivative_name(n, 2) for n in SENSORS)
 OUTPUTS = (
     Variable("current", OUTPUT, "A", "Commanded valve current (i)", depends_on=SENSORS),
+    Variable("der(current)", OUTPUT, "A/s", "Current rate, the law applied to the sensors' rates",
+             depends_on=SENSOR_RATES),
+    Variable("der(current,2)", OUTPUT, "A/s2", "Second derivative of the current", depends_on=SENSOR_SECOND),
 )
 
 

@@ -157,7 +157,7 @@ def _command(commands, name: str, summary: str) -> argparse.ArgumentParser:
 
 
 def make_parser() -> argparse.ArgumentParser:
-    from cosim.master import COUPLINGS
+    from cosim.master import COUPLINGS, DEFAULT_COUPLING
 
     parser = argparse.ArgumentParser(prog="suspension", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -180,9 +180,11 @@ def make_parser() -> argparse.ArgumentParser:
                                "e.g. --set road.profile=step --set road.height=0.1016 --set road.time=0.1")
     simulate.add_argument("--start-time", type=float, default=0.0, help="start time in s (default: %(default)s)")
     _run_options(simulate, 3.0)
-    simulate.add_argument("--coupling", choices=COUPLINGS, default="gauss-seidel",
-                          help="gauss-seidel: dependency-ordered propagation at each communication point "
-                               "(default); jacobi: plain fixed-step Jacobi, as libcosim runs it")
+    simulate.add_argument("--coupling", choices=COUPLINGS, default=DEFAULT_COUPLING,
+                          help="taylor2 (default) / taylor1: inputs taken over each step as Taylor polynomials of "
+                               "order 2 / 1 from the exchanged derivative connectors, values propagated in "
+                               "dependency order; gauss-seidel: the same with inputs held; jacobi: plain "
+                               "fixed-step Jacobi, as libcosim runs it")
     simulate.add_argument("--out", metavar="FILE.csv", help="write every output: time, then instance.variable")
     simulate.add_argument("--plot", metavar="FILE.png", help="plot body, suspension and actuator response")
     simulate.set_defaults(handler=_simulate)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping
 
@@ -26,13 +27,19 @@ BASE_UNITS: dict[str, dict[str, int]] = {
     "m": {"m": 1},
     "m/s": {"m": 1, "s": -1},
     "m/s2": {"m": 1, "s": -2},
+    "m/s3": {"m": 1, "s": -3},
+    "m/s4": {"m": 1, "s": -4},
     "s": {"s": 1},
     "kg": {"kg": 1},
     "N": {"kg": 1, "m": 1, "s": -2},
+    "N/s": {"kg": 1, "m": 1, "s": -3},
+    "N/s2": {"kg": 1, "m": 1, "s": -4},
     "N/m": {"kg": 1, "s": -2},
     "N.s/m": {"kg": 1, "s": -1},
     "N.s2/m": {"kg": 1},
     "A": {"A": 1},
+    "A/s": {"A": 1, "s": -1},
+    "A/s2": {"A": 1, "s": -2},
     "N/A": {"kg": 1, "m": 1, "s": -2, "A": -1},
     "rad/s": {"rad": 1, "s": -1},
     "Pa": {"kg": 1, "m": -1, "s": -2},
@@ -136,6 +143,53 @@ class Variable:
         else:
             inside = self.minimum <= value <= self.maximum
         return None if inside else self.allowed()
+
+
+# -- derivative connectors -------------------------------------------------------------------
+#
+# FMI 2.0's input derivatives are not available in pythonfmu, so the time derivatives of
+# an exchanged signal travel as ordinary connectors named after FMI's derivative notation:
+# ``der(x)`` and ``der(x,2)`` next to the input ``x``. Over a communication step the
+# component takes the input as the Taylor polynomial x + der(x) s + der(x,2) s^2 / 2 of
+# the time s since the step began. Unconnected, they stay 0: the input is held.
+
+DERIVATIVE_ORDER = 2  # the highest derivative a component accepts next to an input
+_DERIVATIVE = re.compile(r"^der\((?P<base>.+?)(?:,(?P<order>[1-9]))?\)$")
+
+
+def derivative_name(name: str, order: int = 1) -> str:
+    """``der(name)`` or ``der(name,order)``."""
+    return f"der({name})" if order == 1 else f"der({name},{order})"
+
+
+def parse_derivative(name: str) -> tuple[str, int] | None:
+    """(base name, order) of a derivative connector's name, None for any other name."""
+    match = _DERIVATIVE.match(name)
+    return (match["base"], int(match["order"] or 1)) if match else None
+
+
+def rate_unit(unit: str, order: int = 1) -> str:
+    """The unit of the ``order``-th time derivative of a quantity in ``unit``."""
+    exponents = dict(BASE_UNITS[unit])
+    exponents["s"] = exponents.get("s", 0) - order
+    exponents = {k: v for k, v in exponents.items() if v}
+    for name, base in BASE_UNITS.items():
+        if base == exponents:
+            return name
+    raise KeyError(f"no unit for the derivative {order} of {unit}")
+
+
+def with_derivatives(inputs: Iterable[Variable], order: int = DERIVATIVE_ORDER) -> tuple[Variable, ...]:
+    """The inputs, each followed by its derivative inputs ``der(x)`` ... ``der(x,order)``."""
+    declared = []
+    for variable in inputs:
+        declared.append(variable)
+        for n in range(1, order + 1):
+            which = "Rate" if n == 1 else f"Derivative {n}"
+            declared.append(Variable(derivative_name(variable.name, n), INPUT, rate_unit(variable.unit, n),
+                                     f"{which} of {variable.name} at the start of each step (0 when unconnected: "
+                                     f"{variable.name} is held)"))
+    return tuple(declared)
 
 
 def _fmt(bound: float) -> str:

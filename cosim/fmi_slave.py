@@ -97,6 +97,11 @@ class DeclaredSlave(Fmi2Slave):
         """All outputs at ``self.time`` from the model's state and the current inputs."""
         raise NotImplementedError
 
+    def rates(self, name: str) -> tuple[float, float]:
+        """(der(name), der(name,2)): the input's derivative connectors, 0 when unconnected."""
+        values = self.input_values
+        return values[f"der({name})"], values[f"der({name},2)"]
+
     # -- FMI life cycle -------------------------------------------------------------------
     #
     # Expected failures (invalid parameters) never raise: pythonfmu 0.7 turns any Python

@@ -1,11 +1,24 @@
 """The co-simulation master: fixed communication step over fmpy's ``FMU2Slave``.
 
-Coupling scheme: every FMU steps from the same communication point with its inputs
-held (Jacobi for the steps); at each communication point values are propagated in the
-order the declared ModelStructure dependencies require (Gauss-Seidel within the
-point): an output with direct feed-through is read only after its inputs have been
-set, so the plant's accelerations see the actuator force of the same instant. An
-algebraic loop is reported, not run. Time is ``t0 + k h`` from an integer counter.
+Coupling schemes (``coupling``):
+
+* ``taylor2`` (the default), ``taylor1``: every FMU steps from the same communication
+  point; at each point values are propagated in the order the declared ModelStructure
+  dependencies require, and with them the derivative connectors ``der(x)`` (and
+  ``der(x,2)``) that the system connects: each component takes its inputs over the
+  step as their Taylor polynomial of order 2 (1). The derivatives are exact (the plant
+  reports its jerk from the actuator's force rate, and so on), so the exchange error
+  per step is third (second) order in the step, and a jump at a communication point
+  (the road step) stays a jump: every value and derivative is the one just after it.
+* ``gauss-seidel``: the same propagation without the derivative connectors: inputs
+  held over each step (first order).
+* ``jacobi``: plain fixed-step Jacobi over every connection, as libcosim runs it.
+
+In every scheme an output with direct feed-through is read only after its inputs have
+been set (``jacobi`` excepted), so the plant's accelerations see the actuator force of
+the same instant. An algebraic loop is reported, not run. Time is ``t0 + k h`` from an
+integer counter. Result columns are the outputs that the scheme computes from fed
+inputs: a derivative output of order n only where the scheme exchanges order n.
 
 Typical use::
 
@@ -24,13 +37,17 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
+from cosim.declarations import DERIVATIVE_ORDER, parse_derivative
 from cosim.errors import ConfigurationError, ParameterError, SimulationError
 from cosim.instance import FmuInstance, FmuFailure
 from cosim.results import Result
 from cosim.system import System, typed_value
 
 _TIME_RESOLUTION = 1e-9  # relative: how exactly stop - start must be a multiple of the step
-COUPLINGS = ("gauss-seidel", "jacobi")
+COUPLINGS = ("taylor2", "taylor1", "gauss-seidel", "jacobi")
+DEFAULT_COUPLING = "taylor2"
+# The highest derivative each scheme exchanges (jacobi: every connection of the system).
+EXCHANGED_ORDER = {"taylor2": 2, "taylor1": 1, "gauss-seidel": 0, "jacobi": DERIVATIVE_ORDER}
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,15 +120,25 @@ def communication_steps(start_time: float, stop_time: float, step_size: float) -
     return steps
 
 
-def propagation_schedule(system: System) -> tuple[list[str], list[Operation]]:
-    """Result columns and the ordered get/set calls of one communication point.
+def derivative_order(name: str) -> int:
+    """n of a derivative connector ``der(x,n)`` (``instance.`` prefix allowed), 0 for others."""
+    for candidate in (name, name.partition(".")[2]):
+        derivative = parse_derivative(candidate)
+        if derivative:
+            return derivative[1]
+    return 0
+
+
+def propagation_schedule(system: System, order: int = DERIVATIVE_ORDER) -> tuple[list[str], list[Operation]]:
+    """Result columns and the ordered get/set calls of one communication point, with the
+    derivative connections up to ``order`` (0: values only, inputs held).
 
     Raises:
         ConfigurationError: for an algebraic loop, naming the variables in it.
     """
-    columns = system.output_names()
+    columns = [name for name in system.output_names() if derivative_order(name) <= order]
     slot = {name: i + 1 for i, name in enumerate(columns)}  # row index: column 0 is time
-    source_of = {c.target: c.source for c in system.connections}
+    source_of = {c.target: c.source for c in system.connections if derivative_order(c.target[1]) <= order}
     graph: dict[tuple[str, str, str], set] = {}
     for component in system.components.values():
         inputs = [n for n in component.names("input") if (component.name, n) in source_of]
@@ -167,11 +194,12 @@ def _grouped_calls(sorter: TopologicalSorter, graph: dict) -> list[tuple[str, st
 
 def simulate(system: System, configuration: str | None = None, overrides: Mapping[str, Any] | None = None,
              stop_time: float = 3.0, step_size: float = 1e-3, start_time: float = 0.0,
-             progress: Callable[[int, int], None] | None = None, coupling: str = "gauss-seidel") -> Result:
+             progress: Callable[[int, int], None] | None = None, coupling: str = DEFAULT_COUPLING) -> Result:
     """Co-simulate ``system`` and return every output at every communication point.
 
-    ``coupling`` is ``gauss-seidel`` (the default: dependency-ordered propagation at each
-    communication point) or ``jacobi`` (plain fixed-step Jacobi, as libcosim runs it).
+    ``coupling`` is one of :data:`COUPLINGS` (see the module's description): ``taylor2``
+    (the default), ``taylor1``, ``gauss-seidel`` (held inputs) or ``jacobi`` (plain
+    fixed-step Jacobi, as libcosim runs it).
 
     Raises:
         ConfigurationError: bad names, options or system structure (before anything runs).
@@ -183,7 +211,7 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
     system = system.for_configuration(configuration)
     parameters = resolve_parameters(system, configuration, overrides)
     steps = communication_steps(start_time, stop_time, step_size)
-    columns, operations = propagation_schedule(system)
+    columns, operations = propagation_schedule(system, EXCHANGED_ORDER[coupling])
     data = np.zeros((steps + 1, len(columns) + 1))
     data[:, 0] = start_time + np.arange(steps + 1) * step_size
     instances: dict[str, FmuInstance] = {}

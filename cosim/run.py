@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Mapping
 
-from cosim.master import communication_steps, simulate
+from cosim.master import DEFAULT_COUPLING, communication_steps, simulate
 from cosim.results import Result
 from cosim.system import load_system
 
@@ -14,7 +14,7 @@ _PROGRESS_FROM_STEPS = 20_000  # shorter runs finish before a bar would help
 
 def load_and_simulate(ssp: Path, configuration: str | None, overrides: Mapping[str, Any],
                       stop_time: float, step_size: float, start_time: float = 0.0,
-                      coupling: str = "gauss-seidel") -> Result:
+                      coupling: str = DEFAULT_COUPLING) -> Result:
     """Co-simulate one configuration of the SSP at ``ssp`` and return its result."""
     with load_system(ssp) as system:
         steps = communication_steps(start_time, stop_time, step_size)

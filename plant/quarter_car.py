@@ -7,13 +7,20 @@ Coordinates are vertical, positive up, from static equilibrium (SPEC section 1):
     f_tire  = K1 (x0 - x1)                          linear tire (default)
     f_tire  = max(K1 (x0 - x1), -(M1 + M2) g)       with lift-off (ch. V, ``tire.liftoff``)
 
-The road elevation x0 and the actuator force F are inputs held over a communication
-step; for held inputs each mode (tire in contact, wheel airborne) is linear and is
-integrated exactly (zero-order hold by the matrix exponential), with the discretisation
-cached per step size. With lift-off, the step is cut into sub-steps of at most
+Over a communication step the road elevation x0 and the actuator force F are the
+Taylor polynomials of their connectors, u + der(u) s + der(u,2) s^2 / 2 (held values
+when the derivative connectors are left at 0). Each mode (tire in contact, wheel
+airborne) is linear, and its exact solution for polynomial inputs is the matrix
+exponential of the system augmented by the polynomial's chain of integrators, cached
+per step size. With lift-off, the step is cut into sub-steps of at most
 :data:`MAX_SUBSTEP`, and a contact change inside a sub-step is located on the exact
 solution (Brent's method on the tire load) and the step continues in the other mode
 from there: results do not depend on where communication points fall.
+
+Besides the states and accelerations, the plant reports the first and second time
+derivatives of its accelerations and of the stroke velocity at the current instant
+(``der(body.a)``, ``der(body.a,2)``, ...), exact for the current state and input
+derivatives: a master feeds them to the derivative inputs of the next component.
 """
 
 from __future__ import annotations
@@ -26,12 +33,16 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.optimize import brentq
 
-from cosim.declarations import INPUT, LBF_PER_FT, OUTPUT, SLUG, Variable, parameter, validate_fields
+from cosim.declarations import (INPUT, LBF_PER_FT, OUTPUT, SLUG, Variable, derivative_name, parameter,
+                                validate_fields, with_derivatives)
 
-INPUTS = (
+INPUTS = with_derivatives((
     Variable("road.z", INPUT, "m", "Road elevation under the tire (x0), positive up"),
     Variable("actuator.force", INPUT, "N", "Actuator force (F), positive pushes the body up and the wheel down"),
-)
+))
+_VALUES = ("road.z", "actuator.force")
+_RATES = tuple(derivative_name(n) for n in _VALUES)
+_SECOND = tuple(derivative_name(n, 2) for n in _VALUES)
 OUTPUTS = (
     Variable("wheel.z", OUTPUT, "m", "Wheel (axle) displacement from static equilibrium (x1), positive up"),
     Variable("wheel.v", OUTPUT, "m/s", "Wheel velocity (x1')"),
@@ -46,6 +57,15 @@ OUTPUTS = (
              depends_on=("road.z",)),
     Variable("tire.contact", OUTPUT, "1", "1 while the tire touches the road, 0 airborne (always 1 without "
              "tire.liftoff)", depends_on=("road.z",)),
+    Variable("der(wheel.a)", OUTPUT, "m/s3", "Wheel jerk x1'''", depends_on=_VALUES + _RATES),
+    Variable("der(wheel.a,2)", OUTPUT, "m/s4", "Second derivative of the wheel acceleration",
+             depends_on=_VALUES + _RATES + _SECOND),
+    Variable("der(body.a)", OUTPUT, "m/s3", "Body jerk x2'''", depends_on=_VALUES + _RATES),
+    Variable("der(body.a,2)", OUTPUT, "m/s4", "Second derivative of the body acceleration",
+             depends_on=_VALUES + _RATES + _SECOND),
+    Variable("der(suspension.velocity)", OUTPUT, "m/s2", "Stroke acceleration Y'' = x2'' - x1''",
+             depends_on=_VALUES),
+    Variable("der(suspension.velocity,2)", OUTPUT, "m/s3", "Stroke jerk Y'''", depends_on=_VALUES + _RATES),
 )
 STANDARD_GRAVITY = 9.80665  # m/s2
 MAX_SUBSTEP = 2.5e-4  # s: contact changes are looked for at least this often inside a step
@@ -107,7 +127,7 @@ def state_space(p: QuarterCarParameters) -> tuple[np.ndarray, np.ndarray]:
 
 
 class QuarterCar:
-    """The quarter car's state and its exact step for inputs held over the step."""
+    """The quarter car's state and its exact step for polynomial inputs over the step."""
 
     _CACHE_SIZE = 8
 
@@ -115,7 +135,6 @@ class QuarterCar:
         self.parameters = parameters
         self.a, self.b = state_space(parameters)
         self._x = (0.0, 0.0, 0.0, 0.0)  # x1, x1', x2, x2' as plain floats
-        self._discretisations: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self._rows: dict[float, tuple] = {}
         self._spring, self._damper, self._tire = (parameters.spring_stiffness, parameters.damper_damping,
                                                   parameters.tire_stiffness)
@@ -130,19 +149,10 @@ class QuarterCar:
             self._transitions: dict[tuple[bool, float], np.ndarray] = {}
 
     def discretisation(self, step_size: float) -> tuple[np.ndarray, np.ndarray]:
-        """Ad, Bd of the zero-order-hold discretisation for ``step_size`` seconds (cached),
-        in contact with the road."""
-        cached = self._discretisations.get(step_size)
-        if cached is None:
-            augmented = np.zeros((6, 6))
-            augmented[:4, :4] = self.a
-            augmented[:4, 4:] = self.b
-            exponential = expm(augmented * step_size)
-            cached = exponential[:4, :4].copy(), exponential[:4, 4:].copy()
-            if len(self._discretisations) >= self._CACHE_SIZE:
-                self._discretisations.clear()
-            self._discretisations[step_size] = cached
-        return cached
+        """Ad and Bd = [B0 | B1 | B2] of the exact step over ``step_size`` seconds in contact with
+        the road: x(h) = Ad x + B0 u + B1 u' + B2 u'' for u(s) = u + u' s + u'' s^2 / 2, u = [x0, F]."""
+        exponential = expm(_augmented(self.a, self.b) * step_size)
+        return exponential[:4, :4].copy(), exponential[:4, 4:].copy()
 
     @property
     def state(self) -> np.ndarray:
@@ -178,36 +188,47 @@ class QuarterCar:
             return load >= -self._tolerance
         return load > self._tolerance
 
-    def step(self, road_z: float, force: float, step_size: float) -> None:
-        """Advance the state by ``step_size`` with road elevation and force held."""
+    def step(self, road_z: float, force: float, step_size: float,
+             road_rates: tuple[float, float] = (0.0, 0.0), force_rates: tuple[float, float] = (0.0, 0.0)) -> None:
+        """Advance the state by ``step_size`` for the road elevation and force polynomials
+        u + r s + q s^2 / 2 with ``*_rates`` = (r, q); held values by default."""
         if self.liftoff:
-            self._step_unilateral(road_z, force, step_size)
+            self._step_unilateral((road_z, *road_rates), (force, *force_rates), step_size)
             return
         rows = self._rows.get(step_size)
-        if rows is None:  # Ad | Bd as rows of plain floats: NumPy costs more than it saves on 4 x 6
+        if rows is None:  # Ad | B0 B1 B2 as rows of plain floats: NumPy costs more than it saves on 4 x 10
             ad, bd = self.discretisation(step_size)
             rows = tuple(tuple(float(x) for x in (*ad[i], *bd[i])) for i in range(4))
             self._rows = {step_size: rows}
         x1, v1, x2, v2 = self._x
+        (r1, q1), (r2, q2) = road_rates, force_rates
         a, b, c, d = rows  # written out: a generator costs more than the arithmetic here
-        self._x = (a[0] * x1 + a[1] * v1 + a[2] * x2 + a[3] * v2 + a[4] * road_z + a[5] * force,
-                   b[0] * x1 + b[1] * v1 + b[2] * x2 + b[3] * v2 + b[4] * road_z + b[5] * force,
-                   c[0] * x1 + c[1] * v1 + c[2] * x2 + c[3] * v2 + c[4] * road_z + c[5] * force,
-                   d[0] * x1 + d[1] * v1 + d[2] * x2 + d[3] * v2 + d[4] * road_z + d[5] * force)
+        self._x = (a[0] * x1 + a[1] * v1 + a[2] * x2 + a[3] * v2 + a[4] * road_z + a[5] * force
+                   + a[6] * r1 + a[7] * r2 + a[8] * q1 + a[9] * q2,
+                   b[0] * x1 + b[1] * v1 + b[2] * x2 + b[3] * v2 + b[4] * road_z + b[5] * force
+                   + b[6] * r1 + b[7] * r2 + b[8] * q1 + b[9] * q2,
+                   c[0] * x1 + c[1] * v1 + c[2] * x2 + c[3] * v2 + c[4] * road_z + c[5] * force
+                   + c[6] * r1 + c[7] * r2 + c[8] * q1 + c[9] * q2,
+                   d[0] * x1 + d[1] * v1 + d[2] * x2 + d[3] * v2 + d[4] * road_z + d[5] * force
+                   + d[6] * r1 + d[7] * r2 + d[8] * q1 + d[9] * q2)
 
     # -- the unilateral tire: piecewise exact, with located contact changes -------------------
+    #
+    # Inputs are the coefficients c = [c0 | c1 | c2] of [x0, F, 1] (c0 + c1 s + c2 s^2 / 2),
+    # a 9-vector, re-expanded at the start of every sub-step and contact change.
 
-    def _step_unilateral(self, road_z: float, force: float, step_size: float) -> None:
-        self.contact = self.contact_at(road_z)  # a road jump at the communication point acts at once
-        inputs = np.array([road_z, force, 1.0])
+    def _step_unilateral(self, road: tuple, force: tuple, step_size: float) -> None:
+        self.contact = self.contact_at(road[0])  # a road jump at the communication point acts at once
+        coefficients = np.array([road[0], force[0], 1.0, road[1], force[1], 0.0, road[2], force[2], 0.0])
         x = np.array(self._x)
         count = max(1, math.ceil(step_size / MAX_SUBSTEP - 1e-9))
         for _ in range(count):
-            x = self._advance_located(x, inputs, road_z, step_size / count)
+            x = self._advance_located(x, coefficients, step_size / count)
+            coefficients = _shifted(coefficients, step_size / count)
         self._x = tuple(float(v) for v in x)
 
     def _transition(self, contact: bool, duration: float, cache: bool = True) -> np.ndarray:
-        """[Ad | Bd] of one mode over ``duration`` seconds, inputs [x0, F, 1]."""
+        """[Ad | B0 B1 B2] of one mode over ``duration`` seconds."""
         key = (contact, duration)
         matrix = self._transitions.get(key) if cache else None
         if matrix is None:
@@ -218,55 +239,84 @@ class QuarterCar:
                 self._transitions[key] = matrix
         return matrix
 
-    def _propagate(self, x: np.ndarray, inputs: np.ndarray, duration: float, cache: bool = True) -> np.ndarray:
+    def _propagate(self, x: np.ndarray, coefficients: np.ndarray, duration: float, cache: bool = True) -> np.ndarray:
         matrix = self._transition(self.contact, duration, cache)
-        return matrix[:, :4] @ x + matrix[:, 4:] @ inputs
+        return matrix[:, :4] @ x + matrix[:, 4:] @ coefficients
 
-    def _margin(self, x: np.ndarray, road_z: float) -> float:
+    def _margin(self, x: np.ndarray, coefficients: np.ndarray, elapsed: float) -> float:
         """How far the state is inside the current mode [N]: the tire load in contact, its
-        negative airborne."""
-        load = self.tire_load(road_z, x)
+        negative airborne, with the road at ``elapsed`` seconds into the polynomial."""
+        road = coefficients[0] + elapsed * (coefficients[3] + 0.5 * elapsed * coefficients[6])
+        load = self.tire_load(road, x)
         return load if self.contact else -load
 
-    def _advance_located(self, x: np.ndarray, inputs: np.ndarray, road_z: float, duration: float) -> np.ndarray:
+    def _advance_located(self, x: np.ndarray, coefficients: np.ndarray, duration: float) -> np.ndarray:
         """Advance over ``duration``, switching mode at each located contact change."""
         remaining = duration
         for _ in range(_MAX_EVENTS):
-            end = self._propagate(x, inputs, remaining, cache=remaining == duration)
-            if self._margin(end, road_z) >= 0.0:
+            end = self._propagate(x, coefficients, remaining, cache=remaining == duration)
+            if self._margin(end, coefficients, remaining) >= 0.0:
                 return end
-            start = self._margin(x, road_z)
+            start = self._margin(x, coefficients, 0.0)
             if start > 0.0:  # the load crosses zero inside: locate it on the exact solution
-                crossing = brentq(lambda t: self._margin(self._propagate(x, inputs, t, cache=False), road_z),
+                crossing = brentq(lambda t: self._margin(self._propagate(x, coefficients, t, cache=False),
+                                                         coefficients, t),
                                   0.0, remaining, xtol=1e-15, rtol=4 * np.finfo(float).eps)
-                x = self._propagate(x, inputs, crossing, cache=False)
+                x = self._propagate(x, coefficients, crossing, cache=False)
+                coefficients = _shifted(coefficients, crossing)
                 remaining -= crossing
             self.contact = not self.contact  # at or on the boundary, leaving the mode
             if remaining <= 0.0:
                 return x
-        return self._propagate(x, inputs, remaining, cache=False)
+        return self._propagate(x, coefficients, remaining, cache=False)
 
-    def outputs(self, road_z: float, force: float) -> dict[str, float]:
-        """All outputs (SI) for the current state and the given inputs."""
+    def outputs(self, road_z: float, force: float, road_rates: tuple[float, float] = (0.0, 0.0),
+                force_rates: tuple[float, float] = (0.0, 0.0)) -> dict[str, float]:
+        """All outputs (SI) for the current state and the given inputs and input derivatives."""
         x1, v1, x2, v2 = self._x
+        (road_rate, road_second), (force_rate, force_second) = road_rates, force_rates
         suspension = self._spring * (x1 - x2) + self._damper * (v1 - v2)
         tire = self._tire * (road_z - x1)
         contact = 1.0
         if self.liftoff:
-            tire = max(tire, -self.weight)
             contact = 1.0 if self.contact_at(road_z) else 0.0
+            tire = max(tire, -self.weight)
+        m1, m2, k1, k2, b = self._wheel_mass, self._body_mass, self._tire, self._spring, self._damper
+        a1, a2 = (tire - suspension - force) / m1, (suspension + force) / m2
+        # d/dt and d2/dt2 of the accelerations; airborne the tire force is constant
+        suspension_rate = k2 * (v1 - v2) + b * (a1 - a2)
+        tire_rate = k1 * (road_rate - v1) if contact else 0.0
+        j1, j2 = (tire_rate - suspension_rate - force_rate) / m1, (suspension_rate + force_rate) / m2
+        suspension_second = k2 * (a1 - a2) + b * (j1 - j2)
+        tire_second = k1 * (road_second - a1) if contact else 0.0
+        s1, s2 = (tire_second - suspension_second - force_second) / m1, (suspension_second + force_second) / m2
         return {
-            "wheel.z": x1, "wheel.v": v1, "wheel.a": (tire - suspension - force) / self._wheel_mass,
-            "body.z": x2, "body.v": v2, "body.a": (suspension + force) / self._body_mass,
+            "wheel.z": x1, "wheel.v": v1, "wheel.a": a1,
+            "body.z": x2, "body.v": v2, "body.a": a2,
             "suspension.deflection": x2 - x1, "suspension.velocity": v2 - v1,
             "tire.force": tire, "tire.contact": contact,
+            "der(wheel.a)": j1, "der(wheel.a,2)": s1, "der(body.a)": j2, "der(body.a,2)": s2,
+            "der(suspension.velocity)": a2 - a1, "der(suspension.velocity,2)": j2 - j1,
         }
 
 
-def _augmented(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """[[A, B], [0, 0]]: its exponential over h holds [Ad, Bd] of a zero-order hold."""
+def _augmented(a: np.ndarray, b: np.ndarray, order: int = 2) -> np.ndarray:
+    """The system x' = A x + B u driven by the polynomial u(s) = c0 + c1 s + ... + c_order
+    s^order / order!, augmented by its chain of integrators (c0' = c1, ...): the first rows
+    of its exponential over h hold [Ad | B0 B1 ...], with x(h) = Ad x + sum B_j c_j."""
     states, inputs = b.shape
-    augmented = np.zeros((states + inputs, states + inputs))
+    size = states + (order + 1) * inputs
+    augmented = np.zeros((size, size))
     augmented[:states, :states] = a
-    augmented[:states, states:] = b
+    augmented[:states, states:states + inputs] = b
+    for j in range(order):
+        begin = states + j * inputs
+        augmented[begin:begin + inputs, begin + inputs:begin + 2 * inputs] = np.eye(inputs)
     return augmented
+
+
+def _shifted(coefficients: np.ndarray, elapsed: float) -> np.ndarray:
+    """Coefficients [c0 | c1 | c2] of the same quadratic polynomial re-expanded ``elapsed``
+    seconds later."""
+    c0, c1, c2 = np.split(coefficients, 3)
+    return np.concatenate([c0 + elapsed * (c1 + 0.5 * elapsed * c2), c1 + elapsed * c2, c2])

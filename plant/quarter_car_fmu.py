@@ -5,8 +5,9 @@ from plant.quarter_car import INPUTS, OUTPUTS, QuarterCar, QuarterCarParameters
 
 
 class QuarterCarFmu(DeclaredSlave):
-    """2-DOF quarter car, exact for inputs held over each communication step; with
-    ``tire.liftoff`` the wheel leaves the road, the contact changes located inside the step."""
+    """2-DOF quarter car, exact for inputs held (or polynomial, from their derivative
+    connectors) over each communication step; with ``tire.liftoff`` the wheel leaves the
+    road, the contact changes located inside the step."""
 
     model_name = "QuarterCar"
     parameters_class = QuarterCarParameters
@@ -19,7 +20,9 @@ class QuarterCarFmu(DeclaredSlave):
         return QuarterCar(parameters)
 
     def advance(self, time, step_size):
-        self.model.step(self.input_values["road.z"], self.input_values["actuator.force"], step_size)
+        v = self.input_values
+        self.model.step(v["road.z"], v["actuator.force"], step_size, self.rates("road.z"), self.rates("actuator.force"))
 
     def evaluate_outputs(self):
-        return self.model.outputs(self.input_values["road.z"], self.input_values["actuator.force"])
+        v = self.input_values
+        return self.model.outputs(v["road.z"], v["actuator.force"], self.rates("road.z"), self.rates("actuator.force"))

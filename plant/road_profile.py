@@ -6,8 +6,9 @@ Profiles (``profile`` parameter):
 * ``step``: z = height for t >= time, else 0 (a road step or kerb).
 * ``sine``: z = height sin(frequency (t - time)) for t >= time, else 0.
 
-The velocity v = dz/dt is exact for the sine; a step has no finite velocity and
-reports 0.
+The velocity v = dz/dt and the acceleration a = d2z/dt2 are exact for the sine; a step
+has no finite velocity and reports 0 for both, so that a master extrapolating z from
+them keeps the step a jump at the communication point where it occurs.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ PROFILES = ("flat", "step", "sine")
 OUTPUTS = (
     Variable("z", OUTPUT, "m", "Road elevation (x0), positive up"),
     Variable("v", OUTPUT, "m/s", "Road elevation rate dz/dt"),
+    Variable("a", OUTPUT, "m/s2", "Second derivative of the road elevation d2z/dt2"),
 )
 
 # A switching time that a communication point reaches up to rounding counts as reached,
@@ -49,12 +51,14 @@ class RoadProfile:
         self.parameters = parameters
 
     def outputs(self, time: float) -> dict[str, float]:
-        """Road elevation ``z`` [m] and rate ``v`` [m/s] at ``time`` [s]."""
+        """Road elevation ``z`` [m], its rate ``v`` [m/s] and its second derivative ``a``
+        [m/s2] at ``time`` [s]."""
         p = self.parameters
         started = time >= p.time - _TIME_TOLERANCE * max(1.0, abs(p.time))
         if p.profile == "flat" or not started:
-            return {"z": 0.0, "v": 0.0}
+            return {"z": 0.0, "v": 0.0, "a": 0.0}
         if p.profile == "step":
-            return {"z": p.height, "v": 0.0}
+            return {"z": p.height, "v": 0.0, "a": 0.0}
         phase = p.frequency * (time - p.time)
-        return {"z": p.height * math.sin(phase), "v": p.height * p.frequency * math.cos(phase)}
+        return {"z": p.height * math.sin(phase), "v": p.height * p.frequency * math.cos(phase),
+                "a": -p.height * p.frequency ** 2 * math.sin(phase)}
