@@ -33,7 +33,7 @@ the L-stable second-order Rosenbrock method ROS2 with the exact 2x2 Jacobian. Th
 inputs are held, or the quadratics of their derivative connectors evaluated at each
 stage's time (ROS2 keeps its order for any Jacobian, so time enters only through f).
 
-The actuator reports der(force) = A (pA' - pB') and der(force,2) for the current inputs
+The actuator reports der(force) = A (pA' - pB') and der(der(force)) for the current inputs
 and their derivatives, from the same right-hand side and its Jacobian.
 """
 
@@ -60,7 +60,7 @@ OUTPUTS = (
              "last step"),
     Variable("der(force)", OUTPUT, "N/s", "Force rate A (pA' - pB') for the current inputs",
              depends_on=("current", "stroke.velocity")),
-    Variable("der(force,2)", OUTPUT, "N/s2", "Second derivative of the force",
+    Variable("der(der(force))", OUTPUT, "N/s2", "Second derivative of the force",
              depends_on=("current", "stroke.velocity", "der(current)", "der(stroke.velocity)")),
 )
 
@@ -251,4 +251,4 @@ class HydraulicActuator:
         rate, second = self.force_derivatives(current, stroke_velocity, current_rates[0], velocity_rates[0])
         return {"force": p.ram_area * (pressure_a - pressure_b), "pressure": pressure_a - pressure_b,
                 "flow": q1 - q2, "supply.flow": q1 + q3, "spool.position": self.spool,
-                "der(force)": rate, "der(force,2)": second}
+                "der(force)": rate, "der(der(force))": second}

@@ -16,7 +16,7 @@ P = u - tau u' + tau^2 u''. The step is taken piece by piece: the current's zero
 crossings switch G(i); the force's arrival at a limit is located by Brent's method; and
 it leaves the limit where the target comes back inside, a root of the quadratic.
 
-The actuator also reports der(force) and der(force,2), exact for the current inputs and
+The actuator also reports der(force) and der(der(force)), exact for the current inputs and
 their derivatives (0 while the force rests on a limit).
 """
 
@@ -40,7 +40,7 @@ OUTPUTS = (
     Variable("force", OUTPUT, "N", "Actuator force (F), positive pushes the body up and the wheel down"),
     Variable("der(force)", OUTPUT, "N/s", "Force rate F' = (u - F) / tau, 0 on a limit",
              depends_on=("current", "stroke.velocity")),
-    Variable("der(force,2)", OUTPUT, "N/s2", "Second derivative of the force, 0 on a limit",
+    Variable("der(der(force))", OUTPUT, "N/s2", "Second derivative of the force, 0 on a limit",
              depends_on=("current", "stroke.velocity", "der(current)", "der(stroke.velocity)")),
 )
 _SAMPLES = 8  # points of a free piece checked for a limit crossing
@@ -145,6 +145,10 @@ class LinearActuator:
             def free(s, particular=particular, start=start):
                 return _value(particular, s) + start * math.exp(-s / tau)
 
+            bound = abs(particular[0]) + remaining * (abs(particular[1]) + 0.5 * remaining * abs(particular[2]))
+            if abs(start) + bound < min(p.force_max, -p.force_min):  # no limit within reach: the closed form
+                force = free(remaining)
+                break
             previous, hit = 0.0, None
             for n in range(1, _SAMPLES + 1):
                 s = remaining * n / _SAMPLES
@@ -171,9 +175,9 @@ class LinearActuator:
         target = -p.damping * stroke_velocity + gain * current
         target_rate = -p.damping * velocity_rates[0] + gain * current_rates[0]
         if _resting_limit(self.force, (target, target_rate, 0.0), p.force_min, p.force_max) is not None:
-            return {"force": self.force, "der(force)": 0.0, "der(force,2)": 0.0}
+            return {"force": self.force, "der(force)": 0.0, "der(der(force))": 0.0}
         rate = (target - self.force) / tau
-        return {"force": self.force, "der(force)": rate, "der(force,2)": (target_rate - rate) / tau}
+        return {"force": self.force, "der(force)": rate, "der(der(force))": (target_rate - rate) / tau}
 
 
 def _resting_limit(force: float, target: tuple, force_min: float, force_max: float) -> float | None:

@@ -6,7 +6,7 @@ G_nom is the actuator gain the controller assumes; with the actuator's gain equa
 it, the actuator's force target is exactly the right-hand side. The law is static:
 the current depends directly on every input (direct feed-through), with no state.
 Being linear, it maps the sensors' derivative connectors to the current's derivatives
-by the same gains: der(current) and der(current,2).
+by the same gains: der(current) and der(der(current)).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ OUTPUTS = (
     Variable("current", OUTPUT, "A", "Commanded valve current (i)", depends_on=SENSORS),
     Variable("der(current)", OUTPUT, "A/s", "Current rate, the law applied to the sensors' rates",
              depends_on=SENSOR_RATES),
-    Variable("der(current,2)", OUTPUT, "A/s2", "Second derivative of the current", depends_on=SENSOR_SECOND),
+    Variable("der(der(current))", OUTPUT, "A/s2", "Second derivative of the current", depends_on=SENSOR_SECOND),
 )
 
 

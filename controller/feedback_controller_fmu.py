@@ -24,5 +24,5 @@ class FeedbackControllerFmu(DeclaredSlave):
         return {"current": law(v["wheel.z"], v["wheel.v"], v["wheel.a"], v["body.z"], v["body.v"], v["body.a"]),
                 "der(current)": law(v["der(wheel.z)"], v["der(wheel.v)"], v["der(wheel.a)"], v["der(body.z)"],
                                     v["der(body.v)"], v["der(body.a)"]),
-                "der(current,2)": law(v["der(wheel.z,2)"], v["der(wheel.v,2)"], v["der(wheel.a,2)"],
-                                      v["der(body.z,2)"], v["der(body.v,2)"], v["der(body.a,2)"])}
+                "der(der(current))": law(v["der(der(wheel.z))"], v["der(der(wheel.v))"], v["der(der(wheel.a))"],
+                                      v["der(der(body.z))"], v["der(der(body.v))"], v["der(der(body.a))"])}

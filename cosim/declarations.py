@@ -149,23 +149,28 @@ class Variable:
 #
 # FMI 2.0's input derivatives are not available in pythonfmu, so the time derivatives of
 # an exchanged signal travel as ordinary connectors named after FMI's derivative notation:
-# ``der(x)`` and ``der(x,2)`` next to the input ``x``. Over a communication step the
-# component takes the input as the Taylor polynomial x + der(x) s + der(x,2) s^2 / 2 of
+# ``der(x)`` and ``der(der(x))`` next to the input ``x`` (the nested form, not FMI's
+# ``der(x,2)``: a comma in a name breaks CSV tools). Over a communication step the
+# component takes the input as the Taylor polynomial x + der(x) s + der(der(x)) s^2 / 2 of
 # the time s since the step began. Unconnected, they stay 0: the input is held.
 
 DERIVATIVE_ORDER = 2  # the highest derivative a component accepts next to an input
-_DERIVATIVE = re.compile(r"^der\((?P<base>.+?)(?:,(?P<order>[1-9]))?\)$")
+_DERIVATIVE = re.compile(r"^der\((?P<inner>.+)\)$")
 
 
 def derivative_name(name: str, order: int = 1) -> str:
-    """``der(name)`` or ``der(name,order)``."""
-    return f"der({name})" if order == 1 else f"der({name},{order})"
+    """``der(name)``, ``der(der(name))``, ... for ``order`` 1, 2, ..."""
+    for _ in range(order):
+        name = f"der({name})"
+    return name
 
 
 def parse_derivative(name: str) -> tuple[str, int] | None:
     """(base name, order) of a derivative connector's name, None for any other name."""
-    match = _DERIVATIVE.match(name)
-    return (match["base"], int(match["order"] or 1)) if match else None
+    order = 0
+    while match := _DERIVATIVE.match(name):
+        name, order = match["inner"], order + 1
+    return (name, order) if order else None
 
 
 def rate_unit(unit: str, order: int = 1) -> str:
@@ -180,7 +185,7 @@ def rate_unit(unit: str, order: int = 1) -> str:
 
 
 def with_derivatives(inputs: Iterable[Variable], order: int = DERIVATIVE_ORDER) -> tuple[Variable, ...]:
-    """The inputs, each followed by its derivative inputs ``der(x)`` ... ``der(x,order)``."""
+    """The inputs, each followed by its derivative inputs ``der(x)``, ``der(der(x))``, ... up to ``order``."""
     declared = []
     for variable in inputs:
         declared.append(variable)

@@ -98,9 +98,9 @@ class DeclaredSlave(Fmi2Slave):
         raise NotImplementedError
 
     def rates(self, name: str) -> tuple[float, float]:
-        """(der(name), der(name,2)): the input's derivative connectors, 0 when unconnected."""
+        """(der(name), der(der(name))): the input's derivative connectors, 0 when unconnected."""
         values = self.input_values
-        return values[f"der({name})"], values[f"der({name},2)"]
+        return values[f"der({name})"], values[f"der(der({name}))"]
 
     # -- FMI life cycle -------------------------------------------------------------------
     #
@@ -292,6 +292,10 @@ class DeclaredSlave(Fmi2Slave):
 
     def to_xml(self, model_options: Dict[str, str] | None = None) -> Element:
         root = super().to_xml(model_options or {})
+        # "flat": the derivative connectors der(der(x)) are not names of the structured
+        # convention, whose der(x,2) would put a comma into every CSV header (fmpy's
+        # read_csv splits on commas).
+        root.set("variableNamingConvention", "flat")
         used_units = self._annotate_variables(root)
         position = list(root).index(root.find("CoSimulation")) + 1
         root.insert(position, _unit_definitions(used_units))

@@ -5,7 +5,7 @@ Coupling schemes (``coupling``):
 * ``taylor2`` (the default), ``taylor1``: every FMU steps from the same communication
   point; at each point values are propagated in the order the declared ModelStructure
   dependencies require, and with them the derivative connectors ``der(x)`` (and
-  ``der(x,2)``) that the system connects: each component takes its inputs over the
+  ``der(der(x))``) that the system connects: each component takes its inputs over the
   step as their Taylor polynomial of order 2 (1). The derivatives are exact (the plant
   reports its jerk from the actuator's force rate, and so on), so the exchange error
   per step is third (second) order in the step, and a jump at a communication point
@@ -121,7 +121,7 @@ def communication_steps(start_time: float, stop_time: float, step_size: float) -
 
 
 def derivative_order(name: str) -> int:
-    """n of a derivative connector ``der(x,n)`` (``instance.`` prefix allowed), 0 for others."""
+    """n of a derivative connector ``der(...(x))`` nested n times (``instance.`` prefix allowed), 0 for others."""
     for candidate in (name, name.partition(".")[2]):
         derivative = parse_derivative(candidate)
         if derivative:
@@ -167,13 +167,21 @@ def propagation_schedule(system: System, order: int = DERIVATIVE_ORDER) -> tuple
 
 
 def _grouped_calls(sorter: TopologicalSorter, graph: dict) -> list[tuple[str, str, tuple[str, ...]]]:
-    """Dependency order in as few FMI calls as it allows: one call takes all the ready gets (or
-    sets) of one instance, and a call is put off while more of the same instance's gets or sets
-    are still to become ready (a state output can wait for the outputs fed through), so the
-    plant, for example, is set once and read once per communication point."""
-    remaining: dict[tuple[str, str], int] = {}
-    for kind, instance, _ in graph:
-        remaining[(kind, instance)] = remaining.get((kind, instance), 0) + 1
+    """Dependency order in few FMI calls: one call takes all the ready gets (or sets) of one
+    instance, and a call is put off while another get (set) of the same instance that does
+    not depend on it is still to become ready, so that the two can share a call (the plant's
+    state outputs wait for its accelerations; its road input waits for the actuator force)."""
+    ancestors: dict = {}
+
+    def prerequisites(node) -> set:
+        if node not in ancestors:
+            found = set()
+            for parent in graph.get(node, ()):
+                found |= {parent} | prerequisites(parent)
+            ancestors[node] = found
+        return ancestors[node]
+
+    pending = set(graph) | {parent for parents in graph.values() for parent in parents}
     ready: set = set()
     calls = []
     while sorter.is_active():
@@ -181,13 +189,19 @@ def _grouped_calls(sorter: TopologicalSorter, graph: dict) -> list[tuple[str, st
         groups: dict[tuple[str, str], list[str]] = {}
         for kind, instance, name in sorted(ready):
             groups.setdefault((kind, instance), []).append(name)
-        complete = [g for g in sorted(groups) if len(groups[g]) == remaining.get(g, 0)]
-        kind, instance = complete[0] if complete else max(sorted(groups), key=lambda g: len(groups[g]))
+
+        def premature(group) -> bool:
+            nodes = {(*group, n) for n in groups[group]}
+            return any(node[:2] == group and node not in ready and not nodes & prerequisites(node)
+                       for node in pending)
+
+        timely = [g for g in sorted(groups) if not premature(g)]
+        kind, instance = max(timely or sorted(groups), key=lambda g: len(groups[g]))
         names = tuple(groups[(kind, instance)])
         calls.append((kind, instance, names))
         nodes = [(kind, instance, n) for n in names]
         ready.difference_update(nodes)
-        remaining[(kind, instance)] = remaining.get((kind, instance), 0) - len(nodes)
+        pending.difference_update(nodes)
         sorter.done(*nodes)
     return calls
 
@@ -300,13 +314,16 @@ def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], 
         raise ParameterError(failure.reason) from None
     steppers = [instance.stepper() for instance in instances.values()]
     steps = len(data) - 1
+    times = data[:, 0].tolist()  # Python floats: ctypes converts them faster than NumPy scalars
     for k in range(steps):
+        row = data[k]
         for call, slots in sets:
-            call(data[k], slots)
+            call(row, slots)
         for do_step in steppers:
-            do_step(data[k, 0], step_size)
+            do_step(times[k], step_size)
+        row = data[k + 1]
         for call, slots in gets:
-            data[k + 1, slots] = call()
+            row.put(slots, call())
         if progress is not None:
             progress(k + 1, steps)
 

@@ -8,7 +8,7 @@ Coordinates are vertical, positive up, from static equilibrium (SPEC section 1):
     f_tire  = max(K1 (x0 - x1), -(M1 + M2) g)       with lift-off (ch. V, ``tire.liftoff``)
 
 Over a communication step the road elevation x0 and the actuator force F are the
-Taylor polynomials of their connectors, u + der(u) s + der(u,2) s^2 / 2 (held values
+Taylor polynomials of their connectors, u + der(u) s + der(der(u)) s^2 / 2 (held values
 when the derivative connectors are left at 0). Each mode (tire in contact, wheel
 airborne) is linear, and its exact solution for polynomial inputs is the matrix
 exponential of the system augmented by the polynomial's chain of integrators, cached
@@ -19,7 +19,7 @@ from there: results do not depend on where communication points fall.
 
 Besides the states and accelerations, the plant reports the first and second time
 derivatives of its accelerations and of the stroke velocity at the current instant
-(``der(body.a)``, ``der(body.a,2)``, ...), exact for the current state and input
+(``der(body.a)``, ``der(der(body.a))``, ...), exact for the current state and input
 derivatives: a master feeds them to the derivative inputs of the next component.
 """
 
@@ -58,14 +58,14 @@ OUTPUTS = (
     Variable("tire.contact", OUTPUT, "1", "1 while the tire touches the road, 0 airborne (always 1 without "
              "tire.liftoff)", depends_on=("road.z",)),
     Variable("der(wheel.a)", OUTPUT, "m/s3", "Wheel jerk x1'''", depends_on=_VALUES + _RATES),
-    Variable("der(wheel.a,2)", OUTPUT, "m/s4", "Second derivative of the wheel acceleration",
+    Variable("der(der(wheel.a))", OUTPUT, "m/s4", "Second derivative of the wheel acceleration",
              depends_on=_VALUES + _RATES + _SECOND),
     Variable("der(body.a)", OUTPUT, "m/s3", "Body jerk x2'''", depends_on=_VALUES + _RATES),
-    Variable("der(body.a,2)", OUTPUT, "m/s4", "Second derivative of the body acceleration",
+    Variable("der(der(body.a))", OUTPUT, "m/s4", "Second derivative of the body acceleration",
              depends_on=_VALUES + _RATES + _SECOND),
     Variable("der(suspension.velocity)", OUTPUT, "m/s2", "Stroke acceleration Y'' = x2'' - x1''",
              depends_on=_VALUES),
-    Variable("der(suspension.velocity,2)", OUTPUT, "m/s3", "Stroke jerk Y'''", depends_on=_VALUES + _RATES),
+    Variable("der(der(suspension.velocity))", OUTPUT, "m/s3", "Stroke jerk Y'''", depends_on=_VALUES + _RATES),
 )
 STANDARD_GRAVITY = 9.80665  # m/s2
 MAX_SUBSTEP = 2.5e-4  # s: contact changes are looked for at least this often inside a step
@@ -295,8 +295,8 @@ class QuarterCar:
             "body.z": x2, "body.v": v2, "body.a": a2,
             "suspension.deflection": x2 - x1, "suspension.velocity": v2 - v1,
             "tire.force": tire, "tire.contact": contact,
-            "der(wheel.a)": j1, "der(wheel.a,2)": s1, "der(body.a)": j2, "der(body.a,2)": s2,
-            "der(suspension.velocity)": a2 - a1, "der(suspension.velocity,2)": j2 - j1,
+            "der(wheel.a)": j1, "der(der(wheel.a))": s1, "der(body.a)": j2, "der(der(body.a))": s2,
+            "der(suspension.velocity)": a2 - a1, "der(der(suspension.velocity))": j2 - j1,
         }
 
 

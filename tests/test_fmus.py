@@ -11,14 +11,20 @@ from fmpy.validation import validate_fmu
 from conftest import FMUS, MODELS
 from cosim.instance import release_library_state
 
+_VALUES, _RATES = {"road.z", "actuator.force"}, {"der(road.z)", "der(actuator.force)"}
+_SENSORS = ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a")
 EXPECTED_DEPENDENCIES = {
     "QuarterCar": {"wheel.a": {"road.z", "actuator.force"}, "body.a": {"actuator.force"}, "body.z": set(),
-                   "tire.force": {"road.z"}, "suspension.velocity": set()},
-    "LinearActuator": {"force": set()},
+                   "tire.force": {"road.z"}, "suspension.velocity": set(),
+                   "der(suspension.velocity)": _VALUES, "der(body.a)": _VALUES | _RATES,
+                   "der(der(wheel.a))": _VALUES | _RATES | {"der(der(road.z))", "der(der(actuator.force))"}},
+    "LinearActuator": {"force": set(), "der(force)": {"current", "stroke.velocity"},
+                       "der(der(force))": {"current", "stroke.velocity", "der(current)", "der(stroke.velocity)"}},
     "HydraulicActuator": {"force": set(), "pressure": set(), "flow": set(), "supply.flow": set(),
-                          "spool.position": set()},
-    "FeedbackController": {"current": {"wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a"}},
-    "RoadProfile": {"z": set(), "v": set()},
+                          "spool.position": set(), "der(force)": {"current", "stroke.velocity"}},
+    "FeedbackController": {"current": set(_SENSORS), "der(current)": {f"der({n})" for n in _SENSORS},
+                           "der(der(current))": {f"der(der({n}))" for n in _SENSORS}},
+    "RoadProfile": {"z": set(), "v": set(), "a": set()},
 }
 
 
