@@ -110,6 +110,20 @@ class LinearActuator:
             force = target + (self.force - target) * decay
             self.force = min(max(force, self.parameters.force_min), self.parameters.force_max)
             return
+        p, tau = self.parameters, self.parameters.time_constant
+        if not self._asymmetric:  # one quadratic target: the closed form unless a limit is within reach
+            gain, damping = p.gain_for(1.0), p.damping
+            u0, u1, u2 = (gain * current - damping * stroke_velocity, gain * current_rates[0] - damping * velocity_rates[0],
+                          gain * current_rates[1] - damping * velocity_rates[1])
+            p0, p1 = u0 - tau * u1 + tau * tau * u2, u1 - tau * u2
+            start, h = self.force - p0, step_size
+            if abs(start) + abs(p0) + h * (abs(p1) + 0.5 * h * abs(u2)) < min(p.force_max, -p.force_min):
+                decay = self._decay.get(step_size)
+                if decay is None:
+                    decay = math.exp(-step_size / tau)
+                    self._decay = {step_size: decay}
+                self.force = p0 + h * (p1 + 0.5 * h * u2) + start * decay
+                return
         i, y = (current, *current_rates), (stroke_velocity, *velocity_rates)
         cuts = sorted(_roots(i, step_size)) if self._asymmetric else []
         begin = 0.0

@@ -59,11 +59,13 @@ class FeedbackController:
 
     def __init__(self, parameters: FeedbackParameters):
         self.parameters = parameters
+        p, g = parameters, parameters.actuator_gain
+        # per unit of G_nom, as plain floats: this runs three times per communication point
+        self._gains = (-p.deflection / g, p.wheel_velocity / g, p.wheel_acceleration / g, p.deflection / g,
+                       p.body_velocity / g, p.body_acceleration / g)
 
     def current(self, wheel_z: float, wheel_v: float, wheel_a: float,
                 body_z: float, body_v: float, body_a: float) -> float:
         """The commanded current i [A]."""
-        p = self.parameters
-        force = (p.wheel_acceleration * wheel_a + p.wheel_velocity * wheel_v + p.body_acceleration * body_a
-                 + p.body_velocity * body_v - p.deflection * (wheel_z - body_z))
-        return force / p.actuator_gain
+        k1, k2, k3, k4, k5, k6 = self._gains
+        return k1 * wheel_z + k2 * wheel_v + k3 * wheel_a + k4 * body_z + k5 * body_v + k6 * body_a

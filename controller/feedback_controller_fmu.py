@@ -20,9 +20,9 @@ class FeedbackControllerFmu(DeclaredSlave):
         pass  # a static law: nothing to integrate
 
     def evaluate_outputs(self):
-        v, law = self.input_values, self.model.current  # named one by one: this runs at every communication point
+        v, law = self.input_values, self.model.current  # named one by one: this runs three times a point
         return {"current": law(v["wheel.z"], v["wheel.v"], v["wheel.a"], v["body.z"], v["body.v"], v["body.a"]),
                 "der(current)": law(v["der(wheel.z)"], v["der(wheel.v)"], v["der(wheel.a)"], v["der(body.z)"],
                                     v["der(body.v)"], v["der(body.a)"]),
                 "der(der(current))": law(v["der(der(wheel.z))"], v["der(der(wheel.v))"], v["der(der(wheel.a))"],
-                                      v["der(der(body.z))"], v["der(der(body.v))"], v["der(der(body.a))"])}
+                                         v["der(der(body.z))"], v["der(der(body.v))"], v["der(der(body.a))"])}

@@ -166,6 +166,15 @@ def propagation_schedule(system: System, order: int = DERIVATIVE_ORDER) -> tuple
     return columns, operations
 
 
+def fmi_calls_per_step(system: System, coupling: str = DEFAULT_COUPLING) -> int:
+    """FMI calls of one communication step of ``coupling``: the get and set calls of the
+    propagation (Jacobi: one of each per FMU) and one doStep per FMU."""
+    _, operations = propagation_schedule(system, EXCHANGED_ORDER[coupling])
+    if coupling == "jacobi":
+        operations = _per_instance(operations, "set") + _per_instance(operations, "get")
+    return len(operations) + len(system.components)
+
+
 def _grouped_calls(sorter: TopologicalSorter, graph: dict) -> list[tuple[str, str, tuple[str, ...]]]:
     """Dependency order in few FMI calls: one call takes all the ready gets (or sets) of one
     instance, and a call is put off while another get (set) of the same instance that does
@@ -295,8 +304,8 @@ def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], 
     outputs, then get every output". Each step: set every input from the outputs of the
     previous communication point, step every FMU, get every output.
     """
-    sets = [(fast_call(instances[o.instance], o), o.slots) for o in operations if o.kind == "set"]
-    gets = [(fast_call(instances[o.instance], o), o.slots) for o in operations if o.kind == "get"]
+    sets = [(fast_call(instances[o.instance], o), o.slots) for o in _per_instance(operations, "set")]
+    gets = [(fast_call(instances[o.instance], o), o.slots) for o in _per_instance(operations, "get")]
     row = data[0]
     try:
         for _ in instances:
@@ -326,6 +335,17 @@ def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], 
             row.put(slots, call())
         if progress is not None:
             progress(k + 1, steps)
+
+
+def _per_instance(operations: list[Operation], kind: str) -> list[Operation]:
+    """The ``kind`` calls of ``operations`` merged into one per instance (Jacobi needs no order)."""
+    merged: dict[str, list[Operation]] = {}
+    for operation in operations:
+        if operation.kind == kind:
+            merged.setdefault(operation.instance, []).append(operation)
+    return [Operation(instance, kind, tuple(n for o in group for n in o.names),
+                      np.concatenate([o.slots for o in group]))
+            for instance, group in merged.items()]
 
 
 def fast_call(instance: FmuInstance, operation: Operation):

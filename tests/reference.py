@@ -154,3 +154,47 @@ def passive_body_response(p: dict[str, float], omega: np.ndarray) -> np.ndarray:
     denominator = (m1 * m2 * s**4 + (m1 + m2) * b * s**3 + (m1 * k2 + m2 * k1 + m2 * k2) * s**2
                    + b * k1 * s + k1 * k2)
     return np.abs(numerator / denominator)
+
+
+def hydraulic_step(p: dict[str, float], height: float, step_time: float, times: np.ndarray) -> dict[str, np.ndarray]:
+    """Like :func:`monolithic_step` with the ch. III HydraulicActuator in the loop: states
+    [x1, x1', x2, x2', pA, pB] as one stiff ODE (Radau at tight tolerance). The chamber
+    equations are the core's own right-hand side (this reference checks the coupling, not
+    the hydraulics); a chamber at zero absolute pressure cannot fall further."""
+    from actuator.hydraulic_actuator import HydraulicActuator, HydraulicActuatorParameters
+    from cosim.declarations import from_fmi_values
+
+    values = {k.partition(".")[2]: v for k, v in p.items() if k.startswith("actuator.")}
+    actuator = HydraulicActuator(from_fmi_values(HydraulicActuatorParameters, values))
+    area = actuator.parameters.ram_area
+    m1, m2 = p["plant.wheel.mass"], p["plant.body.mass"]
+    k1, k2, b = p["plant.tire.stiffness"], p["plant.spring.stiffness"], p["plant.damper.damping"]
+    c2, c3 = p["controller.gain.wheel_acceleration"], p["controller.gain.wheel_velocity"]
+    c4, c5 = p["controller.gain.body_acceleration"], p["controller.gain.body_velocity"]
+    c6, g_nom = p["controller.gain.deflection"], p["controller.actuator_gain"]
+
+    def accelerations(x):
+        x1, v1, x2, v2, pa, pb = x
+        force = area * (pa - pb)
+        suspension = k2 * (x1 - x2) + b * (v1 - v2)
+        return (k1 * (height - x1) - suspension - force) / m1, (suspension + force) / m2
+
+    def rhs(_, x):
+        x1, v1, x2, v2, pa, pb = x
+        a1, a2 = accelerations(x)
+        current = (c2 * a1 + c3 * v1 + c4 * a2 + c5 * v2 - c6 * (x1 - x2)) / g_nom
+        (ra, rb), _ = actuator._rates(actuator.spool_position(current), v2 - v1, max(pa, 0.0), max(pb, 0.0))
+        return [v1, a1, v2, a2, 0.0 if pa <= 0.0 and ra < 0.0 else ra, 0.0 if pb <= 0.0 and rb < 0.0 else rb]
+
+    centre = 0.5 * (actuator.parameters.supply_pressure + actuator.parameters.return_pressure)
+    start = np.array([0.0, 0.0, 0.0, 0.0, centre, centre])
+    scale = np.array([1e-12, 1e-10, 1e-12, 1e-10, 1e-3, 1e-3])
+    solution = solve_ivp(rhs, (step_time, times[-1]), start, method="Radau", rtol=1e-10, atol=scale, dense_output=True)
+    out = {name: np.zeros_like(times) for name in ("wheel.z", "wheel.a", "body.z", "body.a", "actuator.force")}
+    after = times >= step_time - 1e-12
+    states = solution.sol(times[after])
+    a1, a2 = accelerations(states)
+    out["wheel.z"][after], out["body.z"][after] = states[0], states[2]
+    out["wheel.a"][after], out["body.a"][after] = a1, a2
+    out["actuator.force"][after] = area * (states[4] - states[5])
+    return out
