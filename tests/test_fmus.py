@@ -126,11 +126,14 @@ def test_quarter_car_fmu_agrees_with_its_core(built, tmp_path):
         rng = np.random.default_rng(7)
         for k in range(300):
             road, force = 0.05 * np.sin(0.03 * k), rng.normal(0, 2000.0)
+            road_rates, force_rates = tuple(rng.normal(0, [1.0, 50.0])), tuple(rng.normal(0, [1e5, 1e8]))
             fmu.set(road__z=road, actuator__force=force)
-            expected = core.outputs(road, force)
+            fmu.fmu.setReal([fmu.references[n] for n in ("der(road.z)", "der(der(road.z))", "der(actuator.force)",
+                                                         "der(der(actuator.force))")], [*road_rates, *force_rates])
+            expected = core.outputs(road, force, road_rates, force_rates)
             assert np.allclose(fmu.get(*OUTPUT_NAMES), [expected[n] for n in OUTPUT_NAMES], rtol=1e-12, atol=1e-15)
             fmu.fmu.doStep(k * 1e-3, 1e-3)
-            core.step(road, force, 1e-3)
+            core.step(road, force, 1e-3, road_rates, force_rates)
     finally:
         fmu.close()
 
@@ -150,9 +153,16 @@ def test_actuator_and_controller_fmus_agree_with_their_cores(built, tmp_path):
         rng = np.random.default_rng(3)
         for k in range(200):
             current, velocity = rng.normal(0, 0.002), rng.normal(0, 0.3)
+            current_rates, velocity_rates = tuple(rng.normal(0, [1.0, 1e3])), tuple(rng.normal(0, [300.0, 3e5]))
             actuator_fmu.set(current=current, stroke__velocity=velocity)
+            actuator_fmu.fmu.setReal([actuator_fmu.references[n] for n in (
+                "der(current)", "der(der(current))", "der(stroke.velocity)", "der(der(stroke.velocity))")],
+                [*current_rates, *velocity_rates])
+            expected = actuator.outputs(current, velocity, current_rates, velocity_rates)
+            assert actuator_fmu.get("der(force)", "der(der(force))") == pytest.approx(
+                [expected["der(force)"], expected["der(der(force))"]], rel=1e-12)
             actuator_fmu.fmu.doStep(k * 1e-3, 1e-3)
-            actuator.step(current, velocity, 1e-3)
+            actuator.step(current, velocity, 1e-3, current_rates, velocity_rates)
             assert actuator_fmu.get("force")[0] == pytest.approx(actuator.force, rel=1e-12, abs=1e-12)
             sensors = rng.normal(0, 1.0, 6)
             controller_fmu.set(**{n.replace(".", "__"): s for n, s in zip(
