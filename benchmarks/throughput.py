@@ -1,6 +1,7 @@
 """Throughput of one co-simulated step, side by side, in one run (the machine is shared: read ratios).
 
-    (a) the master on the full system (four FMUs, thesis-ch4-optimised, 1 ms, 10 s simulated)
+    (a) the master on the full system (four FMUs, thesis-ch4-optimised, 1 ms, 10 s simulated), with
+        the coupling scheme of --coupling (default: the master's default, taylor2)
     (b) the FMI-call floor: the same get, set and doStep calls in the same order, straight to the
         C functions of FMUs that do nothing (built here from the real FMUs' variable lists);
         (b') the master itself on those null FMUs
@@ -9,7 +10,7 @@
 
 Prints microseconds per step (the best of --repeat interleaved runs), the ratios the
 performance issue asks for, and the real-time factor.
-Run:  .venv/bin/python benchmarks/throughput.py [--stop-time 10] [--repeat 3]
+Run:  .venv/bin/python benchmarks/throughput.py [--stop-time 10] [--repeat 3] [--coupling gauss-seidel]
 """
 
 from __future__ import annotations
@@ -94,26 +95,26 @@ def per_step(seconds: float, steps: int) -> float:
     return seconds / steps * 1e6
 
 
-def master(ssp: Path, steps: int) -> float:
+def master(ssp: Path, steps: int, coupling: str) -> float:
     from cosim import load_system, simulate
 
     with load_system(ssp) as system:
-        simulate(system, CONFIGURATION, stop_time=0.05, step_size=STEP)  # warm-up: imports, first load
+        simulate(system, CONFIGURATION, stop_time=0.05, step_size=STEP, coupling=coupling)  # warm-up
         start = time.perf_counter()
-        simulate(system, CONFIGURATION, stop_time=steps * STEP, step_size=STEP)
+        simulate(system, CONFIGURATION, stop_time=steps * STEP, step_size=STEP, coupling=coupling)
         return per_step(time.perf_counter() - start, steps)
 
 
-def call_floor(null_ssp: Path, steps: int) -> float:
+def call_floor(null_ssp: Path, steps: int, coupling: str) -> float:
     """The master's calls, in its order, as a bare loop over prepared ctypes calls."""
     from cosim import load_system
     from cosim.instance import FmuInstance
-    from cosim.master import fast_call, propagation_schedule, resolve_parameters
+    from cosim.master import EXCHANGED_ORDER, fast_call, propagation_schedule, resolve_parameters
 
     with load_system(null_ssp) as system:
         system = system.for_configuration(CONFIGURATION)
         parameters = resolve_parameters(system, CONFIGURATION)
-        _, operations = propagation_schedule(system)
+        _, operations = propagation_schedule(system, EXCHANGED_ORDER[coupling])
         instances = {name: FmuInstance(component) for name, component in system.components.items()}
         try:
             for name, instance in instances.items():
@@ -176,19 +177,24 @@ def monolithic(steps: int) -> float:
 
 
 def main() -> None:
+    from cosim.master import COUPLINGS, DEFAULT_COUPLING
+
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--stop-time", type=float, default=10.0, help="simulated seconds (default: %(default)s)")
     parser.add_argument("--repeat", type=int, default=3, help="runs of each, the fastest counts (default: %(default)s)")
+    parser.add_argument("--coupling", choices=COUPLINGS[:3], default=DEFAULT_COUPLING,
+                        help="scheme of (a) and (b) (default: %(default)s)")
     arguments = parser.parse_args()
+    coupling = arguments.coupling
     steps = round(arguments.stop_time / STEP)
     folder = Path(tempfile.mkdtemp(prefix="throughput_"))
     try:
         print("building null FMUs ...", flush=True)
         null_ssp = build_null_ssp(folder)
         measures = {
-            "(a) master, full system": lambda: master(SSP, steps),
-            "(b) FMI-call floor (null FMUs, bare calls)": lambda: call_floor(null_ssp, steps),
-            "(b') master on the null FMUs": lambda: master(null_ssp, steps),
+            "(a) master, full system": lambda: master(SSP, steps, coupling),
+            "(b) FMI-call floor (null FMUs, bare calls)": lambda: call_floor(null_ssp, steps, coupling),
+            "(b') master on the null FMUs": lambda: master(null_ssp, steps, coupling),
             "(c) libcosim, same SSP": lambda: libcosim(steps, folder),
             "(d) monolithic NumPy": lambda: monolithic(steps),
         }
@@ -199,7 +205,7 @@ def main() -> None:
     finally:
         shutil.rmtree(folder, ignore_errors=True)
     print(f"\n{steps} steps of {STEP * 1000:g} ms ({arguments.stop_time:g} s simulated), {CONFIGURATION}, "
-          f"best of {arguments.repeat}\n")
+          f"coupling {coupling}, best of {arguments.repeat}\n")
     print(f"{'':46s} {'us/step':>9s} {'x real time':>12s}")
     for label, value in figures.items():
         print(f"{label:46s} {value:9.1f} {STEP * 1e6 / value:12.1f}")

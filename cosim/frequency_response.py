@@ -29,11 +29,11 @@ import numpy as np
 from cosim.errors import ConfigurationError, SimulationError
 from cosim.linear import LinearModel, decibels, reference_response
 
-DEFAULT_STEP = 5e-5  # s: co-simulated within 0.25 dB of the analytic response up to 100 rad/s (README)
+DEFAULT_STEP = 1e-3  # s: with the default taylor2 coupling, within 0.003 dB of the analytic response (README)
 DEFAULT_AMPLITUDE = 0.0254  # m: the SAE comfort limits are stated for a 1 in sine road (thesis ch. II)
 SETTLE_E_FOLDS = 10.0  # the slowest transient has fallen to exp(-10) = 5e-5 of its start
 MAX_WINDOW = 1.0  # s: fit window, whole periods when shorter than this
-_CACHE_VERSION = 1
+_CACHE_VERSION = 2  # 2: the coupling scheme is part of the key
 
 
 @dataclass
@@ -233,7 +233,9 @@ def _cache_key(ssp: Path, configuration, overrides, omega, step_size, amplitude)
     with open(ssp, "rb") as archive:
         for block in iter(lambda: archive.read(1 << 20), b""):
             digest.update(block)
-    settings = {"version": _CACHE_VERSION, "configuration": configuration, "overrides": sorted(overrides.items()),
+    from cosim.master import DEFAULT_COUPLING
+
+    settings = {"version": _CACHE_VERSION, "coupling": DEFAULT_COUPLING, "configuration": configuration, "overrides": sorted(overrides.items()),
                 "omega": [float(w) for w in omega], "step": step_size, "amplitude": amplitude,
                 "settle": SETTLE_E_FOLDS, "window": MAX_WINDOW}
     digest.update(json.dumps(settings, default=str).encode())

@@ -27,9 +27,9 @@ from cosim.declarations import INCH, LBF, LBF_PER_MA
 from cosim.metrics import StepMetrics, step_metrics
 from cosim.results import Result
 
-# s: J co-simulated at this step is within 1 % of the hybrid monolithic solution (0.5-0.9 %
-# measured for the ch. V configurations at +-4 in; the held-value coupling error is first order).
-STEP = 2e-4
+# s: with the default taylor2 coupling, J co-simulated at this step is within 0.1 % of the hybrid
+# monolithic solution (at most 0.084 % measured for the ch. V configurations at +-3 and +-4 in).
+STEP = 1e-3
 STEP_TIME, STOP_TIME = 0.1, 3.0  # s
 HEIGHTS = (3 * INCH, -3 * INCH, 4 * INCH, -4 * INCH)  # m, the thesis's road steps
 LIFTOFF = {"plant.tire.liftoff": True}

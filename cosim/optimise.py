@@ -33,7 +33,7 @@ from cosim.errors import ConfigurationError
 from cosim.linear import REFERENCE_DENOMINATOR, REFERENCE_NUMERATOR, LinearModel, OUTPUTS
 
 HORIZON = 3.0  # s: the reference model's slowest pole (-4.43 /s) has decayed to 2e-6 by then
-VERIFY_STEP = 1e-4  # s: co-simulated J within 2 % of the analytic J for the shipped stages
+VERIFY_STEP = 1e-3  # s: co-simulated J within 2 % of the analytic J for the shipped stages
 
 # Search bounds in thesis units, and why (see the README's "Gain optimisation").
 BOUNDS = {

@@ -20,12 +20,8 @@ from cosim.optimise import HORIZON, STAGES, THESIS_STAGE_ONE, VERIFY_STEP, Track
 from cosim.report_hydraulic import hydraulic_section
 from cosim.report_nonlinear import NONLINEAR_FIGURES, nonlinear_section
 
-PASSIVE_STEP = 1e-3  # s: the passive car is exact for held inputs, so the dwell needs no finer step
 REPORT_POINTS = 25  # frequencies per response, 0.5-500 rad/s
 HIGH_BAND = 30.0  # rad/s: peaks below are the body's, above the wheel hop's
-# Not dwelt: with wheel-acceleration feedback around a 5 ms actuator its held-value coupling
-# error stays above 0.25 dB down to 0.03 ms steps, where a sweep would take many minutes.
-ANALYTIC_ONLY = ("thesis-ch4-initial",)
 
 # What the thesis says of each configuration, for the table (ch. II, IV; SPEC 5.8-5.9).
 THESIS_REMARKS = {
@@ -46,7 +42,7 @@ class Design:
     model: LinearModel
     cost: float
     tracking: Tracking
-    response: FrequencyResponse | None = None  # None for ANALYTIC_ONLY
+    response: FrequencyResponse | None = None
 
 
 def write_report(ssp: Path, out_dir: Path, workers: int | None = None) -> Path:
@@ -98,9 +94,7 @@ def analyse(ssp: Path, workers: int | None, cache: Path | None) -> dict[str, Des
                                    cosimulated_tracking(system, name, step_size=VERIFY_STEP))
     omega = frequencies(0.5, 500.0, REPORT_POINTS)
     for name, design in designs.items():
-        if name not in ANALYTIC_ONLY:
-            step = PASSIVE_STEP if name == "passive" else DEFAULT_STEP
-            design.response = measure(ssp, name, omega=omega, step_size=step, workers=workers, cache=cache)
+        design.response = measure(ssp, name, omega=omega, step_size=DEFAULT_STEP, workers=workers, cache=cache)
     return designs
 
 
@@ -127,8 +121,7 @@ def _invariant_point(ssp: Path, name: str, model: LinearModel, cache: Path) -> t
     """(omega1, co-simulated |X2/X0| dB, analytic dB) at omega1 = sqrt(K1/M1)."""
     p = model.parameters
     omega1 = math.sqrt(p.tire / p.wheel_mass)
-    # Newton between the masses holds exactly for held forces too, so 1 ms measures it exactly.
-    response = measure(ssp, name, omega=[omega1], step_size=PASSIVE_STEP, workers=1, cache=cache, progress=False)
+    response = measure(ssp, name, omega=[omega1], step_size=DEFAULT_STEP, workers=1, cache=cache, progress=False)
     return omega1, float(decibels(response.body[0])), float(decibels(response.analytic_body[0]))
 
 
@@ -156,10 +149,10 @@ def _passive_section(passive: Design) -> list[str]:
     return [
         "## Passive car (thesis Fig. 3)",
         "",
-        f"Poles {poles} 1/s (thesis, corrected: -2.82 ± 7.54j and -34.6 ± 66.7j). The passive car is exact "
-        f"for held inputs, so its dwell runs at {PASSIVE_STEP * 1000:g} ms: the largest difference from eq. 2.4 "
-        f"(corrected) up to 100 rad/s is {passive.response.max_difference_db():.4f} dB; above, the held road "
-        "sample costs sin(ωh/2)/(ωh/2) (0.09 dB at 500 rad/s).",
+        f"Poles {poles} 1/s (thesis, corrected: -2.82 ± 7.54j and -34.6 ± 66.7j). The plant integrates its "
+        "inputs exactly, and the road enters each step as the Taylor polynomial of its elevation, rate and "
+        f"acceleration, so at {DEFAULT_STEP * 1000:g} ms the largest difference from eq. 2.4 (corrected) up to "
+        f"100 rad/s is {passive.response.max_difference_db():.4f} dB.",
         "",
         "![passive frequency response](fig3_passive.png)",
         "",
@@ -232,11 +225,10 @@ def _accuracy_section(designs: dict[str, Design]) -> list[str]:
         *(f"| {name} | {d.response.step_size * 1000:g} | {d.response.max_difference_db():.3f} |"
           for name, d in measured.items()),
         "",
-        f"The largest is {largest.response.max_difference_db():.3f} dB ({largest.configuration}). The held "
-        "current and force between the FMUs make a first-order coupling error, which sets the step. "
-        "thesis-ch4-initial, with wheel-acceleration feedback around a 5 ms actuator, is the most sensitive to "
-        "it (about 6 dB near 70 rad/s at 1 ms, 0.8 dB at 0.1 ms), so it is not dwelt here; its road step above "
-        "and its invariant point are co-simulated.",
+        f"The largest is {largest.response.max_difference_db():.3f} dB ({largest.configuration}). The FMUs "
+        "exchange each signal with its first two time derivatives (the default taylor2 coupling), so the "
+        "coupling error is third order in the step; with inputs held over the step (gauss-seidel) it was first "
+        "order, 0.9 dB (thesis-ch4-optimised) to 6.5 dB (thesis-ch4-initial) at 1 ms.",
         "",
     ]
 

@@ -116,12 +116,12 @@ def _asymmetric_lines(study, values, with_thesis_gains, margin: float, halved) -
         "", f"Our {BASE} loop turns unstable when the actuator gain exceeds {margin:.3f} times G "
         f"({margin * 360:.0f} lb/mA, from the poles of the linear loop): its C3 and C6 are our own ch. IV optimum, "
         "which the thesis did not print, and they leave less gain margin than the thesis's loop must have had.",
-        "", "Accuracy of these J: the held-value coupling error is first order in the step (issue 9); halving the "
+        "", "Accuracy of these J: the default coupling's error is third order in the step (issue 9); halving the "
         "step changes J of " + BASE + " by "
-        + ", ".join(f"{halved[h].metrics.integral_square_body_acceleration / _j(study, BASE, h) - 1:+.2%}"
+        + ", ".join(f"{halved[h].metrics.integral_square_body_acceleration / _j(study, BASE, h) - 1:+.3%}"
                     f" ({h / INCH:+.0f} in)" for h in halved)
-        + ". For a first-order error that puts each J about twice as far from the step-free value, well below the "
-        "changes between configurations.",
+        + ". For a third-order error that puts each J within 8/7 of that change of the step-free value, well "
+        "below the changes between configurations.",
         "", "![J(t)](ch5_integral_square.png)",
     ]
     return lines

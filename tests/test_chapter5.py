@@ -17,14 +17,14 @@ from reference import hybrid_step
 @pytest.mark.parametrize("inches", [4, -4])
 def test_step_study_j_matches_the_hybrid_reference(system, configuration_parameters, configuration, inches):
     """J at the study's step against the located hybrid monolithic solution (lift-off,
-    asymmetric gains, force limits): the held-value coupling error is first order, measured
-    0.5-0.9 % at 0.2 ms; the limit is 1 %."""
+    asymmetric gains, force limits): at most 0.084 % measured at 1 ms with the default
+    coupling; the limit is 0.2 %."""
     run = simulate_step(system, configuration, inches * INCH)
     time = np.linspace(0.0, 3.0, 300001)
     parameters = {**configuration_parameters[configuration], "plant.tire.liftoff": True}
     reference = hybrid_step(parameters, inches * INCH, 0.1, time)
     expected = np.trapezoid(reference["body.a"] ** 2, time)
-    assert run.metrics.integral_square_body_acceleration == pytest.approx(expected, rel=0.01)
+    assert run.metrics.integral_square_body_acceleration == pytest.approx(expected, rel=0.002)
     airborne = np.trapezoid(1.0 - reference["tire.contact"], time)
     assert run.metrics.airborne_time == pytest.approx(airborne, abs=2 * STEP + 0.02 * airborne)
 

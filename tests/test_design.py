@@ -15,7 +15,7 @@ from reference import closed_loop_matrices, monolithic_step
 from cosim import simulate
 from cosim.frequency_response import DEFAULT_STEP, measure
 from cosim.linear import LinearModel, decibels, reference_response
-from cosim.optimise import (BOUNDS, STAGES, THESIS_STAGE_ONE, cosimulated_tracking, model_target,
+from cosim.optimise import (BOUNDS, STAGES, THESIS_STAGE_ONE, VERIFY_STEP, cosimulated_tracking, model_target,
                             optimise_parameters, optimise_stages, tracking_cost)
 
 STAGE_CONFIGURATIONS = [stage.configuration for stage in STAGES]
@@ -149,8 +149,8 @@ def test_shipped_stages_are_the_optimiser_output(models):
 
 
 def test_cosimulated_cost_matches_the_analytic_cost(system, models):
-    """The optimum verified on the FMUs: J co-simulated within 2 % of J analytic at 0.1 ms."""
-    tracking = cosimulated_tracking(system, "thesis-ch4-optimised", step_size=1e-4)
+    """The optimum verified on the FMUs: J co-simulated within 2 % of J analytic at the verify step."""
+    tracking = cosimulated_tracking(system, "thesis-ch4-optimised", step_size=VERIFY_STEP)
     assert tracking.cost == pytest.approx(tracking_cost(models["thesis-ch4-optimised"]), rel=0.02)
 
 
@@ -169,7 +169,7 @@ def test_optimise_cli_prints_the_stage_table(built, tmp_path):
 @pytest.mark.parametrize("configuration", STAGE_CONFIGURATIONS)
 def test_stage_configurations_run_from_the_ssp(system, configuration_parameters, configuration):
     """Each shipped stage co-simulates its +4 in road step close to the monolithic reference."""
-    result = simulate(system, configuration, stop_time=1.0, step_size=1e-4)
+    result = simulate(system, configuration, stop_time=1.0, step_size=1e-3)
     reference = monolithic_step(configuration_parameters[configuration], 0.1016, 0.1, result["time"])
     error = np.max(np.abs(result["plant.body.z"] - reference["body.z"])) / np.max(np.abs(reference["body.z"]))
     assert error < 2e-3, error

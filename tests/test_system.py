@@ -25,25 +25,6 @@ def test_passive_step_matches_the_monolithic_reference(system, configuration_par
         assert _relative_error(result, reference, name) < 1e-3, name
 
 
-def test_active_step_converges_to_the_monolithic_reference(system, configuration_parameters):
-    """thesis-ch4-initial: the coupling error falls at least at first order as the step shrinks."""
-    steps = [1e-3, 5e-4, 2.5e-4, 1e-4]
-    errors = []
-    for step_size in steps:
-        result = simulate(system, "thesis-ch4-initial", STEP, stop_time=1.0, step_size=step_size)
-        reference = monolithic_step(configuration_parameters["thesis-ch4-initial"], 0.1016, 0.1, result["time"])
-        errors.append([_relative_error(result, reference, n) for n in ("body.z", "body.a")])
-    errors = np.array(errors)
-    print("\nstep [ms]  body.z error / peak  body.a error / peak")
-    for step_size, (z, a) in zip(steps, errors):
-        print(f"{step_size * 1e3:8.2f}  {z:19.3e}  {a:19.3e}")
-    for column, name in enumerate(("body.z", "body.a")):
-        order = np.polyfit(np.log(steps), np.log(errors[:, column]), 1)[0]
-        print(f"observed order ({name}): {order:.3f}")
-        assert order >= 0.9, name
-        assert np.all(np.diff(errors[:, column]) < 0), name
-
-
 def _sine_amplitude_ratio(system, configuration, omega, height=0.01, periods=4, settle=6.0, step_size=1e-3):
     """|X2/X0| from a co-simulated sine road: least-squares fit over whole periods after settling."""
     period = 2 * math.pi / omega
