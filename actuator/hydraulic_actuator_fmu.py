@@ -18,11 +18,11 @@ class HydraulicActuatorFmu(DeclaredSlave):
         return HydraulicActuator(parameters)
 
     def advance(self, time, step_size):
-        v = self.input_values
-        self.model.step(v["current"], v["stroke.velocity"], step_size, self.rates("current"),
-                        self.rates("stroke.velocity"))
+        v = self.input_values  # named one by one: this runs at every step
+        self.model.step(v["current"], v["stroke.velocity"], step_size, (v["der(current)"], v["der(der(current))"]),
+                        (v["der(stroke.velocity)"], v["der(der(stroke.velocity))"]))
 
     def evaluate_outputs(self):
         v = self.input_values
-        return self.model.outputs(v["current"], v["stroke.velocity"], self.rates("current"),
-                                  self.rates("stroke.velocity"))
+        return self.model.outputs(v["current"], v["stroke.velocity"], (v["der(current)"], v["der(der(current))"]),
+                                  (v["der(stroke.velocity)"], v["der(der(stroke.velocity))"]))

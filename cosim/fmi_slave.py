@@ -97,11 +97,6 @@ class DeclaredSlave(Fmi2Slave):
         """All outputs at ``self.time`` from the model's state and the current inputs."""
         raise NotImplementedError
 
-    def rates(self, name: str) -> tuple[float, float]:
-        """(der(name), der(der(name))): the input's derivative connectors, 0 when unconnected."""
-        values = self.input_values
-        return values[f"der({name})"], values[f"der(der({name}))"]
-
     # -- FMI life cycle -------------------------------------------------------------------
     #
     # Expected failures (invalid parameters) never raise: pythonfmu 0.7 turns any Python

@@ -24,9 +24,11 @@ def small_signal(fmu: Path, kind: str, frequency: float, amplitude: float) -> co
     stop = 0.1 + 3.0 / frequency if frequency >= 1 else 3.0
     time = np.arange(0.0, stop + step / 2, step)
     signal = amplitude * np.sin(omega * time)
-    zeros = np.zeros_like(time)
-    rows = list(zip(time, signal, zeros)) if kind == "current" else list(zip(time, zeros, signal))
-    inputs = np.array(rows, dtype=[("time", float), ("current", float), ("stroke.velocity", float)])
+    names = ("current", "stroke.velocity", "der(current)", "der(der(current))", "der(stroke.velocity)",
+             "der(der(stroke.velocity))")  # the derivative connectors given as 0: inputs held, as a plain importer does
+    inputs = np.zeros(len(time), dtype=[("time", float)] + [(name, float) for name in names])
+    inputs["time"] = time
+    inputs["current" if kind == "current" else "stroke.velocity"] = signal
     result = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=stop, step_size=step, output_interval=step,
                           input=inputs, output=["force"])
     keep = result["time"] >= stop - 2.0 / frequency

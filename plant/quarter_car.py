@@ -201,8 +201,14 @@ class QuarterCar:
             rows = tuple(tuple(float(x) for x in (*ad[i], *bd[i])) for i in range(4))
             self._rows = {step_size: rows}
         x1, v1, x2, v2 = self._x
-        (r1, q1), (r2, q2) = road_rates, force_rates
         a, b, c, d = rows  # written out: a generator costs more than the arithmetic here
+        if road_rates == force_rates == (0.0, 0.0):  # held inputs
+            self._x = (a[0] * x1 + a[1] * v1 + a[2] * x2 + a[3] * v2 + a[4] * road_z + a[5] * force,
+                       b[0] * x1 + b[1] * v1 + b[2] * x2 + b[3] * v2 + b[4] * road_z + b[5] * force,
+                       c[0] * x1 + c[1] * v1 + c[2] * x2 + c[3] * v2 + c[4] * road_z + c[5] * force,
+                       d[0] * x1 + d[1] * v1 + d[2] * x2 + d[3] * v2 + d[4] * road_z + d[5] * force)
+            return
+        (r1, q1), (r2, q2) = road_rates, force_rates
         self._x = (a[0] * x1 + a[1] * v1 + a[2] * x2 + a[3] * v2 + a[4] * road_z + a[5] * force
                    + a[6] * r1 + a[7] * r2 + a[8] * q1 + a[9] * q2,
                    b[0] * x1 + b[1] * v1 + b[2] * x2 + b[3] * v2 + b[4] * road_z + b[5] * force

@@ -20,9 +20,11 @@ class QuarterCarFmu(DeclaredSlave):
         return QuarterCar(parameters)
 
     def advance(self, time, step_size):
-        v = self.input_values
-        self.model.step(v["road.z"], v["actuator.force"], step_size, self.rates("road.z"), self.rates("actuator.force"))
+        v = self.input_values  # named one by one: this runs at every step
+        self.model.step(v["road.z"], v["actuator.force"], step_size, (v["der(road.z)"], v["der(der(road.z))"]),
+                        (v["der(actuator.force)"], v["der(der(actuator.force))"]))
 
     def evaluate_outputs(self):
         v = self.input_values
-        return self.model.outputs(v["road.z"], v["actuator.force"], self.rates("road.z"), self.rates("actuator.force"))
+        return self.model.outputs(v["road.z"], v["actuator.force"], (v["der(road.z)"], v["der(der(road.z))"]),
+                                  (v["der(actuator.force)"], v["der(der(actuator.force))"]))
