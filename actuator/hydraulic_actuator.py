@@ -240,15 +240,18 @@ class HydraulicActuator:
         rate_b = jba * fa + jbb * fb + db_dspool * spool_rate + k * p.ram_area * stroke_acceleration
         return p.ram_area * (fa - fb), p.ram_area * (rate_a - rate_b)
 
+    def values(self) -> dict[str, float]:
+        """The outputs other than the derivative outputs, for the current state."""
+        p = self.parameters
+        pressure_a, pressure_b = self.pressures
+        (q1, q2, q3, _), _ = self.valve_flows(self.spool, pressure_a, pressure_b)
+        return {"force": p.ram_area * (pressure_a - pressure_b), "pressure": pressure_a - pressure_b,
+                "flow": q1 - q2, "supply.flow": q1 + q3, "spool.position": self.spool}
+
     def outputs(self, current: float = 0.0, stroke_velocity: float = 0.0,
                 current_rates: tuple[float, float] = (0.0, 0.0),
                 velocity_rates: tuple[float, float] = (0.0, 0.0)) -> dict[str, float]:
         """Force [N] and the hydraulic states, which follow from the state and the spool of
         the last step's end, and the force's derivatives for the given inputs."""
-        p = self.parameters
-        pressure_a, pressure_b = self.pressures
-        (q1, q2, q3, _), _ = self.valve_flows(self.spool, pressure_a, pressure_b)
         rate, second = self.force_derivatives(current, stroke_velocity, current_rates[0], velocity_rates[0])
-        return {"force": p.ram_area * (pressure_a - pressure_b), "pressure": pressure_a - pressure_b,
-                "flow": q1 - q2, "supply.flow": q1 + q3, "spool.position": self.spool,
-                "der(force)": rate, "der(der(force))": second}
+        return {**self.values(), "der(force)": rate, "der(der(force))": second}

@@ -23,6 +23,9 @@ class HydraulicActuatorFmu(DeclaredSlave):
                         (v["der(stroke.velocity)"], v["der(der(stroke.velocity))"]))
 
     def evaluate_outputs(self):
+        return self.model.values()
+
+    def evaluate_all(self):
         v = self.input_values
         return self.model.outputs(v["current"], v["stroke.velocity"], (v["der(current)"], v["der(der(current))"]),
                                   (v["der(stroke.velocity)"], v["der(der(stroke.velocity))"]))

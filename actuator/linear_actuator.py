@@ -179,6 +179,10 @@ class LinearActuator:
             force, elapsed = limit, elapsed + max(crossing, 1e-15)
         self.force = min(max(force, p.force_min), p.force_max)
 
+    def values(self) -> dict[str, float]:
+        """The force alone, for a master that reads no derivative outputs."""
+        return {"force": self.force}
+
     def outputs(self, current: float = 0.0, stroke_velocity: float = 0.0,
                 current_rates: tuple[float, float] = (0.0, 0.0),
                 velocity_rates: tuple[float, float] = (0.0, 0.0)) -> dict[str, float]:

@@ -20,6 +20,11 @@ class FeedbackControllerFmu(DeclaredSlave):
         pass  # a static law: nothing to integrate
 
     def evaluate_outputs(self):
+        v = self.input_values  # named one by one: this runs at every communication point
+        return {"current": self.model.current(v["wheel.z"], v["wheel.v"], v["wheel.a"], v["body.z"], v["body.v"],
+                                              v["body.a"])}
+
+    def evaluate_all(self):
         v, law = self.input_values, self.model.current  # named one by one: this runs three times a point
         return {"current": law(v["wheel.z"], v["wheel.v"], v["wheel.a"], v["body.z"], v["body.v"], v["body.a"]),
                 "der(current)": law(v["der(wheel.z)"], v["der(wheel.v)"], v["der(wheel.a)"], v["der(body.z)"],

@@ -32,6 +32,7 @@ from cosim.declarations import (
     Variable,
     from_fmi_values,
     parameter_declarations,
+    parse_derivative,
 )
 from cosim.errors import ParameterError
 
@@ -94,8 +95,15 @@ class DeclaredSlave(Fmi2Slave):
         raise NotImplementedError
 
     def evaluate_outputs(self) -> Dict[str, float]:
-        """All outputs at ``self.time`` from the model's state and the current inputs."""
+        """The outputs at ``self.time`` from the model's state and the current inputs; those
+        other than the derivative outputs ``der(...)`` suffice."""
         raise NotImplementedError
+
+    def evaluate_all(self) -> Dict[str, float]:
+        """Every output, the derivative outputs included (by default evaluate_outputs, for a
+        component whose evaluate_outputs gives them all). Called only when a derivative output
+        is read, so that a master that exchanges none never pays for them."""
+        return self.evaluate_outputs()
 
     # -- FMI life cycle -------------------------------------------------------------------
     #
@@ -135,10 +143,17 @@ class DeclaredSlave(Fmi2Slave):
         try:
             getters = self._real_getters or self._index_reals()[0]
             names, cache = self._output_names, self._output_cache
-            if cache is None and vrs and vrs[0] in names and self._ensure_model():
-                cache = self._output_cache = self.evaluate_outputs()
             if cache is not None:
                 try:  # outputs only, the usual case: evaluated once, no call per variable
+                    return [cache[names[vr]] for vr in vrs]
+                except KeyError:  # derivative outputs not evaluated yet, or an input or parameter
+                    pass
+            if vrs and vrs[0] in names and self._ensure_model():
+                if self._derivative_references.isdisjoint(vrs):
+                    cache = self._output_cache = cache or self.evaluate_outputs()
+                else:
+                    cache = self._output_cache = self.evaluate_all()
+                try:
                     return [cache[names[vr]] for vr in vrs]
                 except KeyError:  # an input or parameter among them
                     pass
@@ -165,6 +180,8 @@ class DeclaredSlave(Fmi2Slave):
     def _index_reals(self):
         reals = {vr: v for vr, v in self.vars.items() if isinstance(v, Real)}
         self._output_names = {vr: v.name for vr, v in reals.items() if v.name in self._output_declarations}
+        self._derivative_references = frozenset(vr for vr, name in self._output_names.items()
+                                                if parse_derivative(name))
         self._input_names = {vr: v.name for vr, v in reals.items() if v.name in self._input_declarations}
         self._real_getters = {vr: v.getter for vr, v in reals.items()}
         self._real_setters = {vr: v.setter for vr, v in reals.items() if v.setter is not None}
@@ -239,11 +256,12 @@ class DeclaredSlave(Fmi2Slave):
         return self.model is not None
 
     def _output(self, name: str) -> float:
-        if self._output_cache is None:
+        cache = self._output_cache
+        if cache is None or name not in cache:
             if not self._ensure_model():
                 return math.nan
-            self._output_cache = self.evaluate_outputs()
-        return self._output_cache[name]
+            cache = self._output_cache = self.evaluate_all() if parse_derivative(name) else self.evaluate_outputs()
+        return cache[name]
 
     def _set_parameter(self, name: str, value: Any) -> None:
         if self._initialized:
@@ -265,7 +283,7 @@ class DeclaredSlave(Fmi2Slave):
         if declaration.causality == OUTPUT:
             def output() -> float:  # the cached evaluation, without a further call when it is fresh
                 cache = self._output_cache
-                return self._output(name) if cache is None else cache[name]
+                return self._output(name) if cache is None or name not in cache else cache[name]
 
             options["getter"] = output
         elif declaration.causality == INPUT:

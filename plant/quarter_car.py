@@ -276,6 +276,20 @@ class QuarterCar:
                 return x
         return self._propagate(x, coefficients, remaining, cache=False)
 
+    def values(self, road_z: float, force: float) -> dict[str, float]:
+        """The outputs other than the derivative outputs, for the current state and inputs."""
+        x1, v1, x2, v2 = self._x
+        suspension = self._spring * (x1 - x2) + self._damper * (v1 - v2)
+        tire = self._tire * (road_z - x1)
+        contact = 1.0
+        if self.liftoff:
+            contact = 1.0 if self.contact_at(road_z) else 0.0
+            tire = max(tire, -self.weight)
+        return {"wheel.z": x1, "wheel.v": v1, "wheel.a": (tire - suspension - force) / self._wheel_mass,
+                "body.z": x2, "body.v": v2, "body.a": (suspension + force) / self._body_mass,
+                "suspension.deflection": x2 - x1, "suspension.velocity": v2 - v1,
+                "tire.force": tire, "tire.contact": contact}
+
     def outputs(self, road_z: float, force: float, road_rates: tuple[float, float] = (0.0, 0.0),
                 force_rates: tuple[float, float] = (0.0, 0.0)) -> dict[str, float]:
         """All outputs (SI) for the current state and the given inputs and input derivatives."""

@@ -26,5 +26,9 @@ class QuarterCarFmu(DeclaredSlave):
 
     def evaluate_outputs(self):
         v = self.input_values
+        return self.model.values(v["road.z"], v["actuator.force"])
+
+    def evaluate_all(self):
+        v = self.input_values
         return self.model.outputs(v["road.z"], v["actuator.force"], (v["der(road.z)"], v["der(der(road.z))"]),
                                   (v["der(actuator.force)"], v["der(der(actuator.force))"]))
