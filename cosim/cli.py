@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from cosim.build import REPOSITORY, SSP_NAME
-from cosim.errors import SuspensionError
+from cosim.errors import SimulationError, SuspensionError
 
 DEFAULT_SSP = Path("fmus") / SSP_NAME
 
@@ -38,8 +38,16 @@ def _simulate(arguments) -> int:
     from cosim.plots import plot_overview, save_figure
     from cosim.run import load_and_simulate
 
-    result = load_and_simulate(Path(arguments.ssp), arguments.parameters, _assignments(arguments.set),
-                               arguments.stop_time, arguments.step_size, arguments.start_time, arguments.coupling)
+    try:
+        result = load_and_simulate(Path(arguments.ssp), arguments.parameters, _assignments(arguments.set),
+                                   arguments.stop_time, arguments.step_size, arguments.start_time,
+                                   arguments.coupling)
+    except SimulationError as error:
+        if arguments.out and error.partial is not None:
+            kept = error.partial.to_csv(incomplete_path(arguments.out))
+            raise SimulationError(f"{error}; they are in {kept} (the run is incomplete, {arguments.out} "
+                                  "was not written)") from None
+        raise
     if arguments.out:
         print(f"wrote {result.to_csv(arguments.out)}")
     if arguments.plot:
@@ -49,6 +57,12 @@ def _simulate(arguments) -> int:
             column = result[name]
             print(f"{name:30s} min {column.min(): .6g}  max {column.max(): .6g}")
     return 0
+
+
+def incomplete_path(path: str | Path) -> Path:
+    """Where a failed run keeps its results: ``result.csv`` -> ``result.incomplete.csv``."""
+    path = Path(path)
+    return path.with_name(f"{path.stem}.incomplete{path.suffix or '.csv'}")
 
 
 def _step_response(arguments) -> int:
@@ -185,7 +199,10 @@ def make_parser() -> argparse.ArgumentParser:
                                "order 2 / 1 from the exchanged derivative connectors, values propagated in "
                                "dependency order; gauss-seidel: the same with inputs held; jacobi: plain "
                                "fixed-step Jacobi, as libcosim runs it")
-    simulate.add_argument("--out", metavar="FILE.csv", help="write every output: time, then instance.variable")
+    simulate.add_argument("--out", metavar="FILE.csv",
+                          help="write every output: time, then instance.variable; if a component fails, the "
+                               "results up to the last complete step go to FILE.incomplete.csv instead and the "
+                               "exit status is 2")
     simulate.add_argument("--plot", metavar="FILE.png", help="plot body, suspension and actuator response")
     simulate.set_defaults(handler=_simulate)
 

@@ -33,4 +33,12 @@ class ConfigurationError(SuspensionError, ValueError):
 
 
 class SimulationError(SuspensionError, RuntimeError):
-    """A component failed while the system was being simulated."""
+    """A component failed while the system was being simulated.
+
+    ``partial`` holds the results up to the last communication point that was complete
+    (a :class:`cosim.results.Result`), or None when the run failed before the first one.
+    """
+
+    def __init__(self, message: str, partial=None):
+        super().__init__(message)
+        self.partial = partial

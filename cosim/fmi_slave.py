@@ -128,6 +128,8 @@ class DeclaredSlave(Fmi2Slave):
                     self.log(f"{self.instance_name}: cannot step with invalid parameters: {self._rejection}",
                              Fmi2Status.error)
                     return False
+            if not math.isfinite(sum(self.input_values.values())) and not self._inputs_finite(current_time):
+                return False
             self.advance(current_time, step_size)
             self.time = current_time + step_size
             self._output_cache = None
@@ -186,6 +188,15 @@ class DeclaredSlave(Fmi2Slave):
         self._real_getters = {vr: v.getter for vr, v in reals.items()}
         self._real_setters = {vr: v.setter for vr, v in reals.items() if v.setter is not None}
         return self._real_getters, self._real_setters
+
+    def _inputs_finite(self, time: float) -> bool:
+        """False, with the reason logged, if an input is NaN or infinite (a sum that overflowed
+        from finite inputs is no reason to stop)."""
+        bad = [f"{name} = {value!r}" for name, value in self.input_values.items() if not math.isfinite(value)]
+        if bad:
+            self.log(f"{self.instance_name}: input {', '.join(bad)} at t = {time:.6g} s: expected finite numbers; "
+                     "the run stops here", Fmi2Status.error)
+        return not bad
 
     def _log_exception(self, error: Exception) -> None:
         self.log(f"{self.instance_name}: {type(error).__name__}: {error}", Fmi2Status.error)

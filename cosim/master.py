@@ -227,7 +227,9 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
     Raises:
         ConfigurationError: bad names, options or system structure (before anything runs).
         ParameterError: a component rejected its parameters, naming ``instance.variable``.
-        SimulationError: a component failed during the run, naming it and the time.
+        SimulationError: a component failed during the run, naming it and the time; its
+            ``partial`` holds the results up to the last complete communication point. Every
+            FMU is freed either way.
     """
     if coupling not in COUPLINGS:
         raise ConfigurationError(f"coupling = {coupling!r}: expected one of {', '.join(COUPLINGS)}")
@@ -246,12 +248,39 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
             _run_jacobi(instances, operations, data, step_size, progress)
         else:
             _run_gauss_seidel(instances, operations, data, step_size, progress)
+    except NonFiniteOutput as failure:
+        row = data[failure.completed + 1]
+        bad = [columns[i - 1] for o in operations if o.kind == "get" for i in o.slots if not math.isfinite(row[i])]
+        later = f"; {len(bad) - 1} more outputs follow from it" if len(bad) > 1 else ""
+        raise SimulationError(f"output {bad[0]} = {float(row[columns.index(bad[0]) + 1])!r} at t = {row[0]:.6g} s: "
+                              f"expected a finite number (the first non-finite value in the order of propagation"
+                              f"{later}); the run stops, and the results up to t = {data[failure.completed, 0]:.6g} s "
+                              "are complete",
+                              _partial(columns, data, failure.completed, configuration, step_size)) from None
     except FmuFailure as failure:
-        raise SimulationError(str(failure)) from None
+        completed = getattr(failure, "completed", None)
+        if completed is None:
+            raise SimulationError(str(failure)) from None
+        raise SimulationError(f"{failure}; the results up to t = {data[completed, 0]:.6g} s are complete",
+                              _partial(columns, data, completed, configuration, step_size)) from None
     finally:
         for instance in instances.values():
             instance.free()
     return Result(["time", *columns], data, configuration=configuration or "", step_size=step_size)
+
+
+class NonFiniteOutput(Exception):
+    """An output read at communication point ``completed + 1`` is NaN or infinite."""
+
+    def __init__(self, completed: int):
+        super().__init__(completed)
+        self.completed = completed
+
+
+def _partial(columns: list[str], data: np.ndarray, completed: int, configuration, step_size: float) -> Result:
+    """The results up to row ``completed``, the last complete communication point."""
+    return Result(["time", *columns], data[:completed + 1].copy(), configuration=configuration or "",
+                  step_size=step_size)
 
 
 def _check_parameters(instances: dict[str, FmuInstance], parameters: dict[str, dict[str, Any]],
@@ -283,17 +312,24 @@ def _run_gauss_seidel(instances: dict[str, FmuInstance], operations: list[Operat
              for operation in operations]
     steps = len(data) - 1
     times = data[:, 0].tolist()  # Python floats: ctypes converts them faster than NumPy scalars
-    for k in range(steps):
-        for do_step in steppers:
-            do_step(times[k], step_size)
-        row = data[k + 1]
-        for is_get, call, slots in calls:  # _propagate, on the fast calls
-            if is_get:
-                row.put(slots, call())
-            else:
-                call(row, slots)
-        if progress is not None:
-            progress(k + 1, steps)
+    k = 0
+    try:
+        for k in range(steps):
+            for do_step in steppers:
+                do_step(times[k], step_size)
+            row = data[k + 1]
+            for is_get, call, slots in calls:  # _propagate, on the fast calls
+                if is_get:
+                    row.put(slots, call())
+                else:
+                    call(row, slots)
+            if not math.isfinite(row.sum()):
+                raise NonFiniteOutput(k)
+            if progress is not None:
+                progress(k + 1, steps)
+    except FmuFailure as failure:
+        failure.completed = k  # rows 0..k are whole: the step from t_k or the point t_k+1 failed
+        raise
 
 
 def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], data: np.ndarray,
@@ -324,17 +360,24 @@ def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], 
     steppers = [instance.stepper() for instance in instances.values()]
     steps = len(data) - 1
     times = data[:, 0].tolist()  # Python floats: ctypes converts them faster than NumPy scalars
-    for k in range(steps):
-        row = data[k]
-        for call, slots in sets:
-            call(row, slots)
-        for do_step in steppers:
-            do_step(times[k], step_size)
-        row = data[k + 1]
-        for call, slots in gets:
-            row.put(slots, call())
-        if progress is not None:
-            progress(k + 1, steps)
+    k = 0
+    try:
+        for k in range(steps):
+            row = data[k]
+            for call, slots in sets:
+                call(row, slots)
+            for do_step in steppers:
+                do_step(times[k], step_size)
+            row = data[k + 1]
+            for call, slots in gets:
+                row.put(slots, call())
+            if not math.isfinite(row.sum()):
+                raise NonFiniteOutput(k)
+            if progress is not None:
+                progress(k + 1, steps)
+    except FmuFailure as failure:
+        failure.completed = k
+        raise
 
 
 def _per_instance(operations: list[Operation], kind: str) -> list[Operation]:

@@ -1,0 +1,131 @@
+"""Fault injection (issue 8): an FMU that fails mid-run stops the master cleanly.
+
+Whatever the failure (a refused step, fmi2Error or fmi2Fatal status, an exception in the
+FMU's Python code, a NaN passed on to the next FMU), the master stops at once, frees every
+FMU, and keeps the results up to the last complete communication point; the message names
+the failing component and the time; the command line writes those results to
+FILE.incomplete.csv, never FILE.csv, and exits with status 2.
+"""
+
+from __future__ import annotations
+
+import re
+import zipfile
+
+import numpy as np
+import pytest
+
+from conftest import SSP, run_cli
+from cosim import load_system, simulate
+from cosim.build import ComponentBuild, build_fmu
+from cosim.errors import SimulationError
+from cosim.instance import FmuInstance
+
+FAULT_TIME = 0.05  # s
+STEPS = round(FAULT_TIME / 1e-3)
+
+
+@pytest.fixture(scope="module")
+def faulty_ssp(built, tmp_path_factory):
+    """The shipped SSP with the controller replaced by tests/faults/faulty_controller_fmu.py."""
+    folder = tmp_path_factory.mktemp("faulty")
+    fmu = build_fmu(ComponentBuild("FaultyController", "tests/faults/faulty_controller_fmu.py", ()), folder)
+    target = folder / "faulty.ssp"
+    with zipfile.ZipFile(SSP) as original, zipfile.ZipFile(target, "w") as copy:
+        for entry in original.infolist():
+            data = original.read(entry)
+            if entry.filename.endswith(".ssd"):
+                data = data.replace(b"resources/FeedbackController.fmu", b"resources/FaultyController.fmu")
+            copy.writestr(entry, data)
+        copy.write(fmu, "resources/FaultyController.fmu")
+    return target
+
+
+@pytest.fixture
+def instances(monkeypatch):
+    """Every FmuInstance created during the test."""
+    created = []
+    original = FmuInstance.__init__
+
+    def record(self, *args, **kwargs):
+        original(self, *args, **kwargs)
+        created.append(self)
+    monkeypatch.setattr(FmuInstance, "__init__", record)
+    return created
+
+
+def _assert_stopped_cleanly(error: SimulationError, instances, component: str):
+    assert component in str(error)
+    assert f"t = {FAULT_TIME - 1e-3:.6g}" in str(error) or f"t = {FAULT_TIME:.6g}" in str(error), str(error)
+    partial = error.partial
+    assert partial is not None and partial.data.shape[1] == len(partial.columns)
+    assert partial["time"][-1] == pytest.approx(FAULT_TIME - 1e-3, abs=1.5e-3)
+    assert np.all(np.isfinite(partial.data)), "the kept rows are whole and valid"
+    assert instances and all(not instance._alive for instance in instances), "every FMU freed"
+
+
+@pytest.mark.parametrize("kind, component, expected", [
+    ("discard", "controller", "injected fault"),
+    ("exception", "controller", "ZeroDivisionError: injected fault"),
+    ("nan", "controller", "output controller.current = nan"),
+])
+def test_a_failing_fmu_stops_the_master(faulty_ssp, instances, kind, component, expected):
+    with load_system(faulty_ssp) as system:
+        with pytest.raises(SimulationError) as caught:
+            simulate(system, "thesis-ch4-optimised", {"controller.fault.kind": kind,
+                                                      "controller.fault.time": FAULT_TIME}, stop_time=0.2)
+    assert expected in str(caught.value)
+    _assert_stopped_cleanly(caught.value, instances, component)
+
+
+@pytest.mark.parametrize("status, label", [(2, "discard"), (3, "error"), (4, "fatal")])
+@pytest.mark.parametrize("call", ["fmi2DoStep", "fmi2GetReal"])
+def test_each_error_status_of_each_call_stops_the_master(built, instances, monkeypatch, status, label, call):
+    """fmi2Error cannot come from a pythonfmu FMU, so the statuses are injected where the
+    master calls the FMU's C functions: the plant's doStep or getReal from t = 0.05 s."""
+    clock = {"time": 0.0}
+    stepper, reader = FmuInstance.stepper, FmuInstance.real_reader
+
+    def failing(function, instance):
+        def call_it(*args):
+            if instance.name == "plant" and clock["time"] >= FAULT_TIME - 1e-12:
+                return status
+            return function(*args)
+        return call_it
+
+    def patched_stepper(self):
+        if call == "fmi2DoStep":
+            self._fmu.dll.fmi2DoStep = failing(self._fmu.dll.fmi2DoStep, self)
+        step = stepper(self)
+
+        def do_step(time, step_size):
+            clock["time"] = time + step_size if call == "fmi2GetReal" else time
+            step(time, step_size)
+        return do_step
+
+    def patched_reader(self, names):
+        if call == "fmi2GetReal":
+            self._fmu.dll.fmi2GetReal = failing(self._fmu.dll.fmi2GetReal, self)
+        return reader(self, names)
+
+    monkeypatch.setattr(FmuInstance, "stepper", patched_stepper)
+    monkeypatch.setattr(FmuInstance, "real_reader", patched_reader)
+    with load_system(SSP) as system:
+        with pytest.raises(SimulationError) as caught:
+            simulate(system, "thesis-ch4-optimised", stop_time=0.2)
+    assert f"plant: {call} {label}" in str(caught.value)
+    _assert_stopped_cleanly(caught.value, instances, "plant")
+
+
+@pytest.mark.parametrize("kind", ["discard", "exception", "nan"])
+def test_cli_keeps_the_results_in_a_file_marked_incomplete(faulty_ssp, tmp_path, kind):
+    completed = run_cli("simulate", "--ssp", str(faulty_ssp), "--parameters", "thesis-ch4-optimised",
+                        "--set", f"controller.fault.kind={kind}", "--set", f"controller.fault.time={FAULT_TIME}",
+                        "--stop-time", "0.2", "--out", "result.csv", cwd=tmp_path)
+    assert completed.returncode == 2, completed.stderr
+    assert "Traceback" not in completed.stderr
+    assert re.search(r"t = 0\.0[45]", completed.stderr) and "result.incomplete.csv" in completed.stderr
+    assert not (tmp_path / "result.csv").exists()
+    data = np.loadtxt(tmp_path / "result.incomplete.csv", delimiter=",", skiprows=1)
+    assert len(data) in (STEPS, STEPS + 1) and np.all(np.isfinite(data))
+    assert not list(tmp_path.glob(".*partial"))  # no temporary file left behind
