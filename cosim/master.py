@@ -73,21 +73,41 @@ def resolve_parameters(system: System, configuration: str | None = None,
     """
     system = system.for_configuration(configuration)
     values = system.configuration_values(configuration)
-    problems = []
+    unknown, mistyped = [], []
     for instance, parameters in values.items():
-        known = system.components[instance].names("parameter")
-        problems += [f"{instance}.{name}" for name in parameters if name not in known]
+        variables = system.components[instance].variables
+        for name, value in parameters.items():
+            variable = variables.get(name)
+            if variable is None or variable.causality != "parameter":
+                unknown.append(f"{instance}.{name}")
+            elif _type_problem(variable.type, value):
+                mistyped.append(f"{instance}.{name} = {value!r}: expected a {variable.type}")
+    label = f"parameter set {configuration or '(SSD bindings)'}"
+    problems = ([f"{label} names unknown parameters {', '.join(unknown)}; known: "
+                 f"{', '.join(system.parameter_names())}"] if unknown else []) + [f"{label}: {m}" for m in mistyped]
     if problems:
-        raise ConfigurationError(f"parameter set {configuration or '(SSD bindings)'} names unknown "
-                                 f"parameters {', '.join(problems)}; known: {', '.join(system.parameter_names())}")
+        raise ConfigurationError("\n".join(problems), tuple(problems))
     for qualified, value in (overrides or {}).items():
         instance, _, name = qualified.partition(".")
         component = system.components.get(instance)
         variable = component.variables.get(name) if component else None
         if variable is None or variable.causality != "parameter":
             raise ConfigurationError(f"unknown parameter {qualified!r}; known: {', '.join(system.parameter_names())}")
-        values[instance][name] = typed_value(variable.type, value, qualified)
+        value = typed_value(variable.type, value, qualified)
+        if _type_problem(variable.type, value):
+            raise ConfigurationError(f"{qualified} = {value!r}: expected a {variable.type}")
+        values[instance][name] = value
     return values
+
+
+def _type_problem(kind: str, value: Any) -> bool:
+    """True if ``value`` is not of FMI type ``kind`` (an integer is a Real too)."""
+    if kind == "Boolean":
+        return not isinstance(value, (bool, np.bool_))
+    if kind == "String":
+        return not isinstance(value, str)
+    numeric = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+    return not numeric or (kind == "Integer" and not isinstance(value, (int, np.integer)))
 
 
 def parameter_values(system: System, configuration: str | None = None,
@@ -112,6 +132,9 @@ def communication_steps(start_time: float, stop_time: float, step_size: float) -
         raise ConfigurationError(f"step size = {step_size!r} s: expected a positive number of seconds")
     if stop_time <= start_time:
         raise ConfigurationError(f"stop time = {stop_time!r} s: expected a time after the start time {start_time!r} s")
+    if step_size > stop_time - start_time:
+        raise ConfigurationError(f"step size = {step_size!r} s: expected at most the simulated interval "
+                                 f"{stop_time - start_time!r} s")
     ratio = (stop_time - start_time) / step_size
     steps = round(ratio)
     if steps < 1 or abs(ratio - steps) > _TIME_RESOLUTION * max(1.0, ratio):
