@@ -41,7 +41,7 @@ def _simulate(arguments) -> int:
     try:
         result = load_and_simulate(Path(arguments.ssp), arguments.parameters, _assignments(arguments.set),
                                    arguments.stop_time, arguments.step_size, arguments.start_time,
-                                   arguments.coupling)
+                                   arguments.coupling, arguments.output_interval)
     except SimulationError as error:
         if arguments.out and error.partial is not None:
             kept = error.partial.to_csv(incomplete_path(arguments.out))
@@ -199,6 +199,8 @@ def make_parser() -> argparse.ArgumentParser:
                                "order 2 / 1 from the exchanged derivative connectors, values propagated in "
                                "dependency order; gauss-seidel: the same with inputs held; jacobi: plain "
                                "fixed-step Jacobi, as libcosim runs it")
+    simulate.add_argument("--output-interval", type=float, metavar="SECONDS",
+                          help="record every SECONDS (a whole number of steps) instead of every step")
     simulate.add_argument("--out", metavar="FILE.csv",
                           help="write every output: time, then instance.variable; if a component fails, the "
                                "results up to the last complete step go to FILE.incomplete.csv instead and the "

@@ -152,6 +152,24 @@ def derivative_order(name: str) -> int:
     return 0
 
 
+def _output_stride(output_interval: float, step_size: float, steps: int) -> int:
+    """Communication steps per recorded row.
+
+    Raises:
+        ConfigurationError: unless the interval is a positive whole number of steps that
+            divides the simulated interval.
+    """
+    ratio = output_interval / step_size if isinstance(output_interval, (int, float)) else math.nan
+    stride = round(ratio) if math.isfinite(ratio) else 0
+    if not output_interval > 0 or stride < 1 or abs(ratio - stride) > _TIME_RESOLUTION * ratio:
+        raise ConfigurationError(f"output interval = {output_interval!r} s: expected a positive whole number of "
+                                 f"steps of {step_size!r} s")
+    if steps % stride:
+        raise ConfigurationError(f"output interval = {output_interval!r} s: expected a whole fraction of the "
+                                 f"simulated interval ({steps} steps of {step_size!r} s)")
+    return stride
+
+
 def propagation_schedule(system: System, order: int = DERIVATIVE_ORDER) -> tuple[list[str], list[Operation]]:
     """Result columns and the ordered get/set calls of one communication point, with the
     derivative connections up to ``order`` (0: values only, inputs held).
@@ -240,8 +258,10 @@ def _grouped_calls(sorter: TopologicalSorter, graph: dict) -> list[tuple[str, st
 
 def simulate(system: System, configuration: str | None = None, overrides: Mapping[str, Any] | None = None,
              stop_time: float = 3.0, step_size: float = 1e-3, start_time: float = 0.0,
-             progress: Callable[[int, int], None] | None = None, coupling: str = DEFAULT_COUPLING) -> Result:
-    """Co-simulate ``system`` and return every output at every communication point.
+             progress: Callable[[int, int], None] | None = None, coupling: str = DEFAULT_COUPLING,
+             output_interval: float | None = None) -> Result:
+    """Co-simulate ``system`` and return every output at every communication point (or at
+    every ``output_interval``, a whole number of steps, so that long runs keep little).
 
     ``coupling`` is one of :data:`COUPLINGS` (see the module's description): ``taylor2``
     (the default), ``taylor1``, ``gauss-seidel`` (held inputs) or ``jacobi`` (plain
@@ -259,33 +279,34 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
     system = system.for_configuration(configuration)
     parameters = resolve_parameters(system, configuration, overrides)
     steps = communication_steps(start_time, stop_time, step_size)
+    stride = 1 if output_interval is None else _output_stride(output_interval, step_size, steps)
     columns, operations = propagation_schedule(system, EXCHANGED_ORDER[coupling])
-    data = np.zeros((steps + 1, len(columns) + 1))
-    data[:, 0] = start_time + np.arange(steps + 1) * step_size
+    data = np.zeros((steps // stride + 1, len(columns) + 1))
+    data[:, 0] = start_time + np.arange(steps // stride + 1) * stride * step_size
+    run = Run(data, steps, stride, start_time, step_size, progress)
     instances: dict[str, FmuInstance] = {}
     try:
         for name, component in system.components.items():
             instances[name] = FmuInstance(component)
         _check_parameters(instances, parameters, start_time)
         if coupling == "jacobi":
-            _run_jacobi(instances, operations, data, step_size, progress)
+            _run_jacobi(instances, operations, run)
         else:
-            _run_gauss_seidel(instances, operations, data, step_size, progress)
+            _run_gauss_seidel(instances, operations, run)
     except NonFiniteOutput as failure:
-        row = data[failure.completed + 1]
+        row = failure.row
         bad = [columns[i - 1] for o in operations if o.kind == "get" for i in o.slots if not math.isfinite(row[i])]
         later = f"; {len(bad) - 1} more outputs follow from it" if len(bad) > 1 else ""
         raise SimulationError(f"output {bad[0]} = {float(row[columns.index(bad[0]) + 1])!r} at t = {row[0]:.6g} s: "
                               f"expected a finite number (the first non-finite value in the order of propagation"
-                              f"{later}); the run stops, and the results up to t = {data[failure.completed, 0]:.6g} s "
-                              "are complete",
-                              _partial(columns, data, failure.completed, configuration, step_size)) from None
+                              f"{later}); the run stops, and the results up to t = {run.time(failure.completed):.6g} s "
+                              "are complete", run.partial(columns, failure.completed, configuration)) from None
     except FmuFailure as failure:
         completed = getattr(failure, "completed", None)
         if completed is None:
             raise SimulationError(str(failure)) from None
-        raise SimulationError(f"{failure}; the results up to t = {data[completed, 0]:.6g} s are complete",
-                              _partial(columns, data, completed, configuration, step_size)) from None
+        raise SimulationError(f"{failure}; the results up to t = {run.time(completed):.6g} s are complete",
+                              run.partial(columns, completed, configuration)) from None
     finally:
         for instance in instances.values():
             instance.free()
@@ -293,17 +314,32 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
 
 
 class NonFiniteOutput(Exception):
-    """An output read at communication point ``completed + 1`` is NaN or infinite."""
+    """An output read at communication point ``completed + 1`` (``row``) is NaN or infinite."""
 
-    def __init__(self, completed: int):
+    def __init__(self, completed: int, row: np.ndarray):
         super().__init__(completed)
-        self.completed = completed
+        self.completed, self.row = completed, row.copy()
 
 
-def _partial(columns: list[str], data: np.ndarray, completed: int, configuration, step_size: float) -> Result:
-    """The results up to row ``completed``, the last complete communication point."""
-    return Result(["time", *columns], data[:completed + 1].copy(), configuration=configuration or "",
-                  step_size=step_size)
+@dataclass
+class Run:
+    """The recorded rows of a run (every ``stride``-th communication point) and its clock."""
+
+    data: np.ndarray
+    steps: int
+    stride: int
+    start_time: float
+    step_size: float
+    progress: Callable[[int, int], None] | None
+
+    def time(self, k: int) -> float:
+        """t_k = t0 + k h, from the integer counter."""
+        return self.start_time + k * self.step_size
+
+    def partial(self, columns: list[str], completed: int, configuration) -> Result:
+        """The recorded results up to communication point ``completed``, the last complete one."""
+        return Result(["time", *columns], self.data[:completed // self.stride + 1].copy(),
+                      configuration=configuration or "", step_size=self.step_size)
 
 
 def _check_parameters(instances: dict[str, FmuInstance], parameters: dict[str, dict[str, Any]],
@@ -321,9 +357,9 @@ def _check_parameters(instances: dict[str, FmuInstance], parameters: dict[str, d
         raise ParameterError("\n".join(problems))
 
 
-def _run_gauss_seidel(instances: dict[str, FmuInstance], operations: list[Operation], data: np.ndarray,
-                      step_size: float, progress) -> None:
+def _run_gauss_seidel(instances: dict[str, FmuInstance], operations: list[Operation], run: Run) -> None:
     """Initial values and every communication point propagated in dependency order."""
+    data, steps, stride, step_size, progress = run.data, run.steps, run.stride, run.step_size, run.progress
     try:
         _propagate(instances, operations, data[0])
         for instance in instances.values():
@@ -333,21 +369,22 @@ def _run_gauss_seidel(instances: dict[str, FmuInstance], operations: list[Operat
     steppers = [instance.stepper() for instance in instances.values()]
     calls = [(operation.kind == "get", fast_call(instances[operation.instance], operation), operation.slots)
              for operation in operations]
-    steps = len(data) - 1
-    times = data[:, 0].tolist()  # Python floats: ctypes converts them faster than NumPy scalars
-    k = 0
+    start_time, k = run.start_time, 0
+    row = data[0].copy()  # the communication point being propagated; every stride-th is recorded
     try:
         for k in range(steps):
             for do_step in steppers:
-                do_step(times[k], step_size)
-            row = data[k + 1]
+                do_step(start_time + k * step_size, step_size)  # Python floats: faster through ctypes
+            row[0] = start_time + (k + 1) * step_size
             for is_get, call, slots in calls:  # _propagate, on the fast calls
                 if is_get:
                     row.put(slots, call())
                 else:
                     call(row, slots)
             if not math.isfinite(row.sum()):
-                raise NonFiniteOutput(k)
+                raise NonFiniteOutput(k, row)
+            if (k + 1) % stride == 0:
+                data[(k + 1) // stride, 1:] = row[1:]
             if progress is not None:
                 progress(k + 1, steps)
     except FmuFailure as failure:
@@ -355,14 +392,14 @@ def _run_gauss_seidel(instances: dict[str, FmuInstance], operations: list[Operat
         raise
 
 
-def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], data: np.ndarray,
-                step_size: float, progress) -> None:
+def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], run: Run) -> None:
     """Plain fixed-step Jacobi, as libcosim's fixed-step algorithm runs it.
 
     Initialization: as many iterations as there are FMUs of "set every input from the last
     outputs, then get every output". Each step: set every input from the outputs of the
     previous communication point, step every FMU, get every output.
     """
+    data, steps, stride, step_size, progress = run.data, run.steps, run.stride, run.step_size, run.progress
     sets = [(fast_call(instances[o.instance], o), o.slots) for o in _per_instance(operations, "set")]
     gets = [(fast_call(instances[o.instance], o), o.slots) for o in _per_instance(operations, "get")]
     row = data[0]
@@ -381,21 +418,22 @@ def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], 
     except FmuFailure as failure:
         raise ParameterError(failure.reason) from None
     steppers = [instance.stepper() for instance in instances.values()]
-    steps = len(data) - 1
-    times = data[:, 0].tolist()  # Python floats: ctypes converts them faster than NumPy scalars
-    k = 0
+    start_time, k = run.start_time, 0
+    previous, row = data[0].copy(), data[0].copy()  # the last communication point and the one being read
     try:
         for k in range(steps):
-            row = data[k]
             for call, slots in sets:
-                call(row, slots)
+                call(previous, slots)
             for do_step in steppers:
-                do_step(times[k], step_size)
-            row = data[k + 1]
+                do_step(start_time + k * step_size, step_size)
+            row[0] = start_time + (k + 1) * step_size
             for call, slots in gets:
                 row.put(slots, call())
             if not math.isfinite(row.sum()):
-                raise NonFiniteOutput(k)
+                raise NonFiniteOutput(k, row)
+            if (k + 1) % stride == 0:
+                data[(k + 1) // stride, 1:] = row[1:]
+            previous, row = row, previous
             if progress is not None:
                 progress(k + 1, steps)
     except FmuFailure as failure:

@@ -10,6 +10,8 @@ FILE.incomplete.csv, never FILE.csv, and exits with status 2.
 from __future__ import annotations
 
 import re
+import subprocess
+import sys
 import zipfile
 
 import numpy as np
@@ -17,7 +19,6 @@ import pytest
 
 from conftest import SSP, run_cli
 from cosim import load_system, simulate
-from cosim.build import ComponentBuild, build_fmu
 from cosim.errors import SimulationError
 from cosim.instance import FmuInstance
 
@@ -29,7 +30,13 @@ STEPS = round(FAULT_TIME / 1e-3)
 def faulty_ssp(built, tmp_path_factory):
     """The shipped SSP with the controller replaced by tests/faults/faulty_controller_fmu.py."""
     folder = tmp_path_factory.mktemp("faulty")
-    fmu = build_fmu(ComponentBuild("FaultyController", "tests/faults/faulty_controller_fmu.py", ()), folder)
+    # In a fresh interpreter: this one may hold the FMUs' own copies of pythonfmu and cosim
+    # (every FMU shares the host's sys.modules), which pythonfmu's builder would not recognise.
+    subprocess.run([sys.executable, "-c", "import sys; from pathlib import Path; "
+                    "from cosim.build import ComponentBuild, build_fmu; build_fmu(ComponentBuild("
+                    "'FaultyController', 'tests/faults/faulty_controller_fmu.py', ()), Path(sys.argv[1]))",
+                    str(folder)], check=True, capture_output=True, timeout=300)
+    fmu = folder / "FaultyController.fmu"
     target = folder / "faulty.ssp"
     with zipfile.ZipFile(SSP) as original, zipfile.ZipFile(target, "w") as copy:
         for entry in original.infolist():

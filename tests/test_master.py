@@ -62,3 +62,19 @@ def test_time_is_counted_not_accumulated(system):
     result = simulate(system, "passive", stop_time=3.0, step_size=1e-3)
     assert np.array_equal(result["time"], np.arange(3001) * 1e-3)
     assert result.values.dtype.names[:2] == ("time", "road.z")
+
+
+@pytest.mark.parametrize("coupling", ["taylor2", "jacobi"])
+def test_output_interval_records_every_nth_point_of_the_same_run(system, coupling):
+    full = simulate(system, "thesis-ch4-optimised", stop_time=0.5, coupling=coupling)
+    sparse = simulate(system, "thesis-ch4-optimised", stop_time=0.5, coupling=coupling, output_interval=0.01)
+    assert sparse.data.shape == (51, full.data.shape[1])
+    np.testing.assert_array_equal(sparse.data[:, 1:], full.data[::10, 1:])
+    np.testing.assert_allclose(sparse["time"], full["time"][::10], rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("interval, expected", [(0.0015, "expected a positive whole number of steps"), (-0.01, "positive"),
+                                                (0.3, "expected a whole fraction of the simulated interval")])
+def test_bad_output_interval(system, interval, expected):
+    with pytest.raises(ConfigurationError, match=expected):
+        simulate(system, "passive", stop_time=0.5, output_interval=interval)
