@@ -7,6 +7,7 @@ that returned fmi2Error or fmi2Fatal is not called again, except to be freed.
 
 from __future__ import annotations
 
+import sys
 from ctypes import byref
 from typing import Any, Callable, Sequence
 
@@ -98,7 +99,12 @@ class FmuInstance:
                                unzipDirectory=str(self._unzipped()),
                                modelIdentifier=component.model_description.coSimulation.modelIdentifier,
                                instanceName=component.name)
-        self._call("fmi2Instantiate", self._fmu.instantiate, callbacks=_CALLBACKS, loggingOn=True)
+        try:
+            self._call("fmi2Instantiate", self._fmu.instantiate, callbacks=_CALLBACKS, loggingOn=True)
+        finally:
+            # pythonfmu 0.7 appends the FMU's resources folder to sys.path at every instantiation:
+            # a list that grows with every run (and slows every import) unless the repeats are dropped.
+            sys.path[:] = dict.fromkeys(sys.path)
         self._alive = True
 
     def _unzipped(self):
