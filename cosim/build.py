@@ -22,6 +22,9 @@ SSP_SOURCE = REPOSITORY / "ssp"
 SSP_NAME = "ActiveSuspension.ssp"
 # The modules of ``cosim`` that every FMU needs at run time (the generic FMI layer).
 FMU_RUNTIME_MODULES = ("__init__.py", "errors.py", "declarations.py", "fmi_slave.py")
+# The GUID of the model description an FMU was built with, kept beside its Python model: a
+# modelDescription.xml from another build (other value references) is refused, not run.
+BUILT_GUID = "resources/guid.txt"
 
 
 @dataclass(frozen=True)
@@ -58,6 +61,9 @@ def build_fmu(component: ComponentBuild, destination: Path) -> Path:
         partial = staging / f"{component.model}.fmu"
         FmuBuilder.build_FMU(script, dest=partial, project_files=[script.parent, runtime, requirements],
                              canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        with zipfile.ZipFile(partial, "a") as fmu:  # the model remembers the description it was built with
+            guid = re.search(r'guid="([^"]+)"', fmu.read("modelDescription.xml").decode())[1]
+            fmu.writestr(BUILT_GUID, guid)
         target = destination / f"{component.model}.fmu"
         shutil.move(str(partial), target)
     return target

@@ -231,6 +231,14 @@ def _model_description(fmu: Path):
     return _DESCRIPTIONS[key]
 
 
+def _built_guid(fmu: Path) -> str | None:
+    """The GUID our build stored beside the model (``resources/guid.txt``); None for other FMUs."""
+    from cosim.build import BUILT_GUID
+
+    with zipfile.ZipFile(fmu) as archive:
+        return archive.read(BUILT_GUID).decode().strip() if BUILT_GUID in archive.namelist() else None
+
+
 def _load_components(ssd, directory: Path, path: Path) -> tuple[dict[str, Component], list[str]]:
     from fmpy.ssp.ssd import find_components
 
@@ -242,8 +250,14 @@ def _load_components(ssd, directory: Path, path: Path) -> tuple[dict[str, Compon
             continue
         try:
             description = _model_description(fmu)
+            built = _built_guid(fmu)
         except Exception as error:  # a corrupt FMU: zip or XML errors of any kind
             problems.append(f"component {element.name!r}: cannot read {element.source}: {error}")
+            continue
+        if built is not None and built != description.guid:
+            problems.append(f"component {element.name!r}: {element.source} describes GUID {description.guid} but its "
+                            f"model was built with GUID {built}: the model description is from another build; "
+                            "rebuild the FMU ('suspension build')")
             continue
         variables = {v.name: v for v in description.modelVariables}
         ssd_parameters = {}

@@ -181,3 +181,27 @@ def test_cli_bad_times_and_types(tmp_path, arguments, culprit):
                         cwd=tmp_path)
     assert completed.returncode == 2 and culprit in completed.stderr, completed.stderr
     assert "Traceback" not in completed.stderr and not list(tmp_path.iterdir())
+
+
+def test_an_fmu_whose_guid_does_not_match_its_model_is_refused(tmp_path):
+    """A modelDescription.xml from another build (its value references may differ) would run
+    silently in pythonfmu, which never sees the GUID: the build stores the GUID beside the
+    model, and load_system compares."""
+    with zipfile.ZipFile(SSP) as archive:
+        fmu = archive.read("resources/QuarterCar.fmu")
+    source, buffer = zipfile.ZipFile(io.BytesIO(fmu)), io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as changed:
+        for entry in source.infolist():
+            data = source.read(entry)
+            if entry.filename == "modelDescription.xml":
+                data = re.sub(rb'guid="[^"]*"', b'guid="{00000000-0000-0000-0000-000000000000}"', data)
+            changed.writestr(entry, data)
+    target = tmp_path / "guid.ssp"
+    with zipfile.ZipFile(SSP) as original, zipfile.ZipFile(target, "w") as copy:
+        for entry in original.infolist():
+            copy.writestr(entry, buffer.getvalue() if entry.filename == "resources/QuarterCar.fmu"
+                          else original.read(entry))
+    with pytest.raises(ConfigurationError, match=r"component 'plant': resources/QuarterCar\.fmu describes GUID "
+                                                 r"\{00000000-0000-0000-0000-000000000000\} but its model was "
+                                                 r"built with GUID [0-9a-f-]+"):
+        load_system(target)
