@@ -175,7 +175,19 @@ class LinearActuator:
                 force = free(remaining)
                 break
             low, high, limit = hit
-            crossing = brentq(lambda s: free(s) - limit, low, high, xtol=1e-15, rtol=8.9e-16) if free(low) != limit else low
+            sign = 1.0 if limit == p.force_max else -1.0
+
+            def beyond(s, limit=limit, sign=sign):
+                return sign * (free(s) - limit)
+
+            if beyond(low) >= 0.0:  # started on the limit: find where the force is inside before it leaves
+                inside = [low + (high - low) * j / 64 for j in range(1, 64)]
+                inside = [s for s in inside if beyond(s) < 0.0]
+                low = inside[-1] if inside else None
+            if low is None:  # beyond the limit from its start to rounding: it rests there until high
+                force, elapsed = limit, elapsed + high
+                continue
+            crossing = brentq(beyond, low, high, xtol=1e-15, rtol=8.9e-16)
             force, elapsed = limit, elapsed + max(crossing, 1e-15)
         self.force = min(max(force, p.force_min), p.force_max)
 

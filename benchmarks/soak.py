@@ -1,8 +1,9 @@
 """Soak: an hour of road in one run, then many short runs, all in one process.
 
 Prints the resident memory as the long run goes (sampled every ten simulated minutes) and
-across the short runs, the FMU instances still alive and the temporary folders left at the
-end (targets: flat memory, none leaked, none left), and the drift: the steady sine
+across the short runs, the FMU instances still alive (the open system keeps one per FMU for
+its next run) and the temporary folders left at the end (targets: flat memory, none leaked
+after close, none left), and the drift: the steady sine
 response of the last minute against that of the second minute (a deterministic exact
 integration repeats itself), and the last short run against the first (bit for bit).
 Linux (reads /proc/self/statm). Run:
@@ -94,7 +95,8 @@ def main() -> None:
             if (n + 1) % 100 == 0:
                 print(f"  {n + 1:4d} runs  resident {resident_mb():7.1f} MB", flush=True)
         after_short = resident_mb()
-        alive_inside = live_instances()
+        kept = live_instances()  # the system keeps one instance per FMU for the next run
+    alive_after_close = live_instances()
     leftover = temporary_folders() - folders_before
 
     drift = abs(late - early) / abs(early)
@@ -110,7 +112,8 @@ def main() -> None:
     print(f"short runs: resident {before_short:.1f} -> {after_short:.1f} MB "
           f"({(after_short - before_short) * 1024 / arguments.short_runs:+.2f} kB per run); "
           f"last run {'identical to' if identical else 'DIFFERS from'} the first")
-    print(f"FMU instances alive after the runs: {alive_inside}; temporary folders left: {len(leftover)}")
+    print(f"FMU instances alive: {kept} kept by the open system for its next run, {alive_after_close} after it "
+          f"closed; temporary folders left: {len(leftover)}")
 
 
 if __name__ == "__main__":

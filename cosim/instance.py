@@ -107,6 +107,11 @@ class FmuInstance:
             sys.path[:] = dict.fromkeys(sys.path)
         self._alive = True
 
+    def reset(self) -> None:
+        """Return to the instantiated state (fmi2Reset): default parameters, as new."""
+        self._call("fmi2Reset", self._fmu.reset)
+        self.messages.clear()
+
     def _unzipped(self):
         """The FMU unpacked beside it (once per archive), by the same guarded unpacking as the SSP."""
         import shutil

@@ -285,14 +285,16 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
     data[:, 0] = start_time + np.arange(steps // stride + 1) * stride * step_size
     run = Run(data, steps, stride, start_time, step_size, progress)
     instances: dict[str, FmuInstance] = {}
+    completed = False
     try:
         for name, component in system.components.items():
-            instances[name] = FmuInstance(component)
+            instances[name] = system.acquire(component)
         _check_parameters(instances, parameters, start_time)
         if coupling == "jacobi":
             _run_jacobi(instances, operations, run)
         else:
             _run_gauss_seidel(instances, operations, run)
+        completed = True
     except NonFiniteOutput as failure:
         row = failure.row
         bad = [columns[i - 1] for o in operations if o.kind == "get" for i in o.slots if not math.isfinite(row[i])]
@@ -307,9 +309,9 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
             raise SimulationError(str(failure)) from None
         raise SimulationError(f"{failure}; the results up to t = {run.time(completed):.6g} s are complete",
                               run.partial(columns, completed, configuration)) from None
-    finally:
+    finally:  # a whole run hands its FMUs back for the next (fmi2Reset); a failed one frees them
         for instance in instances.values():
-            instance.free()
+            system.release(instance) if completed else instance.free()
     return Result(["time", *columns], data, configuration=configuration or "", step_size=step_size)
 
 

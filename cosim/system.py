@@ -66,6 +66,7 @@ class System:
     description: Any = None  # fmpy's parsed SystemStructureDescription
     variants: dict[str, "System"] = field(default_factory=dict)  # configuration -> its variant SSD's system
     ssd_name: str = SSD_NAME  # the SSD file of this system in the archive
+    pool: dict[str, list] = field(default_factory=dict, repr=False)  # instance name -> FmuInstances to reuse
 
     def for_configuration(self, configuration: str | None) -> "System":
         """The system that runs ``configuration``: its variant, or this one."""
@@ -93,8 +94,32 @@ class System:
             values[name] = _read_parameter_set(ssv) if ssv.exists() else {}
         return values
 
+    def acquire(self, component: Component):
+        """An FmuInstance of ``component``: one a finished run handed back, reset to its
+        instantiated state (fmi2Reset), or a new one. Reuse spares pythonfmu's fmi2Instantiate,
+        which runs the FMU's Python module anew each time and keeps the old classes alive."""
+        from cosim.instance import FmuFailure, FmuInstance
+
+        pool = self.pool.get(component.name, [])
+        while pool:
+            instance = pool.pop()
+            try:
+                instance.reset()
+                return instance
+            except FmuFailure:
+                instance.free()
+        return FmuInstance(component)
+
+    def release(self, instance) -> None:
+        """Keep ``instance`` for the next run."""
+        self.pool.setdefault(instance.name, []).append(instance)
+
     def close(self) -> None:
-        """Delete the unpacked archive."""
+        """Free the kept FMU instances (of the variants too) and delete the unpacked archive."""
+        for system in (self, *self.variants.values()):
+            for pool in system.pool.values():
+                while pool:
+                    pool.pop().free()
         shutil.rmtree(self.directory, ignore_errors=True)
 
     def __enter__(self) -> "System":
