@@ -109,8 +109,9 @@ class FmuInstance:
 
     def reset(self) -> None:
         """Return to the instantiated state (fmi2Reset): default parameters, as new."""
-        self._call("fmi2Reset", self._fmu.reset)
+        _LOG_ROUTES[self.name] = self.messages  # another instance of this name may have taken the route
         self.messages.clear()
+        self._call("fmi2Reset", self._fmu.reset)
 
     def _unzipped(self):
         """The FMU unpacked beside it (once per archive), by the same guarded unpacking as the SSP."""

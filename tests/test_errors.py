@@ -50,7 +50,8 @@ def test_unknown_configuration_lists_the_known_ones(system):
 @pytest.mark.parametrize("stop, step, expected", [
     (1.0, 0.0, "step size = 0.0 s: expected a positive"),
     (1.0, -1e-3, "step size = -0.001 s: expected a positive"),
-    (1.0, 2.0, "step size = 2.0 s: expected a whole fraction"),
+    (1.0, 2.0, "step size = 2.0 s: expected at most the simulated interval 1.0 s"),
+    (1.0, 0.3, "step size = 0.3 s: expected a whole fraction"),
     (-1.0, 1e-3, "stop time = -1.0 s: expected a time after"),
     (1.0, math.nan, "step size = nan: expected a finite"),
 ])
@@ -159,3 +160,15 @@ def test_cli_unconnected_input_names_it_and_writes_nothing(tmp_path):
     assert "input actuator.stroke.velocity is not connected" in completed.stderr
     assert "Traceback" not in completed.stderr + completed.stdout
     assert sorted(p.name for p in tmp_path.iterdir()) == ["broken.ssp"]
+
+
+def test_a_reused_instance_still_reports_its_parameters(system):
+    """A system keeps its FMUs between runs; one kept while another system's instances of
+    the same names came and went must still hear its own FMU's messages."""
+    simulate(system, "passive", stop_time=0.01)
+    with load_system(SSP) as other:
+        with pytest.raises(ParameterError):
+            simulate(other, "passive", {"plant.body.mass": -1.0}, stop_time=0.01)
+    with pytest.raises(ParameterError, match=r"plant\.body\.mass = -2\.0"):
+        simulate(system, "passive", {"plant.body.mass": -2.0}, stop_time=0.01)
+    assert simulate(system, "passive", stop_time=0.01)["time"][-1] == pytest.approx(0.01)
