@@ -271,8 +271,9 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
         ConfigurationError: bad names, options or system structure (before anything runs).
         ParameterError: a component rejected its parameters, naming ``instance.variable``.
         SimulationError: a component failed during the run, naming it and the time; its
-            ``partial`` holds the results up to the last complete communication point. Every
-            FMU is freed either way.
+            ``partial`` holds the results up to the last complete communication point, and
+            every FMU of the run is freed. After a whole run the system keeps the FMUs for
+            its next one (see :meth:`cosim.system.System.acquire`).
     """
     if coupling not in COUPLINGS:
         raise ConfigurationError(f"coupling = {coupling!r}: expected one of {', '.join(COUPLINGS)}")
