@@ -17,6 +17,7 @@ from __future__ import annotations
 import io
 import shutil
 import tempfile
+import weakref
 import zipfile
 import zlib
 from dataclasses import dataclass, field
@@ -111,15 +112,16 @@ class System:
         return FmuInstance(component)
 
     def release(self, instance) -> None:
-        """Keep ``instance`` for the next run."""
+        """Keep ``instance`` for the next run; freed by :meth:`close`, or at the latest when
+        the interpreter exits (while it is still healthy, see cosim.instance.release_library_state)."""
+        if not self.pool:
+            weakref.finalize(self, _free_pool, self.pool)
         self.pool.setdefault(instance.name, []).append(instance)
 
     def close(self) -> None:
         """Free the kept FMU instances (of the variants too) and delete the unpacked archive."""
         for system in (self, *self.variants.values()):
-            for pool in system.pool.values():
-                while pool:
-                    pool.pop().free()
+            _free_pool(system.pool)
         shutil.rmtree(self.directory, ignore_errors=True)
 
     def __enter__(self) -> "System":
@@ -127,6 +129,12 @@ class System:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _free_pool(pool: dict[str, list]) -> None:
+    for instances in pool.values():
+        while instances:
+            instances.pop().free()
 
 
 def load_system(path: str | Path) -> System:
