@@ -292,32 +292,23 @@ class QuarterCar:
 
     def outputs(self, road_z: float, force: float, road_rates: tuple[float, float] = (0.0, 0.0),
                 force_rates: tuple[float, float] = (0.0, 0.0)) -> dict[str, float]:
-        """All outputs (SI) for the current state and the given inputs and input derivatives."""
-        x1, v1, x2, v2 = self._x
+        """All outputs (SI) for the current state and the given inputs and input derivatives:
+        :meth:`values`, and the first and second time derivatives of the accelerations and the
+        stroke velocity (airborne, the tire force is constant)."""
+        out = self.values(road_z, force)
+        _, v1, _, v2 = self._x
         (road_rate, road_second), (force_rate, force_second) = road_rates, force_rates
-        suspension = self._spring * (x1 - x2) + self._damper * (v1 - v2)
-        tire = self._tire * (road_z - x1)
-        contact = 1.0
-        if self.liftoff:
-            contact = 1.0 if self.contact_at(road_z) else 0.0
-            tire = max(tire, -self.weight)
         m1, m2, k1, k2, b = self._wheel_mass, self._body_mass, self._tire, self._spring, self._damper
-        a1, a2 = (tire - suspension - force) / m1, (suspension + force) / m2
-        # d/dt and d2/dt2 of the accelerations; airborne the tire force is constant
+        a1, a2, contact = out["wheel.a"], out["body.a"], out["tire.contact"]
         suspension_rate = k2 * (v1 - v2) + b * (a1 - a2)
         tire_rate = k1 * (road_rate - v1) if contact else 0.0
         j1, j2 = (tire_rate - suspension_rate - force_rate) / m1, (suspension_rate + force_rate) / m2
         suspension_second = k2 * (a1 - a2) + b * (j1 - j2)
         tire_second = k1 * (road_second - a1) if contact else 0.0
         s1, s2 = (tire_second - suspension_second - force_second) / m1, (suspension_second + force_second) / m2
-        return {
-            "wheel.z": x1, "wheel.v": v1, "wheel.a": a1,
-            "body.z": x2, "body.v": v2, "body.a": a2,
-            "suspension.deflection": x2 - x1, "suspension.velocity": v2 - v1,
-            "tire.force": tire, "tire.contact": contact,
-            "der(wheel.a)": j1, "der(der(wheel.a))": s1, "der(body.a)": j2, "der(der(body.a))": s2,
-            "der(suspension.velocity)": a2 - a1, "der(der(suspension.velocity))": j2 - j1,
-        }
+        out.update({"der(wheel.a)": j1, "der(der(wheel.a))": s1, "der(body.a)": j2, "der(der(body.a))": s2,
+                    "der(suspension.velocity)": a2 - a1, "der(der(suspension.velocity))": j2 - j1})
+        return out
 
 
 def _augmented(a: np.ndarray, b: np.ndarray, order: int = 2) -> np.ndarray:
