@@ -1,10 +1,10 @@
 """FMU wrapper of the linear actuator: maps connectors to :mod:`actuator.linear_actuator`."""
 
+from actuator.actuator_slave import ActuatorSlave
 from actuator.linear_actuator import INPUTS, OUTPUTS, LinearActuator, LinearActuatorParameters
-from cosim.fmi_slave import DeclaredSlave
 
 
-class LinearActuatorFmu(DeclaredSlave):
+class LinearActuatorFmu(ActuatorSlave):
     """First-order electrohydraulic actuator (eq. 4.4) with asymmetric gains and saturation."""
 
     model_name = "LinearActuator"
@@ -15,16 +15,3 @@ class LinearActuatorFmu(DeclaredSlave):
 
     def create_model(self, parameters):
         return LinearActuator(parameters)
-
-    def advance(self, time, step_size):
-        v = self.input_values  # named one by one: this runs at every step
-        self.model.step(v["current"], v["stroke.velocity"], step_size, (v["der(current)"], v["der(der(current))"]),
-                        (v["der(stroke.velocity)"], v["der(der(stroke.velocity))"]))
-
-    def evaluate_outputs(self):
-        return self.model.values()
-
-    def evaluate_all(self):
-        v = self.input_values
-        return self.model.outputs(v["current"], v["stroke.velocity"], (v["der(current)"], v["der(der(current))"]),
-                                  (v["der(stroke.velocity)"], v["der(der(stroke.velocity))"]))
