@@ -99,7 +99,7 @@ def main() -> None:
           f"{'us/step':>8s} {'x jacobi':>8s} {'x g-s':>7s}")
     worst = {}
     for coupling in arguments.couplings:
-        previous = None
+        previous, previous_step = None, None  # the worst errors at the next larger step
         for step in steps:
             values = [max(r[3] for r in rows if r[1] == coupling and r[2] == step),
                       max(r[4] for r in rows if r[1] == coupling and r[2] == step)]

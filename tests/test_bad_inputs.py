@@ -14,7 +14,6 @@ import math
 import re
 import zipfile
 
-import numpy as np
 import pytest
 
 from actuator.hydraulic_actuator import HydraulicActuatorParameters
@@ -86,8 +85,8 @@ def test_an_input_turning_non_finite_stops_the_fmu_with_the_time(built, tmp_path
     from fmpy.fmi1 import FMICallException
 
     name = INPUTS[model] if which == "value" else f"der({INPUTS[model]})"
-    fmu = Driven(model, tmp_path, "bad")
     messages = []
+    fmu = Driven(model, tmp_path, "bad", messages=messages)
     try:
         for k in range(3):
             fmu.fmu.doStep(k * 1e-3, 1e-3)
@@ -95,6 +94,8 @@ def test_an_input_turning_non_finite_stops_the_fmu_with_the_time(built, tmp_path
         with pytest.raises(FMICallException) as caught:
             fmu.fmu.doStep(3e-3, 1e-3)
         assert caught.value.status == 2  # fmi2Discard: the graceful end of a run
+        assert any(status == 3 and f"bad: input {name} = {value!r} at t = 0.003 s" in text
+                   for status, text in messages), messages
     finally:
         fmu.close()
 

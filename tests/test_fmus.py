@@ -62,13 +62,22 @@ class Driven:
     """One FMU alone under fmpy, addressed by name."""
 
     def __init__(self, model: str, tmp_path, instance: str, parameters: dict | None = None, profile: str = "",
-                 booleans: dict | None = None):
+                 booleans: dict | None = None, messages: list | None = None):
+        """``messages``, if given, receives the FMU's log as (status, text) pairs."""
         path = FMUS / f"{model}.fmu"
         self.description = read_model_description(str(path))
         self.references = {v.name: v.valueReference for v in self.description.modelVariables}
         self.fmu = FMU2Slave(guid=self.description.guid, unzipDirectory=extract(str(path), str(tmp_path / instance)),
                              modelIdentifier=self.description.coSimulation.modelIdentifier, instanceName=instance)
-        self.fmu.instantiate()
+        if messages is None:
+            self.fmu.instantiate()
+        else:
+            from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+
+            self.callbacks = fmi2CallbackFunctions()  # kept: the FMU calls it for as long as it lives
+            self.callbacks.logger = fmi2CallbackLoggerTYPE(
+                lambda env, name, status, category, text: messages.append((status, text.decode())))
+            self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
         self.fmu.setupExperiment(startTime=0.0)
         self.fmu.enterInitializationMode()
         if parameters:
