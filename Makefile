@@ -5,8 +5,8 @@ VENV := .venv
 BIN := $(VENV)/bin
 INSTALLED := $(VENV)/.installed
 BUILT := fmus/.built
-FMU_SOURCES := $(wildcard plant/*.py actuator/*.py controller/*.py) \
-	cosim/__init__.py cosim/errors.py cosim/declarations.py cosim/fmi_slave.py cosim/build.py cosim/cross_check.py \
+FMU_SOURCES := $(wildcard plant/*.py actuator/*.py controller/*.py fmu_runtime/*.py fmu_runtime/front/*) \
+	cosim/__init__.py cosim/errors.py cosim/results.py cosim/build.py cosim/cross_check.py \
 	$(wildcard ssp/*.ssd) $(wildcard ssp/parameters/*/*.ssv)
 
 .PHONY: run test build clean

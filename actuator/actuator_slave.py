@@ -5,7 +5,7 @@ their derivative connectors, and both report ``values()`` (without the derivativ
 and ``outputs(...)`` (with them); this base class maps the connectors once for both.
 """
 
-from cosim.fmi_slave import DeclaredSlave
+from fmu_runtime.fmi_slave import DeclaredSlave
 
 
 class ActuatorSlave(DeclaredSlave):

@@ -42,7 +42,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from cosim.declarations import (INCH, INPUT, OUTPUT, Variable, parameter, raise_parameter_problems, validate_fields,
+from fmu_runtime.declarations import (INCH, INPUT, OUTPUT, Variable, parameter, raise_parameter_problems, validate_fields,
                                 with_derivatives)
 
 INPUTS = with_derivatives((

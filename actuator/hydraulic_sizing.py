@@ -18,8 +18,8 @@ import math
 from dataclasses import dataclass, fields
 
 from actuator.hydraulic_actuator import HydraulicActuatorParameters
-from cosim.declarations import INCH, LBF_PER_FT, LBF_PER_MA
-from cosim.errors import ParameterError
+from fmu_runtime.declarations import INCH, LBF_PER_FT, LBF_PER_MA
+from fmu_runtime.errors import ParameterError
 
 THESIS_CH4 = {"time_constant": 0.0012, "damping": 84 * LBF_PER_FT, "gain": 360 * LBF_PER_MA}
 

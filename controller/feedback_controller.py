@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from cosim.declarations import (INPUT, LBF_PER_MA, OUTPUT, Variable, derivative_name, parameter, validate_fields,
+from fmu_runtime.declarations import (INPUT, LBF_PER_MA, OUTPUT, Variable, derivative_name, parameter, validate_fields,
                                 with_derivatives)
 
 SENSORS = ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a")

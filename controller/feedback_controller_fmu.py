@@ -1,7 +1,7 @@
 """FMU wrapper of the feedback law: maps connectors to :mod:`controller.feedback_controller`."""
 
 from controller.feedback_controller import INPUTS, OUTPUTS, FeedbackController, FeedbackParameters
-from cosim.fmi_slave import DeclaredSlave
+from fmu_runtime.fmi_slave import DeclaredSlave
 
 
 class FeedbackControllerFmu(DeclaredSlave):

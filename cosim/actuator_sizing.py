@@ -11,7 +11,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 
 from actuator.hydraulic_sizing import Choices, Sizing, parameter_values, size
-from cosim.declarations import INCH, LBF, LBF_PER_FT, LBF_PER_MA
+from fmu_runtime.declarations import INCH, LBF, LBF_PER_FT, LBF_PER_MA
 
 HYDRAULIC_CONFIGURATION = "thesis-ch4-optimised-hydraulic"
 LITRE_PER_MINUTE = 1e-3 / 60.0  # m3/s

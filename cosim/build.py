@@ -1,41 +1,85 @@
-"""Build the FMUs with pythonfmu and pack them with the SSD and parameter sets.
+"""Build the FMUs and pack them with the SSD and parameter sets.
 
 ``suspension build`` writes ``fmus/<Model>.fmu`` for each component and
 ``fmus/ActiveSuspension.ssp``: SystemStructure.ssd (bound to ``passive``) and one variant
-SSD per configuration at the root, FMUs and .ssv files under ``resources/``. Every file is written to a temporary name and renamed when
-complete, so an interrupted build never leaves a half-written archive.
+SSD per configuration at the root, FMUs and .ssv files under ``resources/``. Every file is
+written to a temporary name and renamed when complete, so an interrupted build never
+leaves a half-written archive.
+
+An FMU is exchanged on its own, so each one carries everything of the project it runs,
+under names of its own (:func:`bundle`):
+
+``modelDescription.xml``
+    from the wrapper class (``to_xml`` of :class:`fmu_runtime.fmi_slave.DeclaredSlave`),
+    with ``canInterpolateInputs`` and ``maxOutputDerivativeOrder="2"``.
+``binaries/linux64/<Model>.so``
+    the front library (``fmu_runtime/front/front.c``, compiled here with the system's C
+    compiler): it loads Python into a host that has none and implements the standard
+    derivative functions; beside it ``pythonfmu-export.so``, pythonfmu's library.
+``resources/_<model>_<guid>/``
+    the model's Python code: the packages ``fmu_runtime``, the component's own
+    (``plant``, ...) and pythonfmu's slave classes, their imports rewritten to this private
+    package, so that any number of FMUs, of one build or of several, share a process, each
+    on its own code, and nothing of the host's packages stands in for it.
+``resources/`` files
+    ``slavemodule.txt`` and the entry module it names (pythonfmu's loader),
+    ``derivatives.txt`` (the value references the front library maps the derivative
+    functions to), ``interpreter.txt`` (the Python the front library loads),
+    ``interpreter_query.py``, ``requirements.txt`` and ``guid.txt``.
 """
 
 from __future__ import annotations
 
+import ast
+import os
 import re
-import shutil
+import subprocess
+import sys
 import tempfile
 import zipfile
 from dataclasses import dataclass
+from importlib import import_module
 from pathlib import Path
+from xml.dom.minidom import parseString
+from xml.etree.ElementTree import tostring
 
+from cosim.errors import ConfigurationError
 from cosim.results import atomic_output
 
 REPOSITORY = Path(__file__).resolve().parent.parent
 SSP_SOURCE = REPOSITORY / "ssp"
 SSP_NAME = "ActiveSuspension.ssp"
-# The modules of ``cosim`` that every FMU needs at run time (the generic FMI layer).
-FMU_RUNTIME_MODULES = ("__init__.py", "errors.py", "declarations.py", "fmi_slave.py")
+RUNTIME = REPOSITORY / "fmu_runtime"
+FRONT_SOURCE = RUNTIME / "front" / "front.c"
+INTERPRETER_QUERY = RUNTIME / "front" / "interpreter_query.py"
+EXPORT_LIBRARY = "pythonfmu-export.so"
 # The GUID of the model description an FMU was built with, kept beside its Python model: a
 # modelDescription.xml from another build (other value references) is refused, not run.
 BUILT_GUID = "resources/guid.txt"
+# The project's packages an FMU may bundle, and pythonfmu's modules that run inside one.
+PROJECT_PACKAGES = ("fmu_runtime", "plant", "actuator", "controller")
+PYTHONFMU_RUNTIME = ("_version", "default_experiment", "enums", "fmi2slave", "logmsg", "osutil", "variables")
+DERIVATIVE_ORDER = 2  # maxOutputDerivativeOrder, and the highest input derivative accepted
+MODEL_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True, "canInterpolateInputs": True}
 
 
 @dataclass(frozen=True)
 class ComponentBuild:
-    """How to build one FMU: its wrapper script and the packages it needs at run time."""
+    """How to build one FMU: its wrapper (a script path, ``module:Class`` found in it by its
+    model name) and the packages it needs at run time besides the standard library."""
 
     model: str
     script: str
     requirements: tuple[str, ...]
 
+    @property
+    def module(self) -> str:
+        """The wrapper's module name, as the analysis side imports it (``plant.quarter_car_fmu``)."""
+        path = Path(self.script)
+        return ".".join((*path.parent.parts, path.stem)) if path.parts[0] in PROJECT_PACKAGES else path.stem
 
+
+# The one registry of the shipped components.
 COMPONENTS = (
     ComponentBuild("QuarterCar", "plant/quarter_car_fmu.py", ("numpy", "scipy")),
     ComponentBuild("RoadProfile", "plant/road_profile_fmu.py", ()),
@@ -45,27 +89,227 @@ COMPONENTS = (
 )
 
 
-def build_fmu(component: ComponentBuild, destination: Path) -> Path:
-    """Build one FMU into ``destination`` and return its path."""
-    from pythonfmu import FmuBuilder
+def slave_class(component: ComponentBuild):
+    """The wrapper class of ``component``, imported as the analysis side sees it."""
+    script = (REPOSITORY / component.script).resolve()
+    if str(script.parent) not in sys.path and component.module == script.stem:
+        sys.path.insert(0, str(script.parent))
+    module = import_module(component.module)
+    for value in vars(module).values():
+        if isinstance(value, type) and getattr(value, "model_name", None) == component.model \
+                and value.__module__ == module.__name__:
+            return value
+    raise ConfigurationError(f"{component.script} defines no FMU wrapper with model_name = {component.model!r}")
 
-    script = REPOSITORY / component.script
+
+# -- the Python interpreter the FMUs are built for ---------------------------------------------
+
+def interpreter_record(python: str | os.PathLike = sys.executable, requirements: tuple[str, ...] = ()) -> str:
+    """``resources/interpreter.txt`` for ``python``: what the front library loads in a host
+    without Python (libpython, home, site-packages), asked of that interpreter itself.
+
+    Raises:
+        ConfigurationError: if ``python`` does not run, has no shared libpython, or cannot
+            import ``requirements``.
+    """
+    try:
+        answer = subprocess.run([str(python), "-I", str(INTERPRETER_QUERY), *requirements], capture_output=True,
+                                text=True, timeout=120)
+    except OSError as error:
+        raise ConfigurationError(f"--python {python}: cannot run it: {error}") from None
+    fields = dict(line.split("=", 1) for line in answer.stdout.splitlines() if "=" in line)
+    if answer.returncode or "version" not in fields:
+        raise ConfigurationError(f"--python {python}: not a Python interpreter that answers "
+                                 f"{INTERPRETER_QUERY.name}: {answer.stderr.strip() or answer.stdout.strip()}")
+    if not fields.get("library"):
+        raise ConfigurationError(f"--python {python}: Python {fields['version']} without a shared libpython (built "
+                                 "without --enable-shared): a host without Python could not load it")
+    if fields.get("missing"):
+        raise ConfigurationError(f"--python {python}: cannot import {fields['missing']}, which the FMUs need "
+                                 f"(install them: {python} -m pip install {fields['missing']})")
+    return "".join(f"{key}={fields[key]}\n" for key in ("executable", "library", "home", "path", "version"))
+
+
+def compile_front(destination: Path) -> Path:
+    """The front library, compiled with the system's C compiler against fmpy's FMI 2.0 headers."""
+    import fmpy
+
+    compiler = os.environ.get("CC", "gcc")
+    target = destination / "front.so"
+    command = [compiler, "-O2", "-Wall", "-Wno-format-truncation", "-shared", "-fPIC",
+               f"-I{Path(fmpy.__file__).parent / 'c-code'}", str(FRONT_SOURCE), "-o", str(target), "-ldl", "-lpthread"]
+    try:
+        subprocess.run(command, check=True, capture_output=True, text=True)
+    except FileNotFoundError:
+        raise ConfigurationError(f"no C compiler {compiler!r} to build the FMUs' front library (set CC, or install "
+                                 "gcc)") from None
+    except subprocess.CalledProcessError as error:
+        raise ConfigurationError(f"compiling {FRONT_SOURCE} failed:\n{error.stderr}") from None
+    return target
+
+
+# -- one FMU -------------------------------------------------------------------------------------
+
+def package_name(model: str, guid: str) -> str:
+    """The private package of one FMU of one build: ``_quartercar_<guid as hex>``."""
+    return f"_{model.lower()}_{guid.replace('-', '')}"
+
+
+_IMPORT = re.compile(r"^(\s*)from\s+(" + "|".join((*PROJECT_PACKAGES, "pythonfmu")) + r")(?=[\s.])", re.MULTILINE)
+
+
+def private_source(text: str, package: str, path: str) -> str:
+    """``text`` with its imports of the project's packages and of pythonfmu moved under ``package``.
+
+    Raises:
+        ConfigurationError: for a plain ``import plant...`` (write ``from plant... import``),
+            which cannot be moved without renaming what it binds.
+    """
+    moved = _IMPORT.sub(lambda m: f"{m[1]}from {package}.{m[2]}", text)
+    for node in ast.walk(ast.parse(moved, path)):
+        names = [alias.name for alias in node.names] if isinstance(node, ast.Import) else \
+            [node.module or ""] if isinstance(node, ast.ImportFrom) and not node.level else []
+        for name in names:
+            if name.split(".")[0] in (*PROJECT_PACKAGES, "pythonfmu"):
+                raise ConfigurationError(f"{path}: 'import {name}' cannot be bundled into a private package; "
+                                         f"write 'from {name} import ...'")
+    return moved
+
+
+def _bundled_packages(script: Path) -> list[str]:
+    """The project's packages the script needs, following its imports (fmu_runtime always)."""
+    needed, seen, queue = {"fmu_runtime"}, set(), [script]
+    while queue:
+        path = queue.pop()
+        if path in seen or not path.is_file():
+            continue
+        seen.add(path)
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.ImportFrom) and not node.level and node.module:
+                parts = node.module.split(".")
+                if parts[0] in PROJECT_PACKAGES:
+                    needed.add(parts[0])
+                    queue.append(REPOSITORY.joinpath(*parts).with_suffix(".py"))
+                    queue.append(REPOSITORY.joinpath(*parts, "__init__.py"))
+    return sorted(needed)
+
+
+def bundle(component: ComponentBuild, guid: str) -> dict[str, str]:
+    """The FMU's Python files (archive name -> text): the private package and its entry module."""
+    import pythonfmu
+
+    script = (REPOSITORY / component.script).resolve()
+    package = package_name(component.model, guid)
+    files = {f"resources/{package}/__init__.py":
+             f'"""The Python code of the {component.model} FMU, build {guid}."""\n',
+             f"resources/{package}/pythonfmu/__init__.py":
+             f'"""pythonfmu {pythonfmu.__version__}: the slave classes, private to this FMU."""\n'}
+    for name in PYTHONFMU_RUNTIME:
+        source = Path(pythonfmu.__file__).parent / f"{name}.py"
+        files[f"resources/{package}/pythonfmu/{name}.py"] = source.read_text()
+    for top in _bundled_packages(script):
+        for source in sorted((REPOSITORY / top).glob("*.py")):
+            files[f"resources/{package}/{top}/{source.name}"] = private_source(source.read_text(), package, str(source))
+    wrapper = component.module
+    if wrapper.split(".")[0] not in PROJECT_PACKAGES:  # a script outside the packages (a test's FMU)
+        files[f"resources/{package}/{script.name}"] = private_source(script.read_text(), package, str(script))
+    class_name = slave_class(component).__name__
+    entry = f"{package}_slave"
+    files["resources/slavemodule.txt"] = entry
+    files[f"resources/{entry}.py"] = ENTRY_MODULE.format(model=component.model, guid=guid, package=package,
+                                                         module=f"{package}.{wrapper}", cls=class_name, entry=entry)
+    return files
+
+
+# pythonfmu's loader imports resources/<slavemodule>.py, then runs its text again in the
+# module's namespace at every instantiation, takes the Fmi2Slave subclass it finds from the
+# module, and releases one reference to the namespace too many (pythonfmu 0.7): each run
+# keeps one more, so that the namespace outlives any number of instantiations. The package
+# stays in sys.modules; one left by an earlier copy of the same build whose folder is gone
+# (fmpy deletes an FMU's folder after simulate_fmu) is dropped first, so that the package is
+# imported from this copy. No comprehensions: they would not see names bound by the rerun.
+ENTRY_MODULE = '''"""Entry module of the {model} FMU, build {guid}: its code is the package {package}."""
+
+import os as _os
+import sys as _sys
+
+globals().setdefault("_namespaces", []).append(globals())
+_loaded = _sys.modules.get("{package}")
+if _loaded is not None and not _os.path.isfile(_os.path.join(list(_loaded.__path__)[0], "__init__.py")):
+    for _name in list(_sys.modules):
+        if _name == "{package}" or _name.startswith("{package}."):
+            del _sys.modules[_name]
+
+from {module} import {cls}  # noqa: E402
+
+globals()["{cls}"] = {cls}
+# pythonfmu put the resources folder on sys.path to find this module; the package is imported now
+for _path in list(_sys.path):
+    if _path and _os.path.isfile(_os.path.join(_path, "{entry}.py")):
+        _sys.path.remove(_path)
+'''
+
+
+def derivative_table(slave) -> str:
+    """``resources/derivatives.txt``: for each input and output with derivatives, its value
+    reference and those of the internal variables holding its derivatives of order 1 and 2."""
+    from fmu_runtime.declarations import INPUT, OUTPUT, derivative_name
+
+    reference = {variable.name: vr for vr, variable in slave.vars.items()}
+    lines = ["# kind value-reference order-1 order-2 (internal variables; '-': not provided)"]
+    for declaration in (*slave.inputs, *slave.outputs):
+        if declaration.name.startswith("der(") or declaration.causality not in (INPUT, OUTPUT):
+            continue
+        if declaration.causality == INPUT:
+            names = [derivative_name(declaration.name, k) for k in range(1, DERIVATIVE_ORDER + 1)]
+        else:
+            names = list(declaration.derivatives) or [derivative_name(declaration.name, k)
+                                                      for k in range(1, DERIVATIVE_ORDER + 1)]
+        orders = [str(reference[n]) if n in reference else "-" for n in names]
+        if any(o != "-" for o in orders):
+            lines.append(f"{declaration.causality} {reference[declaration.name]} {' '.join(orders)}")
+    return "\n".join(lines) + "\n"
+
+
+def model_description(slave) -> str:
+    root = slave.to_xml({name: value for name, value in MODEL_OPTIONS.items()})
+    co_simulation = root.find("CoSimulation")
+    for name, value in MODEL_OPTIONS.items():
+        co_simulation.set(name, str(value).lower())
+    co_simulation.set("maxOutputDerivativeOrder", str(DERIVATIVE_ORDER))
+    return parseString(tostring(root, "UTF-8")).toprettyxml(encoding="UTF-8").decode()
+
+
+def build_fmu(component: ComponentBuild, destination: Path, front: Path | None = None,
+              interpreter: str | None = None) -> Path:
+    """Build one FMU into ``destination`` and return its path.
+
+    ``front`` is the compiled front library (compiled here if None); ``interpreter`` the
+    text of ``resources/interpreter.txt`` (this interpreter's if None).
+    """
+    import pythonfmu
+
     with tempfile.TemporaryDirectory(prefix="suspension_build_") as staging:
         staging = Path(staging)
-        runtime = staging / "cosim"
-        runtime.mkdir()
-        for module in FMU_RUNTIME_MODULES:
-            shutil.copy2(REPOSITORY / "cosim" / module, runtime / module)
-        requirements = staging / "requirements.txt"
-        requirements.write_text("".join(f"{name}\n" for name in ("pythonfmu", *component.requirements)))
-        partial = staging / f"{component.model}.fmu"
-        FmuBuilder.build_FMU(script, dest=partial, project_files=[script.parent, runtime, requirements],
-                             canGetAndSetFMUstate=True, canSerializeFMUstate=True)
-        with zipfile.ZipFile(partial, "a") as fmu:  # the model remembers the description it was built with
-            guid = re.search(r'guid="([^"]+)"', fmu.read("modelDescription.xml").decode())[1]
-            fmu.writestr(BUILT_GUID, guid)
+        front = front or compile_front(staging)
+        interpreter = interpreter or interpreter_record(sys.executable, component.requirements)
+        slave = slave_class(component)(instance_name="build", resources=str(staging))
+        description = model_description(slave)
+        guid = re.search(r'guid="([^"]+)"', description)[1]
         target = destination / f"{component.model}.fmu"
-        shutil.move(str(partial), target)
+        with atomic_output(target) as partial:
+            with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
+                fmu.writestr("modelDescription.xml", description)
+                fmu.write(front, f"binaries/linux64/{component.model}.so")
+                fmu.write(Path(pythonfmu.__file__).parent / "resources" / "binaries" / "linux64" /
+                          "libpythonfmu-export.so", f"binaries/linux64/{EXPORT_LIBRARY}")
+                for name, text in bundle(component, guid).items():
+                    fmu.writestr(name, text)
+                fmu.writestr("resources/derivatives.txt", derivative_table(slave))
+                fmu.writestr("resources/interpreter.txt", interpreter)
+                fmu.write(INTERPRETER_QUERY, f"resources/{INTERPRETER_QUERY.name}")
+                fmu.writestr("resources/requirements.txt", "".join(f"{name}\n" for name in component.requirements))
+                fmu.writestr(BUILT_GUID, guid)
     return target
 
 
@@ -100,13 +344,22 @@ def variant_ssds(source: Path = SSP_SOURCE) -> dict[str, str]:
     return variants
 
 
-def build_all(destination: Path = REPOSITORY / "fmus", progress=print) -> list[Path]:
-    """Build every FMU and the SSP into ``destination``; return the written paths."""
+def build_all(destination: Path = REPOSITORY / "fmus", progress=print, python: str | None = None) -> list[Path]:
+    """Build every FMU and the SSP into ``destination``; return the written paths.
+
+    ``python``: the interpreter a host without Python loads (default: this one).
+    """
     destination.mkdir(parents=True, exist_ok=True)
+    python = python or sys.executable
+    requirements = tuple(sorted({name for c in COMPONENTS for name in c.requirements}))
+    interpreter = interpreter_record(python, requirements)
+    progress(f"FMUs for a host without Python load {dict(l.split('=', 1) for l in interpreter.splitlines())['library']}")
     fmus = []
-    for component in COMPONENTS:
-        progress(f"building {destination / component.model}.fmu")
-        fmus.append(build_fmu(component, destination))
+    with tempfile.TemporaryDirectory(prefix="suspension_front_") as staging:
+        front = compile_front(Path(staging))
+        for component in COMPONENTS:
+            progress(f"building {destination / component.model}.fmu")
+            fmus.append(build_fmu(component, destination, front, interpreter))
     progress(f"packing {destination / SSP_NAME}")
     ssp = pack_ssp(fmus, destination)
     from cosim import __version__

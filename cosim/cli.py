@@ -20,7 +20,7 @@ DEFAULT_SSP = Path("fmus") / SSP_NAME
 def _build(arguments) -> int:
     from cosim.build import build_all
 
-    build_all(Path(arguments.destination))
+    build_all(Path(arguments.destination), python=arguments.python)
     return 0
 
 
@@ -122,7 +122,7 @@ def _sweep(arguments) -> int:
 
 
 def _step_study(arguments) -> int:
-    from cosim.declarations import INCH
+    from fmu_runtime.declarations import INCH
     from cosim.nonlinear import run_step_study
 
     run_step_study(Path(arguments.ssp), arguments.parameters, [h * INCH for h in arguments.heights],
@@ -178,6 +178,10 @@ def make_parser() -> argparse.ArgumentParser:
 
     build = _command(commands, "build", "build the FMUs and the SSP archive")
     build.add_argument("--destination", default=str(REPOSITORY / "fmus"), help="output folder (default: %(default)s)")
+    build.add_argument("--python", metavar="EXE", default=None,
+                       help="the Python interpreter that a host without Python (a C tool) loads to run the FMUs; it "
+                            "needs a shared libpython and numpy and scipy (default: the one running this build; a "
+                            "user can override it with SUSPENSION_FMU_PYTHON=EXE)")
     build.set_defaults(handler=_build)
 
     validate = _command(commands, "validate", "check FMUs and SSP; exit status = number of problems")

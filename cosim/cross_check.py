@@ -15,7 +15,6 @@ names, ``time`` first, comma-separated numbers.
 
 from __future__ import annotations
 
-import importlib
 import math
 import shutil
 from pathlib import Path
@@ -28,13 +27,6 @@ from cosim.results import atomic_output
 START, STOP, STEP = 0.0, 2.0, 1e-3
 TOOL, PLATFORM = "suspension", "linux64"
 
-SLAVES = {
-    "QuarterCar": ("plant.quarter_car_fmu", "QuarterCarFmu"),
-    "RoadProfile": ("plant.road_profile_fmu", "RoadProfileFmu"),
-    "LinearActuator": ("actuator.linear_actuator_fmu", "LinearActuatorFmu"),
-    "HydraulicActuator": ("actuator.hydraulic_actuator_fmu", "HydraulicActuatorFmu"),
-    "FeedbackController": ("controller.feedback_controller_fmu", "FeedbackControllerFmu"),
-}
 
 _ACTUATOR_INPUTS = {"current": lambda t: 0.004 * math.sin(20.0 * t) + 0.002 * (t >= 1.0),
                     "stroke.velocity": lambda t: 0.2 * math.cos(7.0 * t)}
@@ -58,11 +50,13 @@ def folder(root: Path, model: str, version: str) -> Path:
 
 def reference(model: str) -> tuple[list[str], np.ndarray, list[str], np.ndarray]:
     """(input names, input rows, output names, output rows) with ``time`` first, from the slave in-process."""
-    module, name = SLAVES[model]
-    slave = getattr(importlib.import_module(module), name)(instance_name="cross_check")
+    from cosim.build import COMPONENTS, slave_class
+
+    component = next(c for c in COMPONENTS if c.model == model)
+    slave = slave_class(component)(instance_name="cross_check")
     variables = {v.name: v for v in slave.vars.values()}
     inputs = list(INPUTS[model])
-    outputs = [d.name for d in slave.outputs]
+    outputs = [d.name for d in slave.outputs if not d.internal]
     count = round((STOP - START) / STEP)
     times = START + STEP * np.arange(count + 1)
     input_rows = np.array([[t, *(INPUTS[model][n](t) for n in inputs)] for t in times])

@@ -1,24 +1,11 @@
-"""The project's exceptions: a small hierarchy derived from built-ins.
+"""The project's exceptions: a small hierarchy derived from built-ins; its base and
+ParameterError come from the FMU runtime (``fmu_runtime.errors``).
 
 Every message names the culprit (``instance.variable``, a file, an option),
 the offending value and what would have been valid.
 """
 
-
-class SuspensionError(Exception):
-    """Base class of every error this project raises on purpose."""
-
-
-class ParameterError(SuspensionError, ValueError):
-    """A parameter value is outside its physical range, or not a number.
-
-    ``problems`` holds ``(name, value, expected)`` for each invalid parameter, so
-    that a caller that knows the instance can name it (``plant.body.mass``).
-    """
-
-    def __init__(self, message: str, problems: tuple = ()):
-        super().__init__(message)
-        self.problems = tuple(problems)
+from fmu_runtime.errors import ParameterError, SuspensionError  # noqa: F401 (re-exported)
 
 
 class ConfigurationError(SuspensionError, ValueError):

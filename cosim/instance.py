@@ -135,7 +135,7 @@ class FmuInstance:
         """Call an FMI function; raise FmuFailure if it failed or logged an error.
 
         Our FMUs report expected failures as fmi2Error log messages rather than as a
-        status (see cosim.fmi_slave), so a message of status error or fatal logged
+        status (see fmu_runtime.fmi_slave), so a message of status error or fatal logged
         during the call fails it as well.
         """
         if not self._usable:

@@ -28,7 +28,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from cosim.declarations import SLUG
+from fmu_runtime.declarations import SLUG
 from cosim.errors import ConfigurationError
 
 # Closed-loop outputs, in row order of LinearModel.c / .d.

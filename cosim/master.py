@@ -37,7 +37,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from cosim.declarations import DERIVATIVE_ORDER, parse_derivative
+from fmu_runtime.declarations import DERIVATIVE_ORDER, parse_derivative
 from cosim.errors import ConfigurationError, ParameterError, SimulationError
 from cosim.instance import FmuInstance, FmuFailure
 from cosim.results import Result

@@ -23,7 +23,7 @@ from typing import Callable, Iterable
 
 import numpy as np
 
-from cosim.declarations import INCH, LBF, LBF_PER_MA
+from fmu_runtime.declarations import INCH, LBF, LBF_PER_MA
 from cosim.metrics import StepMetrics, step_metrics
 from cosim.results import Result
 

@@ -65,11 +65,11 @@ def write_configuration(source: Path, target: Path, description: str, values: Ma
 def write_parameter_set(path: Path, set_name: str, description: str, values: Mapping[str, tuple[float, str]]) -> Path:
     """Write one .ssv of Real parameters: ``values`` maps a name to (value, unit), SI.
 
-    The units are declared with their SI base units (cosim.declarations.BASE_UNITS).
+    The units are declared with their SI base units (fmu_runtime.declarations.BASE_UNITS).
     """
     from lxml import etree
 
-    from cosim.declarations import BASE_UNITS
+    from fmu_runtime.declarations import BASE_UNITS
     from cosim.results import atomic_output
 
     ssc = "http://ssp-standard.org/SSP1/SystemStructureCommon"

@@ -125,7 +125,7 @@ def _by_height(runs) -> dict[float, list]:
 
 
 def _height_title(height: float) -> str:
-    from cosim.declarations import INCH
+    from fmu_runtime.declarations import INCH
 
     return f"{'bump' if height > 0 else 'dip'}: road step {height / INCH:+.0f} in"
 
@@ -171,7 +171,7 @@ def _panels_per_height(runs, title: str, ylabel: str, draw) -> Figure:
 
 def plot_body_and_axle(runs, title: str) -> Figure:
     """Body and axle displacement in inches, one panel per road step (thesis Figs. 19-21)."""
-    from cosim.declarations import INCH
+    from fmu_runtime.declarations import INCH
 
     def draw(axis, group):
         for run in group:

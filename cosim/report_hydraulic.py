@@ -9,7 +9,7 @@ import numpy as np
 
 from actuator.hydraulic_sizing import THESIS_CH4, size
 from cosim.actuator_sizing import HYDRAULIC_CONFIGURATION, assess
-from cosim.declarations import INCH, LBF_PER_FT, LBF_PER_MA
+from fmu_runtime.declarations import INCH, LBF_PER_FT, LBF_PER_MA
 from cosim.metrics import step_metrics
 
 STEPS = (0.01, 0.1016)  # m: a small step and the thesis's +4 in (-4 in mirrors it until the tire can lift off)

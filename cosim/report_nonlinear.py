@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from cosim.declarations import INCH, LBF, LBF_PER_FT, LBF_PER_MA
+from fmu_runtime.declarations import INCH, LBF, LBF_PER_FT, LBF_PER_MA
 from cosim.nonlinear import (
     ASYMMETRIC,
     BASE,

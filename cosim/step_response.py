@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.declarations import INCH
+from fmu_runtime.declarations import INCH
 from cosim.metrics import step_metrics
 from cosim.plots import plot_step_responses, save_figure
 from cosim.results import Result, atomic_output

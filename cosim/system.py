@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import Any
 
-from cosim.declarations import parse_derivative
+from fmu_runtime.declarations import parse_derivative
 from cosim.errors import ConfigurationError
 
 SSD_NAME = "SystemStructure.ssd"

@@ -33,7 +33,7 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.optimize import brentq
 
-from cosim.declarations import (INPUT, LBF_PER_FT, OUTPUT, SLUG, Variable, derivative_name, parameter,
+from fmu_runtime.declarations import (INPUT, LBF_PER_FT, OUTPUT, SLUG, Variable, derivative_name, parameter,
                                 validate_fields, with_derivatives)
 
 INPUTS = with_derivatives((
@@ -44,13 +44,16 @@ _VALUES = ("road.z", "actuator.force")
 _RATES = tuple(derivative_name(n) for n in _VALUES)
 _SECOND = tuple(derivative_name(n, 2) for n in _VALUES)
 OUTPUTS = (
-    Variable("wheel.z", OUTPUT, "m", "Wheel (axle) displacement from static equilibrium (x1), positive up"),
-    Variable("wheel.v", OUTPUT, "m/s", "Wheel velocity (x1')"),
+    Variable("wheel.z", OUTPUT, "m", "Wheel (axle) displacement from static equilibrium (x1), positive up",
+             derivatives=("wheel.v", "wheel.a")),
+    Variable("wheel.v", OUTPUT, "m/s", "Wheel velocity (x1')", derivatives=("wheel.a", "der(wheel.a)")),
     Variable("wheel.a", OUTPUT, "m/s2", "Wheel acceleration (x1'')", depends_on=("road.z", "actuator.force")),
-    Variable("body.z", OUTPUT, "m", "Body displacement from static equilibrium (x2), positive up"),
-    Variable("body.v", OUTPUT, "m/s", "Body velocity (x2')"),
+    Variable("body.z", OUTPUT, "m", "Body displacement from static equilibrium (x2), positive up",
+             derivatives=("body.v", "body.a")),
+    Variable("body.v", OUTPUT, "m/s", "Body velocity (x2')", derivatives=("body.a", "der(body.a)")),
     Variable("body.a", OUTPUT, "m/s2", "Body acceleration (x2'')", depends_on=("actuator.force",)),
-    Variable("suspension.deflection", OUTPUT, "m", "Suspension stroke Y = x2 - x1"),
+    Variable("suspension.deflection", OUTPUT, "m", "Suspension stroke Y = x2 - x1",
+             derivatives=("suspension.velocity", "der(suspension.velocity)")),
     Variable("suspension.velocity", OUTPUT, "m/s", "Suspension stroke velocity Y' = x2' - x1'"),
     Variable("tire.force", OUTPUT, "N", "Dynamic tire force f_tire = K1 (x0 - x1), with tire.liftoff "
              "max(K1 (x0 - x1), -(M1 + M2) g); positive pushes the wheel up",

@@ -1,6 +1,6 @@
 """FMU wrapper of the quarter car: maps connectors to :mod:`plant.quarter_car`."""
 
-from cosim.fmi_slave import DeclaredSlave
+from fmu_runtime.fmi_slave import DeclaredSlave
 from plant.quarter_car import INPUTS, OUTPUTS, QuarterCar, QuarterCarParameters
 
 

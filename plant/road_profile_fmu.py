@@ -1,6 +1,6 @@
 """FMU wrapper of the road profile: maps connectors to :mod:`plant.road_profile`."""
 
-from cosim.fmi_slave import DeclaredSlave
+from fmu_runtime.fmi_slave import DeclaredSlave
 from plant.road_profile import OUTPUTS, RoadProfile, RoadProfileParameters
 
 

@@ -162,7 +162,7 @@ def hydraulic_step(p: dict[str, float], height: float, step_time: float, times: 
     equations are the core's own right-hand side (this reference checks the coupling, not
     the hydraulics); a chamber at zero absolute pressure cannot fall further."""
     from actuator.hydraulic_actuator import HydraulicActuator, HydraulicActuatorParameters
-    from cosim.declarations import from_fmi_values
+    from fmu_runtime.declarations import from_fmi_values
 
     values = {k.partition(".")[2]: v for k, v in p.items() if k.startswith("actuator.")}
     actuator = HydraulicActuator(from_fmi_values(HydraulicActuatorParameters, values))

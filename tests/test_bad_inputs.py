@@ -21,7 +21,7 @@ from actuator.linear_actuator import LinearActuatorParameters
 from conftest import SSP, edited_ssp, run_cli
 from controller.feedback_controller import FeedbackParameters
 from cosim import load_system, simulate
-from cosim.declarations import parameter_declarations
+from fmu_runtime.declarations import parameter_declarations
 from cosim.errors import ConfigurationError, ParameterError
 from plant.quarter_car import QuarterCarParameters
 from plant.road_profile import RoadProfileParameters

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cosim.declarations import INCH
+from fmu_runtime.declarations import INCH
 from cosim.nonlinear import (ASYMMETRIC, BASE, CANCELLATION, CANCELLATION_DIP, STEP, asymmetric_overrides,
                              cancellation_gains, limits, simulate_step)
 from reference import hybrid_step

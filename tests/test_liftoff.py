@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from cosim.declarations import INCH
+from fmu_runtime.declarations import INCH
 from reference import hybrid_step
 from test_fmus import Driven
 

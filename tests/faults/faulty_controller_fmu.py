@@ -14,7 +14,7 @@ from pythonfmu.enums import Fmi2Status
 
 from controller.feedback_controller import FeedbackParameters
 from controller.feedback_controller_fmu import FeedbackControllerFmu
-from cosim.declarations import parameter
+from fmu_runtime.declarations import parameter
 
 KINDS = ("none", "discard", "exception", "nan")
 

@@ -17,7 +17,7 @@ import re
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping
 
-from cosim.errors import ParameterError
+from fmu_runtime.errors import ParameterError
 
 INPUT, OUTPUT, PARAMETER = "input", "output", "parameter"
 
@@ -93,6 +93,9 @@ class Variable:
         exclusive: the bounds themselves are not allowed (a mass must be > 0).
         depends_on: for an output, the inputs it depends on directly (feed-through).
         choices: for a String parameter, the allowed values.
+        derivatives: for an output, the outputs that are its first and second time
+            derivatives (``wheel.z``: ``wheel.v``, ``wheel.a``); by default ``der(name)``
+            and ``der(der(name))`` where the component declares them.
     """
 
     name: str
@@ -105,6 +108,13 @@ class Variable:
     exclusive: bool = False
     depends_on: tuple[str, ...] = ()
     choices: tuple[str, ...] = ()
+    derivatives: tuple[str, ...] = ()
+
+    @property
+    def internal(self) -> bool:
+        """A derivative variable ``der(x)``: reached through FMI's derivative functions, not
+        listed in the model description."""
+        return self.name.startswith("der(")
 
     @property
     def kind(self) -> str:
@@ -145,14 +155,16 @@ class Variable:
         return None if inside else self.allowed()
 
 
-# -- derivative connectors -------------------------------------------------------------------
+# -- derivative variables ---------------------------------------------------------------------
 #
-# FMI 2.0's input derivatives are not available in pythonfmu, so the time derivatives of
-# an exchanged signal travel as ordinary connectors named after FMI's derivative notation:
-# ``der(x)`` and ``der(der(x))`` next to the input ``x`` (the nested form, not FMI's
-# ``der(x,2)``: a comma in a name breaks CSV tools). Over a communication step the
-# component takes the input as the Taylor polynomial x + der(x) s + der(der(x)) s^2 / 2 of
-# the time s since the step began. Unconnected, they stay 0: the input is held.
+# Next to each input x a component declares ``der(x)`` and ``der(der(x))``, and next to some
+# outputs y their derivatives ``der(y)``, ``der(der(y))`` (the nested form of FMI's derivative
+# notation). They are internal variables: the model description does not list them, and a
+# host reaches them through FMI 2.0's fmi2SetRealInputDerivatives and
+# fmi2GetRealOutputDerivatives, which the FMU's front library maps to them
+# (``resources/derivatives.txt``). Over a communication step the component takes the input as
+# the Taylor polynomial x + der(x) s + der(der(x)) s^2 / 2 of the time s since the step began;
+# derivatives never set stay 0: the input is held.
 
 DERIVATIVE_ORDER = 2  # the highest derivative a component accepts next to an input
 _DERIVATIVE = re.compile(r"^der\((?P<inner>.+)\)$")

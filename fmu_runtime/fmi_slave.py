@@ -9,8 +9,8 @@ fmi2Error naming ``instance.variable``, its value and its range, and the FMU the
 refuses to step), and writes the complete model description that pythonfmu leaves
 out: units, display units, bounds, descriptions and ModelStructure dependencies.
 
-Bundled into every FMU: it imports only pythonfmu, the standard library and the other
-bundled modules (``cosim.errors``, ``cosim.declarations``).
+Bundled into every FMU: it imports only pythonfmu's slave modules (bundled too), the
+standard library and the other modules of ``fmu_runtime``.
 """
 
 from __future__ import annotations
@@ -19,11 +19,12 @@ import math
 from typing import Any, Dict
 from xml.etree.ElementTree import Element, SubElement
 
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Real, String
 from pythonfmu.default_experiment import DefaultExperiment
-from pythonfmu.enums import Fmi2Status
+from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
+from pythonfmu.fmi2slave import Fmi2Slave
+from pythonfmu.variables import Boolean, Real, String
 
-from cosim.declarations import (
+from fmu_runtime.declarations import (
     BASE_UNITS,
     DISPLAY_UNITS,
     INPUT,
@@ -34,7 +35,7 @@ from cosim.declarations import (
     parameter_declarations,
     parse_derivative,
 )
-from cosim.errors import ParameterError
+from fmu_runtime.errors import ParameterError
 
 PROJECT = "active-suspension"
 LICENSE = "MIT"
@@ -48,7 +49,7 @@ class DeclaredSlave(Fmi2Slave):
     """Base class of the project's FMU wrappers.
 
     Subclasses set ``model_name`` (the FMU's model identifier), ``parameters_class``
-    (a frozen dataclass built with :func:`cosim.declarations.parameter`), ``inputs`` and
+    (a frozen dataclass built with :func:`fmu_runtime.declarations.parameter`), ``inputs`` and
     ``outputs`` (tuples of :class:`Variable`) and ``description``, and implement the
     hooks below.
     """
@@ -316,15 +317,18 @@ class DeclaredSlave(Fmi2Slave):
 
     def to_xml(self, model_options: Dict[str, str] | None = None) -> Element:
         root = super().to_xml(model_options or {})
-        # "flat": the derivative connectors der(der(x)) are not names of the structured
-        # convention, whose der(x,2) would put a comma into every CSV header (fmpy's
-        # read_csv splits on commas).
+        # "flat": the internal derivative variables der(der(x)) are not names of the
+        # structured convention (whose der(x,2) would put a comma into CSV headers).
         root.set("variableNamingConvention", "flat")
+        variables = root.find("ModelVariables")
+        for element in list(variables):  # internal: reached through FMI's derivative functions
+            if self.declarations[element.get("name")].internal:
+                variables.remove(element)
         used_units = self._annotate_variables(root)
         position = list(root).index(root.find("CoSimulation")) + 1
         root.insert(position, _unit_definitions(used_units))
         root.remove(root.find("ModelStructure"))
-        root.append(self._model_structure())
+        root.append(self._model_structure(variables))
         return root
 
     def _annotate_variables(self, root: Element) -> list[str]:
@@ -346,16 +350,18 @@ class DeclaredSlave(Fmi2Slave):
                     typed.set("max", repr(float(declaration.maximum)))
         return used
 
-    def _model_structure(self) -> Element:
-        index = {variable.name: reference + 1 for reference, variable in self.vars.items()}
+    def _model_structure(self, variables: Element) -> Element:
+        index = {element.get("name"): position + 1 for position, element in enumerate(variables)}
         structure = Element("ModelStructure")
         outputs = SubElement(structure, "Outputs")
         initial = SubElement(structure, "InitialUnknowns")
         for declaration in self.outputs:
-            dependencies = " ".join(str(index[name]) for name in declaration.depends_on)
-            attributes = {"index": str(index[declaration.name]), "dependencies": dependencies}
-            if declaration.depends_on:
-                attributes["dependenciesKind"] = " ".join("dependent" for _ in declaration.depends_on)
+            if declaration.internal:
+                continue
+            depends_on = [name for name in declaration.depends_on if name in index]
+            attributes = {"index": str(index[declaration.name]), "dependencies": " ".join(str(index[n]) for n in depends_on)}
+            if depends_on:
+                attributes["dependenciesKind"] = " ".join("dependent" for _ in depends_on)
             SubElement(outputs, "Unknown", attributes)
             SubElement(initial, "Unknown", {"index": str(index[declaration.name])})
         return structure

@@ -1,0 +1,579 @@
+/*
+ * The binary of every FMU of the project: binaries/linux64/<model>.so.
+ *
+ * pythonfmu's export library (binaries/linux64/pythonfmu-export.so beside this one) runs the
+ * FMU's Python model but does not link the Python runtime: it takes the Python C API from the
+ * process. This front library makes the FMU load in any FMI 2.0 host:
+ *
+ * - In a host that has Python (fmpy, libcosimpy, ecospy) it loads nothing of Python.
+ * - In a host without Python (a C tool that dlopens the FMU with RTLD_LOCAL) it loads the
+ *   interpreter recorded at build time (resources/interpreter.txt: libpython, its home and the
+ *   module path), or the one named by the environment variable SUSPENSION_FMU_PYTHON (an
+ *   interpreter's executable, asked for the same facts by resources/interpreter_query.py).
+ *   libpython is loaded with RTLD_GLOBAL, so that the export library and the C extension
+ *   modules (math, numpy) see its symbols, and initialised without signal handlers.
+ *   A missing or unusable interpreter makes fmi2Instantiate log the reason with status
+ *   fmi2Fatal and return NULL: the host is never brought down.
+ * - Every FMI call is forwarded to the export library, except the two functions of the
+ *   standard derivative interface, which pythonfmu does not implement:
+ *   fmi2SetRealInputDerivatives and fmi2GetRealOutputDerivatives (orders 1 and 2) are
+ *   fmi2SetReal and fmi2GetReal calls on the model's internal derivative variables, whose
+ *   value references resources/derivatives.txt lists. One call of either, for any mix of
+ *   variables and orders, is one call into Python.
+ */
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <limits.h>
+#include <pthread.h>
+#include <spawn.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "fmi2Functions.h"
+
+#define OVERRIDE_VARIABLE "SUSPENSION_FMU_PYTHON"
+#define EXPORT_LIBRARY "pythonfmu-export.so"
+#define MAX_ORDER 2
+#define NO_REFERENCE ((fmi2ValueReference)-1)
+#define MESSAGE_SIZE 4096
+
+extern char **environ;
+
+/* One instance: pythonfmu's component and what the front needs to log for it. */
+typedef struct {
+    fmi2Component inner;
+    fmi2CallbackLogger logger;
+    fmi2ComponentEnvironment environment;
+    char name[256];
+} Instance;
+
+/* A variable with derivatives: its value reference, then those of orders 1..MAX_ORDER. */
+typedef struct {
+    fmi2ValueReference reference;
+    fmi2ValueReference derivative[MAX_ORDER];
+} Derivatives;
+
+typedef struct {
+    char executable[PATH_MAX];
+    char library[PATH_MAX];
+    char home[PATH_MAX];
+    char path[16384];
+    char version[32];
+    char missing[1024];
+} Interpreter;
+
+static struct {
+    fmi2SetDebugLoggingTYPE *setDebugLogging;
+    fmi2InstantiateTYPE *instantiate;
+    fmi2FreeInstanceTYPE *freeInstance;
+    fmi2SetupExperimentTYPE *setupExperiment;
+    fmi2EnterInitializationModeTYPE *enterInitializationMode;
+    fmi2ExitInitializationModeTYPE *exitInitializationMode;
+    fmi2TerminateTYPE *terminate;
+    fmi2ResetTYPE *reset;
+    fmi2GetRealTYPE *getReal;
+    fmi2GetIntegerTYPE *getInteger;
+    fmi2GetBooleanTYPE *getBoolean;
+    fmi2GetStringTYPE *getString;
+    fmi2SetRealTYPE *setReal;
+    fmi2SetIntegerTYPE *setInteger;
+    fmi2SetBooleanTYPE *setBoolean;
+    fmi2SetStringTYPE *setString;
+    fmi2GetFMUstateTYPE *getFMUstate;
+    fmi2SetFMUstateTYPE *setFMUstate;
+    fmi2FreeFMUstateTYPE *freeFMUstate;
+    fmi2SerializedFMUstateSizeTYPE *serializedFMUstateSize;
+    fmi2SerializeFMUstateTYPE *serializeFMUstate;
+    fmi2DeSerializeFMUstateTYPE *deSerializeFMUstate;
+    fmi2GetDirectionalDerivativeTYPE *getDirectionalDerivative;
+    fmi2DoStepTYPE *doStep;
+    fmi2CancelStepTYPE *cancelStep;
+    fmi2GetStatusTYPE *getStatus;
+    fmi2GetRealStatusTYPE *getRealStatus;
+    fmi2GetIntegerStatusTYPE *getIntegerStatus;
+    fmi2GetBooleanStatusTYPE *getBooleanStatus;
+    fmi2GetStringStatusTYPE *getStringStatus;
+    void (*finalizePythonInterpreter)(void);
+} api;
+
+static pthread_mutex_t load_lock = PTHREAD_MUTEX_INITIALIZER;
+static void *export_handle;
+static char resources[PATH_MAX];
+static Derivatives *inputs, *outputs;
+static size_t input_count, output_count;
+
+/* -- small helpers ------------------------------------------------------------------------- */
+
+static void copy(char *target, size_t size, const char *source) {
+    snprintf(target, size, "%s", source ? source : "");
+}
+
+static void log_message(const Instance *self, fmi2Status status, const char *message) {
+    if (self && self->logger)
+        self->logger(self->environment, self->name, status, status == fmi2Fatal ? "logStatusFatal" : "logStatusError",
+                     "%s", message);
+}
+
+static char *read_file(const char *path) {
+    FILE *file = fopen(path, "rb");
+    if (!file) return NULL;
+    size_t size = 0, capacity = 4096;
+    char *text = malloc(capacity);
+    size_t count;
+    while (text && (count = fread(text + size, 1, capacity - size - 1, file)) > 0) {
+        size += count;
+        if (capacity - size < 2) {
+            char *grown = realloc(text, capacity *= 2);
+            if (!grown) { free(text); text = NULL; }
+            else text = grown;
+        }
+    }
+    fclose(file);
+    if (text) text[size] = '\0';
+    return text;
+}
+
+/* The folders of this FMU, from the path of this library: binaries/linux64/<model>.so. */
+static int locate(char *error, size_t size) {
+    Dl_info info;
+    char library[PATH_MAX];
+    if (!dladdr((void *)&locate, &info) || !info.dli_fname || !realpath(info.dli_fname, library)) {
+        snprintf(error, size, "cannot find the path of the FMU's binary");
+        return -1;
+    }
+    for (int up = 0; up < 3; up++) {  /* <model>.so, linux64, binaries */
+        char *slash = strrchr(library, '/');
+        if (!slash) {
+            snprintf(error, size, "the FMU's binary %s is not in binaries/linux64/", info.dli_fname);
+            return -1;
+        }
+        *slash = '\0';
+    }
+    snprintf(resources, sizeof resources, "%s/resources", library);
+    return 0;
+}
+
+/* -- the derivative variables -------------------------------------------------------------- */
+
+/* resources/derivatives.txt: lines "input|output <vr> <vr of order 1> <vr of order 2>",
+   "-" for an order the model does not provide; "#" starts a comment. */
+static int read_derivatives(char *error, size_t size) {
+    char path[PATH_MAX + 32];
+    snprintf(path, sizeof path, "%s/derivatives.txt", resources);
+    char *text = read_file(path);
+    if (!text) {
+        snprintf(error, size, "cannot read %s", path);
+        return -1;
+    }
+    size_t lines = 1;
+    for (const char *c = text; *c; c++) lines += *c == '\n';
+    inputs = calloc(lines, sizeof *inputs);
+    outputs = calloc(lines, sizeof *outputs);
+    input_count = output_count = 0;
+    int status = inputs && outputs ? 0 : -1;
+    for (char *line = strtok(text, "\n"); line && status == 0; line = strtok(NULL, "\n")) {
+        char kind[16], fields[MAX_ORDER + 1][32];
+        if (line[0] == '#' || sscanf(line, "%15s %31s %31s %31s", kind, fields[0], fields[1], fields[2]) != 4)
+            continue;
+        Derivatives entry;
+        entry.reference = (fmi2ValueReference)strtoul(fields[0], NULL, 10);
+        for (int k = 0; k < MAX_ORDER; k++)
+            entry.derivative[k] = strcmp(fields[k + 1], "-") ? (fmi2ValueReference)strtoul(fields[k + 1], NULL, 10)
+                                                             : NO_REFERENCE;
+        if (!strcmp(kind, "input")) inputs[input_count++] = entry;
+        else if (!strcmp(kind, "output")) outputs[output_count++] = entry;
+    }
+    if (status) snprintf(error, size, "out of memory reading %s", path);
+    free(text);
+    return status;
+}
+
+static fmi2ValueReference derivative_reference(const Derivatives *table, size_t count, fmi2ValueReference reference,
+                                               fmi2Integer order) {
+    if (order < 1 || order > MAX_ORDER) return NO_REFERENCE;
+    for (size_t i = 0; i < count; i++)
+        if (table[i].reference == reference) return table[i].derivative[order - 1];
+    return NO_REFERENCE;
+}
+
+/* -- Python --------------------------------------------------------------------------------- */
+
+/* key=value lines into an Interpreter; 0 if library, home and version are there. */
+static int parse_interpreter(const char *text, Interpreter *python) {
+    memset(python, 0, sizeof *python);
+    const char *line = text;
+    while (line && *line) {
+        const char *end = strchr(line, '\n');
+        size_t length = end ? (size_t)(end - line) : strlen(line);
+        const char *equals = memchr(line, '=', length);
+        if (equals) {
+            size_t key = (size_t)(equals - line), value = length - key - 1;
+            char *field = NULL;
+            size_t capacity = 0;
+#define FIELD(name) if (key == strlen(#name) && !strncmp(line, #name, key)) { field = python->name; capacity = sizeof python->name; }
+            FIELD(executable) FIELD(library) FIELD(home) FIELD(path) FIELD(version) FIELD(missing)
+#undef FIELD
+            if (field && value < capacity) { memcpy(field, equals + 1, value); field[value] = '\0'; }
+        }
+        line = end ? end + 1 : NULL;
+    }
+    return python->library[0] && python->home[0] && python->version[0] ? 0 : -1;
+}
+
+/* Run argv[0] with argv, its standard output and error into output; the exit status, or -1. */
+static int run(char *const argv[], char *output, size_t size) {
+    int pipe_ends[2];
+    if (pipe(pipe_ends)) return -1;
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_adddup2(&actions, pipe_ends[1], 1);
+    posix_spawn_file_actions_adddup2(&actions, pipe_ends[1], 2);
+    posix_spawn_file_actions_addclose(&actions, pipe_ends[0]);
+    pid_t pid;
+    int spawned = posix_spawn(&pid, argv[0], &actions, NULL, argv, environ);
+    posix_spawn_file_actions_destroy(&actions);
+    close(pipe_ends[1]);
+    size_t used = 0;
+    ssize_t count;
+    char rest[512];
+    while ((count = used + 1 < size ? read(pipe_ends[0], output + used, size - used - 1)
+                                    : read(pipe_ends[0], rest, sizeof rest)) > 0)  /* the rest is drained */
+        if (used + 1 < size) used += (size_t)count;
+    output[used] = '\0';
+    close(pipe_ends[0]);
+    if (spawned) return -1;
+    int status;
+    if (waitpid(pid, &status, 0) != pid) return -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+static const char *advice(void) {
+    return "Point the FMU at an interpreter that can import the packages of resources/requirements.txt "
+           "with the environment variable " OVERRIDE_VARIABLE "=/path/to/python3, or rebuild the FMUs for it with "
+           "'suspension build --python /path/to/python3'.";
+}
+
+/* The interpreter to load: the override's answers, or the one recorded at build time. */
+static int find_interpreter(Interpreter *python, char *error, size_t size) {
+    const char *override = getenv(OVERRIDE_VARIABLE);
+    if (override && *override) {
+        char query[PATH_MAX + 32], requirements[PATH_MAX + 32], output[MESSAGE_SIZE];
+        snprintf(query, sizeof query, "%s/interpreter_query.py", resources);
+        snprintf(requirements, sizeof requirements, "@%s/requirements.txt", resources);
+        char *argv[] = {(char *)override, "-I", query, requirements, NULL};
+        int status = access(override, X_OK) ? -1 : run(argv, output, sizeof output);
+        if (status != 0 || parse_interpreter(output, python)) {
+            snprintf(error, size, "%s=%s is not a usable Python interpreter (%s%s). %s", OVERRIDE_VARIABLE, override,
+                     access(override, X_OK) ? "no executable file there" : "it did not answer the query: ",
+                     access(override, X_OK) ? "" : output, advice());
+            return -1;
+        }
+        if (python->missing[0]) {
+            snprintf(error, size, "%s=%s cannot import %s, which the FMU needs. %s", OVERRIDE_VARIABLE, override,
+                     python->missing, advice());
+            return -1;
+        }
+        return 0;
+    }
+    char path[PATH_MAX + 32];
+    snprintf(path, sizeof path, "%s/interpreter.txt", resources);
+    char *text = read_file(path);
+    int status = text ? parse_interpreter(text, python) : -1;
+    free(text);
+    if (status) snprintf(error, size, "cannot read the interpreter recorded at build time from %s. %s", path, advice());
+    return status;
+}
+
+/* Python in the process: the host's, or the interpreter loaded and initialised here. */
+static int ensure_python(char *error, size_t size) {
+    int (*is_initialized)(void) = (int (*)(void))dlsym(RTLD_DEFAULT, "Py_IsInitialized");
+    if (is_initialized && is_initialized()) return 0;  /* the host is Python: nothing to load */
+    Interpreter python;
+    if (find_interpreter(&python, error, size)) return -1;
+    const char *source = getenv(OVERRIDE_VARIABLE) && *getenv(OVERRIDE_VARIABLE)
+                         ? "given by " OVERRIDE_VARIABLE : "recorded at build time";
+    char stdlib[PATH_MAX + 64];
+    snprintf(stdlib, sizeof stdlib, "%s/lib/python%s/os.py", python.home, python.version);
+    if (access(python.library, R_OK) || access(stdlib, R_OK)) {
+        snprintf(error, size, "the Python %s %s (%s) is not there: %s is missing. %s", python.version, source,
+                 python.executable, access(python.library, R_OK) ? python.library : stdlib, advice());
+        return -1;
+    }
+    void *library = dlopen(python.library, RTLD_NOW | RTLD_GLOBAL);
+    if (!library) {
+        snprintf(error, size, "cannot load %s, the Python %s %s: %s. %s", python.library, python.version, source,
+                 dlerror(), advice());
+        return -1;
+    }
+    is_initialized = (int (*)(void))dlsym(library, "Py_IsInitialized");
+    void (*initialize)(int) = (void (*)(int))dlsym(library, "Py_InitializeEx");
+    void *(*save_thread)(void) = (void *(*)(void))dlsym(library, "PyEval_SaveThread");
+    int (*run_string)(const char *) = (int (*)(const char *))dlsym(library, "PyRun_SimpleString");
+    if (!is_initialized || !initialize || !save_thread || !run_string) {
+        snprintf(error, size, "%s is not a Python runtime library (no Py_InitializeEx). %s", python.library, advice());
+        return -1;
+    }
+    if (!is_initialized()) {
+        /* Python reads its home and module path from the environment when it starts; the
+           host's environment is restored right after. No signal handlers: they are the host's. */
+        char *old_home = getenv("PYTHONHOME") ? strdup(getenv("PYTHONHOME")) : NULL;
+        char *old_path = getenv("PYTHONPATH") ? strdup(getenv("PYTHONPATH")) : NULL;
+        setenv("PYTHONHOME", python.home, 1);
+        if (python.path[0]) setenv("PYTHONPATH", python.path, 1);
+        initialize(0);
+        if (old_home) setenv("PYTHONHOME", old_home, 1); else unsetenv("PYTHONHOME");
+        if (old_path) setenv("PYTHONPATH", old_path, 1); else unsetenv("PYTHONPATH");
+        free(old_home);
+        free(old_path);
+        if (!is_initialized()) {
+            snprintf(error, size, "the Python %s %s (%s) did not start. %s", python.version, source, python.library,
+                     advice());
+            return -1;
+        }
+        run_string("import sys\nif not getattr(sys, 'argv', None):\n    sys.argv = ['']\n");
+        save_thread();  /* every FMI call takes the GIL for itself (pythonfmu's PyGILState_Ensure) */
+    }
+    return 0;
+}
+
+/* -- loading -------------------------------------------------------------------------------- */
+
+#define RESOLVE(member, symbol)                                                   \
+    if (!(api.member = dlsym(export_handle, #symbol))) {                          \
+        snprintf(error, size, "%s has no function %s", path, #symbol);            \
+        return -1;                                                                \
+    }
+
+static int load_export_library(char *error, size_t size) {
+    char path[PATH_MAX + 64];
+    char *binaries = strdup(resources);
+    if (!binaries) return -1;
+    *strrchr(binaries, '/') = '\0';
+    snprintf(path, sizeof path, "%s/binaries/linux64/%s", binaries, EXPORT_LIBRARY);
+    free(binaries);
+    export_handle = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (!export_handle) {
+        snprintf(error, size, "cannot load pythonfmu's export library: %s", dlerror());
+        return -1;
+    }
+    RESOLVE(setDebugLogging, fmi2SetDebugLogging)
+    RESOLVE(instantiate, fmi2Instantiate)
+    RESOLVE(freeInstance, fmi2FreeInstance)
+    RESOLVE(setupExperiment, fmi2SetupExperiment)
+    RESOLVE(enterInitializationMode, fmi2EnterInitializationMode)
+    RESOLVE(exitInitializationMode, fmi2ExitInitializationMode)
+    RESOLVE(terminate, fmi2Terminate)
+    RESOLVE(reset, fmi2Reset)
+    RESOLVE(getReal, fmi2GetReal)
+    RESOLVE(getInteger, fmi2GetInteger)
+    RESOLVE(getBoolean, fmi2GetBoolean)
+    RESOLVE(getString, fmi2GetString)
+    RESOLVE(setReal, fmi2SetReal)
+    RESOLVE(setInteger, fmi2SetInteger)
+    RESOLVE(setBoolean, fmi2SetBoolean)
+    RESOLVE(setString, fmi2SetString)
+    RESOLVE(getFMUstate, fmi2GetFMUstate)
+    RESOLVE(setFMUstate, fmi2SetFMUstate)
+    RESOLVE(freeFMUstate, fmi2FreeFMUstate)
+    RESOLVE(serializedFMUstateSize, fmi2SerializedFMUstateSize)
+    RESOLVE(serializeFMUstate, fmi2SerializeFMUstate)
+    RESOLVE(deSerializeFMUstate, fmi2DeSerializeFMUstate)
+    RESOLVE(getDirectionalDerivative, fmi2GetDirectionalDerivative)
+    RESOLVE(doStep, fmi2DoStep)
+    RESOLVE(cancelStep, fmi2CancelStep)
+    RESOLVE(getStatus, fmi2GetStatus)
+    RESOLVE(getRealStatus, fmi2GetRealStatus)
+    RESOLVE(getIntegerStatus, fmi2GetIntegerStatus)
+    RESOLVE(getBooleanStatus, fmi2GetBooleanStatus)
+    RESOLVE(getStringStatus, fmi2GetStringStatus)
+    api.finalizePythonInterpreter = (void (*)(void))dlsym(export_handle, "finalizePythonInterpreter");
+    return 0;
+}
+
+/* Everything the first fmi2Instantiate needs; a failure is retried by the next one. */
+static int load(char *error, size_t size) {
+    pthread_mutex_lock(&load_lock);
+    int status = 0;
+    if (!export_handle) {
+        status = locate(error, size);
+        if (!status) status = read_derivatives(error, size);
+        if (!status) status = ensure_python(error, size);
+        if (!status) status = load_export_library(error, size);
+        if (status && export_handle) { dlclose(export_handle); export_handle = NULL; }
+    }
+    pthread_mutex_unlock(&load_lock);
+    return status;
+}
+
+/* The export library goes with this one, as it did when it was the FMU's binary itself. */
+__attribute__((destructor)) static void unload(void) {
+    if (export_handle) dlclose(export_handle);
+    free(inputs);
+    free(outputs);
+}
+
+/* -- FMI 2.0 -------------------------------------------------------------------------------- */
+
+#define INNER(c) (((Instance *)(c))->inner)
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn) {
+    Instance *self = calloc(1, sizeof *self);
+    if (!self) return NULL;
+    copy(self->name, sizeof self->name, instanceName);
+    if (functions) {
+        self->logger = functions->logger;
+        self->environment = functions->componentEnvironment;
+    }
+    char error[MESSAGE_SIZE];
+    if (load(error, sizeof error)) {
+        char message[MESSAGE_SIZE + 64];
+        snprintf(message, sizeof message, "%s: cannot instantiate: %s", self->name, error);
+        log_message(self, fmi2Fatal, message);
+        free(self);
+        return NULL;
+    }
+    self->inner = api.instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn);
+    if (!self->inner) {
+        free(self);
+        return NULL;
+    }
+    return self;
+}
+
+void fmi2FreeInstance(fmi2Component c) {
+    if (!c) return;
+    api.freeInstance(INNER(c));
+    free(c);
+}
+
+void finalizePythonInterpreter(void) {
+    if (api.finalizePythonInterpreter) api.finalizePythonInterpreter();
+}
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String categories[]) {
+    return api.setDebugLogging(INNER(c), on, n, categories);
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance, fmi2Real startTime,
+                               fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
+    return api.setupExperiment(INNER(c), toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime);
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) { return api.enterInitializationMode(INNER(c)); }
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) { return api.exitInitializationMode(INNER(c)); }
+fmi2Status fmi2Terminate(fmi2Component c) { return api.terminate(INNER(c)); }
+fmi2Status fmi2Reset(fmi2Component c) { return api.reset(INNER(c)); }
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
+    return api.getReal(INNER(c), vr, n, value);
+}
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer value[]) {
+    return api.getInteger(INNER(c), vr, n, value);
+}
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean value[]) {
+    return api.getBoolean(INNER(c), vr, n, value);
+}
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String value[]) {
+    return api.getString(INNER(c), vr, n, value);
+}
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
+    return api.setReal(INNER(c), vr, n, value);
+}
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer value[]) {
+    return api.setInteger(INNER(c), vr, n, value);
+}
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean value[]) {
+    return api.setBoolean(INNER(c), vr, n, value);
+}
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String value[]) {
+    return api.setString(INNER(c), vr, n, value);
+}
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) { return api.getFMUstate(INNER(c), state); }
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) { return api.setFMUstate(INNER(c), state); }
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) { return api.freeFMUstate(INNER(c), state); }
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
+    return api.serializedFMUstateSize(INNER(c), state, size);
+}
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
+    return api.serializeFMUstate(INNER(c), state, bytes, size);
+}
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
+    return api.deSerializeFMUstate(INNER(c), bytes, size, state);
+}
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference unknown[], size_t nUnknown,
+                                        const fmi2ValueReference known[], size_t nKnown, const fmi2Real dvKnown[],
+                                        fmi2Real dvUnknown[]) {
+    return api.getDirectionalDerivative(INNER(c), unknown, nUnknown, known, nKnown, dvKnown, dvUnknown);
+}
+
+/* The derivative variables of vr[i] of order[i], or fmi2Error with the culprit logged. */
+static fmi2Status map_derivatives(fmi2Component c, const char *function, const Derivatives *table, size_t count,
+                                  const char *kind, const fmi2ValueReference vr[], size_t n,
+                                  const fmi2Integer order[], fmi2ValueReference mapped[]) {
+    for (size_t i = 0; i < n; i++) {
+        mapped[i] = derivative_reference(table, count, vr[i], order[i]);
+        if (mapped[i] == NO_REFERENCE) {
+            char message[512];
+            snprintf(message, sizeof message,
+                     "%s: %s: value reference %u is not %s with a derivative of order %d (orders 1 to %d of the "
+                     "variables listed in resources/derivatives.txt)",
+                     ((Instance *)c)->name, function, (unsigned)vr[i], kind, (int)order[i], MAX_ORDER);
+            log_message((Instance *)c, fmi2Error, message);
+            return fmi2Error;
+        }
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                       const fmi2Integer order[], const fmi2Real value[]) {
+    fmi2ValueReference local[64], *mapped = n <= 64 ? local : malloc(n * sizeof *mapped);
+    if (!mapped) return fmi2Error;
+    fmi2Status status = map_derivatives(c, "fmi2SetRealInputDerivatives", inputs, input_count, "an input", vr, n,
+                                        order, mapped);
+    if (status == fmi2OK) status = api.setReal(INNER(c), mapped, n, value);
+    if (mapped != local) free(mapped);
+    return status;
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                        const fmi2Integer order[], fmi2Real value[]) {
+    fmi2ValueReference local[64], *mapped = n <= 64 ? local : malloc(n * sizeof *mapped);
+    if (!mapped) return fmi2Error;
+    fmi2Status status = map_derivatives(c, "fmi2GetRealOutputDerivatives", outputs, output_count, "an output", vr,
+                                        n, order, mapped);
+    if (status == fmi2OK) status = api.getReal(INNER(c), mapped, n, value);
+    if (mapped != local) free(mapped);
+    return status;
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    return api.doStep(INNER(c), currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint);
+}
+fmi2Status fmi2CancelStep(fmi2Component c) { return api.cancelStep(INNER(c)); }
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
+    return api.getStatus(INNER(c), s, value);
+}
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+    return api.getRealStatus(INNER(c), s, value);
+}
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
+    return api.getIntegerStatus(INNER(c), s, value);
+}
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+    return api.getBooleanStatus(INNER(c), s, value);
+}
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
+    return api.getStringStatus(INNER(c), s, value);
+}
