@@ -121,7 +121,7 @@ def call_floor(null_ssp: Path, steps: int, coupling: str) -> float:
                 instance.enter_initialization(parameters[name], 0.0)
                 instance.exit_initialization()
             steppers = [instance.stepper() for instance in instances.values()]
-            calls = [(o.kind == "get", fast_call(instances[o.instance], o), o.slots) for o in operations]
+            calls = [(o.reads, fast_call(instances[o.instance], o), o.slots) for o in operations]
             row = np.zeros(max(int(o.slots.max()) for o in operations) + 1)
             start = time.perf_counter()
             for k in range(steps):

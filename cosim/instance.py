@@ -7,7 +7,6 @@ that returned fmi2Error or fmi2Fatal is not called again, except to be freed.
 
 from __future__ import annotations
 
-import sys
 from ctypes import byref
 from typing import Any, Callable, Sequence
 
@@ -15,7 +14,8 @@ import numpy as np
 
 from fmpy.fmi1 import calloc, free
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real, fmi2True, fmi2ValueReference)
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real, fmi2True,
+                       fmi2ValueReference)
 
 from cosim.errors import SuspensionError
 
@@ -99,12 +99,7 @@ class FmuInstance:
                                unzipDirectory=str(self._unzipped()),
                                modelIdentifier=component.model_description.coSimulation.modelIdentifier,
                                instanceName=component.name)
-        try:
-            self._call("fmi2Instantiate", self._fmu.instantiate, callbacks=_CALLBACKS, loggingOn=True)
-        finally:
-            # pythonfmu 0.7 appends the FMU's resources folder to sys.path at every instantiation:
-            # a list that grows with every run (and slows every import) unless the repeats are dropped.
-            sys.path[:] = dict.fromkeys(sys.path)
+        self._call("fmi2Instantiate", self._fmu.instantiate, callbacks=_CALLBACKS, loggingOn=True)
         self._alive = True
 
     def reset(self) -> None:
@@ -239,6 +234,42 @@ class FmuInstance:
             status = function(component, references, count, buffer)
             if status or len(messages) != start:
                 self._checked("fmi2SetReal", status, start)
+        return write
+
+    def _prepared_derivatives(self, variables: Sequence[tuple[str, int]]):
+        """(count, value references, orders, ctypes buffer, NumPy view) for (name, order) pairs."""
+        count = len(variables)
+        references = (fmi2ValueReference * count)(*[self._references[n] for n, _ in variables])
+        orders = (fmi2Integer * count)(*[order for _, order in variables])
+        buffer = (fmi2Real * count)()
+        return count, references, orders, buffer, np.frombuffer(buffer, dtype=np.float64)
+
+    def derivative_reader(self, variables: Sequence[tuple[str, int]]) -> Callable[[], np.ndarray]:
+        """A fast fmi2GetRealOutputDerivatives of the (output, order) pairs ``variables``, any
+        mix of orders in one call; it returns a view of one reused buffer."""
+        count, references, orders, buffer, view = self._prepared_derivatives(variables)
+        function, component, messages = self._fmu.dll.fmi2GetRealOutputDerivatives, self._fmu.component, self.messages
+
+        def read() -> np.ndarray:
+            start = len(messages)
+            status = function(component, references, count, orders, buffer)
+            if status or len(messages) != start:
+                self._checked("fmi2GetRealOutputDerivatives", status, start)
+            return view
+        return read
+
+    def derivative_writer(self, variables: Sequence[tuple[str, int]]) -> Callable[[np.ndarray, np.ndarray], None]:
+        """A fast fmi2SetRealInputDerivatives of the (input, order) pairs ``variables``:
+        ``write(row, slots)`` sets them to ``row[slots]``."""
+        count, references, orders, buffer, view = self._prepared_derivatives(variables)
+        function, component, messages = self._fmu.dll.fmi2SetRealInputDerivatives, self._fmu.component, self.messages
+
+        def write(row: np.ndarray, slots: np.ndarray) -> None:
+            row.take(slots, out=view)
+            start = len(messages)
+            status = function(component, references, count, orders, buffer)
+            if status or len(messages) != start:
+                self._checked("fmi2SetRealInputDerivatives", status, start)
         return write
 
     def get_real(self, names: Sequence[str]) -> list[float]:

@@ -4,21 +4,29 @@ Coupling schemes (``coupling``):
 
 * ``taylor2`` (the default), ``taylor1``: every FMU steps from the same communication
   point; at each point values are propagated in the order the declared ModelStructure
-  dependencies require, and with them the derivative connectors ``der(x)`` (and
-  ``der(der(x))``) that the system connects: each component takes its inputs over the
-  step as their Taylor polynomial of order 2 (1). The derivatives are exact (the plant
-  reports its jerk from the actuator's force rate, and so on), so the exchange error
-  per step is third (second) order in the step, and a jump at a communication point
-  (the road step) stays a jump: every value and derivative is the one just after it.
-* ``gauss-seidel``: the same propagation without the derivative connectors: inputs
-  held over each step (first order).
+  dependencies require, and with them, through FMI 2.0's standard derivative interface,
+  the first two (one) time derivatives of every exchanged output
+  (``fmi2GetRealOutputDerivatives``) to the inputs they feed
+  (``fmi2SetRealInputDerivatives``): each FMU that declares ``canInterpolateInputs``
+  takes its inputs over the step as their Taylor polynomial of order 2 (1). The
+  derivatives are exact (the plant reports its jerk from the actuator's force rate, and
+  so on), so the exchange error per step is third (second) order in the step, and a jump
+  at a communication point (the road step) stays a jump: every value and derivative is the
+  one just after it. An FMU that cannot interpolate its inputs, or whose source declares
+  no ``maxOutputDerivativeOrder``, has those inputs held; the master says so once.
+* ``gauss-seidel``: the same propagation of values only: inputs held over each step
+  (first order).
 * ``jacobi``: plain fixed-step Jacobi over every connection, as libcosim runs it.
+
+A derivative of order n of an output depends, as far as a master can know from the
+model description, on every input's derivatives below order n and on the order-n
+derivatives of the inputs the output depends on directly.
 
 In every scheme an output with direct feed-through is read only after its inputs have
 been set (``jacobi`` excepted), so the plant's accelerations see the actuator force of
 the same instant. An algebraic loop is reported, not run. Time is ``t0 + k h`` from an
-integer counter. Result columns are the outputs that the scheme computes from fed
-inputs: a derivative output of order n only where the scheme exchanges order n.
+integer counter. Result columns are the outputs, then the exchanged derivatives
+``instance.der(output)``, ``instance.der(der(output))`` of the scheme.
 
 Typical use::
 
@@ -31,13 +39,14 @@ Typical use::
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from graphlib import CycleError, TopologicalSorter
 from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from fmu_runtime.declarations import DERIVATIVE_ORDER, parse_derivative
+from fmu_runtime.declarations import derivative_name, parse_derivative
 from cosim.errors import ConfigurationError, ParameterError, SimulationError
 from cosim.instance import FmuInstance, FmuFailure
 from cosim.results import Result
@@ -46,18 +55,29 @@ from cosim.system import System, typed_value
 _TIME_RESOLUTION = 1e-9  # relative: how exactly stop - start must be a multiple of the step
 COUPLINGS = ("taylor2", "taylor1", "gauss-seidel", "jacobi")
 DEFAULT_COUPLING = "taylor2"
-# The highest derivative each scheme exchanges (jacobi: every connection of the system).
-EXCHANGED_ORDER = {"taylor2": 2, "taylor1": 1, "gauss-seidel": 0, "jacobi": DERIVATIVE_ORDER}
+# The highest derivative each scheme exchanges.
+EXCHANGED_ORDER = {"taylor2": 2, "taylor1": 1, "gauss-seidel": 0, "jacobi": 0}
+GET, SET, GET_DERIVATIVES, SET_DERIVATIVES = "get", "set", "get-derivatives", "set-derivatives"
 
 
 @dataclass(frozen=True, eq=False)
 class Operation:
-    """One FMI call of the propagation: get outputs into, or set inputs from, the row."""
+    """One FMI call of the propagation: get outputs into, or set inputs from, the row.
+
+    ``kind`` is ``get`` (fmi2GetReal), ``set`` (fmi2SetReal), ``get-derivatives``
+    (fmi2GetRealOutputDerivatives) or ``set-derivatives`` (fmi2SetRealInputDerivatives);
+    the names of derivatives are ``der(x)``, ``der(der(x))`` of the variable x.
+    """
 
     instance: str
-    kind: str  # "get" or "set"
+    kind: str
     names: tuple[str, ...]
     slots: np.ndarray  # row indices (0 is time): get: where outputs go; set: where values come from
+
+    @property
+    def reads(self) -> bool:
+        """True for the calls that read outputs."""
+        return self.kind in (GET, GET_DERIVATIVES)
 
 
 def resolve_parameters(system: System, configuration: str | None = None,
@@ -144,12 +164,107 @@ def communication_steps(start_time: float, stop_time: float, step_size: float) -
 
 
 def derivative_order(name: str) -> int:
-    """n of a derivative connector ``der(...(x))`` nested n times (``instance.`` prefix allowed), 0 for others."""
+    """n of a derivative ``der(...(x))`` nested n times (``instance.`` prefix allowed), 0 for others."""
     for candidate in (name, name.partition(".")[2]):
         derivative = parse_derivative(candidate)
         if derivative:
             return derivative[1]
     return 0
+
+
+def _base(name: str) -> str:
+    derivative = parse_derivative(name)
+    return derivative[0] if derivative else name
+
+
+def interpolation_order(component) -> tuple[bool, int]:
+    """(canInterpolateInputs, maxOutputDerivativeOrder) of a component's model description."""
+    co_simulation = getattr(component.model_description, "coSimulation", None)
+    return (bool(getattr(co_simulation, "canInterpolateInputs", False)),
+            int(getattr(co_simulation, "maxOutputDerivativeOrder", 0) or 0))
+
+
+def exchanged_links(system: System, order: int) -> tuple[list[tuple[tuple[str, str], tuple[str, str]]], list[str]]:
+    """The (source, target) pairs the propagation carries: every connection, and for each the
+    derivatives up to ``order`` where the target interpolates its inputs and the source
+    provides them (names ``der(x)``, ...); and why the others are held, one line per instance."""
+    links, held = [], {}
+    for connection in system.connections:
+        links.append((connection.source, connection.target))
+        if order < 1:
+            continue
+        (source, output), (target, name) = connection.source, connection.target
+        interpolates = interpolation_order(system.components[target])[0]
+        provided = min(order, interpolation_order(system.components[source])[1])
+        for n in range(1, provided + 1 if interpolates else 1):
+            links.append(((source, derivative_name(output, n)), (target, derivative_name(name, n))))
+        if not interpolates:
+            held[target] = f"{target} cannot interpolate its inputs (canInterpolateInputs is not true)"
+        elif provided < order:
+            held.setdefault(target, f"{target}.{name}: its source {source} provides output derivatives up to "
+                                    f"order {provided} only (maxOutputDerivativeOrder)")
+    return links, list(held.values())
+
+
+def propagation_schedule(system: System, order: int = 2) -> tuple[list[str], list[Operation]]:
+    """Result columns and the ordered get/set calls of one communication point, with the
+    output derivatives up to ``order`` exchanged where the FMUs support it (0: values
+    only, inputs held).
+
+    Raises:
+        ConfigurationError: for an algebraic loop, naming the variables in it.
+    """
+    links, _ = exchanged_links(system, order)
+    source_of = {target: source for source, target in links}
+    derivatives = list(dict.fromkeys(f"{i}.{n}" for (i, n), _ in links if derivative_order(n)))
+    columns = system.output_names() + derivatives
+    slot = {name: i + 1 for i, name in enumerate(columns)}  # row index: column 0 is time
+    graph: dict[tuple[str, str, str], set] = {}
+    for component in system.components.values():
+        fed = [n for (instance, n) in source_of if instance == component.name]
+        for name in fed:
+            source = source_of[(component.name, name)]
+            graph[(_kind(SET, name), component.name, name)] = {(_kind(GET, source[1]), *source)}
+        direct = {output.variable.name: None if output.dependencies is None else {d.name for d in output.dependencies}
+                  for output in component.model_description.outputs}
+        for column in columns:
+            instance, _, name = column.partition(".")
+            if instance != component.name or _base(name) not in direct:
+                continue
+            n, depends_on = derivative_order(name), direct[_base(name)]
+            feeds = [f for f in fed if derivative_order(f) < n or derivative_order(f) == n and
+                     (depends_on is None or _base(f) in depends_on)]
+            graph[(_kind(GET, name), component.name, name)] = {(_kind(SET, f), component.name, f) for f in feeds}
+    sorter = TopologicalSorter(graph)
+    try:
+        sorter.prepare()
+    except CycleError as error:
+        loop = " -> ".join(f"{i}.{n}" for _, i, n in error.args[1])
+        raise ConfigurationError(f"algebraic loop through direct feed-through: {loop}") from None
+    operations = []
+    for kind, instance, names in _grouped_calls(sorter, graph):
+        if kind in (GET, GET_DERIVATIVES):
+            slots = [slot[f"{instance}.{n}"] for n in names]
+        else:
+            slots = [slot["{}.{}".format(*source_of[(instance, n)])] for n in names]
+        operations.append(Operation(instance, kind, names, np.array(slots, dtype=np.intp)))
+    return columns, operations
+
+
+def _kind(kind: str, name: str) -> str:
+    """The FMI call that gets (sets) ``name``: a value, or a derivative ``der(x)``."""
+    if not derivative_order(name):
+        return kind
+    return GET_DERIVATIVES if kind == GET else SET_DERIVATIVES
+
+
+def fmi_calls_per_step(system: System, coupling: str = DEFAULT_COUPLING) -> int:
+    """FMI calls of one communication step of ``coupling``: the get and set calls of the
+    propagation (Jacobi: one of each per FMU) and one doStep per FMU."""
+    _, operations = propagation_schedule(system, EXCHANGED_ORDER[coupling])
+    if coupling == "jacobi":
+        operations = _per_instance(operations, SET) + _per_instance(operations, GET)
+    return len(operations) + len(system.components)
 
 
 def _output_stride(output_interval: float, step_size: float, steps: int) -> int:
@@ -168,52 +283,6 @@ def _output_stride(output_interval: float, step_size: float, steps: int) -> int:
         raise ConfigurationError(f"output interval = {output_interval!r} s: expected a whole fraction of the "
                                  f"simulated interval ({steps} steps of {step_size!r} s)")
     return stride
-
-
-def propagation_schedule(system: System, order: int = DERIVATIVE_ORDER) -> tuple[list[str], list[Operation]]:
-    """Result columns and the ordered get/set calls of one communication point, with the
-    derivative connections up to ``order`` (0: values only, inputs held).
-
-    Raises:
-        ConfigurationError: for an algebraic loop, naming the variables in it.
-    """
-    columns = [name for name in system.output_names() if derivative_order(name) <= order]
-    slot = {name: i + 1 for i, name in enumerate(columns)}  # row index: column 0 is time
-    source_of = {c.target: c.source for c in system.connections if derivative_order(c.target[1]) <= order}
-    graph: dict[tuple[str, str, str], set] = {}
-    for component in system.components.values():
-        inputs = [n for n in component.names("input") if (component.name, n) in source_of]
-        for name in inputs:
-            graph[("set", component.name, name)] = {("get", *source_of[(component.name, name)])}
-        for output in component.model_description.outputs:
-            name = output.variable.name
-            if f"{component.name}.{name}" not in slot:
-                continue
-            feeds = inputs if output.dependencies is None else [d.name for d in output.dependencies if d.name in inputs]
-            graph[("get", component.name, name)] = {("set", component.name, n) for n in feeds}
-    sorter = TopologicalSorter(graph)
-    try:
-        sorter.prepare()
-    except CycleError as error:
-        loop = " -> ".join(f"{i}.{n}" for _, i, n in error.args[1])
-        raise ConfigurationError(f"algebraic loop through direct feed-through: {loop}") from None
-    operations = []
-    for kind, instance, names in _grouped_calls(sorter, graph):
-        if kind == "get":
-            slots = [slot[f"{instance}.{n}"] for n in names]
-        else:
-            slots = [slot["{}.{}".format(*source_of[(instance, n)])] for n in names]
-        operations.append(Operation(instance, kind, names, np.array(slots, dtype=np.intp)))
-    return columns, operations
-
-
-def fmi_calls_per_step(system: System, coupling: str = DEFAULT_COUPLING) -> int:
-    """FMI calls of one communication step of ``coupling``: the get and set calls of the
-    propagation (Jacobi: one of each per FMU) and one doStep per FMU."""
-    _, operations = propagation_schedule(system, EXCHANGED_ORDER[coupling])
-    if coupling == "jacobi":
-        operations = _per_instance(operations, "set") + _per_instance(operations, "get")
-    return len(operations) + len(system.components)
 
 
 def _grouped_calls(sorter: TopologicalSorter, graph: dict) -> list[tuple[str, str, tuple[str, ...]]]:
@@ -282,6 +351,7 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
     steps = communication_steps(start_time, stop_time, step_size)
     stride = 1 if output_interval is None else _output_stride(output_interval, step_size, steps)
     columns, operations = propagation_schedule(system, EXCHANGED_ORDER[coupling])
+    _say_what_is_held(system, EXCHANGED_ORDER[coupling])
     data = np.zeros((steps // stride + 1, len(columns) + 1))
     data[:, 0] = start_time + np.arange(steps // stride + 1) * stride * step_size
     run = Run(data, steps, stride, start_time, step_size, progress)
@@ -294,11 +364,11 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
         if coupling == "jacobi":
             _run_jacobi(instances, operations, run)
         else:
-            _run_gauss_seidel(instances, operations, run)
+            _run_propagated(instances, operations, run)
         completed = True
     except NonFiniteOutput as failure:
         row = failure.row
-        bad = [columns[i - 1] for o in operations if o.kind == "get" for i in o.slots if not math.isfinite(row[i])]
+        bad = [columns[i - 1] for o in operations if o.reads for i in o.slots if not math.isfinite(row[i])]
         later = f"; {len(bad) - 1} more outputs follow from it" if len(bad) > 1 else ""
         raise SimulationError(f"output {bad[0]} = {float(row[columns.index(bad[0]) + 1])!r} at t = {row[0]:.6g} s: "
                               f"expected a finite number (the first non-finite value in the order of propagation"
@@ -314,6 +384,21 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
         for instance in instances.values():
             system.release(instance) if completed else instance.free()
     return Result(["time", *columns], data, configuration=configuration or "", step_size=step_size)
+
+
+class HeldInputsWarning(UserWarning):
+    """An FMU's inputs are held over each step because it or its source lacks the derivative interface."""
+
+
+def _say_what_is_held(system: System, order: int) -> None:
+    """Warn, once per system and FMU, that a scheme exchanging derivatives holds some inputs."""
+    if order < 1:
+        return
+    for reason in exchanged_links(system, order)[1]:
+        if reason not in system.notices:
+            system.notices.add(reason)
+            warnings.warn(f"{reason}: its inputs are held over each step (first-order coupling for it)",
+                          HeldInputsWarning, stacklevel=3)
 
 
 class NonFiniteOutput(Exception):
@@ -360,8 +445,9 @@ def _check_parameters(instances: dict[str, FmuInstance], parameters: dict[str, d
         raise ParameterError("\n".join(problems))
 
 
-def _run_gauss_seidel(instances: dict[str, FmuInstance], operations: list[Operation], run: Run) -> None:
-    """Initial values and every communication point propagated in dependency order."""
+def _run_propagated(instances: dict[str, FmuInstance], operations: list[Operation], run: Run) -> None:
+    """Initial values and every communication point propagated in dependency order (every
+    scheme but Jacobi)."""
     data, steps, stride, step_size, progress = run.data, run.steps, run.stride, run.step_size, run.progress
     try:
         _propagate(instances, operations, data[0])
@@ -370,7 +456,7 @@ def _run_gauss_seidel(instances: dict[str, FmuInstance], operations: list[Operat
     except FmuFailure as failure:
         raise ParameterError(failure.reason) from None
     steppers = [instance.stepper() for instance in instances.values()]
-    calls = [(operation.kind == "get", fast_call(instances[operation.instance], operation), operation.slots)
+    calls = [(operation.reads, fast_call(instances[operation.instance], operation), operation.slots)
              for operation in operations]
     start_time, k = run.start_time, 0
     row = data[0].copy()  # the communication point being propagated; every stride-th is recorded
@@ -403,8 +489,8 @@ def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], 
     previous communication point, step every FMU, get every output.
     """
     data, steps, stride, step_size, progress = run.data, run.steps, run.stride, run.step_size, run.progress
-    sets = [(fast_call(instances[o.instance], o), o.slots) for o in _per_instance(operations, "set")]
-    gets = [(fast_call(instances[o.instance], o), o.slots) for o in _per_instance(operations, "get")]
+    sets = [(fast_call(instances[o.instance], o), o.slots) for o in _per_instance(operations, SET)]
+    gets = [(fast_call(instances[o.instance], o), o.slots) for o in _per_instance(operations, GET)]
     row = data[0]
     try:
         for _ in instances:
@@ -458,16 +544,21 @@ def _per_instance(operations: list[Operation], kind: str) -> list[Operation]:
 def fast_call(instance: FmuInstance, operation: Operation):
     """The prepared ctypes call of ``operation``: a reader (returns the values) or a writer
     (``write(row, slots)``)."""
-    if operation.kind == "get":
+    if operation.kind == GET:
         return instance.real_reader(operation.names)
-    return instance.real_writer(operation.names)
+    if operation.kind == SET:
+        return instance.real_writer(operation.names)
+    variables = [(_base(n), derivative_order(n)) for n in operation.names]
+    if operation.kind == GET_DERIVATIVES:
+        return instance.derivative_reader(variables)
+    return instance.derivative_writer(variables)
 
 
 def _propagate(instances: dict[str, FmuInstance], operations: list[Operation], row: np.ndarray) -> None:
     """One communication point: every get and set in dependency order; row[0] is time."""
     for operation in operations:
-        instance = instances[operation.instance]
-        if operation.kind == "get":
-            row[operation.slots] = instance.get_real(operation.names)
+        call = fast_call(instances[operation.instance], operation)
+        if operation.reads:
+            row[operation.slots] = call()
         else:
-            instance.set_real(operation.names, row[operation.slots])
+            call(row, operation.slots)

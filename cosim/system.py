@@ -4,8 +4,7 @@
 SystemStructure.ssd with fmpy's SSD reader (which validates it against the SSP 1.0
 schema), reads each FMU's model description and checks the whole system before
 anything runs: every connection joins an existing output to an existing input of the
-same unit, and every FMU input is connected (a derivative connector ``der(x)`` may be
-left out: it stays 0 and x is held). All problems are reported at once.
+same unit, and every FMU input is connected. All problems are reported at once.
 
 Parameter sets ("configurations") are the folders ``resources/parameters/<name>/``
 of the archive, one ``<instance>.ssv`` per component; without a configuration the
@@ -24,7 +23,6 @@ from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import Any
 
-from fmu_runtime.declarations import parse_derivative
 from cosim.errors import ConfigurationError
 
 SSD_NAME = "SystemStructure.ssd"
@@ -68,6 +66,7 @@ class System:
     variants: dict[str, "System"] = field(default_factory=dict)  # configuration -> its variant SSD's system
     ssd_name: str = SSD_NAME  # the SSD file of this system in the archive
     pool: dict[str, list] = field(default_factory=dict, repr=False)  # instance name -> FmuInstances to reuse
+    notices: set = field(default_factory=set, repr=False)  # what the master has said of this system once
 
     def for_configuration(self, configuration: str | None) -> "System":
         """The system that runs ``configuration``: its variant, or this one."""
@@ -339,17 +338,10 @@ def _missing(components: dict[str, Component], end: tuple[str, str]) -> str:
 
 
 def _unconnected_inputs(components: dict[str, Component], connections: list[Connection]) -> list[str]:
-    """Every input must be connected, except a derivative connector ``der(x)`` of an input x
-    (left unconnected it is 0 and x is held over each step)."""
+    """Every input must be connected."""
     fed = {c.target for c in connections}
-    problems = []
-    for c in components.values():
-        inputs = c.names("input")
-        for n in inputs:
-            derivative = parse_derivative(n)
-            if (c.name, n) not in fed and not (derivative and derivative[0] in inputs):
-                problems.append(f"input {c.name}.{n} is not connected")
-    return problems
+    return [f"input {c.name}.{n} is not connected" for c in components.values() for n in c.names("input")
+            if (c.name, n) not in fed]
 
 
 def _configurations(directory: Path) -> dict[str, str]:

@@ -54,8 +54,8 @@ def test_fmu_entries_that_would_escape_are_refused(built, tmp_path):
 
 
 def test_size_limit(built, tmp_path):
-    with pytest.raises(ConfigurationError, match="unpacks to more than the limit of 1000000 bytes"):
-        safe_extract(SSP, tmp_path, limit=1_000_000)
+    with pytest.raises(ConfigurationError, match="unpacks to more than the limit of 100000 bytes"):
+        safe_extract(SSP, tmp_path, limit=100_000)
     assert not any(tmp_path.iterdir())
 
 
