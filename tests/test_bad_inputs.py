@@ -90,7 +90,10 @@ def test_an_input_turning_non_finite_stops_the_fmu_with_the_time(built, tmp_path
     try:
         for k in range(3):
             fmu.fmu.doStep(k * 1e-3, 1e-3)
-        fmu.fmu.setReal([fmu.references[name]], [value])
+        if which == "value":
+            fmu.fmu.setReal([fmu.references[name]], [value])
+        else:  # through the standard derivative interface
+            fmu.set_derivatives({(INPUTS[model], 1): value})
         with pytest.raises(FMICallException) as caught:
             fmu.fmu.doStep(3e-3, 1e-3)
         assert caught.value.status == 2  # fmi2Discard: the graceful end of a run

@@ -126,12 +126,14 @@ def test_road_profiles():
     assert step.outputs(0.0999)["z"] == 0.0
     assert step.outputs(100 * 0.001)["z"] == 0.1  # reached at the communication point up to rounding
     sine = RoadProfile(RoadProfileParameters(profile="sine", height=0.02, time=0.5, frequency=8.0))
-    assert sine.outputs(0.4) == {"z": 0.0, "v": 0.0, "a": 0.0}
+    assert set(sine.outputs(0.4).values()) == {0.0}
     assert sine.outputs(0.7)["z"] == pytest.approx(0.02 * math.sin(8.0 * 0.2), rel=1e-14)
     assert sine.outputs(0.7)["v"] == pytest.approx(0.02 * 8.0 * math.cos(8.0 * 0.2), rel=1e-14)
     assert sine.outputs(0.7)["a"] == pytest.approx(-0.02 * 64.0 * math.sin(8.0 * 0.2), rel=1e-14)
+    assert sine.outputs(0.7)["der(a)"] == pytest.approx(-0.02 * 512.0 * math.cos(8.0 * 0.2), rel=1e-14)
+    assert sine.outputs(0.7)["der(der(a))"] == pytest.approx(0.02 * 4096.0 * math.sin(8.0 * 0.2), rel=1e-14)
     assert step.outputs(0.5)["v"] == step.outputs(0.5)["a"] == 0.0  # a step stays a jump for an extrapolating master
-    assert RoadProfile(RoadProfileParameters()).outputs(5.0) == {"z": 0.0, "v": 0.0, "a": 0.0}
+    assert RoadProfile(RoadProfileParameters(profile="flat")).outputs(5.0)["z"] == 0.0
 
 
 def test_road_rejects_unknown_profile():

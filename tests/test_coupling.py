@@ -9,13 +9,10 @@ at least second-order convergence. The cost belongs to benchmarks/coupling_accur
 from __future__ import annotations
 
 import math
-import re
-import zipfile
 
 import numpy as np
 import pytest
 
-from conftest import SSP, edited_ssp
 from coupling_cases import CH5_HEIGHTS, INCH, STOP_TIME, Case, errors, reference
 from cosim import load_system, simulate
 from cosim.master import DEFAULT_COUPLING
@@ -71,21 +68,3 @@ def test_road_step_stays_a_jump(system):
     assert result["plant.wheel.a"][100] != 0.0  # at 0.1 s itself the tire sees the step
 
 
-def test_unconnected_derivative_connectors_hold_the_inputs(built, tmp_path):
-    """Other tools see plain inputs: an SSD without the derivative connections is valid, and
-    every scheme then holds the inputs, as gauss-seidel does."""
-    def without_derivatives(ssd: str) -> str:
-        return re.sub(r'\s*<ssd:Connection [^>]*endConnector="der\([^"]*"/>', "", ssd)
-
-    with zipfile.ZipFile(SSP) as archive:
-        ssds = [n for n in archive.namelist() if n.endswith(".ssd")]
-    plain = edited_ssp(tmp_path / "plain.ssp", {name: without_derivatives for name in ssds})
-    with load_system(plain) as system:
-        connections = system.for_configuration("thesis-ch4-optimised").connections
-        assert connections and not any(c.target[1].startswith("der(") for c in connections)
-        taylor = simulate(system, "thesis-ch4-optimised", stop_time=0.3, coupling="taylor2")
-        held = simulate(system, "thesis-ch4-optimised", stop_time=0.3, coupling="gauss-seidel")
-    with load_system(SSP) as system:
-        shipped = simulate(system, "thesis-ch4-optimised", stop_time=0.3, coupling="gauss-seidel")
-    np.testing.assert_array_equal(taylor["plant.body.a"], held["plant.body.a"])
-    np.testing.assert_array_equal(held["plant.body.a"], shipped["plant.body.a"])

@@ -11,19 +11,14 @@ from fmpy.validation import validate_fmu
 from conftest import FMUS, MODELS
 from cosim.instance import release_library_state
 
-_VALUES, _RATES = {"road.z", "actuator.force"}, {"der(road.z)", "der(actuator.force)"}
 _SENSORS = ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a")
 EXPECTED_DEPENDENCIES = {
     "QuarterCar": {"wheel.a": {"road.z", "actuator.force"}, "body.a": {"actuator.force"}, "body.z": set(),
-                   "tire.force": {"road.z"}, "suspension.velocity": set(),
-                   "der(suspension.velocity)": _VALUES, "der(body.a)": _VALUES | _RATES,
-                   "der(der(wheel.a))": _VALUES | _RATES | {"der(der(road.z))", "der(der(actuator.force))"}},
-    "LinearActuator": {"force": set(), "der(force)": {"current", "stroke.velocity"},
-                       "der(der(force))": {"current", "stroke.velocity", "der(current)", "der(stroke.velocity)"}},
+                   "tire.force": {"road.z"}, "suspension.velocity": set()},
+    "LinearActuator": {"force": set()},
     "HydraulicActuator": {"force": set(), "pressure": set(), "flow": set(), "supply.flow": set(),
-                          "spool.position": set(), "der(force)": {"current", "stroke.velocity"}},
-    "FeedbackController": {"current": set(_SENSORS), "der(current)": {f"der({n})" for n in _SENSORS},
-                           "der(der(current))": {f"der(der({n}))" for n in _SENSORS}},
+                          "spool.position": set()},
+    "FeedbackController": {"current": set(_SENSORS)},
     "RoadProfile": {"z": set(), "v": set(), "a": set()},
 }
 
@@ -45,6 +40,9 @@ def test_model_description_is_complete(built, model):
     dependencies = {o.variable.name: {d.name for d in o.dependencies} for o in description.outputs}
     for output, inputs in EXPECTED_DEPENDENCIES[model].items():
         assert dependencies[output] == inputs, output
+    # the standard derivative interface in place of derivative variables
+    assert description.coSimulation.canInterpolateInputs and description.coSimulation.maxOutputDerivativeOrder == 2
+    assert not [v.name for v in description.modelVariables if v.name.startswith("der(")]
 
 
 def test_thesis_display_units(built):
@@ -94,6 +92,15 @@ class Driven:
     def get(self, *names):
         return self.fmu.getReal([self.references[n] for n in names])
 
+    def set_derivatives(self, values: dict):
+        """fmi2SetRealInputDerivatives in one call: {(input, order): value}."""
+        self.fmu.setRealInputDerivatives([self.references[n] for n, _ in values], [k for _, k in values],
+                                         list(values.values()))
+
+    def get_derivatives(self, *pairs):
+        """fmi2GetRealOutputDerivatives in one call of (output, order) pairs."""
+        return self.fmu.getRealOutputDerivatives([self.references[n] for n, _ in pairs], [k for _, k in pairs])
+
     def close(self):
         self.fmu.terminate()
         release_library_state(self.fmu)
@@ -137,10 +144,22 @@ def test_quarter_car_fmu_agrees_with_its_core(built, tmp_path):
             road, force = 0.05 * np.sin(0.03 * k), rng.normal(0, 2000.0)
             road_rates, force_rates = tuple(rng.normal(0, [1.0, 50.0])), tuple(rng.normal(0, [1e5, 1e8]))
             fmu.set(road__z=road, actuator__force=force)
-            fmu.fmu.setReal([fmu.references[n] for n in ("der(road.z)", "der(der(road.z))", "der(actuator.force)",
-                                                         "der(der(actuator.force))")], [*road_rates, *force_rates])
+            fmu.set_derivatives({("road.z", 1): road_rates[0], ("road.z", 2): road_rates[1],
+                                 ("actuator.force", 1): force_rates[0], ("actuator.force", 2): force_rates[1]})
             expected = core.outputs(road, force, road_rates, force_rates)
-            assert np.allclose(fmu.get(*OUTPUT_NAMES), [expected[n] for n in OUTPUT_NAMES], rtol=1e-12, atol=1e-15)
+            visible = [n for n in OUTPUT_NAMES if not n.startswith("der(")]
+            assert np.allclose(fmu.get(*visible), [expected[n] for n in visible], rtol=1e-12, atol=1e-15)
+            # every output's first two derivatives: other outputs, or the core's derivative outputs
+            derivatives = {("wheel.z", 1): "wheel.v", ("wheel.z", 2): "wheel.a", ("wheel.v", 1): "wheel.a",
+                           ("wheel.v", 2): "der(wheel.a)", ("wheel.a", 1): "der(wheel.a)",
+                           ("wheel.a", 2): "der(der(wheel.a))", ("body.z", 1): "body.v", ("body.z", 2): "body.a",
+                           ("body.v", 1): "body.a", ("body.v", 2): "der(body.a)", ("body.a", 1): "der(body.a)",
+                           ("body.a", 2): "der(der(body.a))", ("suspension.deflection", 1): "suspension.velocity",
+                           ("suspension.deflection", 2): "der(suspension.velocity)",
+                           ("suspension.velocity", 1): "der(suspension.velocity)",
+                           ("suspension.velocity", 2): "der(der(suspension.velocity))"}
+            assert np.allclose(fmu.get_derivatives(*derivatives), [expected[n] for n in derivatives.values()],
+                               rtol=1e-12, atol=1e-15)
             fmu.fmu.doStep(k * 1e-3, 1e-3)
             core.step(road, force, 1e-3, road_rates, force_rates)
     finally:
@@ -164,22 +183,52 @@ def test_actuator_and_controller_fmus_agree_with_their_cores(built, tmp_path):
             current, velocity = rng.normal(0, 0.002), rng.normal(0, 0.3)
             current_rates, velocity_rates = tuple(rng.normal(0, [1.0, 1e3])), tuple(rng.normal(0, [300.0, 3e5]))
             actuator_fmu.set(current=current, stroke__velocity=velocity)
-            actuator_fmu.fmu.setReal([actuator_fmu.references[n] for n in (
-                "der(current)", "der(der(current))", "der(stroke.velocity)", "der(der(stroke.velocity))")],
-                [*current_rates, *velocity_rates])
+            actuator_fmu.set_derivatives({("current", 1): current_rates[0], ("current", 2): current_rates[1],
+                                          ("stroke.velocity", 1): velocity_rates[0],
+                                          ("stroke.velocity", 2): velocity_rates[1]})
             expected = actuator.outputs(current, velocity, current_rates, velocity_rates)
-            assert actuator_fmu.get("der(force)", "der(der(force))") == pytest.approx(
+            assert actuator_fmu.get_derivatives(("force", 1), ("force", 2)) == pytest.approx(
                 [expected["der(force)"], expected["der(der(force))"]], rel=1e-12)
             actuator_fmu.fmu.doStep(k * 1e-3, 1e-3)
             actuator.step(current, velocity, 1e-3, current_rates, velocity_rates)
             assert actuator_fmu.get("force")[0] == pytest.approx(actuator.force, rel=1e-12, abs=1e-12)
             sensors = rng.normal(0, 1.0, 6)
-            controller_fmu.set(**{n.replace(".", "__"): s for n, s in zip(
-                ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a"), sensors)})
+            controller_fmu.set(**{n.replace(".", "__"): s for n, s in zip(_SENSORS, sensors)})
+            rates = rng.normal(0, 1.0, (2, 6))
+            controller_fmu.set_derivatives({(n, k + 1): rates[k, i] for k in range(2) for i, n in enumerate(_SENSORS)})
             assert controller_fmu.get("current")[0] == pytest.approx(controller.current(*sensors), rel=1e-12, abs=1e-18)
+            assert controller_fmu.get_derivatives(("current", 1), ("current", 2)) == pytest.approx(
+                [controller.current(*rates[0]), controller.current(*rates[1])], rel=1e-12, abs=1e-18)
     finally:
         actuator_fmu.close()
         controller_fmu.close()
+
+
+def test_a_derivative_the_fmu_does_not_provide_is_an_error_naming_it(built, tmp_path):
+    """fmi2GetRealOutputDerivatives of an output without derivatives, or of order 3, and
+    fmi2SetRealInputDerivatives of an output: fmi2Error with the culprit logged, and the FMU
+    still answers the next call."""
+    from fmpy.fmi1 import FMICallException
+
+    messages = []
+    fmu = Driven("QuarterCar", tmp_path, "car", messages=messages)
+    try:
+        for call in (lambda: fmu.get_derivatives(("tire.force", 1)), lambda: fmu.get_derivatives(("wheel.z", 3)),
+                     lambda: fmu.set_derivatives({("wheel.z", 1): 1.0})):
+            with pytest.raises(FMICallException) as caught:
+                call()
+            assert caught.value.status == 3  # fmi2Error
+        references = fmu.references
+        assert [t for s, t in messages if s == 3] == [
+            f"car: fmi2GetRealOutputDerivatives: value reference {references['tire.force']} is not an output with "
+            "a derivative of order 1 (orders 1 to 2 of the variables listed in resources/derivatives.txt)",
+            f"car: fmi2GetRealOutputDerivatives: value reference {references['wheel.z']} is not an output with "
+            "a derivative of order 3 (orders 1 to 2 of the variables listed in resources/derivatives.txt)",
+            f"car: fmi2SetRealInputDerivatives: value reference {references['wheel.z']} is not an input with "
+            "a derivative of order 1 (orders 1 to 2 of the variables listed in resources/derivatives.txt)"]
+        assert fmu.get_derivatives(("wheel.z", 1)) == fmu.get("wheel.v")
+    finally:
+        fmu.close()
 
 
 def test_invalid_parameter_is_logged_and_the_fmu_refuses_to_step(built, tmp_path):

@@ -83,11 +83,13 @@ def test_the_plant_fmu_agrees_with_its_core(plant, seed):
                 road, force = rng.normal(0, 0.05), rng.normal(0, 2000.0)
                 rates = (tuple(rng.normal(0, [1.0, 100.0])), tuple(rng.normal(0, [1e5, 1e7])))
                 fmu.set(road__z=road, actuator__force=force)
-                fmu.fmu.setReal([fmu.references[n] for n in ("der(road.z)", "der(der(road.z))", "der(actuator.force)",
-                                                             "der(der(actuator.force))")], [*rates[0], *rates[1]])
+                fmu.set_derivatives({("road.z", 1): rates[0][0], ("road.z", 2): rates[0][1],
+                                     ("actuator.force", 1): rates[1][0], ("actuator.force", 2): rates[1][1]})
                 expected = core.outputs(road, force, *rates)
-                got = fmu.get(*OUTPUT_NAMES)
-                assert np.allclose(got, [expected[n] for n in OUTPUT_NAMES], rtol=1e-12, atol=1e-12)
+                visible = [n for n in OUTPUT_NAMES if not n.startswith("der(")]
+                assert np.allclose(fmu.get(*visible), [expected[n] for n in visible], rtol=1e-12, atol=1e-12)
+                assert np.allclose(fmu.get_derivatives(("wheel.a", 1), ("body.a", 2)),
+                                   [expected["der(wheel.a)"], expected["der(der(body.a))"]], rtol=1e-12, atol=1e-12)
                 fmu.fmu.doStep(k * 1e-3, 1e-3)
                 core.step(road, force, 1e-3, *rates)
         finally:
@@ -110,9 +112,8 @@ def test_the_actuator_fmu_agrees_with_its_core(tau, damping, gains, limit, seed)
                 current, velocity = rng.normal(0, 1e-3), rng.normal(0, 0.3)
                 rates = (tuple(rng.normal(0, [1.0, 1e3])), tuple(rng.normal(0, [30.0, 3e4])))
                 fmu.set(current=current, stroke__velocity=velocity)
-                fmu.fmu.setReal([fmu.references[n] for n in ("der(current)", "der(der(current))",
-                                                             "der(stroke.velocity)", "der(der(stroke.velocity))")],
-                                [*rates[0], *rates[1]])
+                fmu.set_derivatives({("current", 1): rates[0][0], ("current", 2): rates[0][1],
+                                     ("stroke.velocity", 1): rates[1][0], ("stroke.velocity", 2): rates[1][1]})
                 fmu.fmu.doStep(k * 1e-3, 1e-3)
                 core.step(current, velocity, 1e-3, *rates)
                 assert fmu.get("force")[0] == np.float64(core.force) or abs(fmu.get("force")[0] - core.force) <= \

@@ -112,9 +112,12 @@ static void copy(char *target, size_t size, const char *source) {
 }
 
 static void log_message(const Instance *self, fmi2Status status, const char *message) {
-    if (self && self->logger)
-        self->logger(self->environment, self->name, status, status == fmi2Fatal ? "logStatusFatal" : "logStatusError",
-                     "%s", message);
+    if (!self || !self->logger) return;
+    const char *category = status == fmi2Fatal ? "logStatusFatal" : "logStatusError";
+    if (strchr(message, '%'))  /* the message is a format: a '%' in it goes as an argument */
+        self->logger(self->environment, self->name, status, category, "%s", message);
+    else  /* as it is, for a logger that does not format */
+        self->logger(self->environment, self->name, status, category, message);
 }
 
 static char *read_file(const char *path) {
