@@ -43,7 +43,7 @@ import math
 from dataclasses import dataclass
 
 from fmu_runtime.declarations import (INCH, INPUT, OUTPUT, Variable, parameter, raise_parameter_problems, validate_fields,
-                                with_derivatives)
+                                      with_derivatives)
 
 INPUTS = with_derivatives((
     Variable("current", INPUT, "A", "Valve solenoid current (i)"),

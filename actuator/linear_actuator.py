@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from scipy.optimize import brentq
 
 from fmu_runtime.declarations import (INPUT, LBF_PER_FT, LBF_PER_MA, OUTPUT, Variable, parameter, validate_fields,
-                                with_derivatives)
+                                      with_derivatives)
 
 UNLIMITED_FORCE = 1e9  # N, the default limits: far beyond any force of this system
 

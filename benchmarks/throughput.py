@@ -30,63 +30,52 @@ CONFIGURATION = "thesis-ch4-optimised"
 STEP = 1e-3
 
 NULL_SLAVE = '''
-from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real, String
+"""{model} that does nothing: the real wrapper's variables, derivative interface and FMI layer,
+with a model that keeps every output at 0."""
 
-VARIABLES = {variables!r}
-DEPENDENCIES = {dependencies!r}  # as the real FMU declares them, so the loop has no algebraic loop
+from {module} import {wrapper} as _Real
 
 
-class {name}(Fmi2Slave):
-    """Does nothing: the variables of {model}, each a stored value."""
+class _Nothing:
+    pass
 
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.values = {{}}
-        for variable, kind, causality in VARIABLES:
-            self.values[variable] = "" if kind == "String" else 0.0
-            options = dict(causality=getattr(Fmi2Causality, causality),
-                           getter=lambda v=variable: self.values[v])
-            if causality != "output":
-                options["setter"] = lambda value, v=variable: self.values.__setitem__(v, value)
-            if causality == "parameter":
-                options["variability"] = Fmi2Variability.fixed
-            self.register_variable((String if kind == "String" else Real)(variable, **options), nested=False)
 
-    def do_step(self, current_time, step_size):
-        return True
+class Null{model}(_Real):
+    model_name = "{model}"
 
-    def to_xml(self, model_options=None):
-        root = super().to_xml(model_options or {{}})
-        index = {{variable: i + 1 for i, (variable, _, _) in enumerate(VARIABLES)}}
-        for unknown in root.find("ModelStructure").find("Outputs"):
-            depends = DEPENDENCIES.get(VARIABLES[int(unknown.get("index")) - 1][0], [])
-            unknown.set("dependencies", " ".join(str(index[d]) for d in depends))
-            unknown.set("dependenciesKind", " ".join("dependent" for _ in depends))
-        return root
+    def create_model(self, parameters):
+        self._zeros = {{d.name: 0.0 for d in self.outputs}}
+        return _Nothing()
+
+    def advance(self, time, step_size):
+        pass
+
+    def evaluate_outputs(self):
+        return self._zeros
+
+    def evaluate_all(self):
+        return self._zeros
 '''
 
 
 def build_null_ssp(folder: Path) -> Path:
-    """A copy of the SSP whose FMUs do nothing but keep every variable (names, types, causality)."""
-    from fmpy import read_model_description
-    from pythonfmu import FmuBuilder
+    """A copy of the SSP whose FMUs do nothing but have every variable and the same FMI layer
+    (built by the project's build: front library, derivative interface, private package)."""
+    from cosim.build import COMPONENTS, ComponentBuild, build_fmu, slave_class
 
     null_ssp = folder / "Null.ssp"
+    null = {}
+    for component in COMPONENTS:
+        script = folder / f"null_{component.model.lower()}.py"
+        script.write_text(NULL_SLAVE.format(model=component.model, module=component.module,
+                                            wrapper=slave_class(component).__name__))
+        built = build_fmu(ComponentBuild(component.model, str(script), ()), folder / "null")
+        null[component.model] = built.read_bytes()
     with zipfile.ZipFile(SSP) as original, zipfile.ZipFile(null_ssp, "w") as copy:
         for entry in original.infolist():
             data = original.read(entry)
             if entry.filename.endswith(".fmu"):
-                model = Path(entry.filename).stem
-                real = folder / f"{model}.fmu"
-                real.write_bytes(data)
-                description = read_model_description(str(real))
-                variables = [(v.name, v.type, v.causality) for v in description.modelVariables]
-                dependencies = {o.variable.name: [d.name for d in o.dependencies or []] for o in description.outputs}
-                script = folder / f"null_{model.lower()}.py"
-                script.write_text(NULL_SLAVE.format(variables=variables, dependencies=dependencies,
-                                                    name=f"Null{model}", model=model))
-                built = FmuBuilder.build_FMU(script, dest=folder)
-                data = Path(built).read_bytes()
+                data = null[Path(entry.filename).stem]
             copy.writestr(entry, data)
     return null_ssp
 

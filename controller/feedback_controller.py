@@ -13,8 +13,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fmu_runtime.declarations import (INPUT, LBF_PER_MA, OUTPUT, Variable, derivative_name, parameter, validate_fields,
-                                with_derivatives)
+from fmu_runtime.declarations import (INPUT, LBF_PER_FT, LBF_PER_MA, OUTPUT, Variable, derivative_name, parameter,
+                                      validate_fields, with_derivatives)
 
 SENSORS = ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a")
 INPUTS = with_derivatives((
@@ -37,15 +37,17 @@ OUTPUTS = (
 
 @dataclass(frozen=True)
 class FeedbackParameters:
-    """Feedback gains in SI units; all zero (no control) by default."""
+    """Feedback gains in SI units; by default the thesis's ch. IV initial design (C2 = -0.5
+    lb s^2/ft, C3 = -185 lb s/ft, C4 = 0, C5 = -80 lb s/ft, C6 = 970 lb/ft), so that the FMU
+    opened on its own controls."""
 
-    wheel_acceleration: float = parameter("gain.wheel_acceleration", 0.0, "N.s2/m",
+    wheel_acceleration: float = parameter("gain.wheel_acceleration", -0.5 * LBF_PER_FT, "N.s2/m",
                                           "Wheel acceleration gain (C2)")
-    wheel_velocity: float = parameter("gain.wheel_velocity", 0.0, "N.s/m", "Wheel velocity gain (C3)")
+    wheel_velocity: float = parameter("gain.wheel_velocity", -185 * LBF_PER_FT, "N.s/m", "Wheel velocity gain (C3)")
     body_acceleration: float = parameter("gain.body_acceleration", 0.0, "N.s2/m",
                                          "Body acceleration gain (C4)")
-    body_velocity: float = parameter("gain.body_velocity", 0.0, "N.s/m", "Body velocity gain (C5)")
-    deflection: float = parameter("gain.deflection", 0.0, "N/m",
+    body_velocity: float = parameter("gain.body_velocity", -80 * LBF_PER_FT, "N.s/m", "Body velocity gain (C5)")
+    deflection: float = parameter("gain.deflection", 970 * LBF_PER_FT, "N/m",
                                   "Suspension deflection gain (C6), acting on x1 - x2")
     actuator_gain: float = parameter("actuator_gain", 360 * LBF_PER_MA, "N/A",
                                      "Actuator gain the law assumes (G_nom)", minimum=0.0, exclusive=True)

@@ -25,16 +25,16 @@ from pythonfmu.fmi2slave import Fmi2Slave
 from pythonfmu.variables import Boolean, Real, String
 
 from fmu_runtime.declarations import (
-    BASE_UNITS,
-    DISPLAY_UNITS,
-    INPUT,
-    OUTPUT,
-    PARAMETER,
-    Variable,
-    from_fmi_values,
-    parameter_declarations,
-    parse_derivative,
-)
+                                      BASE_UNITS,
+                                      DISPLAY_UNITS,
+                                      INPUT,
+                                      OUTPUT,
+                                      PARAMETER,
+                                      Variable,
+                                      from_fmi_values,
+                                      parameter_declarations,
+                                      parse_derivative,
+                                      )
 from fmu_runtime.errors import ParameterError
 
 PROJECT = "active-suspension"

@@ -34,7 +34,7 @@ from scipy.linalg import expm
 from scipy.optimize import brentq
 
 from fmu_runtime.declarations import (INPUT, LBF_PER_FT, OUTPUT, SLUG, Variable, derivative_name, parameter,
-                                validate_fields, with_derivatives)
+                                      validate_fields, with_derivatives)
 
 INPUTS = with_derivatives((
     Variable("road.z", INPUT, "m", "Road elevation under the tire (x0), positive up"),

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fmu_runtime.declarations import OUTPUT, Variable, parameter, validate_fields
+from fmu_runtime.declarations import INCH, OUTPUT, Variable, parameter, validate_fields
 
 PROFILES = ("flat", "step", "sine")
 
@@ -37,11 +37,11 @@ _TIME_TOLERANCE = 1e-9
 
 @dataclass(frozen=True)
 class RoadProfileParameters:
-    """Road profile parameters (SI)."""
+    """Road profile parameters (SI); by default the thesis's test road, a +4 in step at 0.1 s."""
 
-    profile: str = parameter("profile", "flat", "", "Road profile: flat, step or sine", choices=PROFILES)
-    height: float = parameter("height", 0.0, "m", "Step height or sine amplitude", minimum=-1.0, maximum=1.0)
-    time: float = parameter("time", 0.0, "s", "Step time or sine start time", minimum=0.0)
+    profile: str = parameter("profile", "step", "", "Road profile: flat, step or sine", choices=PROFILES)
+    height: float = parameter("height", 4 * INCH, "m", "Step height or sine amplitude", minimum=-1.0, maximum=1.0)
+    time: float = parameter("time", 0.1, "s", "Step time or sine start time", minimum=0.0)
     frequency: float = parameter("frequency", 1.0, "rad/s", "Sine angular frequency", minimum=0.0)
 
     def __post_init__(self):

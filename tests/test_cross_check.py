@@ -31,5 +31,5 @@ def test_cross_check_files_are_valid_and_reproduced(built, model):
     for name in reference.dtype.names[1:]:
         scale = max(np.max(np.abs(reference[name])), 1e-12)
         assert np.max(np.abs(result[name] - reference[name])) / scale < 1e-9, name
-    if model not in ("RoadProfile", "FeedbackController"):  # defaults: a flat road, zero gains
-        assert any(np.ptp(reference[name]) > 0 for name in reference.dtype.names[1:])
+    # every reference exercises its model: the defaults are the thesis's car, gains and road step
+    assert any(np.ptp(reference[name]) > 0 for name in reference.dtype.names[1:])
