@@ -101,6 +101,7 @@ static struct {
 
 static pthread_mutex_t load_lock = PTHREAD_MUTEX_INITIALIZER;
 static void *export_handle;
+static int live_instances;
 static char resources[PATH_MAX];
 static Derivatives *inputs, *outputs;
 static size_t input_count, output_count;
@@ -449,13 +450,24 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         free(self);
         return NULL;
     }
+    pthread_mutex_lock(&load_lock);
+    live_instances++;
+    pthread_mutex_unlock(&load_lock);
     return self;
 }
 
+/* pythonfmu 0.7 keeps its Python state until the library is finalised, and a library still
+   loaded when the process exits has that state released twice (the C++ static destructors
+   run first; glibc then aborts now and then). Releasing it when the last instance is freed,
+   while the process is healthy, leaves nothing for the exit; the next fmi2Instantiate makes
+   a new one. */
 void fmi2FreeInstance(fmi2Component c) {
     if (!c) return;
     api.freeInstance(INNER(c));
     free(c);
+    pthread_mutex_lock(&load_lock);
+    if (--live_instances == 0 && api.finalizePythonInterpreter) api.finalizePythonInterpreter();
+    pthread_mutex_unlock(&load_lock);
 }
 
 void finalizePythonInterpreter(void) {

@@ -1,0 +1,91 @@
+"""Run the exchanged FMUs as a user's own fmpy script would, in a Python that has never seen
+this project (the tests run it in a clean environment). Standard library, NumPy and fmpy only.
+
+    python fmpy_script.py PLAN.json RESULT.npz
+
+PLAN has ``"simulate"``: a list of [name, fmu, input CSV or null, stop, step] run one
+after the other with ``fmpy.simulate_fmu``; and optionally ``"system"``: FMUs, parameters,
+connections and outputs of one configuration, co-simulated with ``FMU2Slave`` (all four
+alive together) by plain fixed-step Jacobi. RESULT holds each run's outputs and
+``modules``, the top-level modules imported.
+"""
+
+import json
+import sys
+
+import numpy as np
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi2 import FMU2Slave
+from fmpy.util import read_csv
+
+
+def simulate_each(runs):
+    results = {}
+    for name, fmu, inputs, stop, step in runs:
+        result = simulate_fmu(fmu, stop_time=stop, step_size=step, output_interval=step,
+                              input=read_csv(inputs) if inputs else None)
+        results[name] = np.column_stack([result[n] for n in result.dtype.names])
+    return results
+
+
+def jacobi(system):
+    """The master's plain Jacobi: initialization iterates "set every input from the last
+    outputs, get every output" once per FMU; each step sets, steps and gets."""
+    fmus, setters = {}, {"Real": "setReal", "Boolean": "setBoolean", "String": "setString"}
+    try:
+        for instance, path in system["fmus"].items():
+            description = read_model_description(path)
+            fmu = FMU2Slave(guid=description.guid, unzipDirectory=extract(path),
+                            modelIdentifier=description.coSimulation.modelIdentifier, instanceName=instance)
+            fmu.instantiate()
+            fmu.setupExperiment(startTime=0.0)
+            fmu.enterInitializationMode()
+            for kind, reference, value in system["parameters"][instance]:
+                getattr(fmu, setters[kind])([reference], [value])
+            fmus[instance] = fmu
+        connections = system["connections"]  # [source, vr, target, vr]
+        outputs = system["outputs"]  # [instance, vr]
+        values = np.zeros(len(connections))
+
+        def exchange(source_values):
+            for instance, fmu in fmus.items():
+                pairs = [(c[3], source_values[i]) for i, c in enumerate(connections) if c[2] == instance]
+                if pairs:
+                    fmu.setReal([p[0] for p in pairs], [p[1] for p in pairs])
+
+        def read():
+            return (np.array([fmus[c[0]].getReal([c[1]])[0] for c in connections]),
+                    [fmus[i].getReal([r])[0] for i, r in outputs])
+
+        for _ in fmus:
+            exchange(values.copy())
+            values, _ = read()
+        for fmu in fmus.values():
+            fmu.exitInitializationMode()
+        values, row = read()
+        step, steps = system["step"], round(system["stop"] / system["step"])
+        rows = [[0.0, *row]]
+        for k in range(steps):
+            exchange(values)
+            for fmu in fmus.values():
+                fmu.doStep(k * step, step)
+            values, row = read()
+            rows.append([(k + 1) * step, *row])
+        return np.array(rows)
+    finally:
+        for fmu in fmus.values():
+            fmu.terminate()
+            fmu.freeInstance()
+
+
+def main():
+    plan = json.load(open(sys.argv[1]))
+    results = simulate_each(plan.get("simulate", []))
+    if "system" in plan:
+        results["system"] = jacobi(plan["system"])
+    results["modules"] = np.array(sorted({m.split(".")[0] for m in sys.modules}))
+    np.savez(sys.argv[2], **results)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,164 @@
+"""The FMUs in a Python that has never seen this project, in any load order, and two builds
+side by side in one process: each FMU runs the code it carries, under names of its own.
+
+The clean environment is a virtual environment with fmpy, pythonfmu, numpy and scipy (and
+what they require) and nothing of this project: the packages are those of the project's
+environment, linked in by distribution, so the test needs no network.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+import sys
+import venv
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy.util import read_csv
+
+from conftest import FMUS, MODELS, REPOSITORY
+from cosim import __version__, resolve_parameters, simulate
+from cosim.cross_check import STEP, STOP, folder
+
+SCRIPT = REPOSITORY / "tests" / "hosts" / "fmpy_script.py"
+PROJECT_MODULES = {"cosim", "fmu_runtime", "plant", "actuator", "controller"}
+
+
+def _closure(names: list[str]) -> list[metadata.Distribution]:
+    """The distributions ``names`` and everything they require (markers evaluated, no extras)."""
+    from packaging.requirements import Requirement
+
+    found, queue = {}, list(names)
+    while queue:
+        name = re.sub(r"[-_.]+", "-", queue.pop()).lower()
+        if name in found:
+            continue
+        found[name] = distribution = metadata.distribution(name)
+        for text in distribution.requires or ():
+            requirement = Requirement(text)
+            if requirement.marker is None or requirement.marker.evaluate({"extra": ""}):
+                queue.append(requirement.name)
+    return list(found.values())
+
+
+@pytest.fixture(scope="session")
+def clean_python(tmp_path_factory) -> Path:
+    """The interpreter of a new virtual environment holding only fmpy, pythonfmu, numpy, scipy."""
+    root = tmp_path_factory.mktemp("clean") / "venv"
+    venv.create(root, with_pip=False, symlinks=True)
+    python = root / "bin" / "python"
+    site = Path(subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                               capture_output=True, text=True, check=True).stdout.strip())
+    for distribution in _closure(["fmpy", "pythonfmu", "numpy", "scipy"]):
+        source = Path(distribution.locate_file(""))
+        for top in sorted({Path(f).parts[0] for f in distribution.files or () if not str(f).startswith("..")}):
+            if not (site / top).exists() and top not in PROJECT_MODULES:
+                (site / top).symlink_to(source / top)
+    check = subprocess.run([str(python), "-c", "import fmpy, pythonfmu, numpy, scipy, cosim"], capture_output=True,
+                           text=True, cwd=root)
+    assert "No module named 'cosim'" in check.stderr, check.stderr  # the project is not there
+    return python
+
+
+def run_script(python: Path, plan: dict, folder: Path) -> dict[str, np.ndarray]:
+    (folder / "plan.json").write_text(json.dumps(plan))
+    done = subprocess.run([str(python), str(SCRIPT), str(folder / "plan.json"), str(folder / "result.npz")],
+                          capture_output=True, text=True, timeout=600, cwd=folder)
+    assert done.returncode == 0, done.stderr[-3000:]
+    with np.load(folder / "result.npz") as results:
+        return dict(results)
+
+
+def cross_check_runs(order) -> list:
+    runs = []
+    for model in order:
+        directory = folder(FMUS / "cross-check", model, __version__)
+        inputs = directory / f"{model}_in.csv"
+        runs.append([model, str(directory / f"{model}.fmu"), str(inputs) if inputs.is_file() else None, STOP, STEP])
+    return runs
+
+
+def reference(model: str) -> np.ndarray:
+    table = read_csv(str(folder(FMUS / "cross-check", model, __version__) / f"{model}_ref.csv"))
+    return np.column_stack([table[n] for n in table.dtype.names])
+
+
+def assert_close(got: np.ndarray, expected: np.ndarray, tolerance: float, label: str):
+    assert got.shape == expected.shape, label
+    scale = np.maximum(np.max(np.abs(expected), axis=0), 1e-12)
+    error = np.max(np.abs(got - expected), axis=0) / scale
+    assert error.max() < tolerance, f"{label}: {error.max():.2e} of the peak"
+
+
+@pytest.mark.parametrize("order", [MODELS, MODELS[::-1]], ids=["forward", "reverse"])
+def test_every_fmu_runs_in_a_clean_python_one_after_the_other(built, clean_python, tmp_path, order):
+    """fmpy.simulate_fmu on each FMU in one process (fmpy deletes each FMU's folder after its
+    run), then the same FMUs again: every run reproduces its cross-check reference, and none
+    of the project's modules was imported."""
+    runs = cross_check_runs(order) + [[f"{name} again", *rest] for name, *rest in cross_check_runs(order)]
+    results = run_script(clean_python, {"simulate": runs}, tmp_path)
+    for name, *_ in runs:
+        assert_close(results[name], reference(name.split()[0]), 1e-9, name)
+    assert not PROJECT_MODULES & set(results["modules"])
+
+
+@pytest.mark.parametrize("configuration", ["thesis-ch4-initial", "thesis-ch4-optimised-hydraulic"])
+def test_an_fmpy_script_in_a_clean_python_co_simulates_the_four_fmus_as_the_master(system, clean_python, tmp_path,
+                                                                                  configuration):
+    variant = system.for_configuration(configuration)
+    parameters = resolve_parameters(variant, configuration)
+    plan = {"fmus": {}, "parameters": {}, "connections": [], "outputs": [], "stop": 1.0, "step": 1e-3}
+    columns = []
+    for name, component in variant.components.items():
+        plan["fmus"][name] = str(component.fmu_path)
+        plan["parameters"][name] = [(component.variables[p].type, component.variables[p].valueReference, value)
+                                    for p, value in parameters[name].items()]
+        for output in component.names("output"):
+            plan["outputs"].append((name, component.variables[output].valueReference))
+            columns.append(f"{name}.{output}")
+    for connection in variant.connections:
+        (source, output), (target, name) = connection.source, connection.target
+        plan["connections"].append((source, variant.components[source].variables[output].valueReference,
+                                    target, variant.components[target].variables[name].valueReference))
+    got = run_script(clean_python, {"system": plan}, tmp_path)["system"]
+    master = simulate(system, configuration, stop_time=1.0, coupling="jacobi")
+    assert_close(got, np.column_stack([master["time"], *(master[c] for c in columns)]), 1e-12, configuration)
+
+
+@pytest.fixture(scope="module")
+def other_build(tmp_path_factory) -> Path:
+    """RoadProfile built from a copy of the sources whose default step is half as high (one
+    constant of the plant package changed): another build, another GUID, other code."""
+    root = tmp_path_factory.mktemp("other")
+    for package in ("cosim", "fmu_runtime", "plant", "actuator", "controller"):
+        shutil.copytree(REPOSITORY / package, root / package, ignore=shutil.ignore_patterns("__pycache__"))
+    road = root / "plant" / "road_profile.py"
+    text = road.read_text()
+    assert 'parameter("height", 4 * INCH' in text
+    road.write_text(text.replace('parameter("height", 4 * INCH', 'parameter("height", 2 * INCH'))
+    done = subprocess.run([sys.executable, "-c", "import sys; from pathlib import Path; "
+                           "from cosim.build import COMPONENTS, build_fmu, REPOSITORY; "
+                           "assert str(REPOSITORY) == sys.argv[1], REPOSITORY; "
+                           "build_fmu(next(c for c in COMPONENTS if c.model == 'RoadProfile'), Path(sys.argv[1]))",
+                           str(root)], capture_output=True, text=True, cwd=root, timeout=300,
+                          env={"PATH": "/usr/bin:/bin", "PYTHONPATH": str(root)})
+    assert done.returncode == 0, done.stderr
+    return root / "RoadProfile.fmu"
+
+
+def test_two_builds_in_one_process_each_run_their_own_code(built, clean_python, other_build, tmp_path):
+    """The shipped RoadProfile (+4 in) and the other build (+2 in), alternately in one process,
+    each from its own extraction (and the shipped one again after the other's folder is gone)."""
+    shipped = str(FMUS / "RoadProfile.fmu")
+    runs = [["shipped", shipped, None, 0.2, 1e-3], ["other", str(other_build), None, 0.2, 1e-3],
+            ["shipped again", shipped, None, 0.2, 1e-3], ["other again", str(other_build), None, 0.2, 1e-3]]
+    results = run_script(clean_python, {"simulate": runs}, tmp_path)
+    for name, height in (("shipped", 0.1016), ("other", 0.0508)):
+        for label in (name, f"{name} again"):
+            z = results[label][:, 1]
+            assert z[-1] == pytest.approx(height, rel=1e-15) and z[0] == 0.0, label
