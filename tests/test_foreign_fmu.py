@@ -91,6 +91,7 @@ def test_under_the_default_coupling_its_inputs_are_held_and_the_master_says_so_o
         with warnings.catch_warnings():
             warnings.simplefilter("error", HeldInputsWarning)  # not said again
             second = simulate(foreign, "thesis-ch4-initial", stop_time=1.0)
+        columns, operations = propagation_schedule(foreign.for_configuration("thesis-ch4-initial"))
     messages = sorted(str(w.message) for w in said)
     assert messages == [
         "actuator.current: its source controller provides output derivatives up to order 0 only "
@@ -99,7 +100,6 @@ def test_under_the_default_coupling_its_inputs_are_held_and_the_master_says_so_o
         "step (first-order coupling for it)"]
     np.testing.assert_array_equal(first.data, second.data)
     assert not [c for c in first.columns if c.startswith("controller.der(")]
-        columns, operations = propagation_schedule(foreign.for_configuration("thesis-ch4-initial"))
     # held: no derivative reaches the controller, nor the actuator's current; the rest still exchanges them
     derivative_sets = {(o.instance, n) for o in operations if o.kind == "set-derivatives" for n in o.names}
     assert not {n for i, n in derivative_sets if i == "controller"}
