@@ -1,7 +1,8 @@
 """Run by tests/test_process_exit.py under valgrind: co-simulate briefly, then exit.
 
-With the argument ``unpatched`` the pythonfmu exit workaround is switched off, to show
-that the check sees the bug it guards against.
+``python exit_probe.py SSP [unpatched]``: with ``unpatched`` the master's own workaround of
+the pythonfmu exit bug is switched off, so that only the FMUs' front library stands between
+the process and the bug.
 """
 
 import sys
@@ -13,4 +14,4 @@ if sys.argv[2:] == ["unpatched"]:
     cosim.instance.release_library_state = lambda fmu: None
 
 with load_system(sys.argv[1]) as system:
-    simulate(system, "thesis-ch4-initial", stop_time=0.01)
+    simulate(system, "thesis-ch4-initial", stop_time=0.01, coupling="gauss-seidel")

@@ -127,7 +127,8 @@ def test_outputs_follow_a_parameter_set_after_a_read(built, tmp_path):
         fmu.setupExperiment(startTime=0.0)
         fmu.enterInitializationMode()
         fmu.setString([references["profile"]], ["step"])
-        assert fmu.getReal([references["z"]]) == [0.0]
+        fmu.setReal([references["time"]], [0.0])
+        assert fmu.getReal([references["z"]]) == [0.1016]  # the default height
         fmu.setReal([references["height"]], [0.05])
         assert fmu.getReal([references["z"]]) == [0.05]
         fmu.exitInitializationMode()
