@@ -7,6 +7,7 @@ that returned fmi2Error or fmi2Fatal is not called again, except to be freed.
 
 from __future__ import annotations
 
+import ctypes
 from ctypes import byref
 from typing import Any, Callable, Sequence
 
@@ -95,6 +96,7 @@ class FmuInstance:
         self._alive = False
         self._usable = True
         self._fatal = False
+        self._library = None  # the FMU's library as ctypes.PyDLL, for the per-step calls
         self._fmu = self._call("loading the FMU", FMU2Slave, guid=component.model_description.guid,
                                unzipDirectory=str(self._unzipped()),
                                modelIdentifier=component.model_description.coSimulation.modelIdentifier,
@@ -193,7 +195,7 @@ class FmuInstance:
 
     def stepper(self) -> Callable[[float, float], None]:
         """A fast ``do_step(time, step_size)``."""
-        function, component, messages = self._fmu.dll.fmi2DoStep, self._fmu.component, self.messages
+        function, component, messages = self._direct("fmi2DoStep"), self._fmu.component, self.messages
 
         def do_step(time: float, step_size: float) -> None:
             start = len(messages)
@@ -201,6 +203,19 @@ class FmuInstance:
             if status or len(messages) != start:
                 self._checked("fmi2DoStep", status, start, f"{time:.6g} s")
         return do_step
+
+    def _direct(self, name: str):
+        """The FMI function ``name`` called with the GIL held (ctypes.PyDLL), typed as fmpy types it.
+
+        fmpy calls through ctypes.CDLL, which releases the GIL for the call, and pythonfmu's
+        library takes it back at once for the model's Python: holding it spares both, about
+        0.2 us per call. The model runs in this thread either way.
+        """
+        if self._library is None:
+            self._library = ctypes.PyDLL(self._fmu.dll._name, handle=self._fmu.dll._handle)
+        function, typed = getattr(self._library, name), getattr(self._fmu.dll, name)
+        function.argtypes, function.restype = typed.argtypes, typed.restype
+        return function
 
     def _prepared(self, names: Sequence[str]):
         """(count, value references, ctypes buffer, NumPy view of it) for a call on ``names``."""
@@ -212,7 +227,7 @@ class FmuInstance:
     def real_reader(self, names: Sequence[str]) -> Callable[[], np.ndarray]:
         """A fast getter of the Real variables ``names``; it returns a view of one reused buffer."""
         count, references, buffer, view = self._prepared(names)
-        function, component, messages = self._fmu.dll.fmi2GetReal, self._fmu.component, self.messages
+        function, component, messages = self._direct("fmi2GetReal"), self._fmu.component, self.messages
 
         def read() -> np.ndarray:
             start = len(messages)
@@ -226,7 +241,7 @@ class FmuInstance:
         """A fast setter of the Real variables ``names``: ``write(row, slots)`` sets them to
         ``row[slots]``, gathered straight into the call's buffer (no array per call)."""
         count, references, buffer, view = self._prepared(names)
-        function, component, messages = self._fmu.dll.fmi2SetReal, self._fmu.component, self.messages
+        function, component, messages = self._direct("fmi2SetReal"), self._fmu.component, self.messages
 
         def write(row: np.ndarray, slots: np.ndarray) -> None:
             row.take(slots, out=view)  # the ndarray method: numpy.take adds a Python layer
@@ -248,7 +263,7 @@ class FmuInstance:
         """A fast fmi2GetRealOutputDerivatives of the (output, order) pairs ``variables``, any
         mix of orders in one call; it returns a view of one reused buffer."""
         count, references, orders, buffer, view = self._prepared_derivatives(variables)
-        function, component, messages = self._fmu.dll.fmi2GetRealOutputDerivatives, self._fmu.component, self.messages
+        function, component, messages = self._direct("fmi2GetRealOutputDerivatives"), self._fmu.component, self.messages
 
         def read() -> np.ndarray:
             start = len(messages)
@@ -262,7 +277,7 @@ class FmuInstance:
         """A fast fmi2SetRealInputDerivatives of the (input, order) pairs ``variables``:
         ``write(row, slots)`` sets them to ``row[slots]``."""
         count, references, orders, buffer, view = self._prepared_derivatives(variables)
-        function, component, messages = self._fmu.dll.fmi2SetRealInputDerivatives, self._fmu.component, self.messages
+        function, component, messages = self._direct("fmi2SetRealInputDerivatives"), self._fmu.component, self.messages
 
         def write(row: np.ndarray, slots: np.ndarray) -> None:
             row.take(slots, out=view)

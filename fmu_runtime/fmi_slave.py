@@ -43,6 +43,9 @@ LICENSE = "MIT"
 _CAUSALITY = {INPUT: Fmi2Causality.input, OUTPUT: Fmi2Causality.output, PARAMETER: Fmi2Causality.parameter}
 _VARIABILITY = {INPUT: Fmi2Variability.continuous, OUTPUT: Fmi2Variability.continuous, PARAMETER: Fmi2Variability.fixed}
 _TYPES = {"Real": Real, "Boolean": Boolean, "String": String}
+# The slave made last in this process, for the FMU's front library, which takes it right after
+# pythonfmu's fmi2Instantiate (or fmi2Reset) to call its get_real and set_real directly.
+LATEST = None
 
 
 class DeclaredSlave(Fmi2Slave):
@@ -84,6 +87,8 @@ class DeclaredSlave(Fmi2Slave):
         self._input_declarations = {d.name for d in self.inputs}
         for declaration in (*self.outputs, *self.inputs, *parameter_declarations(self.parameters_class)):
             self._register(declaration)
+        global LATEST
+        LATEST = self
 
     # -- hooks for subclasses -------------------------------------------------------------
 

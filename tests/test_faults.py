@@ -91,7 +91,7 @@ def test_each_error_status_of_each_call_stops_the_master(built, instances, monke
     """fmi2Error cannot come from a pythonfmu FMU, so the statuses are injected where the
     master calls the FMU's C functions: the plant's doStep or getReal from t = 0.05 s."""
     clock = {"time": 0.0}
-    stepper, reader = FmuInstance.stepper, FmuInstance.real_reader
+    stepper, direct = FmuInstance.stepper, FmuInstance._direct
 
     def failing(function, instance):
         def call_it(*args):
@@ -100,9 +100,11 @@ def test_each_error_status_of_each_call_stops_the_master(built, instances, monke
             return function(*args)
         return call_it
 
+    def patched_direct(self, name):  # the C functions of the per-step calls
+        function = direct(self, name)
+        return failing(function, self) if name == call else function
+
     def patched_stepper(self):
-        if call == "fmi2DoStep":
-            self._fmu.dll.fmi2DoStep = failing(self._fmu.dll.fmi2DoStep, self)
         step = stepper(self)
 
         def do_step(time, step_size):
@@ -110,13 +112,8 @@ def test_each_error_status_of_each_call_stops_the_master(built, instances, monke
             step(time, step_size)
         return do_step
 
-    def patched_reader(self, names):
-        if call == "fmi2GetReal":
-            self._fmu.dll.fmi2GetReal = failing(self._fmu.dll.fmi2GetReal, self)
-        return reader(self, names)
-
+    monkeypatch.setattr(FmuInstance, "_direct", patched_direct)
     monkeypatch.setattr(FmuInstance, "stepper", patched_stepper)
-    monkeypatch.setattr(FmuInstance, "real_reader", patched_reader)
     with load_system(SSP) as system:
         with pytest.raises(SimulationError) as caught:
             simulate(system, "thesis-ch4-optimised", stop_time=0.2)

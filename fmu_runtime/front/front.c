@@ -20,6 +20,13 @@
  *   fmi2SetReal and fmi2GetReal calls on the model's internal derivative variables, whose
  *   value references resources/derivatives.txt lists. One call of either, for any mix of
  *   variables and orders, is one call into Python.
+ * - The calls of every communication step (fmi2GetReal, fmi2SetReal and the two derivative
+ *   functions) go straight to the model's Python methods (get_real, set_real) through the
+ *   Python C API, which spares pythonfmu's per-call work (about 1 us of 2). Whatever is not
+ *   plain goes the way pythonfmu goes: a Python exception is cleared and the call repeated
+ *   through the export library, which reports it as pythonfmu does (fmi2Fatal, its message
+ *   logged); messages the model logged are passed on through the export library.
+ *   SUSPENSION_FMU_DIRECT=0 sends every call through the export library (for comparison).
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
@@ -48,6 +55,7 @@ typedef struct {
     fmi2CallbackLogger logger;
     fmi2ComponentEnvironment environment;
     char name[256];
+    void *get_real, *set_real, *log_queue;  /* the Python slave's bound methods and log list, or NULL */
 } Instance;
 
 /* A variable with derivatives: its value reference, then those of orders 1..MAX_ORDER. */
@@ -98,6 +106,30 @@ static struct {
     fmi2GetStringStatusTYPE *getStringStatus;
     void (*finalizePythonInterpreter)(void);
 } api;
+
+/* The Python C API, from the process (the host's Python, or the one loaded here). */
+typedef void PyObject;
+static struct {
+    int (*GILState_Ensure)(void);
+    void (*GILState_Release)(int);
+    PyObject *(*List_New)(ssize_t);
+    int (*List_SetItem)(PyObject *, ssize_t, PyObject *);
+    PyObject *(*List_GetItem)(PyObject *, ssize_t);
+    ssize_t (*List_Size)(PyObject *);
+    PyObject *(*Long_FromUnsignedLong)(unsigned long);
+    PyObject *(*Float_FromDouble)(double);
+    double (*Float_AsDouble)(PyObject *);
+    PyObject *(*Object_CallFunctionObjArgs)(PyObject *, ...);
+    PyObject *(*Object_GetAttrString)(PyObject *, const char *);
+    int (*Object_SetAttrString)(PyObject *, const char *, PyObject *);
+    PyObject *(*Import_ImportModule)(const char *);
+    PyObject *(*Err_Occurred)(void);
+    void (*Err_Clear)(void);
+    void (*DecRef)(PyObject *);
+    PyObject *None;
+    int ready;
+} py;
+static char runtime_module[512];  /* <package>.fmu_runtime.fmi_slave of this FMU */
 
 static pthread_mutex_t load_lock = PTHREAD_MUTEX_INITIALIZER;
 static void *export_handle;
@@ -343,6 +375,130 @@ static int ensure_python(char *error, size_t size) {
     return 0;
 }
 
+/* -- the direct calls ---------------------------------------------------------------------- */
+
+#define PY(member, symbol) if (!(*(void **)&py.member = dlsym(RTLD_DEFAULT, symbol))) return;
+
+/* The C API for the direct calls; without all of it (or with SUSPENSION_FMU_DIRECT=0) every
+   call goes through the export library. */
+static void load_python_api(void) {
+    const char *direct = getenv("SUSPENSION_FMU_DIRECT");
+    if (direct && !strcmp(direct, "0")) return;
+    char path[PATH_MAX + 32];
+    snprintf(path, sizeof path, "%s/slavemodule.txt", resources);
+    char *entry = read_file(path);
+    if (!entry) return;
+    entry[strcspn(entry, "\r\n")] = '\0';
+    size_t length = strlen(entry);
+    if (length < 7 || strcmp(entry + length - 6, "_slave")) { free(entry); return; }
+    entry[length - 6] = '\0';  /* the entry module <package>_slave: the package */
+    snprintf(runtime_module, sizeof runtime_module, "%s.fmu_runtime.fmi_slave", entry);
+    free(entry);
+    PY(GILState_Ensure, "PyGILState_Ensure") PY(GILState_Release, "PyGILState_Release")
+    PY(List_New, "PyList_New") PY(List_SetItem, "PyList_SetItem") PY(List_GetItem, "PyList_GetItem")
+    PY(List_Size, "PyList_Size") PY(Long_FromUnsignedLong, "PyLong_FromUnsignedLong")
+    PY(Float_FromDouble, "PyFloat_FromDouble") PY(Float_AsDouble, "PyFloat_AsDouble")
+    PY(Object_CallFunctionObjArgs, "PyObject_CallFunctionObjArgs")
+    PY(Object_GetAttrString, "PyObject_GetAttrString") PY(Object_SetAttrString, "PyObject_SetAttrString")
+    PY(Import_ImportModule, "PyImport_ImportModule") PY(Err_Occurred, "PyErr_Occurred") PY(Err_Clear, "PyErr_Clear")
+    PY(DecRef, "Py_DecRef") PY(None, "_Py_NoneStruct")
+    py.ready = 1;
+}
+
+static void release_slave(Instance *self) {
+    if (!py.ready || !self->get_real) return;
+    int gil = py.GILState_Ensure();
+    py.DecRef(self->get_real);
+    py.DecRef(self->set_real);
+    py.DecRef(self->log_queue);
+    py.GILState_Release(gil);
+    self->get_real = self->set_real = self->log_queue = NULL;
+}
+
+/* The slave the export library has just made (DeclaredSlave.__init__ leaves it in the
+   runtime's LATEST, taken and cleared here): its methods for the direct calls. */
+static void take_slave(Instance *self) {
+    release_slave(self);
+    if (!py.ready) return;
+    int gil = py.GILState_Ensure();
+    PyObject *module = py.Import_ImportModule(runtime_module);
+    PyObject *slave = module ? py.Object_GetAttrString(module, "LATEST") : NULL;
+    if (slave && slave != py.None) {
+        self->get_real = py.Object_GetAttrString(slave, "get_real");
+        self->set_real = py.Object_GetAttrString(slave, "set_real");
+        self->log_queue = py.Object_GetAttrString(slave, "log_queue");
+        py.Object_SetAttrString(module, "LATEST", py.None);
+    }
+    if (!self->get_real || !self->set_real || !self->log_queue) {
+        if (self->get_real) py.DecRef(self->get_real);
+        if (self->set_real) py.DecRef(self->set_real);
+        if (self->log_queue) py.DecRef(self->log_queue);
+        self->get_real = self->set_real = self->log_queue = NULL;
+    }
+    if (py.Err_Occurred()) py.Err_Clear();
+    if (slave) py.DecRef(slave);
+    if (module) py.DecRef(module);
+    py.GILState_Release(gil);
+}
+
+static PyObject *reference_list(const fmi2ValueReference vr[], size_t n) {
+    PyObject *list = py.List_New((ssize_t)n);
+    for (size_t i = 0; list && i < n; i++) py.List_SetItem(list, (ssize_t)i, py.Long_FromUnsignedLong(vr[i]));
+    return list;
+}
+
+/* get_real(vrs) in Python; -1 (nothing written, no error left) when it did not go plainly. */
+static int direct_get(Instance *self, const fmi2ValueReference vr[], size_t n, fmi2Real value[], int *logged) {
+    int gil = py.GILState_Ensure(), status = -1;
+    PyObject *references = reference_list(vr, n);
+    PyObject *result = references ? py.Object_CallFunctionObjArgs(self->get_real, references, NULL) : NULL;
+    if (result && py.List_Size(result) == (ssize_t)n) {
+        status = 0;
+        for (size_t i = 0; i < n; i++) value[i] = py.Float_AsDouble(py.List_GetItem(result, (ssize_t)i));
+        if (py.Err_Occurred()) status = -1;
+    }
+    if (result) py.DecRef(result);
+    if (references) py.DecRef(references);
+    if (py.Err_Occurred()) py.Err_Clear();
+    *logged = py.List_Size(self->log_queue) > 0;
+    py.GILState_Release(gil);
+    return status;
+}
+
+static int direct_set(Instance *self, const fmi2ValueReference vr[], size_t n, const fmi2Real value[], int *logged) {
+    int gil = py.GILState_Ensure(), status = -1;
+    PyObject *references = reference_list(vr, n), *values = py.List_New((ssize_t)n);
+    for (size_t i = 0; values && i < n; i++) py.List_SetItem(values, (ssize_t)i, py.Float_FromDouble(value[i]));
+    PyObject *result = references && values
+                       ? py.Object_CallFunctionObjArgs(self->set_real, references, values, NULL) : NULL;
+    if (result) { status = 0; py.DecRef(result); }
+    if (references) py.DecRef(references);
+    if (values) py.DecRef(values);
+    if (py.Err_Occurred()) py.Err_Clear();
+    *logged = py.List_Size(self->log_queue) > 0;
+    py.GILState_Release(gil);
+    return status;
+}
+
+/* Messages the model logged in a direct call reach the host through the export library, as
+   after any of its calls (a get of nothing). */
+static fmi2Status pass_on_messages(Instance *self, fmi2Status status) {
+    fmi2Status passed = api.getReal(self->inner, NULL, 0, NULL);
+    return passed > status ? passed : status;
+}
+
+static fmi2Status get_real(Instance *self, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
+    int logged = 0;
+    if (!self->get_real || direct_get(self, vr, n, value, &logged)) return api.getReal(self->inner, vr, n, value);
+    return logged ? pass_on_messages(self, fmi2OK) : fmi2OK;
+}
+
+static fmi2Status set_real(Instance *self, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
+    int logged = 0;
+    if (!self->set_real || direct_set(self, vr, n, value, &logged)) return api.setReal(self->inner, vr, n, value);
+    return logged ? pass_on_messages(self, fmi2OK) : fmi2OK;
+}
+
 /* -- loading -------------------------------------------------------------------------------- */
 
 #define RESOLVE(member, symbol)                                                   \
@@ -406,6 +562,7 @@ static int load(char *error, size_t size) {
         if (!status) status = read_derivatives(error, size);
         if (!status) status = ensure_python(error, size);
         if (!status) status = load_export_library(error, size);
+        if (!status) load_python_api();
         if (status && export_handle) { dlclose(export_handle); export_handle = NULL; }
     }
     pthread_mutex_unlock(&load_lock);
@@ -452,6 +609,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     }
     pthread_mutex_lock(&load_lock);
     live_instances++;
+    take_slave(self);
     pthread_mutex_unlock(&load_lock);
     return self;
 }
@@ -463,6 +621,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
    a new one. */
 void fmi2FreeInstance(fmi2Component c) {
     if (!c) return;
+    release_slave(c);
     api.freeInstance(INNER(c));
     free(c);
     pthread_mutex_lock(&load_lock);
@@ -486,10 +645,16 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) { return api.enterInitializationMode(INNER(c)); }
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) { return api.exitInitializationMode(INNER(c)); }
 fmi2Status fmi2Terminate(fmi2Component c) { return api.terminate(INNER(c)); }
-fmi2Status fmi2Reset(fmi2Component c) { return api.reset(INNER(c)); }
+fmi2Status fmi2Reset(fmi2Component c) {  /* pythonfmu makes a new Python slave */
+    fmi2Status status = api.reset(INNER(c));
+    pthread_mutex_lock(&load_lock);
+    take_slave(c);
+    pthread_mutex_unlock(&load_lock);
+    return status;
+}
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
-    return api.getReal(INNER(c), vr, n, value);
+    return get_real(c, vr, n, value);
 }
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer value[]) {
     return api.getInteger(INNER(c), vr, n, value);
@@ -501,7 +666,7 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     return api.getString(INNER(c), vr, n, value);
 }
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
-    return api.setReal(INNER(c), vr, n, value);
+    return set_real(c, vr, n, value);
 }
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer value[]) {
     return api.setInteger(INNER(c), vr, n, value);
@@ -556,7 +721,7 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
     if (!mapped) return fmi2Error;
     fmi2Status status = map_derivatives(c, "fmi2SetRealInputDerivatives", inputs, input_count, "an input", vr, n,
                                         order, mapped);
-    if (status == fmi2OK) status = api.setReal(INNER(c), mapped, n, value);
+    if (status == fmi2OK) status = set_real(c, mapped, n, value);
     if (mapped != local) free(mapped);
     return status;
 }
@@ -567,7 +732,7 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
     if (!mapped) return fmi2Error;
     fmi2Status status = map_derivatives(c, "fmi2GetRealOutputDerivatives", outputs, output_count, "an output", vr,
                                         n, order, mapped);
-    if (status == fmi2OK) status = api.getReal(INNER(c), mapped, n, value);
+    if (status == fmi2OK) status = get_real(c, mapped, n, value);
     if (mapped != local) free(mapped);
     return status;
 }
