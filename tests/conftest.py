@@ -35,6 +35,18 @@ def edited_ssp(target: Path, edits: dict) -> Path:
     return target
 
 
+def with_controller(target: Path, fmu: Path) -> Path:
+    """A copy of the built SSP at ``target`` whose SSDs run ``fmu`` in place of FeedbackController.fmu."""
+    with zipfile.ZipFile(SSP) as original, zipfile.ZipFile(target, "w") as copy:
+        for entry in original.infolist():
+            data = original.read(entry)
+            if entry.filename.endswith(".ssd"):
+                data = data.replace(b"resources/FeedbackController.fmu", f"resources/{fmu.name}".encode())
+            copy.writestr(entry, data)
+        copy.write(fmu, f"resources/{fmu.name}")
+    return target
+
+
 @pytest.fixture(scope="session")
 def built() -> Path:
     """The fmus/ folder; fails (not skips) when the FMUs have not been built."""

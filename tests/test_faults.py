@@ -10,15 +10,13 @@ FILE.incomplete.csv, never FILE.csv, and exits with status 2.
 from __future__ import annotations
 
 import re
-import subprocess
-import sys
-import zipfile
 
 import numpy as np
 import pytest
 
-from conftest import SSP, run_cli
+from conftest import SSP, run_cli, with_controller
 from cosim import load_system, simulate
+from cosim.build import ComponentBuild, build_fmu
 from cosim.errors import SimulationError
 from cosim.instance import FmuInstance
 
@@ -30,22 +28,8 @@ STEPS = round(FAULT_TIME / 1e-3)
 def faulty_ssp(built, tmp_path_factory):
     """The shipped SSP with the controller replaced by tests/faults/faulty_controller_fmu.py."""
     folder = tmp_path_factory.mktemp("faulty")
-    # In a fresh interpreter: this one may hold the FMUs' own copies of pythonfmu and cosim
-    # (every FMU shares the host's sys.modules), which pythonfmu's builder would not recognise.
-    subprocess.run([sys.executable, "-c", "import sys; from pathlib import Path; "
-                    "from cosim.build import ComponentBuild, build_fmu; build_fmu(ComponentBuild("
-                    "'FaultyController', 'tests/faults/faulty_controller_fmu.py', ()), Path(sys.argv[1]))",
-                    str(folder)], check=True, capture_output=True, timeout=300)
-    fmu = folder / "FaultyController.fmu"
-    target = folder / "faulty.ssp"
-    with zipfile.ZipFile(SSP) as original, zipfile.ZipFile(target, "w") as copy:
-        for entry in original.infolist():
-            data = original.read(entry)
-            if entry.filename.endswith(".ssd"):
-                data = data.replace(b"resources/FeedbackController.fmu", b"resources/FaultyController.fmu")
-            copy.writestr(entry, data)
-        copy.write(fmu, "resources/FaultyController.fmu")
-    return target
+    fmu = build_fmu(ComponentBuild("FaultyController", "tests/faults/faulty_controller_fmu.py", ()), folder)
+    return with_controller(folder / "faulty.ssp", fmu)
 
 
 @pytest.fixture

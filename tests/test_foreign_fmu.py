@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import SSP, REPOSITORY
+from conftest import REPOSITORY, with_controller
 from cosim import load_system, simulate
 from cosim.master import HeldInputsWarning, propagation_schedule
 from test_hosts import compile_c
@@ -60,15 +60,7 @@ def c_ssp(tmp_path_factory) -> Path:
     with zipfile.ZipFile(fmu, "w") as archive:
         archive.writestr("modelDescription.xml", model_description())
         archive.write(library, "binaries/linux64/CController.so")
-    target = folder / "c_controller.ssp"
-    with zipfile.ZipFile(SSP) as original, zipfile.ZipFile(target, "w") as copy:
-        for entry in original.infolist():
-            data = original.read(entry)
-            if entry.filename.endswith(".ssd"):
-                data = data.replace(b"resources/FeedbackController.fmu", b"resources/CController.fmu")
-            copy.writestr(entry, data)
-        copy.write(fmu, "resources/CController.fmu")
-    return target
+    return with_controller(folder / "c_controller.ssp", fmu)
 
 
 @pytest.mark.parametrize("configuration", ["thesis-ch4-initial", "thesis-ch5-asymmetric"])
