@@ -16,7 +16,8 @@ standard library and the other modules of ``fmu_runtime``.
 from __future__ import annotations
 
 import math
-from typing import Any, Dict
+from operator import itemgetter
+from typing import Any, Callable, Dict
 from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu.default_experiment import DefaultExperiment
@@ -184,6 +185,54 @@ class DeclaredSlave(Fmi2Slave):
         except Exception as error:  # idem
             self._log_exception(error)
             raise
+
+    # The front library's direct calls: for each list of value references a call site uses, a
+    # function made once that reads (or writes) them, without a lookup per variable and call.
+
+    def prepared_reader(self, vrs) -> Callable[[], tuple] | None:
+        """A function of no argument that returns the values of the outputs ``vrs`` as a
+        tuple, as get_real(vrs) does; None when ``vrs`` are not all outputs (get_real serves
+        them)."""
+        if not self._real_getters:
+            self._index_reals()
+        names = self._output_names
+        if not vrs or any(vr not in names for vr in vrs):
+            return None
+        keys = [names[vr] for vr in vrs]
+        pick = itemgetter(*keys) if len(keys) > 1 else (lambda cache, key=keys[0]: (cache[key],))
+        derivatives = any(parse_derivative(key) for key in keys)
+
+        def read():
+            try:
+                cache = self._output_cache
+                if cache is not None:
+                    try:
+                        return pick(cache)
+                    except KeyError:  # derivative outputs not evaluated yet
+                        pass
+                if not self._ensure_model():
+                    return (math.nan,) * len(keys)
+                cache = self._output_cache = self.evaluate_all() if derivatives else self.evaluate_outputs()
+                return pick(cache)
+            except Exception as error:  # a bug: logged, then raised for pythonfmu to report
+                self._log_exception(error)
+                raise
+        return read
+
+    def prepared_writer(self, vrs) -> Callable[[Any], None] | None:
+        """A function of the values that sets the inputs ``vrs``, as set_real(vrs, values)
+        does; None when ``vrs`` are not all inputs (set_real serves them)."""
+        if not self._real_setters:
+            self._index_reals()
+        names = self._input_names
+        if not vrs or any(vr not in names for vr in vrs):
+            return None
+        keys = [names[vr] for vr in vrs]
+
+        def write(values):
+            self.input_values.update(zip(keys, values))
+            self._output_cache = None
+        return write
 
     def _index_reals(self):
         reals = {vr: v for vr, v in self.vars.items() if isinstance(v, Real)}

@@ -50,12 +50,25 @@
 extern char **environ;
 
 /* One instance: pythonfmu's component and what the front needs to log for it. */
+#define PREPARED 24           /* call sites remembered per instance and direction */
+#define PREPARED_VARIABLES 32  /* the most variables of a remembered call */
+
+/* A call site: its value references and the function the model prepared for them (NULL: the
+   model's get_real or set_real serves them). */
+typedef struct {
+    size_t n;
+    fmi2ValueReference vr[PREPARED_VARIABLES];
+    void *call;
+} Prepared;
+
 typedef struct {
     fmi2Component inner;
     fmi2CallbackLogger logger;
     fmi2ComponentEnvironment environment;
     char name[256];
-    void *get_real, *set_real, *log_queue;  /* the Python slave's bound methods and log list, or NULL */
+    void *slave, *get_real, *set_real, *log_queue;  /* the Python slave, its methods and log, or NULL */
+    Prepared readers[PREPARED], writers[PREPARED];
+    int reader_count, writer_count;
 } Instance;
 
 /* A variable with derivatives: its value reference, then those of orders 1..MAX_ORDER. */
@@ -116,6 +129,9 @@ static struct {
     int (*List_SetItem)(PyObject *, ssize_t, PyObject *);
     PyObject *(*List_GetItem)(PyObject *, ssize_t);
     ssize_t (*List_Size)(PyObject *);
+    PyObject *(*Tuple_GetItem)(PyObject *, ssize_t);
+    ssize_t (*Tuple_Size)(PyObject *);
+    PyObject *(*Object_CallMethod)(PyObject *, const char *, const char *, ...);
     PyObject *(*Long_FromUnsignedLong)(unsigned long);
     PyObject *(*Float_FromDouble)(double);
     double (*Float_AsDouble)(PyObject *);
@@ -397,6 +413,7 @@ static void load_python_api(void) {
     PY(GILState_Ensure, "PyGILState_Ensure") PY(GILState_Release, "PyGILState_Release")
     PY(List_New, "PyList_New") PY(List_SetItem, "PyList_SetItem") PY(List_GetItem, "PyList_GetItem")
     PY(List_Size, "PyList_Size") PY(Long_FromUnsignedLong, "PyLong_FromUnsignedLong")
+    PY(Tuple_GetItem, "PyTuple_GetItem") PY(Tuple_Size, "PyTuple_Size") PY(Object_CallMethod, "PyObject_CallMethod")
     PY(Float_FromDouble, "PyFloat_FromDouble") PY(Float_AsDouble, "PyFloat_AsDouble")
     PY(Object_CallFunctionObjArgs, "PyObject_CallFunctionObjArgs")
     PY(Object_GetAttrString, "PyObject_GetAttrString") PY(Object_SetAttrString, "PyObject_SetAttrString")
@@ -405,14 +422,23 @@ static void load_python_api(void) {
     py.ready = 1;
 }
 
+static void forget_prepared(Prepared *prepared, int *count) {
+    for (int i = 0; i < *count; i++)
+        if (prepared[i].call) py.DecRef(prepared[i].call);
+    *count = 0;
+}
+
 static void release_slave(Instance *self) {
     if (!py.ready || !self->get_real) return;
     int gil = py.GILState_Ensure();
+    forget_prepared(self->readers, &self->reader_count);
+    forget_prepared(self->writers, &self->writer_count);
+    py.DecRef(self->slave);
     py.DecRef(self->get_real);
     py.DecRef(self->set_real);
     py.DecRef(self->log_queue);
     py.GILState_Release(gil);
-    self->get_real = self->set_real = self->log_queue = NULL;
+    self->slave = self->get_real = self->set_real = self->log_queue = NULL;
 }
 
 /* The slave the export library has just made (DeclaredSlave.__init__ leaves it in the
@@ -424,16 +450,19 @@ static void take_slave(Instance *self) {
     PyObject *module = py.Import_ImportModule(runtime_module);
     PyObject *slave = module ? py.Object_GetAttrString(module, "LATEST") : NULL;
     if (slave && slave != py.None) {
-        self->get_real = py.Object_GetAttrString(slave, "get_real");
-        self->set_real = py.Object_GetAttrString(slave, "set_real");
-        self->log_queue = py.Object_GetAttrString(slave, "log_queue");
+        self->slave = slave;
+        slave = NULL;  /* kept */
+        self->get_real = py.Object_GetAttrString(self->slave, "get_real");
+        self->set_real = py.Object_GetAttrString(self->slave, "set_real");
+        self->log_queue = py.Object_GetAttrString(self->slave, "log_queue");
         py.Object_SetAttrString(module, "LATEST", py.None);
     }
     if (!self->get_real || !self->set_real || !self->log_queue) {
+        if (self->slave) py.DecRef(self->slave);
         if (self->get_real) py.DecRef(self->get_real);
         if (self->set_real) py.DecRef(self->set_real);
         if (self->log_queue) py.DecRef(self->log_queue);
-        self->get_real = self->set_real = self->log_queue = NULL;
+        self->slave = self->get_real = self->set_real = self->log_queue = NULL;
     }
     if (py.Err_Occurred()) py.Err_Clear();
     if (slave) py.DecRef(slave);
@@ -447,19 +476,47 @@ static PyObject *reference_list(const fmi2ValueReference vr[], size_t n) {
     return list;
 }
 
-/* get_real(vrs) in Python; -1 (nothing written, no error left) when it did not go plainly. */
-static int direct_get(Instance *self, const fmi2ValueReference vr[], size_t n, fmi2Real value[], int *logged) {
-    int gil = py.GILState_Ensure(), status = -1;
+/* The prepared function of a call site (GIL held): remembered, or asked of the model once
+   (prepared_reader or prepared_writer); NULL when the model's get_real or set_real serves it. */
+static PyObject *prepared(Instance *self, Prepared *sites, int *count, const char *method,
+                          const fmi2ValueReference vr[], size_t n) {
+    for (int i = 0; i < *count; i++)
+        if (sites[i].n == n && !memcmp(sites[i].vr, vr, n * sizeof *vr)) return sites[i].call;
+    if (n > PREPARED_VARIABLES || *count == PREPARED) return NULL;
     PyObject *references = reference_list(vr, n);
-    PyObject *result = references ? py.Object_CallFunctionObjArgs(self->get_real, references, NULL) : NULL;
-    if (result && py.List_Size(result) == (ssize_t)n) {
-        status = 0;
-        for (size_t i = 0; i < n; i++) value[i] = py.Float_AsDouble(py.List_GetItem(result, (ssize_t)i));
-        if (py.Err_Occurred()) status = -1;
-    }
-    if (result) py.DecRef(result);
+    PyObject *call = references ? py.Object_CallMethod(self->slave, method, "(O)", references) : NULL;
     if (references) py.DecRef(references);
     if (py.Err_Occurred()) py.Err_Clear();
+    if (call == py.None) { py.DecRef(call); call = NULL; }
+    Prepared *site = &sites[(*count)++];
+    site->n = n;
+    memcpy(site->vr, vr, n * sizeof *vr);
+    site->call = call;
+    return call;
+}
+
+/* The outputs vr in Python; -1 (nothing written, no error left) when it did not go plainly. */
+static int direct_get(Instance *self, const fmi2ValueReference vr[], size_t n, fmi2Real value[], int *logged) {
+    int gil = py.GILState_Ensure(), status = -1;
+    PyObject *reader = prepared(self, self->readers, &self->reader_count, "prepared_reader", vr, n);
+    if (reader) {
+        PyObject *result = py.Object_CallFunctionObjArgs(reader, NULL);
+        if (result && py.Tuple_Size(result) == (ssize_t)n) {
+            status = 0;
+            for (size_t i = 0; i < n; i++) value[i] = py.Float_AsDouble(py.Tuple_GetItem(result, (ssize_t)i));
+        }
+        if (result) py.DecRef(result);
+    } else {
+        PyObject *references = reference_list(vr, n);
+        PyObject *result = references ? py.Object_CallFunctionObjArgs(self->get_real, references, NULL) : NULL;
+        if (result && py.List_Size(result) == (ssize_t)n) {
+            status = 0;
+            for (size_t i = 0; i < n; i++) value[i] = py.Float_AsDouble(py.List_GetItem(result, (ssize_t)i));
+        }
+        if (result) py.DecRef(result);
+        if (references) py.DecRef(references);
+    }
+    if (py.Err_Occurred()) { py.Err_Clear(); status = -1; }
     *logged = py.List_Size(self->log_queue) > 0;
     py.GILState_Release(gil);
     return status;
@@ -467,14 +524,20 @@ static int direct_get(Instance *self, const fmi2ValueReference vr[], size_t n, f
 
 static int direct_set(Instance *self, const fmi2ValueReference vr[], size_t n, const fmi2Real value[], int *logged) {
     int gil = py.GILState_Ensure(), status = -1;
-    PyObject *references = reference_list(vr, n), *values = py.List_New((ssize_t)n);
+    PyObject *writer = prepared(self, self->writers, &self->writer_count, "prepared_writer", vr, n);
+    PyObject *values = py.List_New((ssize_t)n);
     for (size_t i = 0; values && i < n; i++) py.List_SetItem(values, (ssize_t)i, py.Float_FromDouble(value[i]));
-    PyObject *result = references && values
-                       ? py.Object_CallFunctionObjArgs(self->set_real, references, values, NULL) : NULL;
+    PyObject *result = NULL;
+    if (writer && values) {
+        result = py.Object_CallFunctionObjArgs(writer, values, NULL);
+    } else if (values) {
+        PyObject *references = reference_list(vr, n);
+        result = references ? py.Object_CallFunctionObjArgs(self->set_real, references, values, NULL) : NULL;
+        if (references) py.DecRef(references);
+    }
     if (result) { status = 0; py.DecRef(result); }
-    if (references) py.DecRef(references);
     if (values) py.DecRef(values);
-    if (py.Err_Occurred()) py.Err_Clear();
+    if (py.Err_Occurred()) { py.Err_Clear(); status = -1; }
     *logged = py.List_Size(self->log_queue) > 0;
     py.GILState_Release(gil);
     return status;
