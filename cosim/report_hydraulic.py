@@ -24,8 +24,7 @@ def small_signal(fmu: Path, kind: str, frequency: float, amplitude: float) -> co
     stop = 0.1 + 3.0 / frequency if frequency >= 1 else 3.0
     time = np.arange(0.0, stop + step / 2, step)
     signal = amplitude * np.sin(omega * time)
-    names = ("current", "stroke.velocity", "der(current)", "der(der(current))", "der(stroke.velocity)",
-             "der(der(stroke.velocity))")  # the derivative connectors given as 0: inputs held, as a plain importer does
+    names = ("current", "stroke.velocity")  # held over each step, as a plain importer does
     inputs = np.zeros(len(time), dtype=[("time", float)] + [(name, float) for name in names])
     inputs["time"] = time
     inputs["current" if kind == "current" else "stroke.velocity"] = signal
