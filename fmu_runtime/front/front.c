@@ -20,12 +20,15 @@
  *   fmi2SetReal and fmi2GetReal calls on the model's internal derivative variables, whose
  *   value references resources/derivatives.txt lists. One call of either, for any mix of
  *   variables and orders, is one call into Python.
- * - The calls of every communication step (fmi2GetReal, fmi2SetReal and the two derivative
- *   functions) go straight to the model's Python methods (get_real, set_real) through the
- *   Python C API, which spares pythonfmu's per-call work (about 1 us of 2). Whatever is not
- *   plain goes the way pythonfmu goes: a Python exception is cleared and the call repeated
- *   through the export library, which reports it as pythonfmu does (fmi2Fatal, its message
- *   logged); messages the model logged are passed on through the export library.
+ * - The calls of every communication step (fmi2GetReal, fmi2SetReal, the two derivative
+ *   functions and fmi2DoStep) go straight to the model's Python through the Python C API, which
+ *   spares pythonfmu's per-call work (about 1 us of 2): a get or set to a function the model
+ *   prepared for that call site (prepared_reader, prepared_writer), a step to its do_step.
+ *   Whatever is not plain goes the way pythonfmu goes: a get or set that raised is cleared and
+ *   repeated through the export library, which reports it as pythonfmu does (fmi2Fatal, its
+ *   message logged); a step that raised is fmi2Fatal; do_step returning False is fmi2Discard
+ *   with fmi2Terminated true. Messages the model logged are passed on through the export
+ *   library.
  *   SUSPENSION_FMU_DIRECT=0 sends every call through the export library (for comparison).
  */
 #define _GNU_SOURCE
@@ -66,7 +69,10 @@ typedef struct {
     fmi2CallbackLogger logger;
     fmi2ComponentEnvironment environment;
     char name[256];
-    void *slave, *get_real, *set_real, *log_queue;  /* the Python slave, its methods and log, or NULL */
+    void *slave, *get_real, *set_real, *do_step, *log_queue;  /* the Python slave, its methods and log, or NULL */
+    int stepped;              /* a step was taken directly: the two statuses below are the front's */
+    fmi2Real last_successful;  /* fmi2LastSuccessfulTime */
+    fmi2Boolean terminated;    /* fmi2Terminated: the model asked to end the run */
     Prepared readers[PREPARED], writers[PREPARED];
     int reader_count, writer_count;
 } Instance;
@@ -132,6 +138,7 @@ static struct {
     PyObject *(*Tuple_GetItem)(PyObject *, ssize_t);
     ssize_t (*Tuple_Size)(PyObject *);
     PyObject *(*Object_CallMethod)(PyObject *, const char *, const char *, ...);
+    int (*Object_IsTrue)(PyObject *);
     PyObject *(*Long_FromUnsignedLong)(unsigned long);
     PyObject *(*Float_FromDouble)(double);
     double (*Float_AsDouble)(PyObject *);
@@ -414,6 +421,7 @@ static void load_python_api(void) {
     PY(List_New, "PyList_New") PY(List_SetItem, "PyList_SetItem") PY(List_GetItem, "PyList_GetItem")
     PY(List_Size, "PyList_Size") PY(Long_FromUnsignedLong, "PyLong_FromUnsignedLong")
     PY(Tuple_GetItem, "PyTuple_GetItem") PY(Tuple_Size, "PyTuple_Size") PY(Object_CallMethod, "PyObject_CallMethod")
+    PY(Object_IsTrue, "PyObject_IsTrue")
     PY(Float_FromDouble, "PyFloat_FromDouble") PY(Float_AsDouble, "PyFloat_AsDouble")
     PY(Object_CallFunctionObjArgs, "PyObject_CallFunctionObjArgs")
     PY(Object_GetAttrString, "PyObject_GetAttrString") PY(Object_SetAttrString, "PyObject_SetAttrString")
@@ -436,9 +444,10 @@ static void release_slave(Instance *self) {
     py.DecRef(self->slave);
     py.DecRef(self->get_real);
     py.DecRef(self->set_real);
+    py.DecRef(self->do_step);
     py.DecRef(self->log_queue);
     py.GILState_Release(gil);
-    self->slave = self->get_real = self->set_real = self->log_queue = NULL;
+    self->slave = self->get_real = self->set_real = self->do_step = self->log_queue = NULL;
 }
 
 /* The slave the export library has just made (DeclaredSlave.__init__ leaves it in the
@@ -454,16 +463,20 @@ static void take_slave(Instance *self) {
         slave = NULL;  /* kept */
         self->get_real = py.Object_GetAttrString(self->slave, "get_real");
         self->set_real = py.Object_GetAttrString(self->slave, "set_real");
+        self->do_step = py.Object_GetAttrString(self->slave, "do_step");
         self->log_queue = py.Object_GetAttrString(self->slave, "log_queue");
         py.Object_SetAttrString(module, "LATEST", py.None);
     }
-    if (!self->get_real || !self->set_real || !self->log_queue) {
+    if (!self->get_real || !self->set_real || !self->do_step || !self->log_queue) {
         if (self->slave) py.DecRef(self->slave);
         if (self->get_real) py.DecRef(self->get_real);
         if (self->set_real) py.DecRef(self->set_real);
+        if (self->do_step) py.DecRef(self->do_step);
         if (self->log_queue) py.DecRef(self->log_queue);
-        self->slave = self->get_real = self->set_real = self->log_queue = NULL;
+        self->slave = self->get_real = self->set_real = self->do_step = self->log_queue = NULL;
     }
+    self->stepped = 0;
+    self->terminated = fmi2False;
     if (py.Err_Occurred()) py.Err_Clear();
     if (slave) py.DecRef(slave);
     if (module) py.DecRef(module);
@@ -541,6 +554,32 @@ static int direct_set(Instance *self, const fmi2ValueReference vr[], size_t n, c
     *logged = py.List_Size(self->log_queue) > 0;
     py.GILState_Release(gil);
     return status;
+}
+
+/* do_step(t, h) in Python, as pythonfmu's fmi2DoStep: True is fmi2OK, False fmi2Discard with
+   fmi2Terminated; an exception (which the model has logged) fmi2Fatal. */
+static fmi2Status direct_step(Instance *self, fmi2Real time, fmi2Real step, int *logged) {
+    int gil = py.GILState_Ensure();
+    PyObject *start = py.Float_FromDouble(time), *size = py.Float_FromDouble(step);
+    PyObject *result = start && size ? py.Object_CallFunctionObjArgs(self->do_step, start, size, NULL) : NULL;
+    int done = result ? py.Object_IsTrue(result) : -1;
+    if (result) py.DecRef(result);
+    if (start) py.DecRef(start);
+    if (size) py.DecRef(size);
+    if (py.Err_Occurred()) { py.Err_Clear(); done = -1; }
+    *logged = py.List_Size(self->log_queue) > 0;
+    py.GILState_Release(gil);
+    self->stepped = 1;
+    if (done == 1) {
+        self->last_successful = time + step;
+        return fmi2OK;
+    }
+    self->last_successful = time;
+    if (done == 0) {
+        self->terminated = fmi2True;
+        return fmi2Discard;
+    }
+    return fmi2Fatal;
 }
 
 /* Messages the model logged in a direct call reach the host through the export library, as
@@ -802,20 +841,45 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
-    return api.doStep(INNER(c), currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint);
+    Instance *self = c;
+    if (!self->do_step)
+        return api.doStep(self->inner, currentCommunicationPoint, communicationStepSize,
+                          noSetFMUStatePriorToCurrentPoint);
+    int logged = 0;
+    fmi2Status status = direct_step(self, currentCommunicationPoint, communicationStepSize, &logged);
+    if (logged) status = pass_on_messages(self, status);
+    if (status == fmi2Fatal) {
+        char message[512];
+        snprintf(message, sizeof message, "%s: fmi2DoStep failed at t = %g s: a Python exception in the model "
+                 "(logged above); the instance can only be freed", self->name, currentCommunicationPoint);
+        log_message(self, fmi2Fatal, message);
+        release_slave(self);  /* as pythonfmu releases it */
+        self->stepped = 1;
+    }
+    return status;
 }
 fmi2Status fmi2CancelStep(fmi2Component c) { return api.cancelStep(INNER(c)); }
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
     return api.getStatus(INNER(c), s, value);
 }
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    return api.getRealStatus(INNER(c), s, value);
+    Instance *self = c;
+    if (self->stepped && s == fmi2LastSuccessfulTime) {
+        *value = self->last_successful;
+        return fmi2OK;
+    }
+    return api.getRealStatus(self->inner, s, value);
 }
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
     return api.getIntegerStatus(INNER(c), s, value);
 }
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    return api.getBooleanStatus(INNER(c), s, value);
+    Instance *self = c;
+    if (self->stepped && s == fmi2Terminated) {
+        *value = self->terminated;
+        return fmi2OK;
+    }
+    return api.getBooleanStatus(self->inner, s, value);
 }
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
     return api.getStringStatus(INNER(c), s, value);
