@@ -204,30 +204,35 @@ class FmuInstance:
                 self._checked("fmi2DoStep", status, start, f"{time:.6g} s")
         return do_step
 
-    def _direct(self, name: str):
-        """The FMI function ``name`` called with the GIL held (ctypes.PyDLL), typed as fmpy types it.
+    def _direct(self, name: str, typed: bool = True):
+        """The FMI function ``name`` called with the GIL held (ctypes.PyDLL).
 
         fmpy calls through ctypes.CDLL, which releases the GIL for the call, and pythonfmu's
-        library takes it back at once for the model's Python: holding it spares both, about
-        0.2 us per call. The model runs in this thread either way.
+        library takes it back at once for the model's Python: holding it spares both. Typed,
+        it converts its arguments as fmpy's declaration says; untyped, it takes ready ctypes
+        objects, which spares the conversion (about 0.4 us of a call of 0.9).
         """
         if self._library is None:
             self._library = ctypes.PyDLL(self._fmu.dll._name, handle=self._fmu.dll._handle)
-        function, typed = getattr(self._library, name), getattr(self._fmu.dll, name)
-        function.argtypes, function.restype = typed.argtypes, typed.restype
+        function, declared = getattr(self._library, name), getattr(self._fmu.dll, name)
+        function.argtypes, function.restype = (declared.argtypes if typed else None), declared.restype
         return function
+
+    def _component(self):
+        """The instance's fmi2Component as a ctypes object, for the untyped calls."""
+        return ctypes.c_void_p(self._fmu.component)
 
     def _prepared(self, names: Sequence[str]):
         """(count, value references, ctypes buffer, NumPy view of it) for a call on ``names``."""
         count = len(names)
         references = (fmi2ValueReference * count)(*[self._references[n] for n in names])
         buffer = (fmi2Real * count)()
-        return count, references, buffer, np.frombuffer(buffer, dtype=np.float64)
+        return ctypes.c_size_t(count), references, buffer, np.frombuffer(buffer, dtype=np.float64)
 
     def real_reader(self, names: Sequence[str]) -> Callable[[], np.ndarray]:
         """A fast getter of the Real variables ``names``; it returns a view of one reused buffer."""
         count, references, buffer, view = self._prepared(names)
-        function, component, messages = self._direct("fmi2GetReal"), self._fmu.component, self.messages
+        function, component, messages = self._direct("fmi2GetReal", typed=False), self._component(), self.messages
 
         def read() -> np.ndarray:
             start = len(messages)
@@ -241,7 +246,7 @@ class FmuInstance:
         """A fast setter of the Real variables ``names``: ``write(row, slots)`` sets them to
         ``row[slots]``, gathered straight into the call's buffer (no array per call)."""
         count, references, buffer, view = self._prepared(names)
-        function, component, messages = self._direct("fmi2SetReal"), self._fmu.component, self.messages
+        function, component, messages = self._direct("fmi2SetReal", typed=False), self._component(), self.messages
 
         def write(row: np.ndarray, slots: np.ndarray) -> None:
             row.take(slots, out=view)  # the ndarray method: numpy.take adds a Python layer
@@ -257,13 +262,13 @@ class FmuInstance:
         references = (fmi2ValueReference * count)(*[self._references[n] for n, _ in variables])
         orders = (fmi2Integer * count)(*[order for _, order in variables])
         buffer = (fmi2Real * count)()
-        return count, references, orders, buffer, np.frombuffer(buffer, dtype=np.float64)
+        return ctypes.c_size_t(count), references, orders, buffer, np.frombuffer(buffer, dtype=np.float64)
 
     def derivative_reader(self, variables: Sequence[tuple[str, int]]) -> Callable[[], np.ndarray]:
         """A fast fmi2GetRealOutputDerivatives of the (output, order) pairs ``variables``, any
         mix of orders in one call; it returns a view of one reused buffer."""
         count, references, orders, buffer, view = self._prepared_derivatives(variables)
-        function, component, messages = self._direct("fmi2GetRealOutputDerivatives"), self._fmu.component, self.messages
+        function, component, messages = self._direct("fmi2GetRealOutputDerivatives", typed=False), self._component(), self.messages
 
         def read() -> np.ndarray:
             start = len(messages)
@@ -277,7 +282,7 @@ class FmuInstance:
         """A fast fmi2SetRealInputDerivatives of the (input, order) pairs ``variables``:
         ``write(row, slots)`` sets them to ``row[slots]``."""
         count, references, orders, buffer, view = self._prepared_derivatives(variables)
-        function, component, messages = self._direct("fmi2SetRealInputDerivatives"), self._fmu.component, self.messages
+        function, component, messages = self._direct("fmi2SetRealInputDerivatives", typed=False), self._component(), self.messages
 
         def write(row: np.ndarray, slots: np.ndarray) -> None:
             row.take(slots, out=view)

@@ -84,8 +84,8 @@ def test_each_error_status_of_each_call_stops_the_master(built, instances, monke
             return function(*args)
         return call_it
 
-    def patched_direct(self, name):  # the C functions of the per-step calls
-        function = direct(self, name)
+    def patched_direct(self, name, typed=True):  # the C functions of the per-step calls
+        function = direct(self, name, typed)
         return failing(function, self) if name == call else function
 
     def patched_stepper(self):

@@ -704,15 +704,18 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         free(self);
         return NULL;
     }
+    /* one instantiation at a time: the slave it makes is the runtime's LATEST until taken */
+    pthread_mutex_lock(&load_lock);
     self->inner = api.instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn);
+    if (self->inner) {
+        live_instances++;
+        take_slave(self);
+    }
+    pthread_mutex_unlock(&load_lock);
     if (!self->inner) {
         free(self);
         return NULL;
     }
-    pthread_mutex_lock(&load_lock);
-    live_instances++;
-    take_slave(self);
-    pthread_mutex_unlock(&load_lock);
     return self;
 }
 
@@ -748,8 +751,8 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) { return api.enterInitia
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) { return api.exitInitializationMode(INNER(c)); }
 fmi2Status fmi2Terminate(fmi2Component c) { return api.terminate(INNER(c)); }
 fmi2Status fmi2Reset(fmi2Component c) {  /* pythonfmu makes a new Python slave */
-    fmi2Status status = api.reset(INNER(c));
     pthread_mutex_lock(&load_lock);
+    fmi2Status status = api.reset(INNER(c));
     take_slave(c);
     pthread_mutex_unlock(&load_lock);
     return status;
