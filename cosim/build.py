@@ -45,6 +45,7 @@ from xml.etree.ElementTree import tostring
 
 from cosim.errors import ConfigurationError
 from cosim.results import atomic_output
+from fmu_runtime.declarations import DERIVATIVE_ORDER, INPUT, derivative_name
 
 REPOSITORY = Path(__file__).resolve().parent.parent
 SSP_SOURCE = REPOSITORY / "ssp"
@@ -59,14 +60,13 @@ BUILT_GUID = "resources/guid.txt"
 # The project's packages an FMU may bundle, and pythonfmu's modules that run inside one.
 PROJECT_PACKAGES = ("fmu_runtime", "plant", "actuator", "controller")
 PYTHONFMU_RUNTIME = ("_version", "default_experiment", "enums", "fmi2slave", "logmsg", "osutil", "variables")
-DERIVATIVE_ORDER = 2  # maxOutputDerivativeOrder, and the highest input derivative accepted
 MODEL_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True, "canInterpolateInputs": True}
 
 
 @dataclass(frozen=True)
 class ComponentBuild:
-    """How to build one FMU: its wrapper (a script path, ``module:Class`` found in it by its
-    model name) and the packages it needs at run time besides the standard library."""
+    """How to build one FMU: its wrapper script (the class in it whose ``model_name`` is
+    ``model``) and the packages it needs at run time besides the standard library."""
 
     model: str
     script: str
@@ -253,12 +253,10 @@ for _path in list(_sys.path):
 def derivative_table(slave) -> str:
     """``resources/derivatives.txt``: for each input and output with derivatives, its value
     reference and those of the internal variables holding its derivatives of order 1 and 2."""
-    from fmu_runtime.declarations import INPUT, OUTPUT, derivative_name
-
     reference = {variable.name: vr for vr, variable in slave.vars.items()}
     lines = ["# kind value-reference order-1 order-2 (internal variables; '-': not provided)"]
     for declaration in (*slave.inputs, *slave.outputs):
-        if declaration.name.startswith("der(") or declaration.causality not in (INPUT, OUTPUT):
+        if declaration.internal:
             continue
         if declaration.causality == INPUT:
             names = [derivative_name(declaration.name, k) for k in range(1, DERIVATIVE_ORDER + 1)]
@@ -272,7 +270,9 @@ def derivative_table(slave) -> str:
 
 
 def model_description(slave) -> str:
-    root = slave.to_xml({name: value for name, value in MODEL_OPTIONS.items()})
+    """modelDescription.xml of the wrapper instance ``slave``, with the capabilities of the
+    front library (input interpolation, output derivatives up to DERIVATIVE_ORDER)."""
+    root = slave.to_xml(dict(MODEL_OPTIONS))
     co_simulation = root.find("CoSimulation")
     for name, value in MODEL_OPTIONS.items():
         co_simulation.set(name, str(value).lower())

@@ -5,7 +5,9 @@ Every message names the culprit (``instance.variable``, a file, an option),
 the offending value and what would have been valid.
 """
 
-from fmu_runtime.errors import ParameterError, SuspensionError  # noqa: F401 (re-exported)
+from fmu_runtime.errors import ParameterError, SuspensionError
+
+__all__ = ["SuspensionError", "ParameterError", "ConfigurationError", "SimulationError"]
 
 
 class ConfigurationError(SuspensionError, ValueError):

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from coupling_cases import CH5_HEIGHTS, INCH, STOP_TIME, Case, errors, reference
-from cosim import load_system, simulate
+from cosim import simulate
 from cosim.master import DEFAULT_COUPLING
 
 GOAL = 0.005  # share of the peak

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -19,8 +20,8 @@ import pytest
 from fmpy import read_model_description
 from fmpy.util import read_csv
 
-from conftest import FMUS, MODELS, REPOSITORY, SSP
-from cosim import __version__, load_system, resolve_parameters, simulate
+from conftest import FMUS, MODELS, REPOSITORY
+from cosim import __version__, resolve_parameters, simulate
 from cosim.cross_check import INPUTS, STEP, STOP, folder
 
 BARE = {"HOME": os.environ.get("HOME", "/root"), "PATH": "/usr/bin:/bin"}  # env -i HOME=$HOME PATH=/usr/bin:/bin
@@ -191,8 +192,6 @@ def test_a_missing_interpreter_is_fmi2fatal_with_the_way_out_and_the_host_lives(
 
 def test_the_override_interpreter_runs_the_fmu(built, c_host, tmp_path):
     """SUSPENSION_FMU_PYTHON names the interpreter to load in place of the recorded one."""
-    import sys
-
     directory = folder(FMUS / "cross-check", "RoadProfile", __version__)
     fmu = directory / "RoadProfile.fmu"
     vr = references(fmu)
@@ -209,7 +208,5 @@ def test_the_build_refuses_an_interpreter_that_cannot_run_the_fmus():
 
     with pytest.raises(ConfigurationError, match="--python /nowhere/python: cannot run it"):
         interpreter_record("/nowhere/python")
-    import sys
-
     with pytest.raises(ConfigurationError, match="cannot import no_such_module, which the FMUs need"):
         interpreter_record(sys.executable, ("no_such_module",))
