@@ -42,8 +42,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fmu_runtime.declarations import (INCH, INPUT, OUTPUT, Variable, parameter, raise_parameter_problems, validate_fields,
-                                      with_derivatives)
+from fmu_runtime.declarations import (INCH, INPUT, OUTPUT, Variable, parameter, raise_parameter_problems,
+                                      validate_fields, with_derivatives)
 
 INPUTS = with_derivatives((
     Variable("current", INPUT, "A", "Valve solenoid current (i)"),

@@ -26,16 +26,16 @@ from pythonfmu.fmi2slave import Fmi2Slave
 from pythonfmu.variables import Boolean, Real, String
 
 from fmu_runtime.declarations import (
-                                      BASE_UNITS,
-                                      DISPLAY_UNITS,
-                                      INPUT,
-                                      OUTPUT,
-                                      PARAMETER,
-                                      Variable,
-                                      from_fmi_values,
-                                      parameter_declarations,
-                                      parse_derivative,
-                                      )
+    BASE_UNITS,
+    DISPLAY_UNITS,
+    INPUT,
+    OUTPUT,
+    PARAMETER,
+    Variable,
+    from_fmi_values,
+    parameter_declarations,
+    parse_derivative,
+)
 from fmu_runtime.errors import ParameterError
 
 PROJECT = "active-suspension"
@@ -44,8 +44,8 @@ LICENSE = "MIT"
 _CAUSALITY = {INPUT: Fmi2Causality.input, OUTPUT: Fmi2Causality.output, PARAMETER: Fmi2Causality.parameter}
 _VARIABILITY = {INPUT: Fmi2Variability.continuous, OUTPUT: Fmi2Variability.continuous, PARAMETER: Fmi2Variability.fixed}
 _TYPES = {"Real": Real, "Boolean": Boolean, "String": String}
-# The slave made last in this process, for the FMU's front library, which takes it right after
-# pythonfmu's fmi2Instantiate (or fmi2Reset) to call its get_real and set_real directly.
+# The slave made last in this process, for the FMU's front library, which takes (and clears) it
+# right after pythonfmu's fmi2Instantiate or fmi2Reset, to call the slave's Python directly.
 LATEST = None
 
 
