@@ -16,6 +16,7 @@ standard library and the other modules of ``fmu_runtime``.
 from __future__ import annotations
 
 import math
+import threading
 from operator import itemgetter
 from typing import Any, Callable, Dict
 from xml.etree.ElementTree import Element, SubElement
@@ -44,9 +45,16 @@ LICENSE = "MIT"
 _CAUSALITY = {INPUT: Fmi2Causality.input, OUTPUT: Fmi2Causality.output, PARAMETER: Fmi2Causality.parameter}
 _VARIABILITY = {INPUT: Fmi2Variability.continuous, OUTPUT: Fmi2Variability.continuous, PARAMETER: Fmi2Variability.fixed}
 _TYPES = {"Real": Real, "Boolean": Boolean, "String": String}
-# The slave made last in this process, for the FMU's front library, which takes (and clears) it
-# right after pythonfmu's fmi2Instantiate or fmi2Reset, to call the slave's Python directly.
-LATEST = None
+# The slave made last in each thread, for the FMU's front library, which takes it (take_latest)
+# right after pythonfmu's fmi2Instantiate or fmi2Reset in the same thread, to call the slave's
+# Python directly.
+_LATEST = threading.local()
+
+
+def take_latest():
+    """The slave made last in this thread, once (None after it was taken)."""
+    slave, _LATEST.slave = getattr(_LATEST, "slave", None), None
+    return slave
 
 
 class DeclaredSlave(Fmi2Slave):
@@ -88,8 +96,7 @@ class DeclaredSlave(Fmi2Slave):
         self._input_declarations = {d.name for d in self.inputs}
         for declaration in (*self.outputs, *self.inputs, *parameter_declarations(self.parameters_class)):
             self._register(declaration)
-        global LATEST
-        LATEST = self
+        _LATEST.slave = self
 
     # -- hooks for subclasses -------------------------------------------------------------
 

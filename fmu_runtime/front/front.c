@@ -144,7 +144,6 @@ static struct {
     double (*Float_AsDouble)(PyObject *);
     PyObject *(*Object_CallFunctionObjArgs)(PyObject *, ...);
     PyObject *(*Object_GetAttrString)(PyObject *, const char *);
-    int (*Object_SetAttrString)(PyObject *, const char *, PyObject *);
     PyObject *(*Import_ImportModule)(const char *);
     PyObject *(*Err_Occurred)(void);
     void (*Err_Clear)(void);
@@ -424,7 +423,7 @@ static void load_python_api(void) {
     PY(Object_IsTrue, "PyObject_IsTrue")
     PY(Float_FromDouble, "PyFloat_FromDouble") PY(Float_AsDouble, "PyFloat_AsDouble")
     PY(Object_CallFunctionObjArgs, "PyObject_CallFunctionObjArgs")
-    PY(Object_GetAttrString, "PyObject_GetAttrString") PY(Object_SetAttrString, "PyObject_SetAttrString")
+    PY(Object_GetAttrString, "PyObject_GetAttrString")
     PY(Import_ImportModule, "PyImport_ImportModule") PY(Err_Occurred, "PyErr_Occurred") PY(Err_Clear, "PyErr_Clear")
     PY(DecRef, "Py_DecRef") PY(None, "_Py_NoneStruct")
     py.ready = 1;
@@ -450,14 +449,14 @@ static void release_slave(Instance *self) {
     self->slave = self->get_real = self->set_real = self->do_step = self->log_queue = NULL;
 }
 
-/* The slave the export library has just made (DeclaredSlave.__init__ leaves it in the
-   runtime's LATEST, taken and cleared here): its methods for the direct calls. */
+/* The slave the export library has just made in this thread (DeclaredSlave.__init__ leaves it
+   for the runtime's take_latest()): its methods for the direct calls. */
 static void take_slave(Instance *self) {
     release_slave(self);
     if (!py.ready) return;
     int gil = py.GILState_Ensure();
     PyObject *module = py.Import_ImportModule(runtime_module);
-    PyObject *slave = module ? py.Object_GetAttrString(module, "LATEST") : NULL;
+    PyObject *slave = module ? py.Object_CallMethod(module, "take_latest", NULL) : NULL;
     if (slave && slave != py.None) {
         self->slave = slave;
         slave = NULL;  /* kept */
@@ -465,7 +464,6 @@ static void take_slave(Instance *self) {
         self->set_real = py.Object_GetAttrString(self->slave, "set_real");
         self->do_step = py.Object_GetAttrString(self->slave, "do_step");
         self->log_queue = py.Object_GetAttrString(self->slave, "log_queue");
-        py.Object_SetAttrString(module, "LATEST", py.None);
     }
     if (!self->get_real || !self->set_real || !self->do_step || !self->log_queue) {
         if (self->slave) py.DecRef(self->slave);
@@ -704,7 +702,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         free(self);
         return NULL;
     }
-    /* one instantiation at a time: the slave it makes is the runtime's LATEST until taken */
+    /* one instantiation at a time (the slave it makes is taken in this thread right after) */
     pthread_mutex_lock(&load_lock);
     self->inner = api.instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn);
     if (self->inner) {
