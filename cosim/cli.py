@@ -200,7 +200,8 @@ def make_parser() -> argparse.ArgumentParser:
     _run_options(simulate, 3.0)
     simulate.add_argument("--coupling", choices=COUPLINGS, default=DEFAULT_COUPLING,
                           help="taylor2 (default) / taylor1: inputs taken over each step as Taylor polynomials of "
-                               "order 2 / 1 from the exchanged derivative connectors, values propagated in "
+                               "order 2 / 1 from the output derivatives exchanged through FMI's derivative functions "
+                               "(inputs of FMUs without them held), values propagated in "
                                "dependency order; gauss-seidel: the same with inputs held; jacobi: plain "
                                "fixed-step Jacobi, as libcosim runs it")
     simulate.add_argument("--output-interval", type=float, metavar="SECONDS",
