@@ -1,7 +1,7 @@
 """The FMU side common to both actuators: the same connectors to a core with the same step.
 
 ``LinearActuator`` and ``HydraulicActuator`` both take current and stroke velocity with
-their derivative connectors, and both report ``values()`` (without the derivative outputs)
+their input derivatives (internal ``der()`` variables), and both report ``values()`` (without the derivative outputs)
 and ``outputs(...)`` (with them); this base class maps the connectors once for both.
 """
 

@@ -30,7 +30,7 @@ Integration: the chamber pressures are stiff where an orifice's pressure drop is
 (its conductance grows without bound) and where cavitation starts, so each
 communication step is split into sub-steps of at most ``solver.max_step`` and advanced by
 the L-stable second-order Rosenbrock method ROS2 with the exact 2x2 Jacobian. The
-inputs are held, or the quadratics of their derivative connectors evaluated at each
+inputs are held, or the quadratics of their input derivatives evaluated at each
 stage's time (ROS2 keeps its order for any Jacobian, so time enters only through f).
 
 The actuator reports der(force) = A (pA' - pB') and der(der(force)) for the current inputs

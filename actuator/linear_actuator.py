@@ -9,7 +9,7 @@ F(t + h) = u + (F(t) - u) exp(-h / tau), u = -C1 Y' + G(i) i. The solution moves
 monotonically towards u, so clipping it to [F_min, F_max] is the exact solution of the
 saturated lag: the force stops at the limit and never winds up beyond it.
 
-With derivative connectors the inputs are quadratics in the time s since the step
+With input derivatives set the inputs are quadratics in the time s since the step
 began, and so is the target u(s) between the sign changes of i(s). The lag's exact
 solution for a quadratic target is P(s) + (F(0) - P(0)) exp(-s / tau) with
 P = u - tau u' + tau^2 u''. The step is taken piece by piece: the current's zero

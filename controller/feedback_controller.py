@@ -5,7 +5,7 @@
 G_nom is the actuator gain the controller assumes; with the actuator's gain equal to
 it, the actuator's force target is exactly the right-hand side. The law is static:
 the current depends directly on every input (direct feed-through), with no state.
-Being linear, it maps the sensors' derivative connectors to the current's derivatives
+Being linear, it maps the sensors' input derivatives to the current's derivatives
 by the same gains: der(current) and der(der(current)).
 """
 

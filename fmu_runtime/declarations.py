@@ -178,7 +178,7 @@ def derivative_name(name: str, order: int = 1) -> str:
 
 
 def parse_derivative(name: str) -> tuple[str, int] | None:
-    """(base name, order) of a derivative connector's name, None for any other name."""
+    """(base name, order) of a derivative variable's name, None for any other name."""
     order = 0
     while match := _DERIVATIVE.match(name):
         name, order = match["inner"], order + 1

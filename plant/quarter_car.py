@@ -8,8 +8,8 @@ Coordinates are vertical, positive up, from static equilibrium (SPEC section 1):
     f_tire  = max(K1 (x0 - x1), -(M1 + M2) g)       with lift-off (ch. V, ``tire.liftoff``)
 
 Over a communication step the road elevation x0 and the actuator force F are the
-Taylor polynomials of their connectors, u + der(u) s + der(der(u)) s^2 / 2 (held values
-when the derivative connectors are left at 0). Each mode (tire in contact, wheel
+Taylor polynomials u + der(u) s + der(der(u)) s^2 / 2 of their values and the input
+derivatives a master sets (fmi2SetRealInputDerivatives; held values when it sets none). Each mode (tire in contact, wheel
 airborne) is linear, and its exact solution for polynomial inputs is the matrix
 exponential of the system augmented by the polynomial's chain of integrators, cached
 per step size. With lift-off, the step is cut into sub-steps of at most

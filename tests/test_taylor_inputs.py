@@ -1,6 +1,6 @@
 """The cores' polynomial inputs and derivative outputs, against scipy's ODE solvers.
 
-Over a step an input with derivative connectors is u + r s + q s^2 / 2. Each core's step
+Over a step an input with input derivatives set is u + r s + q s^2 / 2. Each core's step
 must be the exact solution for such inputs, and its der() outputs the exact time
 derivatives, since the taylor couplings rest on both.
 """
