@@ -152,13 +152,15 @@ def other_build(tmp_path_factory) -> Path:
 
 
 def test_two_builds_in_one_process_each_run_their_own_code(built, clean_python, other_build, tmp_path):
-    """The shipped RoadProfile (+4 in) and the other build (+2 in), alternately in one process,
-    each from its own extraction (and the shipped one again after the other's folder is gone)."""
+    """The shipped RoadProfile (+4 in) and the other build (+2 in) in one process: alternately,
+    each from its own extraction (and again after fmpy deleted the folders), then both alive
+    together, stepped in lockstep."""
     shipped = str(FMUS / "RoadProfile.fmu")
     runs = [["shipped", shipped, None, 0.2, 1e-3], ["other", str(other_build), None, 0.2, 1e-3],
             ["shipped again", shipped, None, 0.2, 1e-3], ["other again", str(other_build), None, 0.2, 1e-3]]
-    results = run_script(clean_python, {"simulate": runs}, tmp_path)
+    together = {"shipped together": shipped, "other together": str(other_build)}
+    results = run_script(clean_python, {"simulate": runs, "together": together, "stop": 0.2, "step": 1e-3}, tmp_path)
     for name, height in (("shipped", 0.1016), ("other", 0.0508)):
-        for label in (name, f"{name} again"):
+        for label in (name, f"{name} again", f"{name} together"):
             z = results[label][:, 1]
             assert z[-1] == pytest.approx(height, rel=1e-15) and z[0] == 0.0, label

@@ -4,9 +4,11 @@ this project (the tests run it in a clean environment). Standard library, NumPy 
     python fmpy_script.py PLAN.json RESULT.npz
 
 PLAN has ``"simulate"``: a list of [name, fmu, input CSV or null, stop, step] run one
-after the other with ``fmpy.simulate_fmu``; and optionally ``"system"``: FMUs, parameters,
-connections and outputs of one configuration, co-simulated with ``FMU2Slave`` (all four
-alive together) by plain fixed-step Jacobi. RESULT holds each run's outputs and
+after the other with ``fmpy.simulate_fmu``; optionally ``"together"``: {name: fmu} of FMUs
+without inputs instantiated side by side with ``FMU2Slave`` and stepped in lockstep
+(``"stop"``, ``"step"``), each result named after it; and optionally ``"system"``: FMUs,
+parameters, connections and outputs of one configuration, co-simulated with ``FMU2Slave``
+(all four alive together) by plain fixed-step Jacobi. RESULT holds each run's outputs and
 ``modules``, the top-level modules imported.
 """
 
@@ -28,18 +30,43 @@ def simulate_each(runs):
     return results
 
 
+def instantiate(instance, path):
+    description = read_model_description(path)
+    fmu = FMU2Slave(guid=description.guid, unzipDirectory=extract(path),
+                    modelIdentifier=description.coSimulation.modelIdentifier, instanceName=instance)
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    outputs = [v.valueReference for v in description.modelVariables if v.causality == "output"]
+    return fmu, outputs
+
+
+def lockstep(fmus, stop, step):
+    """FMUs without inputs, alive together, stepped one after the other at each point."""
+    alive = {}
+    try:
+        for name, path in fmus.items():
+            alive[name] = instantiate(name, path)
+            alive[name][0].exitInitializationMode()
+        rows = {name: [[0.0, *fmu.getReal(outputs)]] for name, (fmu, outputs) in alive.items()}
+        for k in range(round(stop / step)):
+            for name, (fmu, outputs) in alive.items():
+                fmu.doStep(k * step, step)
+                rows[name].append([(k + 1) * step, *fmu.getReal(outputs)])
+        return {name: np.array(table) for name, table in rows.items()}
+    finally:
+        for fmu, _ in alive.values():
+            fmu.terminate()
+            fmu.freeInstance()
+
+
 def jacobi(system):
     """The master's plain Jacobi: initialization iterates "set every input from the last
     outputs, get every output" once per FMU; each step sets, steps and gets."""
     fmus, setters = {}, {"Real": "setReal", "Boolean": "setBoolean", "String": "setString"}
     try:
         for instance, path in system["fmus"].items():
-            description = read_model_description(path)
-            fmu = FMU2Slave(guid=description.guid, unzipDirectory=extract(path),
-                            modelIdentifier=description.coSimulation.modelIdentifier, instanceName=instance)
-            fmu.instantiate()
-            fmu.setupExperiment(startTime=0.0)
-            fmu.enterInitializationMode()
+            fmu, _ = instantiate(instance, path)
             for kind, reference, value in system["parameters"][instance]:
                 getattr(fmu, setters[kind])([reference], [value])
             fmus[instance] = fmu
@@ -81,6 +108,8 @@ def jacobi(system):
 def main():
     plan = json.load(open(sys.argv[1]))
     results = simulate_each(plan.get("simulate", []))
+    if "together" in plan:
+        results.update(lockstep(plan["together"], plan["stop"], plan["step"]))
     if "system" in plan:
         results["system"] = jacobi(plan["system"])
     results["modules"] = np.array(sorted({m.split(".")[0] for m in sys.modules}))
