@@ -104,13 +104,18 @@ def slave_class(component: ComponentBuild):
 
 # -- the Python interpreter the FMUs are built for ---------------------------------------------
 
-def interpreter_record(python: str | os.PathLike = sys.executable, requirements: tuple[str, ...] = ()) -> str:
+def interpreter_record(python: str | os.PathLike = sys.executable, requirements: tuple[str, ...] = (),
+                       warn=None) -> str:
     """``resources/interpreter.txt`` for ``python``: what the front library loads in a host
     without Python (libpython, home, site-packages), asked of that interpreter itself.
 
+    ``warn``: if given, an interpreter without a shared libpython is recorded as it is (the
+    FMUs then run in Python hosts only, and a C host gets fmi2Fatal with the reason) and
+    ``warn`` is called with the reason; otherwise that is an error.
+
     Raises:
-        ConfigurationError: if ``python`` does not run, has no shared libpython, or cannot
-            import ``requirements``.
+        ConfigurationError: if ``python`` does not run, has no shared libpython (without
+            ``warn``), or cannot import ``requirements``.
     """
     try:
         answer = subprocess.run([str(python), "-I", str(INTERPRETER_QUERY), *requirements], capture_output=True,
@@ -122,8 +127,11 @@ def interpreter_record(python: str | os.PathLike = sys.executable, requirements:
         raise ConfigurationError(f"--python {python}: not a Python interpreter that answers "
                                  f"{INTERPRETER_QUERY.name}: {answer.stderr.strip() or answer.stdout.strip()}")
     if not fields.get("library"):
-        raise ConfigurationError(f"--python {python}: Python {fields['version']} without a shared libpython (built "
-                                 "without --enable-shared): a host without Python could not load it")
+        reason = (f"--python {python}: Python {fields['version']} without a shared libpython (built without "
+                  "--enable-shared): a host without Python could not load it")
+        if warn is None:
+            raise ConfigurationError(reason)
+        warn(f"warning: {reason}; the FMUs run in Python hosts only (build with --python for another interpreter)")
     if fields.get("missing"):
         raise ConfigurationError(f"--python {python}: cannot import {fields['missing']}, which the FMUs need "
                                  f"(install them: {python} -m pip install {fields['missing']})")
@@ -350,10 +358,12 @@ def build_all(destination: Path = REPOSITORY / "fmus", progress=print, python: s
     ``python``: the interpreter a host without Python loads (default: this one).
     """
     destination.mkdir(parents=True, exist_ok=True)
-    python = python or sys.executable
     requirements = tuple(sorted({name for c in COMPONENTS for name in c.requirements}))
-    interpreter = interpreter_record(python, requirements)
-    progress(f"FMUs for a host without Python load {dict(l.split('=', 1) for l in interpreter.splitlines())['library']}")
+    # this build's own interpreter may lack a shared libpython (a warning); one asked for must have it
+    interpreter = interpreter_record(python or sys.executable, requirements, warn=None if python else progress)
+    library = dict(line.split("=", 1) for line in interpreter.splitlines())["library"]
+    if library:
+        progress(f"FMUs for a host without Python load {library}")
     fmus = []
     with tempfile.TemporaryDirectory(prefix="suspension_front_") as staging:
         front = compile_front(Path(staging))

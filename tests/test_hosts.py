@@ -210,3 +210,20 @@ def test_the_build_refuses_an_interpreter_that_cannot_run_the_fmus():
         interpreter_record("/nowhere/python")
     with pytest.raises(ConfigurationError, match="cannot import no_such_module, which the FMUs need"):
         interpreter_record(sys.executable, ("no_such_module",))
+
+
+def test_an_interpreter_without_shared_libpython_is_refused_or_recorded_with_a_warning(tmp_path):
+    """Asked for with --python, it is an error; as the build's own interpreter, a warning (the
+    FMUs then run in Python hosts only)."""
+    from cosim.build import interpreter_record
+    from cosim.errors import ConfigurationError
+
+    static = tmp_path / "python"
+    static.write_text("#!/bin/sh\nprintf 'executable=/x/python\\nlibrary=\\nhome=/x\\npath=\\nversion=3.11\\n"
+                      "missing=\\n'\n")
+    static.chmod(0o755)
+    with pytest.raises(ConfigurationError, match="without a shared libpython"):
+        interpreter_record(static)
+    warnings = []
+    assert "library=\n" in interpreter_record(static, warn=warnings.append)
+    assert len(warnings) == 1 and "Python hosts only" in warnings[0]

@@ -341,7 +341,9 @@ static int find_interpreter(Interpreter *python, char *error, size_t size) {
     char *text = read_file(path);
     int status = text ? parse_interpreter(text, python) : -1;
     free(text);
-    if (status) snprintf(error, size, "cannot read the interpreter recorded at build time from %s. %s", path, advice());
+    if (status)
+        snprintf(error, size, "no usable interpreter recorded at build time in %s (one with a shared libpython is "
+                 "needed). %s", path, advice());
     return status;
 }
 
