@@ -218,79 +218,59 @@ class FmuInstance:
         function.argtypes, function.restype = (declared.argtypes if typed else None), declared.restype
         return function
 
-    def _component(self):
-        """The instance's fmi2Component as a ctypes object, for the untyped calls."""
-        return ctypes.c_void_p(self._fmu.component)
-
-    def _prepared(self, names: Sequence[str]):
-        """(count, value references, ctypes buffer, NumPy view of it) for a call on ``names``."""
+    def _arguments(self, names: Sequence[str], orders: Sequence[int] | None = None):
+        """(ctypes arguments of a call on ``names``, NumPy view of its value buffer): component,
+        value references, count, the orders of a derivative call if given, value buffer."""
         count = len(names)
         references = (fmi2ValueReference * count)(*[self._references[n] for n in names])
         buffer = (fmi2Real * count)()
-        return ctypes.c_size_t(count), references, buffer, np.frombuffer(buffer, dtype=np.float64)
+        derivative = () if orders is None else ((fmi2Integer * count)(*orders),)
+        arguments = (ctypes.c_void_p(self._fmu.component), references, ctypes.c_size_t(count), *derivative, buffer)
+        return arguments, np.frombuffer(buffer, dtype=np.float64)
 
-    def real_reader(self, names: Sequence[str]) -> Callable[[], np.ndarray]:
-        """A fast getter of the Real variables ``names``; it returns a view of one reused buffer."""
-        count, references, buffer, view = self._prepared(names)
-        function, component, messages = self._direct("fmi2GetReal", typed=False), self._component(), self.messages
+    def _reader(self, function_name: str, arguments: tuple, view: np.ndarray) -> Callable[[], np.ndarray]:
+        function, messages = self._direct(function_name, typed=False), self.messages
 
         def read() -> np.ndarray:
             start = len(messages)
-            status = function(component, references, count, buffer)
+            status = function(*arguments)
             if status or len(messages) != start:
-                self._checked("fmi2GetReal", status, start)
+                self._checked(function_name, status, start)
             return view
         return read
 
-    def real_writer(self, names: Sequence[str]) -> Callable[[np.ndarray, np.ndarray], None]:
-        """A fast setter of the Real variables ``names``: ``write(row, slots)`` sets them to
-        ``row[slots]``, gathered straight into the call's buffer (no array per call)."""
-        count, references, buffer, view = self._prepared(names)
-        function, component, messages = self._direct("fmi2SetReal", typed=False), self._component(), self.messages
+    def _writer(self, function_name: str, arguments: tuple,
+                view: np.ndarray) -> Callable[[np.ndarray, np.ndarray], None]:
+        function, messages = self._direct(function_name, typed=False), self.messages
 
         def write(row: np.ndarray, slots: np.ndarray) -> None:
             row.take(slots, out=view)  # the ndarray method: numpy.take adds a Python layer
             start = len(messages)
-            status = function(component, references, count, buffer)
+            status = function(*arguments)
             if status or len(messages) != start:
-                self._checked("fmi2SetReal", status, start)
+                self._checked(function_name, status, start)
         return write
 
-    def _prepared_derivatives(self, variables: Sequence[tuple[str, int]]):
-        """(count, value references, orders, ctypes buffer, NumPy view) for (name, order) pairs."""
-        count = len(variables)
-        references = (fmi2ValueReference * count)(*[self._references[n] for n, _ in variables])
-        orders = (fmi2Integer * count)(*[order for _, order in variables])
-        buffer = (fmi2Real * count)()
-        return ctypes.c_size_t(count), references, orders, buffer, np.frombuffer(buffer, dtype=np.float64)
+    def real_reader(self, names: Sequence[str]) -> Callable[[], np.ndarray]:
+        """A fast getter of the Real variables ``names``; it returns a view of one reused buffer."""
+        return self._reader("fmi2GetReal", *self._arguments(names))
+
+    def real_writer(self, names: Sequence[str]) -> Callable[[np.ndarray, np.ndarray], None]:
+        """A fast setter of the Real variables ``names``: ``write(row, slots)`` sets them to
+        ``row[slots]``, gathered straight into the call's buffer (no array per call)."""
+        return self._writer("fmi2SetReal", *self._arguments(names))
 
     def derivative_reader(self, variables: Sequence[tuple[str, int]]) -> Callable[[], np.ndarray]:
         """A fast fmi2GetRealOutputDerivatives of the (output, order) pairs ``variables``, any
         mix of orders in one call; it returns a view of one reused buffer."""
-        count, references, orders, buffer, view = self._prepared_derivatives(variables)
-        function, component, messages = self._direct("fmi2GetRealOutputDerivatives", typed=False), self._component(), self.messages
-
-        def read() -> np.ndarray:
-            start = len(messages)
-            status = function(component, references, count, orders, buffer)
-            if status or len(messages) != start:
-                self._checked("fmi2GetRealOutputDerivatives", status, start)
-            return view
-        return read
+        names, orders = zip(*variables)
+        return self._reader("fmi2GetRealOutputDerivatives", *self._arguments(names, orders))
 
     def derivative_writer(self, variables: Sequence[tuple[str, int]]) -> Callable[[np.ndarray, np.ndarray], None]:
         """A fast fmi2SetRealInputDerivatives of the (input, order) pairs ``variables``:
         ``write(row, slots)`` sets them to ``row[slots]``."""
-        count, references, orders, buffer, view = self._prepared_derivatives(variables)
-        function, component, messages = self._direct("fmi2SetRealInputDerivatives", typed=False), self._component(), self.messages
-
-        def write(row: np.ndarray, slots: np.ndarray) -> None:
-            row.take(slots, out=view)
-            start = len(messages)
-            status = function(component, references, count, orders, buffer)
-            if status or len(messages) != start:
-                self._checked("fmi2SetRealInputDerivatives", status, start)
-        return write
+        names, orders = zip(*variables)
+        return self._writer("fmi2SetRealInputDerivatives", *self._arguments(names, orders))
 
     def get_real(self, names: Sequence[str]) -> list[float]:
         return self._call("fmi2GetReal", self._fmu.getReal, [self._references[n] for n in names])
