@@ -200,14 +200,11 @@ class DeclaredSlave(Fmi2Slave):
         """A function of no argument that returns the values of the outputs ``vrs`` as a
         tuple, as get_real(vrs) does; None when ``vrs`` are not all outputs (get_real serves
         them)."""
-        if not self._real_getters:
-            self._index_reals()
-        names = self._output_names
-        if not vrs or any(vr not in names for vr in vrs):
+        keys = self._names_of(vrs, OUTPUT)
+        if keys is None:
             return None
-        keys = [names[vr] for vr in vrs]
         pick = itemgetter(*keys) if len(keys) > 1 else (lambda cache, key=keys[0]: (cache[key],))
-        derivatives = any(parse_derivative(key) for key in keys)
+        derivatives = not self._derivative_references.isdisjoint(vrs)
 
         def read():
             try:
@@ -229,17 +226,21 @@ class DeclaredSlave(Fmi2Slave):
     def prepared_writer(self, vrs) -> Callable[[Any], None] | None:
         """A function of the values that sets the inputs ``vrs``, as set_real(vrs, values)
         does; None when ``vrs`` are not all inputs (set_real serves them)."""
-        if not self._real_setters:
-            self._index_reals()
-        names = self._input_names
-        if not vrs or any(vr not in names for vr in vrs):
+        keys = self._names_of(vrs, INPUT)
+        if keys is None:
             return None
-        keys = [names[vr] for vr in vrs]
 
         def write(values):
             self.input_values.update(zip(keys, values))
             self._output_cache = None
         return write
+
+    def _names_of(self, vrs, causality: str) -> list[str] | None:
+        """The names of ``vrs`` if every one is a Real of ``causality`` (OUTPUT or INPUT), else None."""
+        if not self._real_getters:
+            self._index_reals()
+        names = self._output_names if causality == OUTPUT else self._input_names
+        return [names[vr] for vr in vrs] if vrs and all(vr in names for vr in vrs) else None
 
     def _index_reals(self):
         reals = {vr: v for vr, v in self.vars.items() if isinstance(v, Real)}
