@@ -202,8 +202,9 @@ def _bundled_packages(script: Path) -> list[str]:
     return sorted(needed)
 
 
-def bundle(component: ComponentBuild, guid: str) -> dict[str, str]:
-    """The FMU's Python files (archive name -> text): the private package and its entry module."""
+def bundle(component: ComponentBuild, guid: str, class_name: str) -> dict[str, str]:
+    """The FMU's Python files (archive name -> text): the private package and its entry module,
+    which imports the wrapper class ``class_name``."""
     import pythonfmu
 
     script = (REPOSITORY / component.script).resolve()
@@ -221,7 +222,6 @@ def bundle(component: ComponentBuild, guid: str) -> dict[str, str]:
     wrapper = component.module
     if wrapper.split(".")[0] not in PROJECT_PACKAGES:  # a script outside the packages (a test's FMU)
         files[f"resources/{package}/{script.name}"] = private_source(script.read_text(), package, str(script))
-    class_name = slave_class(component).__name__
     entry = f"{package}_slave"
     files["resources/slavemodule.txt"] = entry
     files[f"resources/{entry}.py"] = ENTRY_MODULE.format(model=component.model, guid=guid, package=package,
@@ -280,28 +280,27 @@ def derivative_table(slave) -> str:
 def model_description(slave) -> str:
     """modelDescription.xml of the wrapper instance ``slave``, with the capabilities of the
     front library (input interpolation, output derivatives up to DERIVATIVE_ORDER)."""
-    root = slave.to_xml(dict(MODEL_OPTIONS))
-    co_simulation = root.find("CoSimulation")
-    for name, value in MODEL_OPTIONS.items():
-        co_simulation.set(name, str(value).lower())
-    co_simulation.set("maxOutputDerivativeOrder", str(DERIVATIVE_ORDER))
+    root = slave.to_xml(dict(MODEL_OPTIONS))  # pythonfmu writes these options on CoSimulation
+    root.find("CoSimulation").set("maxOutputDerivativeOrder", str(DERIVATIVE_ORDER))
     return parseString(tostring(root, "UTF-8")).toprettyxml(encoding="UTF-8").decode()
 
 
 def build_fmu(component: ComponentBuild, destination: Path, front: Path | None = None,
-              interpreter: str | None = None) -> Path:
+              interpreter: str | None = None, progress=print) -> Path:
     """Build one FMU into ``destination`` and return its path.
 
     ``front`` is the compiled front library (compiled here if None); ``interpreter`` the
-    text of ``resources/interpreter.txt`` (this interpreter's if None).
+    text of ``resources/interpreter.txt`` (if None, this interpreter's, as build_all records
+    it: without a shared libpython, a warning through ``progress``).
     """
     import pythonfmu
 
     with tempfile.TemporaryDirectory(prefix="suspension_build_") as staging:
         staging = Path(staging)
         front = front or compile_front(staging)
-        interpreter = interpreter or interpreter_record(sys.executable, component.requirements)
-        slave = slave_class(component)(instance_name="build", resources=str(staging))
+        interpreter = interpreter or interpreter_record(sys.executable, component.requirements, warn=progress)
+        wrapper = slave_class(component)
+        slave = wrapper(instance_name="build", resources=str(staging))
         description = model_description(slave)
         guid = re.search(r'guid="([^"]+)"', description)[1]
         target = destination / f"{component.model}.fmu"
@@ -311,7 +310,7 @@ def build_fmu(component: ComponentBuild, destination: Path, front: Path | None =
                 fmu.write(front, f"binaries/linux64/{component.model}.so")
                 fmu.write(Path(pythonfmu.__file__).parent / "resources" / "binaries" / "linux64" /
                           "libpythonfmu-export.so", f"binaries/linux64/{EXPORT_LIBRARY}")
-                for name, text in bundle(component, guid).items():
+                for name, text in bundle(component, guid, wrapper.__name__).items():
                     fmu.writestr(name, text)
                 fmu.writestr("resources/derivatives.txt", derivative_table(slave))
                 fmu.writestr("resources/interpreter.txt", interpreter)
@@ -369,7 +368,7 @@ def build_all(destination: Path = REPOSITORY / "fmus", progress=print, python: s
         front = compile_front(Path(staging))
         for component in COMPONENTS:
             progress(f"building {destination / component.model}.fmu")
-            fmus.append(build_fmu(component, destination, front, interpreter))
+            fmus.append(build_fmu(component, destination, front, interpreter, progress))
     progress(f"packing {destination / SSP_NAME}")
     ssp = pack_ssp(fmus, destination)
     from cosim import __version__
