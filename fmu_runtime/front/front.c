@@ -156,7 +156,7 @@ static char runtime_module[512];  /* <package>.fmu_runtime.fmi_slave of this FMU
 static pthread_mutex_t load_lock = PTHREAD_MUTEX_INITIALIZER;
 static void *export_handle;
 static int live_instances;
-static char resources[PATH_MAX];
+static char resources[PATH_MAX], binaries[PATH_MAX];  /* the FMU's folders */
 static Derivatives *inputs, *outputs;
 static size_t input_count, output_count;
 
@@ -209,6 +209,7 @@ static int locate(char *error, size_t size) {
             return -1;
         }
         *slash = '\0';
+        if (up == 0) copy(binaries, sizeof binaries, library);
     }
     snprintf(resources, sizeof resources, "%s/resources", library);
     return 0;
@@ -611,11 +612,7 @@ static fmi2Status set_real(Instance *self, const fmi2ValueReference vr[], size_t
 
 static int load_export_library(char *error, size_t size) {
     char path[PATH_MAX + 64];
-    char *binaries = strdup(resources);
-    if (!binaries) return -1;
-    *strrchr(binaries, '/') = '\0';
-    snprintf(path, sizeof path, "%s/binaries/linux64/%s", binaries, EXPORT_LIBRARY);
-    free(binaries);
+    snprintf(path, sizeof path, "%s/%s", binaries, EXPORT_LIBRARY);
     export_handle = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (!export_handle) {
         snprintf(error, size, "cannot load pythonfmu's export library: %s", dlerror());
@@ -857,7 +854,6 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
                  "(logged above); the instance can only be freed", self->name, currentCommunicationPoint);
         log_message(self, fmi2Fatal, message);
         release_slave(self);  /* as pythonfmu releases it */
-        self->stepped = 1;
     }
     return status;
 }
