@@ -35,6 +35,43 @@ def edited_ssp(target: Path, edits: dict) -> Path:
     return target
 
 
+def configuration_plan(system, configuration: str) -> dict:
+    """What a foreign host needs to co-simulate ``configuration`` of the loaded ``system``:
+    ``fmus`` {instance: FMU path}, ``parameters`` {instance: [(type, value reference, value)]},
+    ``outputs`` [(instance, value reference)] with their ``columns`` (``instance.variable``), and
+    ``connections`` [(source, value reference, target, value reference)]."""
+    from cosim import resolve_parameters
+
+    variant = system.for_configuration(configuration)
+    parameters = resolve_parameters(variant, configuration)
+    plan = {"fmus": {}, "parameters": {}, "outputs": [], "columns": [], "connections": []}
+    for name, component in variant.components.items():
+        variables = component.variables
+        plan["fmus"][name] = str(component.fmu_path)
+        plan["parameters"][name] = [(variables[p].type, variables[p].valueReference, value)
+                                    for p, value in parameters[name].items()]
+        for output in component.names("output"):
+            plan["outputs"].append((name, variables[output].valueReference))
+            plan["columns"].append(f"{name}.{output}")
+    for connection in variant.connections:
+        (source, output), (target, name) = connection.source, connection.target
+        plan["connections"].append((source, variant.components[source].variables[output].valueReference,
+                                    target, variant.components[target].variables[name].valueReference))
+    return plan
+
+
+def assert_within_peak(got, expected, tolerance: float, label: str, names=None) -> None:
+    """Every column of ``got`` within ``tolerance`` of the peak of the same column of ``expected``."""
+    import numpy as np
+
+    assert got.shape == expected.shape, label
+    scale = np.maximum(np.max(np.abs(expected), axis=0), 1e-12)
+    error = np.max(np.abs(got - expected), axis=0) / scale
+    worst = int(np.argmax(error))
+    column = names[worst] if names else f"column {worst}"
+    assert error[worst] < tolerance, f"{label}: {column} off by {error[worst]:.2e} of its peak"
+
+
 def with_controller(target: Path, fmu: Path) -> Path:
     """A copy of the built SSP at ``target`` whose SSDs run ``fmu`` in place of FeedbackController.fmu."""
     with zipfile.ZipFile(SSP) as original, zipfile.ZipFile(target, "w") as copy:

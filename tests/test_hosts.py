@@ -20,8 +20,8 @@ import pytest
 from fmpy import read_model_description
 from fmpy.util import read_csv
 
-from conftest import FMUS, MODELS, REPOSITORY
-from cosim import __version__, resolve_parameters, simulate
+from conftest import FMUS, MODELS, REPOSITORY, assert_within_peak, configuration_plan
+from cosim import __version__, simulate
 from cosim.cross_check import INPUTS, STEP, STOP, folder
 
 BARE = {"HOME": os.environ.get("HOME", "/root"), "PATH": "/usr/bin:/bin"}  # env -i HOME=$HOME PATH=/usr/bin:/bin
@@ -59,14 +59,6 @@ def references(fmu: Path) -> dict[str, int]:
     return {v.name: v.valueReference for v in read_model_description(str(fmu)).modelVariables}
 
 
-def assert_close(got: np.ndarray, expected: np.ndarray, names: list[str], tolerance: float = TOLERANCE):
-    assert got.shape == expected.shape
-    for column, name in enumerate(names):
-        scale = max(np.max(np.abs(expected[:, column])), 1e-12)
-        error = np.max(np.abs(got[:, column] - expected[:, column])) / scale
-        assert error < tolerance, f"{name}: {error:.2e} of its peak"
-
-
 @pytest.mark.parametrize("model", MODELS)
 def test_the_c_host_reproduces_each_cross_check_reference_from_a_bare_environment(built, c_host, tmp_path, model):
     directory = folder(FMUS / "cross-check", model, __version__)
@@ -81,7 +73,7 @@ def test_the_c_host_reproduces_each_cross_check_reference_from_a_bare_environmen
     done, result = run_host(c_host, plan, tmp_path)
     assert done.returncode == 0, done.stderr
     expected = np.column_stack([reference[n] for n in reference.dtype.names])
-    assert_close(result, expected, ["time", *outputs])
+    assert_within_peak(result, expected, TOLERANCE, model, ["time", *outputs])
     assert np.ptp(expected[:, 1:], axis=0).max() > 0  # the reference exercises the model
 
 
@@ -133,7 +125,7 @@ def test_the_c_host_drives_the_standard_derivative_functions(built, c_host, tmp_
         slave.set_real([internal[n] for n in inputs], list(table[k, 1:]))
         slave.do_step(t[k], step)
         expected[k + 1] = [t[k + 1], *slave.get_real(get)]
-    assert_close(result, expected, ["time", *read])
+    assert_within_peak(result, expected, TOLERANCE, "QuarterCar derivatives", ["time", *read])
     assert np.all(np.abs(result[:, 3:]).max(axis=0) > 0)
 
 
@@ -142,29 +134,22 @@ def test_the_c_host_drives_the_standard_derivative_functions(built, c_host, tmp_
 def test_a_c_host_co_simulates_all_four_fmus_as_the_masters_jacobi(system, c_host, tmp_path, configuration):
     """All four FMUs of a configuration in one C process, plain Jacobi: the master's
     ``--coupling jacobi`` to 1e-9 of each output's peak."""
-    variant = system.for_configuration(configuration)
-    parameters = resolve_parameters(variant, configuration)
-    stop = 1.0
-    plan, columns = [f"step {1e-3!r}", f"stop {stop!r}"], []
-    for name, component in variant.components.items():
-        plan.append(f"fmu {name} {component.fmu_path}")
-        for parameter, value in parameters[name].items():
-            variable = component.variables[parameter]
-            kind = {"Real": "real", "Boolean": "bool", "String": "string"}[variable.type]
+    stop, configured = 1.0, configuration_plan(system, configuration)
+    plan = [f"step {1e-3!r}", f"stop {stop!r}"]
+    for name, path in configured["fmus"].items():
+        plan.append(f"fmu {name} {path}")
+        for kind, reference, value in configured["parameters"][name]:
+            kind = {"Real": "real", "Boolean": "bool", "String": "string"}[kind]
             text = str(int(value)) if kind == "bool" else repr(value) if kind == "real" else value
-            plan.append(f"{kind} {name} {variable.valueReference} {text}")
-        for output in component.names("output"):
-            plan.append(f"output {name} {component.variables[output].valueReference}")
-            columns.append(f"{name}.{output}")
-    for connection in variant.connections:
-        (source, output), (target, name) = connection.source, connection.target
-        plan.append(f"connect {source} {variant.components[source].variables[output].valueReference} "
-                    f"{target} {variant.components[target].variables[name].valueReference}")
+            plan.append(f"{kind} {name} {reference} {text}")
+    plan += [f"output {name} {reference}" for name, reference in configured["outputs"]]
+    plan += ["connect {} {} {} {}".format(*connection) for connection in configured["connections"]]
+    columns = configured["columns"]
     done, result = run_host(c_host, plan, tmp_path)
     assert done.returncode == 0, done.stderr
     master = simulate(system, configuration, stop_time=stop, coupling="jacobi")
     expected = np.column_stack([master["time"], *(master[c] for c in columns)])
-    assert_close(result, expected, ["time", *columns])
+    assert_within_peak(result, expected, TOLERANCE, configuration, ["time", *columns])
 
 
 def test_a_missing_interpreter_is_fmi2fatal_with_the_way_out_and_the_host_lives(built, c_host, tmp_path):
@@ -199,7 +184,8 @@ def test_the_override_interpreter_runs_the_fmu(built, c_host, tmp_path):
     done, result = run_host(c_host, plan, tmp_path, {**BARE, "SUSPENSION_FMU_PYTHON": sys.executable})
     assert done.returncode == 0, done.stderr
     reference = read_csv(str(directory / "RoadProfile_ref.csv"))
-    assert_close(result, np.column_stack([reference["time"], reference["z"]]), ["time", "z"])
+    assert_within_peak(result, np.column_stack([reference["time"], reference["z"]]), TOLERANCE, "RoadProfile",
+                       ["time", "z"])
 
 
 def test_the_build_refuses_an_interpreter_that_cannot_run_the_fmus():

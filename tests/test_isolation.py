@@ -21,8 +21,8 @@ import numpy as np
 import pytest
 from fmpy.util import read_csv
 
-from conftest import FMUS, MODELS, REPOSITORY
-from cosim import __version__, resolve_parameters, simulate
+from conftest import FMUS, MODELS, REPOSITORY, assert_within_peak, configuration_plan
+from cosim import __version__, simulate
 from cosim.cross_check import STEP, STOP, folder
 
 SCRIPT = REPOSITORY / "tests" / "hosts" / "fmpy_script.py"
@@ -88,13 +88,6 @@ def reference(model: str) -> np.ndarray:
     return np.column_stack([table[n] for n in table.dtype.names])
 
 
-def assert_close(got: np.ndarray, expected: np.ndarray, tolerance: float, label: str):
-    assert got.shape == expected.shape, label
-    scale = np.maximum(np.max(np.abs(expected), axis=0), 1e-12)
-    error = np.max(np.abs(got - expected), axis=0) / scale
-    assert error.max() < tolerance, f"{label}: {error.max():.2e} of the peak"
-
-
 @pytest.mark.parametrize("order", [MODELS, MODELS[::-1]], ids=["forward", "reverse"])
 def test_every_fmu_runs_in_a_clean_python_one_after_the_other(built, clean_python, tmp_path, order):
     """fmpy.simulate_fmu on each FMU in one process (fmpy deletes each FMU's folder after its
@@ -103,31 +96,19 @@ def test_every_fmu_runs_in_a_clean_python_one_after_the_other(built, clean_pytho
     runs = cross_check_runs(order) + [[f"{name} again", *rest] for name, *rest in cross_check_runs(order)]
     results = run_script(clean_python, {"simulate": runs}, tmp_path)
     for name, *_ in runs:
-        assert_close(results[name], reference(name.split()[0]), 1e-9, name)
+        assert_within_peak(results[name], reference(name.split()[0]), 1e-9, name)
     assert not PROJECT_MODULES & set(results["modules"])
 
 
 @pytest.mark.parametrize("configuration", ["thesis-ch4-initial", "thesis-ch4-optimised-hydraulic"])
 def test_an_fmpy_script_in_a_clean_python_co_simulates_the_four_fmus_as_the_master(system, clean_python, tmp_path,
                                                                                   configuration):
-    variant = system.for_configuration(configuration)
-    parameters = resolve_parameters(variant, configuration)
-    plan = {"fmus": {}, "parameters": {}, "connections": [], "outputs": [], "stop": 1.0, "step": 1e-3}
-    columns = []
-    for name, component in variant.components.items():
-        plan["fmus"][name] = str(component.fmu_path)
-        plan["parameters"][name] = [(component.variables[p].type, component.variables[p].valueReference, value)
-                                    for p, value in parameters[name].items()]
-        for output in component.names("output"):
-            plan["outputs"].append((name, component.variables[output].valueReference))
-            columns.append(f"{name}.{output}")
-    for connection in variant.connections:
-        (source, output), (target, name) = connection.source, connection.target
-        plan["connections"].append((source, variant.components[source].variables[output].valueReference,
-                                    target, variant.components[target].variables[name].valueReference))
+    plan = {**configuration_plan(system, configuration), "stop": 1.0, "step": 1e-3}
+    columns = plan["columns"]
     got = run_script(clean_python, {"system": plan}, tmp_path)["system"]
     master = simulate(system, configuration, stop_time=1.0, coupling="jacobi")
-    assert_close(got, np.column_stack([master["time"], *(master[c] for c in columns)]), 1e-12, configuration)
+    assert_within_peak(got, np.column_stack([master["time"], *(master[c] for c in columns)]), 1e-12, configuration,
+                       ["time", *columns])
 
 
 @pytest.fixture(scope="module")
