@@ -449,15 +449,15 @@ def _run_propagated(instances: dict[str, FmuInstance], operations: list[Operatio
     """Initial values and every communication point propagated in dependency order (every
     scheme but Jacobi)."""
     data, steps, stride, step_size, progress = run.data, run.steps, run.stride, run.step_size, run.progress
+    calls = [(operation.reads, fast_call(instances[operation.instance], operation), operation.slots)
+             for operation in operations]
     try:
-        _propagate(instances, operations, data[0])
+        _propagate(calls, data[0])
         for instance in instances.values():
             instance.exit_initialization()
     except FmuFailure as failure:
         raise ParameterError(failure.reason) from None
     steppers = [instance.stepper() for instance in instances.values()]
-    calls = [(operation.reads, fast_call(instances[operation.instance], operation), operation.slots)
-             for operation in operations]
     start_time, k = run.start_time, 0
     row = data[0].copy()  # the communication point being propagated; every stride-th is recorded
     try:
@@ -554,11 +554,10 @@ def fast_call(instance: FmuInstance, operation: Operation):
     return instance.derivative_writer(variables)
 
 
-def _propagate(instances: dict[str, FmuInstance], operations: list[Operation], row: np.ndarray) -> None:
-    """One communication point: every get and set in dependency order; row[0] is time."""
-    for operation in operations:
-        call = fast_call(instances[operation.instance], operation)
-        if operation.reads:
-            row[operation.slots] = call()
+def _propagate(calls: list, row: np.ndarray) -> None:
+    """One communication point: the prepared (reads, call, slots) in dependency order; row[0] is time."""
+    for reads, call, slots in calls:
+        if reads:
+            row[slots] = call()
         else:
-            call(row, operation.slots)
+            call(row, slots)
