@@ -32,6 +32,7 @@
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
+#include <ftw.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -274,12 +275,21 @@ static int get_outputs(int f, double *connected, double *recorded) {
     return 0;
 }
 
+static char work[] = "/tmp/fmi_host_XXXXXX";
+
+static int remove_entry(const char *path, const struct stat *status, int kind, struct FTW *where) {
+    (void)status; (void)kind; (void)where;
+    return remove(path);
+}
+
+static void remove_work(void) { nftw(work, remove_entry, 16, FTW_DEPTH | FTW_PHYS); }
+
 int main(int argc, char **argv) {
     if (argc != 3) { fprintf(stderr, "usage: fmi_host PLAN RESULT.csv\n"); return 2; }
     FILE *plan = fopen(argv[1], "r");
     if (!plan) { fprintf(stderr, "cannot open %s\n", argv[1]); return 2; }
-    char work[] = "/tmp/fmi_host_XXXXXX";
     if (!mkdtemp(work)) return 2;
+    atexit(remove_work);  /* the unpacked FMUs go with the host, whichever way it exits */
     double step = 1e-3, stop = 1.0;
     char line[4096], a[256], b[256], c[4096], d[256], e[256];
     while (fgets(line, sizeof line, plan)) {

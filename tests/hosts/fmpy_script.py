@@ -13,7 +13,9 @@ parameters, connections and outputs of one configuration, co-simulated with ``FM
 """
 
 import json
+import os
 import sys
+import tempfile
 
 import numpy as np
 from fmpy import extract, read_model_description, simulate_fmu
@@ -32,7 +34,8 @@ def simulate_each(runs):
 
 def instantiate(instance, path):
     description = read_model_description(path)
-    fmu = FMU2Slave(guid=description.guid, unzipDirectory=extract(path),
+    folder = tempfile.mkdtemp(prefix=f"{instance}_", dir=os.getcwd())  # in the caller's folder, removed with it
+    fmu = FMU2Slave(guid=description.guid, unzipDirectory=extract(path, folder),
                     modelIdentifier=description.coSimulation.modelIdentifier, instanceName=instance)
     fmu.instantiate()
     fmu.setupExperiment(startTime=0.0)
