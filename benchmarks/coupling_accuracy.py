@@ -28,7 +28,7 @@ sys.path.insert(0, str(REPOSITORY / "tests"))
 
 def timing(system, couplings, steps, repeat: int) -> dict[tuple[str, float], float]:
     """Wall time per communication step [s], the fastest of ``repeat`` runs."""
-    from cosim.master import simulate
+    from cosim.runtime.master import simulate
 
     found = {}
     for step in steps:
@@ -44,7 +44,8 @@ def timing(system, couplings, steps, repeat: int) -> dict[tuple[str, float], flo
 
 def main() -> None:
     from cosim import load_system
-    from cosim.master import COUPLINGS, DEFAULT_COUPLING, fmi_calls_per_step, simulate
+    from cosim.runtime.master import simulate
+    from cosim.runtime.schedule import COUPLINGS, DEFAULT_COUPLING, fmi_calls_per_step
     from coupling_cases import QUANTITIES, STOP_TIME, cases, errors, reference
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -16,7 +16,7 @@ import argparse
 import time
 from pathlib import Path
 
-from cosim.frequency_response import measure
+from cosim.analysis.frequency_response import measure
 
 REPOSITORY = Path(__file__).resolve().parent.parent
 

@@ -36,7 +36,7 @@ def resident_mb() -> float:
 
 
 def live_instances() -> int:
-    from cosim.instance import FmuInstance
+    from cosim.runtime.instance import FmuInstance
 
     gc.collect()
     return sum(1 for o in gc.get_objects() if isinstance(o, FmuInstance) and o._alive)

@@ -20,7 +20,7 @@ SSP = REPOSITORY / "fmus" / "ActiveSuspension.ssp"
 def main() -> None:
     from distributed import LocalCluster
 
-    from cosim.sweep import Road, cases, random_design, run_sweep
+    from cosim.analysis.sweep import Road, cases, random_design, run_sweep
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=200)

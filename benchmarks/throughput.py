@@ -61,7 +61,7 @@ class Null{model}(_Real):
 def build_null_ssp(folder: Path) -> Path:
     """A copy of the SSP whose FMUs do nothing but have every variable and the same FMI layer
     (built by the project's build: front library, derivative interface, private package)."""
-    from cosim.build import COMPONENTS, ComponentBuild, build_fmu, slave_class
+    from cosim.build.fmus import COMPONENTS, ComponentBuild, build_fmu, slave_class
 
     null_ssp = folder / "Null.ssp"
     null = {}
@@ -97,8 +97,10 @@ def master(ssp: Path, steps: int, coupling: str) -> float:
 def call_floor(null_ssp: Path, steps: int, coupling: str) -> float:
     """The master's calls, in its order, as a bare loop over prepared ctypes calls."""
     from cosim import load_system
-    from cosim.instance import FmuInstance
-    from cosim.master import EXCHANGED_ORDER, fast_call, propagation_schedule, resolve_parameters
+    from cosim.runtime.instance import FmuInstance
+    from cosim.runtime.master import fast_call
+    from cosim.runtime.parameters import resolve_parameters
+    from cosim.runtime.schedule import EXCHANGED_ORDER, propagation_schedule
 
     with load_system(null_ssp) as system:
         system = system.for_configuration(CONFIGURATION)
@@ -166,7 +168,7 @@ def monolithic(steps: int) -> float:
 
 
 def main() -> None:
-    from cosim.master import COUPLINGS, DEFAULT_COUPLING
+    from cosim.runtime.schedule import COUPLINGS, DEFAULT_COUPLING
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--stop-time", type=float, default=10.0, help="simulated seconds (default: %(default)s)")

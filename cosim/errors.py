@@ -25,7 +25,7 @@ class SimulationError(SuspensionError, RuntimeError):
     """A component failed while the system was being simulated.
 
     ``partial`` holds the results up to the last communication point that was complete
-    (a :class:`cosim.results.Result`), or None when the run failed before the first one.
+    (a :class:`cosim.runtime.results.Result`), or None when the run failed before the first one.
     """
 
     def __init__(self, message: str, partial=None):

@@ -37,6 +37,7 @@ from fmu_runtime.declarations import (
     parameter_declarations,
     parse_derivative,
 )
+from fmu_runtime import __version__
 from fmu_runtime.errors import ParameterError
 
 PROJECT = "active-suspension"
@@ -77,7 +78,7 @@ class DeclaredSlave(Fmi2Slave):
         self.modelName = self.model_name
         self.author = PROJECT
         self.license = LICENSE
-        self.version = "0.1.0"
+        self.version = __version__
         self.default_experiment = DefaultExperiment(start_time=0.0, stop_time=3.0, step_size=1e-3)
         self.declarations: Dict[str, Variable] = {}
         self.parameter_values: Dict[str, Any] = {}

@@ -118,7 +118,15 @@ def airborne_state_space(p: QuarterCarParameters) -> tuple[np.ndarray, np.ndarra
 
 def state_space(p: QuarterCarParameters) -> tuple[np.ndarray, np.ndarray]:
     """Continuous matrices A, B of x' = A x + B u, x = [x1, x1', x2, x2'], u = [x0, F]."""
-    m1, m2, k1, k2, b = p.wheel_mass, p.body_mass, p.tire_stiffness, p.spring_stiffness, p.damper_damping
+    return contact_matrices(p.wheel_mass, p.body_mass, p.tire_stiffness, p.spring_stiffness, p.damper_damping)
+
+
+def contact_matrices(wheel_mass: float, body_mass: float, tire_stiffness: float, spring_stiffness: float,
+                     damper_damping: float) -> tuple[np.ndarray, np.ndarray]:
+    """A, B of the quarter car with the tire on the road (eqs. 4.40-4.41 corrected, SPEC 5.3-5.4),
+    x = [x1, x1', x2, x2'], u = [x0, F]: the one statement of the plant's linear dynamics, which
+    the FMU steps and the analysis (cosim.analysis.linear) closes the loop around."""
+    m1, m2, k1, k2, b = wheel_mass, body_mass, tire_stiffness, spring_stiffness, damper_damping
     a = np.array([
         [0.0, 1.0, 0.0, 0.0],
         [-(k1 + k2) / m1, -b / m1, k2 / m1, b / m1],

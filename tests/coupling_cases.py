@@ -29,7 +29,7 @@ class Case:
 
 def cases(system) -> list[Case]:
     """Every shipped configuration: its own road step; ch. V configurations at +-3 and +-4 in."""
-    from cosim.master import parameter_values
+    from cosim.runtime.parameters import parameter_values
 
     found = []
     for configuration in system.configurations:
@@ -40,7 +40,7 @@ def cases(system) -> list[Case]:
 
 def reference(system, case: Case, times: np.ndarray) -> dict[str, np.ndarray]:
     """The monolithic solution of ``case`` at ``times``."""
-    from cosim.master import parameter_values
+    from cosim.runtime.parameters import parameter_values
 
     p = {**parameter_values(system, case.configuration), "road.height": case.height}
     solve = hydraulic_step if "hydraulic" in case.configuration else hybrid_step

@@ -7,11 +7,11 @@ the process and the bug.
 
 import sys
 
-import cosim.instance
+import cosim.runtime.instance
 from cosim import load_system, simulate
 
 if sys.argv[2:] == ["unpatched"]:
-    cosim.instance.release_library_state = lambda fmu: None
+    cosim.runtime.instance.release_library_state = lambda fmu: None
 
 with load_system(sys.argv[1]) as system:
     simulate(system, "thesis-ch4-initial", stop_time=0.01, coupling="gauss-seidel")

@@ -13,7 +13,7 @@ from conftest import SSP
 
 from cosim import load_system, simulate
 from cosim.errors import ConfigurationError
-from cosim.system import safe_extract
+from cosim.runtime.archive import safe_extract
 
 
 def _with_entry(target: Path, name: str, data: bytes = b"x", replace: dict | None = None) -> Path:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from fmu_runtime.declarations import INCH
-from cosim.nonlinear import (ASYMMETRIC, BASE, CANCELLATION, CANCELLATION_DIP, STEP, asymmetric_overrides,
+from cosim.analysis.chapter5 import (ASYMMETRIC, BASE, CANCELLATION, CANCELLATION_DIP, STEP, asymmetric_overrides,
                              cancellation_gains, limits, simulate_step)
 from reference import hybrid_step
 

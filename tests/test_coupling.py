@@ -15,7 +15,7 @@ import pytest
 
 from coupling_cases import CH5_HEIGHTS, INCH, STOP_TIME, Case, errors, reference
 from cosim import simulate
-from cosim.master import DEFAULT_COUPLING
+from cosim.runtime.schedule import DEFAULT_COUPLING
 
 GOAL = 0.005  # share of the peak
 CONFIGURATIONS = ("passive", "thesis-ch4-initial", "thesis-ch4-stage1", "thesis-ch4-optimised", "thesis-ch4-stage3",

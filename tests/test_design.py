@@ -13,9 +13,9 @@ from conftest import SSP, run_cli
 from reference import closed_loop_matrices, monolithic_step
 
 from cosim import simulate
-from cosim.frequency_response import DEFAULT_STEP, measure
-from cosim.linear import LinearModel, decibels, reference_response
-from cosim.optimise import (BOUNDS, STAGES, THESIS_STAGE_ONE, VERIFY_STEP, cosimulated_tracking, model_target,
+from cosim.analysis.frequency_response import DEFAULT_STEP, measure
+from cosim.analysis.linear import LinearModel, decibels, reference_response
+from cosim.analysis.optimise import (BOUNDS, STAGES, THESIS_STAGE_ONE, VERIFY_STEP, cosimulated_tracking, model_target,
                             optimise_parameters, optimise_stages, tracking_cost)
 
 STAGE_CONFIGURATIONS = [stage.configuration for stage in STAGES]
@@ -106,7 +106,7 @@ def test_describe_cli_text_and_json(built, tmp_path):
 
 def test_tracking_cost_equals_numerical_integration(models):
     """The Lyapunov form of J against integrating the loop and the reference step by step."""
-    from cosim.optimise import reference_state_space
+    from cosim.analysis.optimise import reference_state_space
 
     model = models["thesis-ch4-initial"]
     a_t, b_t, c_t, d_t = reference_state_space()

@@ -16,9 +16,9 @@ import pytest
 
 from conftest import SSP, run_cli, with_controller
 from cosim import load_system, simulate
-from cosim.build import ComponentBuild, build_fmu
+from cosim.build.fmus import ComponentBuild, build_fmu
 from cosim.errors import SimulationError
-from cosim.instance import FmuInstance
+from cosim.runtime.instance import FmuInstance
 
 FAULT_TIME = 0.05  # s
 STEPS = round(FAULT_TIME / 1e-3)

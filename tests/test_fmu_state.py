@@ -115,7 +115,7 @@ def test_outputs_follow_a_parameter_set_after_a_read(built, tmp_path):
     from fmpy.fmi2 import FMU2Slave
     from fmpy import extract
 
-    from cosim.instance import release_library_state
+    from cosim.runtime.instance import release_library_state
 
     path = FMUS / "RoadProfile.fmu"
     description = describe(str(path))

@@ -9,7 +9,7 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
 from conftest import FMUS, MODELS
-from cosim.instance import release_library_state
+from cosim.runtime.instance import release_library_state
 
 _SENSORS = ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a")
 EXPECTED_DEPENDENCIES = {

@@ -13,7 +13,8 @@ import pytest
 
 from conftest import REPOSITORY, with_controller
 from cosim import load_system, simulate
-from cosim.master import HeldInputsWarning, propagation_schedule
+from cosim.runtime.master import HeldInputsWarning
+from cosim.runtime.schedule import propagation_schedule
 from test_hosts import compile_c
 
 SENSORS = ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a")

@@ -9,7 +9,7 @@ import pytest
 from conftest import SSP
 
 from cosim import simulate
-from cosim.libcosim_engine import run_libcosim
+from cosim.runtime.libcosim import run_libcosim
 
 CONFIGURATIONS = ["passive", "thesis-ch4-initial", "thesis-ch4-stage1", "thesis-ch4-optimised", "thesis-ch4-stage3",
                   "thesis-ch4-stage4", "thesis-ch4-optimised-hydraulic", "thesis-ch5-asymmetric",

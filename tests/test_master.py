@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from cosim.errors import ConfigurationError
-from cosim.master import communication_steps, propagation_schedule, simulate
-from cosim.system import Component, Connection, System
+from cosim.runtime.master import communication_steps, simulate
+from cosim.runtime.schedule import propagation_schedule
+from cosim.runtime.system import Component, Connection, System
 
 
 def _component(name, inputs, outputs):

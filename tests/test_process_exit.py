@@ -3,7 +3,7 @@
 pythonfmu 0.7 releases its library state twice when a process exits with an FMU library
 still loaded; glibc then aborts now and then ("corrupted double-linked list"). valgrind sees
 the invalid access every time, so the check is deterministic: with pythonfmu's export
-library as the FMUs' binary and the master's workaround (cosim.instance.release_library_state)
+library as the FMUs' binary and the master's workaround (cosim.runtime.instance.release_library_state)
 off, the bug must show; with the FMUs' own front library, which releases that state when
 the last instance is freed, it must not, even with the master's workaround off.
 """

@@ -10,7 +10,7 @@ import pytest
 from conftest import SSP, run_cli
 
 from cosim.errors import ConfigurationError
-from cosim.sweep import Road, cases, grid_design, random_design, run_sweep
+from cosim.analysis.sweep import Road, cases, grid_design, random_design, run_sweep
 
 ROADS = [Road("step", 0.0762), Road("step", -0.0762)]
 

@@ -13,15 +13,17 @@ from __future__ import annotations
 
 import itertools
 import math
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 import numpy as np
 
+from cosim.analysis.parallel import Engine
 from cosim.errors import ConfigurationError, SuspensionError
-from cosim.metrics import airborne_time
+from cosim.files import atomic_output, write_csv
+from cosim.runtime import communication_steps, load_system, resolve_parameters, simulate
+from cosim.analysis.metrics import airborne_time, integral_square, peak, root_mean_square
 
 METRICS = ("ise_body_acceleration", "rms_body_acceleration", "peak_suspension_deflection", "peak_tire_force",
            "rms_tire_force", "airborne_time")
@@ -90,31 +92,25 @@ def cases(design: list[dict[str, float]], roads: list[Road]) -> list[Case]:
 
 # -- one case, in whichever process runs it -------------------------------------------------
 
-_SYSTEMS: dict[str, Any] = {}
+@dataclass(frozen=True)
+class CaseRun:
+    """What every case of a sweep shares: the configuration it starts from and the run's times."""
+
+    configuration: str | None
+    stop_time: float
+    step_size: float
+    case: Case
 
 
-def _system(ssp: str):
-    """The SSP loaded once per process (workers keep it for all their cases)."""
-    if ssp not in _SYSTEMS:
-        import atexit
-
-        from cosim.system import load_system
-
-        _SYSTEMS[ssp] = load_system(ssp)
-        atexit.register(_SYSTEMS[ssp].close)
-    return _SYSTEMS[ssp]
-
-
-def run_case(ssp: str, configuration: str | None, case: Case, stop_time: float, step_size: float) -> dict[str, Any]:
+def run_case(system, task: CaseRun) -> dict[str, Any]:
     """Co-simulate one case; its row: metrics, or status ``failed`` and the error. Never raises
     for a failure of the case itself."""
-    from cosim.master import simulate
-
+    case = task.case
     row: dict[str, Any] = {"case": case.index, **case.parameters, "road.profile": case.road.profile,
                            "road.height": case.road.height, "road.frequency": case.road.frequency}
     try:
-        result = simulate(_system(ssp), configuration, {**case.road.overrides(), **case.parameters},
-                          stop_time=stop_time, step_size=step_size)
+        result = simulate(system, task.configuration, {**case.road.overrides(), **case.parameters},
+                          stop_time=task.stop_time, step_size=task.step_size)
         row.update(status="ok", error="", **case_metrics(result))
     except SuspensionError as error:
         row.update(status="failed", error=str(error).splitlines()[0], **{m: math.nan for m in METRICS})
@@ -124,14 +120,11 @@ def run_case(ssp: str, configuration: str | None, case: Case, stop_time: float, 
 def case_metrics(result) -> dict[str, float]:
     """Integral-square and RMS body acceleration, peak deflection, peak and RMS dynamic tire force
     (from static equilibrium), time with the tire off the road."""
-    time = result["time"]
-    duration = time[-1] - time[0]
-    acceleration, tire = result["plant.body.a"], result["plant.tire.force"]
-    ise = float(np.trapezoid(acceleration ** 2, time))
-    return {"ise_body_acceleration": ise, "rms_body_acceleration": math.sqrt(ise / duration),
-            "peak_suspension_deflection": float(np.max(np.abs(result["plant.suspension.deflection"]))),
-            "peak_tire_force": float(np.max(np.abs(tire))),
-            "rms_tire_force": math.sqrt(float(np.trapezoid(tire ** 2, time)) / duration),
+    return {"ise_body_acceleration": integral_square(result),
+            "rms_body_acceleration": root_mean_square(result, "plant.body.a"),
+            "peak_suspension_deflection": peak(result, "plant.suspension.deflection"),
+            "peak_tire_force": peak(result, "plant.tire.force"),
+            "rms_tire_force": root_mean_square(result, "plant.tire.force"),
             "airborne_time": airborne_time(result)}
 
 
@@ -140,61 +133,20 @@ def case_metrics(result) -> dict[str, float]:
 def run_sweep(ssp: Path, configuration: str | None, all_cases: list[Case], stop_time: float, step_size: float,
               workers: int | None = None, scheduler: str | None = None, progress: bool = True) -> list[dict]:
     """Every case's row, in case order. ``workers=1`` without a scheduler runs in this process;
-    otherwise on ``scheduler`` or on a local cluster of ``workers`` processes (default: one per core).
+    otherwise on ``scheduler`` or on a local cluster of ``workers`` processes (default: one per
+    core), see cosim.analysis.parallel.
 
     Raises:
         ConfigurationError: unknown parameter names or options, found before anything runs.
     """
     _check(ssp, configuration, all_cases, stop_time, step_size)
-    from tqdm import tqdm
-
-    rows = []
-    with tqdm(total=len(all_cases), unit="case", desc="sweep", disable=not progress, leave=False) as bar:
-        if scheduler is None and (workers or os.cpu_count() or 1) == 1:
-            for case in all_cases:
-                rows.append(run_case(str(ssp), configuration, case, stop_time, step_size))
-                bar.update()
-        else:
-            rows = _run_on_dask(str(ssp), configuration, all_cases, stop_time, step_size, workers, scheduler, bar)
+    tasks = [CaseRun(configuration, stop_time, step_size, case) for case in all_cases]
+    with Engine(workers, scheduler) as engine:
+        rows = engine.map(run_case, ssp, tasks, unit="case", description="sweep", progress=progress)
     return sorted(rows, key=lambda row: row["case"])
 
 
-def run_cases(ssp: str, configuration: str | None, chunk: list[Case], stop_time: float,
-              step_size: float) -> list[dict[str, Any]]:
-    """The rows of several cases: one Dask task, so that scheduling costs little per case."""
-    return [run_case(ssp, configuration, case, stop_time, step_size) for case in chunk]
-
-
-def _run_on_dask(ssp, configuration, all_cases, stop_time, step_size, workers, scheduler, bar) -> list[dict]:
-    from distributed import Client, LocalCluster, as_completed
-
-    cluster = None
-    if scheduler is None:
-        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
-    try:
-        with Client(cluster or scheduler) as client:
-            # About eight tasks per worker: few enough to keep the scheduler's share small,
-            # enough to balance the load and to move the progress bar.
-            size = max(1, math.ceil(len(all_cases) / (8 * max(1, len(client.scheduler_info()["workers"])))))
-            chunks = [all_cases[i:i + size] for i in range(0, len(all_cases), size)]
-            futures = client.map(run_cases, [ssp] * len(chunks), [configuration] * len(chunks), chunks,
-                                 [stop_time] * len(chunks), [step_size] * len(chunks), pure=False)
-            rows = []
-            for future in as_completed(futures):
-                chunk_rows = future.result()
-                rows += chunk_rows
-                bar.update(len(chunk_rows))
-            return rows
-    finally:
-        if cluster is not None:
-            cluster.close()
-
-
 def _check(ssp: Path, configuration: str | None, all_cases: list[Case], stop_time: float, step_size: float) -> None:
-    from cosim.master import communication_steps, resolve_parameters
-    from cosim.system import load_system
-
     if not all_cases:
         raise ConfigurationError("the sweep has no cases: give --grid or --random values and at least one --road")
     communication_steps(0.0, stop_time, step_size)
@@ -206,18 +158,14 @@ def _check(ssp: Path, configuration: str | None, all_cases: list[Case], stop_tim
 def write_table(rows: list[dict], out_dir: Path) -> tuple[Path, Path]:
     """``sweep.parquet`` and ``sweep.csv``: one row per case, written whole or not at all."""
     import pyarrow as pa
-    import pyarrow.csv
     import pyarrow.parquet
 
-    from cosim.results import atomic_output
-
     columns = list(rows[0]) if rows else []
-    table = pa.table({name: [row.get(name) for row in rows] for name in columns})
     paths = out_dir / "sweep.parquet", out_dir / "sweep.csv"
+    table = pa.table({name: [row.get(name) for row in rows] for name in columns})
     with atomic_output(paths[0]) as partial:
         pyarrow.parquet.write_table(table, str(partial))
-    with atomic_output(paths[1]) as partial:
-        pyarrow.csv.write_csv(table, str(partial))
+    write_csv(paths[1], columns, [[row.get(name) for name in columns] for row in rows])
     return paths
 
 
@@ -265,21 +213,3 @@ def parse_ranges(items: list[str]) -> dict[str, tuple[float, float]]:
             raise ConfigurationError(f"--random {item!r}: expected NAME=LOW:HIGH") from None
         ranges[name.strip()] = (low, high)
     return ranges
-
-
-def run_sweep_command(ssp: Path, configuration: str | None, grid: list[str], random: list[str], samples: int,
-                      seed: int, roads: list[str], stop_time: float, step_size: float, workers: int | None,
-                      scheduler: str | None, out_dir: Path) -> list[dict]:
-    """``suspension sweep``: build the design, run it, write the table, print a summary."""
-    design = grid_design(parse_grid(grid)) if grid else [{}]
-    if random:
-        sampled = random_design(parse_ranges(random), samples, seed)
-        design = [{**point, **draw} for point in design for draw in sampled]
-    all_cases = cases(design, [Road.parse(road) for road in roads])
-    print(f"{len(all_cases)} cases ({len(design)} design points x {len(roads)} roads), "
-          f"{'scheduler ' + scheduler if scheduler else 'local cluster' if workers != 1 else 'this process'}")
-    rows = run_sweep(ssp, configuration, all_cases, stop_time, step_size, workers, scheduler)
-    for path in write_table(rows, out_dir):
-        print(f"wrote {path}")
-    print(format_summary(rows))
-    return rows

@@ -14,11 +14,11 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from cosim.frequency_response import DEFAULT_STEP, FrequencyResponse, frequencies, measure
-from cosim.linear import LinearModel, decibels
-from cosim.optimise import HORIZON, STAGES, THESIS_STAGE_ONE, VERIFY_STEP, Tracking, cosimulated_tracking, tracking_cost
-from cosim.report_hydraulic import hydraulic_section
-from cosim.report_nonlinear import NONLINEAR_FIGURES, nonlinear_section
+from cosim.analysis.frequency_response import DEFAULT_STEP, FrequencyResponse, frequencies, measure
+from cosim.analysis.linear import LinearModel, decibels
+from cosim.analysis.optimise import HORIZON, STAGES, THESIS_STAGE_ONE, VERIFY_STEP, Tracking, cosimulated_tracking, tracking_cost
+from cosim.report.hydraulic import hydraulic_section
+from cosim.report.chapter5 import NONLINEAR_FIGURES, nonlinear_section
 
 REPORT_POINTS = 25  # frequencies per response, 0.5-500 rad/s
 HIGH_BAND = 30.0  # rad/s: peaks below are the body's, above the wheel hop's
@@ -47,9 +47,9 @@ class Design:
 
 def write_report(ssp: Path, out_dir: Path, workers: int | None = None) -> Path:
     """Co-simulate everything the report shows and write ``out_dir/report.md``."""
-    from cosim.plots import save_figure
-    from cosim.results import atomic_output
-    from cosim.step_response import format_table, run_step_response
+    from cosim.report.plots import save_figure
+    from cosim.files import atomic_output
+    from cosim.analysis.step_response import format_table, run_step_response
 
     out_dir.mkdir(parents=True, exist_ok=True)
     steps = run_step_response(ssp, ["passive", "thesis-ch4-initial", "thesis-ch4-optimised"], 0.1016, 0.1, 3.0,
@@ -77,8 +77,8 @@ def write_report(ssp: Path, out_dir: Path, workers: int | None = None) -> Path:
 def analyse(ssp: Path, workers: int | None, cache: Path | None) -> dict[str, Design]:
     """Every configuration of the report: its linear loop and J, a co-simulated road step, a sine dwell."""
     from cosim.errors import ConfigurationError
-    from cosim.master import parameter_values
-    from cosim.system import load_system
+    from cosim.runtime.parameters import parameter_values
+    from cosim.runtime.system import load_system
 
     names = ["passive", "thesis-ch4-initial", *(stage.configuration for stage in STAGES)]
     designs = {}
@@ -99,7 +99,7 @@ def analyse(ssp: Path, workers: int | None, cache: Path | None) -> dict[str, Des
 
 
 def _figures(designs: dict[str, Design]) -> dict:
-    from cosim.plots import plot_frequency_responses, plot_tracking
+    from cosim.report.plots import plot_frequency_responses, plot_tracking
 
     def response(name: str, title: str):
         return plot_frequency_responses([designs[name].response], title)

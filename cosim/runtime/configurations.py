@@ -70,7 +70,7 @@ def write_parameter_set(path: Path, set_name: str, description: str, values: Map
     from lxml import etree
 
     from fmu_runtime.declarations import BASE_UNITS
-    from cosim.results import atomic_output
+    from cosim.files import atomic_output
 
     ssc = "http://ssp-standard.org/SSP1/SystemStructureCommon"
     root = etree.Element(f"{{{SSV_NAMESPACE}}}ParameterSet", nsmap={"ssc": ssc, "ssv": SSV_NAMESPACE},

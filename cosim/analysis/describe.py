@@ -8,13 +8,13 @@ from typing import Any
 
 import numpy as np
 
-from cosim.linear import LinearModel
+from cosim.analysis.linear import LinearModel
 
 
 def describe_configuration(ssp: Path, configuration: str | None, as_json: bool = False) -> str:
     """The description of ``configuration`` as text (or JSON), or the list of configurations."""
-    from cosim.master import parameter_values
-    from cosim.system import load_system
+    from cosim.runtime.parameters import parameter_values
+    from cosim.runtime.system import load_system
 
     with load_system(ssp) as system:
         if configuration is None:

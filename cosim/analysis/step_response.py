@@ -7,11 +7,11 @@ from pathlib import Path
 import numpy as np
 
 from fmu_runtime.declarations import INCH
-from cosim.metrics import step_metrics
-from cosim.plots import plot_step_responses, save_figure
-from cosim.results import Result, atomic_output
-from cosim.master import simulate
-from cosim.system import load_system
+from cosim.analysis.metrics import step_metrics
+from cosim.report.plots import plot_step_responses, save_figure
+from cosim.runtime.results import Result, atomic_output
+from cosim.runtime.master import simulate
+from cosim.runtime.system import load_system
 
 
 def run_step_response(ssp: Path, configurations: list[str], height: float, step_time: float,

@@ -1,9 +1,9 @@
 """Run the SSP in libcosim (the Open Simulation Platform's engine, ``pip install libcosimpy``).
 
 libcosim reads the archive with its own SSP loader: the unpacked archive's
-``<configuration>.ssd`` (one variant SSD per configuration, see cosim.build) is handed
+``<configuration>.ssd`` (one variant SSD per configuration, see cosim.build.fmus) is handed
 to ``CosimExecution.from_ssp_file`` with a fixed step, and every Real output is read
-after each step. The result has the same columns as :func:`cosim.master.simulate`, so
+after each step. The result has the same columns as :func:`cosim.runtime.master.simulate`, so
 the two engines can be compared directly; the master's ``coupling="jacobi"`` is the
 same scheme as libcosim's fixed-step algorithm.
 """
@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from cosim.errors import ConfigurationError, SimulationError
-from cosim.master import communication_steps
-from cosim.results import Result
-from cosim.system import safe_extract
+from cosim.runtime.master import communication_steps
+from cosim.runtime.results import Result
+from cosim.runtime.archive import safe_extract
 
 _NANOSECONDS = 1_000_000_000
 

@@ -28,8 +28,9 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from cosim.errors import ConfigurationError, ParameterError
 from fmu_runtime.declarations import SLUG
-from cosim.errors import ConfigurationError
+from plant.quarter_car import contact_matrices
 
 # Closed-loop outputs, in row order of LinearModel.c / .d.
 OUTPUTS = ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a", "suspension.deflection", "actuator.force")
@@ -246,13 +247,8 @@ def _with_hydraulic_linearisation(values: Mapping[str, Any]) -> Mapping[str, Any
 
 def _closed_loop(p: LinearParameters) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Join plant, actuator and controller: (a, b, c, d) of the closed loop."""
-    m1, m2, k1, k2, damper = p.wheel_mass, p.body_mass, p.tire, p.spring, p.damper
-    # Plant, eq. 4.40 and 4.41: columns of (states [x1, v1, x2, v2], inputs [x0, F]).
-    a_plant = np.array([[0.0, 1.0, 0.0, 0.0],
-                        [-(k1 + k2) / m1, -damper / m1, k2 / m1, damper / m1],
-                        [0.0, 0.0, 0.0, 1.0],
-                        [k2 / m2, damper / m2, -k2 / m2, -damper / m2]])
-    b_plant = np.array([[0.0, 0.0], [k1 / m1, -1.0 / m1], [0.0, 0.0], [0.0, 1.0 / m2]])
+    # Plant, eq. 4.40 and 4.41, as the QuarterCar FMU steps it: states [x1, v1, x2, v2], inputs [x0, F].
+    a_plant, b_plant = contact_matrices(p.wheel_mass, p.body_mass, p.tire, p.spring, p.damper)
     c_plant = np.vstack([np.eye(4)[:2], a_plant[1], np.eye(4)[2:], a_plant[3]])  # x1 v1 a1 x2 v2 a2
     d_plant = np.vstack([np.zeros((2, 2)), b_plant[1], np.zeros((2, 2)), b_plant[3]])
     # Controller, eq. 4.20, on the plant outputs [x1, v1, a1, x2, v2, a2].

@@ -116,7 +116,7 @@ class FmuInstance:
         import tempfile
         from pathlib import Path
 
-        from cosim.system import safe_extract
+        from cosim.runtime.archive import safe_extract
 
         folder = self.component.fmu_path.with_suffix("")
         if not folder.is_dir():

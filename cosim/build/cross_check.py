@@ -22,24 +22,23 @@ from typing import Callable
 
 import numpy as np
 
-from cosim.results import atomic_output
+from cosim.build.components import component_of, slave_class
+from cosim.files import atomic_output, write_csv
 
 START, STOP, STEP = 0.0, 2.0, 1e-3
 TOOL, PLATFORM = "suspension", "linux64"
 
 
-_ACTUATOR_INPUTS = {"current": lambda t: 0.004 * math.sin(20.0 * t) + 0.002 * (t >= 1.0),
-                    "stroke.velocity": lambda t: 0.2 * math.cos(7.0 * t)}
-# Input signals per model, functions of time [s] in SI units.
-INPUTS: dict[str, dict[str, Callable[[float], float]]] = {
-    "QuarterCar": {"road.z": lambda t: 0.05 * math.sin(5.0 * t) + 0.02 * (t >= 0.5),
-                   "actuator.force": lambda t: 500.0 * math.sin(17.0 * t)},
-    "RoadProfile": {},
-    "LinearActuator": _ACTUATOR_INPUTS,
-    "HydraulicActuator": _ACTUATOR_INPUTS,
-    "FeedbackController": {"wheel.z": lambda t: 0.01 * math.sin(3.0 * t), "wheel.v": lambda t: 0.03 * math.cos(3.0 * t),
-                           "wheel.a": lambda t: -0.09 * math.sin(3.0 * t), "body.z": lambda t: 0.02 * math.sin(t),
-                           "body.v": lambda t: 0.02 * math.cos(t), "body.a": lambda t: -0.02 * math.sin(t)},
+# The input signals, by connector name, functions of time [s] in SI units: each FMU takes
+# those of its inputs.
+SIGNALS: dict[str, Callable[[float], float]] = {
+    "road.z": lambda t: 0.05 * math.sin(5.0 * t) + 0.02 * (t >= 0.5),
+    "actuator.force": lambda t: 500.0 * math.sin(17.0 * t),
+    "current": lambda t: 0.004 * math.sin(20.0 * t) + 0.002 * (t >= 1.0),
+    "stroke.velocity": lambda t: 0.2 * math.cos(7.0 * t),
+    "wheel.z": lambda t: 0.01 * math.sin(3.0 * t), "wheel.v": lambda t: 0.03 * math.cos(3.0 * t),
+    "wheel.a": lambda t: -0.09 * math.sin(3.0 * t), "body.z": lambda t: 0.02 * math.sin(t),
+    "body.v": lambda t: 0.02 * math.cos(t), "body.a": lambda t: -0.02 * math.sin(t),
 }
 
 
@@ -48,18 +47,20 @@ def folder(root: Path, model: str, version: str) -> Path:
     return root / "fmus" / "2.0" / "cs" / PLATFORM / TOOL / version / model
 
 
+def input_names(model: str) -> list[str]:
+    """The inputs of ``model`` the cross-check drives, in declaration order."""
+    return [d.name for d in slave_class(component_of(model)).inputs if not d.internal]
+
+
 def reference(model: str) -> tuple[list[str], np.ndarray, list[str], np.ndarray]:
     """(input names, input rows, output names, output rows) with ``time`` first, from the slave in-process."""
-    from cosim.build import COMPONENTS, slave_class
-
-    component = next(c for c in COMPONENTS if c.model == model)
-    slave = slave_class(component)(instance_name="cross_check")
+    slave = slave_class(component_of(model))(instance_name="cross_check")
     variables = {v.name: v for v in slave.vars.values()}
-    inputs = list(INPUTS[model])
+    inputs = input_names(model)
     outputs = [d.name for d in slave.outputs if not d.internal]
     count = round((STOP - START) / STEP)
     times = START + STEP * np.arange(count + 1)
-    input_rows = np.array([[t, *(INPUTS[model][n](t) for n in inputs)] for t in times])
+    input_rows = np.array([[t, *(SIGNALS[n](t) for n in inputs)] for t in times])
     slave.setup_experiment(START)
     slave.enter_initialization_mode()
     slave.exit_initialization_mode()
@@ -84,24 +85,16 @@ def write(fmu: Path, root: Path, version: str) -> Path:
     model = fmu.stem
     target = folder(root, model, version)
     target.mkdir(parents=True, exist_ok=True)
-    input_names, input_rows, output_names, output_rows = reference(model)
+    names, input_rows, output_names, output_rows = reference(model)
     shutil.copy2(fmu, target / fmu.name)
-    if len(input_names) > 1:
-        _write_csv(target / f"{model}_in.csv", input_names, input_rows)
-    _write_csv(target / f"{model}_ref.csv", output_names, output_rows)
+    if len(names) > 1:
+        write_csv(target / f"{model}_in.csv", names, input_rows, quote_names=True)
+    write_csv(target / f"{model}_ref.csv", output_names, output_rows, quote_names=True)
     _write_text(target / f"{model}_ref.opt", f"StepSize,{STEP!r}\nStartTime,{START!r}\nStopTime,{STOP!r}\nRelTol,1e-4\n")
     _write_text(target / "ReadMe.md", f"# {model}\n\nBuilt by `suspension build` (pythonfmu). Reference: the FMU's "
                                       "Python slave run in-process with default parameters and the inputs of "
                                       f"`{model}_in.csv` held over each {STEP:g} s step.\n")
     return target
-
-
-def _write_csv(path: Path, names: list[str], rows: np.ndarray) -> None:
-    with atomic_output(path) as partial:
-        with open(partial, "w") as handle:
-            handle.write(",".join(f'"{n}"' for n in names) + "\n")
-            for row in rows:
-                handle.write(",".join(repr(float(x)) for x in row) + "\n")
 
 
 def _write_text(path: Path, text: str) -> None:

@@ -1,16 +1,17 @@
-"""Plots of co-simulation results. Each function returns a matplotlib Figure."""
+"""Plots of co-simulation results. Each function returns a matplotlib Figure.
+
+The figures are made without pyplot, so importing this module leaves the user's
+matplotlib backend alone (a notebook keeps its own); :func:`save_figure` writes PNG.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")  # files only: library code never opens a window
-
-from matplotlib.figure import Figure  # noqa: E402
-
-from cosim.results import Result, atomic_output  # noqa: E402
+from cosim.files import atomic_output
+from cosim.runtime.results import Result
 
 _OVERVIEW = (
     ("plant.body.z", 1000.0, "body displacement x2 [mm]"),
@@ -56,7 +57,7 @@ def plot_frequency_responses(responses, title: str, reference: bool = True) -> F
     """Bode magnitude of X2/X0 (top) and X1/X0 (bottom): analytic lines, co-simulated markers."""
     import numpy as np
 
-    from cosim.linear import decibels
+    from cosim.analysis.linear import decibels
 
     figure = Figure(figsize=(9, 7.5), constrained_layout=True)
     top, bottom = figure.subplots(2, 1, sharex=True)
@@ -70,7 +71,7 @@ def plot_frequency_responses(responses, title: str, reference: bool = True) -> F
             axis.semilogx(response.omega, decibels(measured), "o", color=colour, markersize=4, fillstyle="none",
                           label=f"{response.configuration} (co-simulated)")
     if reference and responses:
-        from cosim.linear import reference_response
+        from cosim.analysis.linear import reference_response
 
         dense = np.logspace(np.log10(responses[0].omega[0]), np.log10(responses[0].omega[-1]), 600)
         top.semilogx(dense, decibels(reference_response(dense)), "k--", linewidth=1,
@@ -132,7 +133,7 @@ def _height_title(height: float) -> str:
 
 def plot_integral_square(runs, title: str) -> Figure:
     """J(t), the running integral of body acceleration squared, one panel per road step (Fig. 17)."""
-    from cosim.metrics import integral_square
+    from cosim.analysis.metrics import running_integral_square
 
     grouped = _by_height(runs)
     columns = 2 if len(grouped) > 1 else 1
@@ -141,7 +142,7 @@ def plot_integral_square(runs, title: str) -> Figure:
     axes = figure.subplots(rows, columns, squeeze=False).ravel()
     for axis, (height, group) in zip(axes, grouped.items()):
         for run in group:
-            axis.plot(run.result["time"], integral_square(run.result), label=run.configuration)
+            axis.plot(run.result["time"], running_integral_square(run.result), label=run.configuration)
         axis.set_title(_height_title(height))
         axis.set_ylabel("J(t) [m²/s³]")
         axis.set_xlabel("time [s]")

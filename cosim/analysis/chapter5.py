@@ -24,8 +24,8 @@ from typing import Callable, Iterable
 import numpy as np
 
 from fmu_runtime.declarations import INCH, LBF, LBF_PER_MA
-from cosim.metrics import StepMetrics, step_metrics
-from cosim.results import Result
+from cosim.analysis.metrics import StepMetrics, integral_square, step_metrics
+from cosim.runtime.results import Result
 
 # s: with the default taylor2 coupling, J co-simulated at this step is within 0.1 % of the hybrid
 # monolithic solution (at most 0.084 % measured for the ch. V configurations at +-3 and +-4 in).
@@ -61,13 +61,13 @@ class StepRun:
     @property
     def body_displacement_ise(self) -> float:
         """Integral of x2^2 [m2 s]: how far the body left its inertial position."""
-        return float(np.trapezoid(self.result["plant.body.z"] ** 2, self.result["time"]))
+        return integral_square(self.result, "plant.body.z")
 
 
 def simulate_step(system, configuration: str, height: float, step_size: float = STEP, stop_time: float = STOP_TIME,
                   overrides: dict | None = None, liftoff: bool = True) -> StepRun:
     """Co-simulate ``configuration`` over one road step."""
-    from cosim.master import simulate
+    from cosim.runtime.master import simulate
 
     result = simulate(system, configuration, {**road_step(height, liftoff), **(overrides or {})}, stop_time,
                       step_size)
@@ -107,7 +107,7 @@ def write_study_csv(runs: list[StepRun], path: Path) -> Path:
     """One row per run: configuration, step and the metrics (SI)."""
     import csv
 
-    from cosim.results import atomic_output
+    from cosim.files import atomic_output
 
     with atomic_output(path) as partial, partial.open("w", newline="") as handle:
         writer = csv.writer(handle)
@@ -125,8 +125,8 @@ def write_study_csv(runs: list[StepRun], path: Path) -> Path:
 def run_step_study(ssp: Path, configurations: list[str], heights: list[float], step_size: float, stop_time: float,
                    liftoff: bool, out_dir: Path) -> list[StepRun]:
     """``suspension step-study``: print the table, write step_study.csv and step_study.png."""
-    from cosim.plots import plot_integral_square, save_figure
-    from cosim.system import load_system
+    from cosim.report.plots import plot_integral_square, save_figure
+    from cosim.runtime.system import load_system
 
     with load_system(ssp) as system:
         runs = step_study(system, configurations, heights, step_size, stop_time, liftoff, progress=True)
@@ -170,7 +170,7 @@ def optimise_asymmetric(system, base: str = BASE, height: float = 4 * INCH, step
     """
     from scipy.optimize import minimize
 
-    from cosim.master import parameter_values
+    from cosim.runtime.parameters import parameter_values
 
     gain = parameter_values(system, base)["actuator.gain"]
     evaluations = []
@@ -206,7 +206,7 @@ def gain_margin(values: dict) -> float:
 
     from scipy.optimize import brentq
 
-    from cosim.linear import LinearModel
+    from cosim.analysis.linear import LinearModel
 
     model = LinearModel.from_values(values)
 
@@ -262,7 +262,7 @@ def tune_cancellation(system, base: str = BASE, height: float = CANCELLATION_HEI
     """
     from scipy.optimize import minimize, minimize_scalar
 
-    from cosim.master import parameter_values
+    from cosim.runtime.parameters import parameter_values
 
     values = parameter_values(system, base)
     gains = cancellation_gains(values)
@@ -308,8 +308,8 @@ def tune_cancellation(system, base: str = BASE, height: float = CANCELLATION_HEI
 
 def run_optimise_ch5(ssp: Path, base: str, step_size: float, write_to: Path | None) -> None:
     """``suspension optimise-ch5``: both searches, printed; with ``write_to`` written as configurations."""
-    from cosim.master import parameter_values
-    from cosim.system import load_system
+    from cosim.runtime.parameters import parameter_values
+    from cosim.runtime.system import load_system
 
     with load_system(ssp) as system:
         print(f"asymmetric actuator: minimise J(+4 in) + J(-4 in) over (total gain, positive gain), from {base}")
@@ -343,7 +343,7 @@ def format_cancellation(tunings: list[CancellationTuning]) -> str:
 def write_configurations(parameters_root: Path, base: str, values: dict, asymmetric: AsymmetricOptimum,
                          tunings: list[CancellationTuning]) -> list[Path]:
     """The ch. V configurations as copies of ``base`` with lift-off and the found values."""
-    from cosim.parameter_sets import write_configuration
+    from cosim.runtime.configurations import write_configuration
 
     source = parameters_root / base
     written = [write_configuration(

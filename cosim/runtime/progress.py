@@ -5,9 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Mapping
 
-from cosim.master import DEFAULT_COUPLING, communication_steps, simulate
-from cosim.results import Result
-from cosim.system import load_system
+from cosim.runtime.master import communication_steps, simulate
+from cosim.runtime.schedule import DEFAULT_COUPLING
+from cosim.runtime.results import Result
+from cosim.runtime.system import load_system
 
 _PROGRESS_FROM_STEPS = 20_000  # shorter runs finish before a bar would help
 

@@ -30,7 +30,7 @@ import scipy.optimize
 import scipy.signal
 
 from cosim.errors import ConfigurationError
-from cosim.linear import REFERENCE_DENOMINATOR, REFERENCE_NUMERATOR, LinearModel, OUTPUTS
+from cosim.analysis.linear import REFERENCE_DENOMINATOR, REFERENCE_NUMERATOR, LinearModel, OUTPUTS
 
 HORIZON = 3.0  # s: the reference model's slowest pole (-4.43 /s) has decayed to 2e-6 by then
 VERIFY_STEP = 1e-3  # s: co-simulated J within 2 % of the analytic J for the shipped stages
@@ -153,7 +153,7 @@ def optimise_stages(base: LinearModel, stages=STAGES, own_stage_one: bool = Fals
 
 def si_overrides(model: LinearModel, names: tuple[str, ...] = ("tau", "C1", *FEEDBACK)) -> dict[str, float]:
     """``instance.variable`` SI values of the thesis symbols ``names`` of ``model``."""
-    from cosim.linear import NAMES, SYMBOL_FIELDS
+    from cosim.analysis.linear import NAMES, SYMBOL_FIELDS
 
     return {NAMES[SYMBOL_FIELDS[name][0]]: getattr(model.parameters, SYMBOL_FIELDS[name][0]) for name in names}
 
@@ -171,7 +171,7 @@ class Tracking:
 def cosimulated_tracking(system, configuration: str, overrides: Mapping[str, float] | None = None,
                          horizon: float = HORIZON, step_size: float = VERIFY_STEP, height: float = 0.1016) -> Tracking:
     """Co-simulate the FMUs over a road step of ``height`` at t = 0; J normalised to a unit step."""
-    from cosim.master import simulate
+    from cosim.runtime.master import simulate
 
     road = {"road.profile": "step", "road.height": height, "road.time": 0.0}
     result = simulate(system, configuration, {**(overrides or {}), **road}, stop_time=horizon, step_size=step_size)
@@ -210,10 +210,10 @@ def format_stage_table(results: list[StageResult], cosimulated: list[float], the
 def run_optimise(ssp, base: str, own_stage_one: bool, horizon: float, step_size: float | None,
                  write_to=None) -> list[StageResult]:
     """``suspension optimise``: search every stage, verify by co-simulation, print, write configurations."""
-    from cosim.build import SSP_SOURCE
-    from cosim.master import parameter_values
-    from cosim.parameter_sets import write_configuration
-    from cosim.system import load_system
+    from cosim.build.fmus import SSP_SOURCE
+    from cosim.runtime.parameters import parameter_values
+    from cosim.runtime.configurations import write_configuration
+    from cosim.runtime.system import load_system
 
     if not (math.isfinite(horizon) and 0 < horizon <= 60):
         raise ConfigurationError(f"horizon = {horizon!r} s: expected a number in (0, 60] s")

@@ -7,7 +7,7 @@ by least squares to a sin(w t) + b cos(w t) over a window of whole periods (at m
 MAX_WINDOW seconds); X/X0 = (a + j b) / A. Frequencies run in parallel worker
 processes, each with its own copy of the system.
 
-The analytic response of the same parameters (cosim.linear, eq. 4.21) and the
+The analytic response of the same parameters (cosim.analysis.linear, eq. 4.21) and the
 reference model eq. 4.43 (unit DC gain) are computed beside it. Results are cached
 by the SSP's content and the run's settings, so an unchanged rerun costs nothing.
 """
@@ -27,7 +27,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from cosim.errors import ConfigurationError, SimulationError
-from cosim.linear import LinearModel, decibels, reference_response
+from cosim.analysis.linear import LinearModel, decibels, reference_response
 
 DEFAULT_STEP = 1e-3  # s: with the default taylor2 coupling, within 0.003 dB of the analytic response (README)
 DEFAULT_AMPLITUDE = 0.0254  # m: the SAE comfort limits are stated for a 1 in sine road (thesis ch. II)
@@ -61,7 +61,7 @@ class FrequencyResponse:
 
     def to_csv(self, path: Path) -> Path:
         """omega, then magnitude [dB] and phase [deg] of each response, written whole or not at all."""
-        from cosim.results import atomic_output
+        from cosim.files import atomic_output
 
         columns = {"omega [rad/s]": self.omega}
         for label, value in (("cosim X2/X0", self.body), ("analytic X2/X0", self.analytic_body),
@@ -107,7 +107,7 @@ def fit_sine(time: np.ndarray, signal: np.ndarray, omega: float) -> complex:
 def dwell(system, configuration: str | None, overrides: Mapping[str, Any], omega: float, amplitude: float,
           step_size: float, decay_rate: float) -> tuple[complex, complex]:
     """Co-simulate one sine dwell and return the fitted (X2/X0, X1/X0)."""
-    from cosim.master import simulate
+    from cosim.runtime.master import simulate
 
     fit_start, stop = dwell_times(omega, step_size, decay_rate)
     road = {"road.profile": "sine", "road.height": amplitude, "road.frequency": omega, "road.time": 0.0}
@@ -116,23 +116,6 @@ def dwell(system, configuration: str | None, overrides: Mapping[str, Any], omega
     window = time >= fit_start - 0.5 * step_size
     return (fit_sine(time[window], result["plant.body.z"][window], omega) / amplitude,
             fit_sine(time[window], result["plant.wheel.z"][window], omega) / amplitude)
-
-
-_WORKER_SYSTEM = None
-
-
-def _worker_start(ssp: str) -> None:
-    import atexit
-
-    from cosim.system import load_system
-
-    global _WORKER_SYSTEM
-    _WORKER_SYSTEM = load_system(ssp)
-    atexit.register(_WORKER_SYSTEM.close)
-
-
-def _worker_dwell(arguments: tuple) -> tuple:
-    return _dwell_outcome(_WORKER_SYSTEM, arguments)
 
 
 def _dwell_outcome(system, arguments: tuple) -> tuple:
@@ -149,16 +132,21 @@ def _dwell_outcome(system, arguments: tuple) -> tuple:
 
 def measure(ssp: Path, configuration: str | None, overrides: Mapping[str, Any] | None = None,
             omega: np.ndarray | None = None, step_size: float = DEFAULT_STEP, amplitude: float = DEFAULT_AMPLITUDE,
-            workers: int | None = None, cache: Path | None = None, progress: bool = True) -> FrequencyResponse:
+            workers: int | None = None, cache: Path | None = None, progress: bool = True,
+            engine: Engine | None = None) -> FrequencyResponse:
     """The sine-dwell frequency response of ``configuration``, with the analytic one beside it.
+
+    The dwells run on ``engine`` (see cosim.analysis.parallel), or on one of ``workers``
+    processes made for this call (default: one per core). With ``cache`` (a folder), a
+    response measured before for the same SSP file, settings and frequencies is read back.
 
     Raises:
         ConfigurationError: unknown configuration or parameter names, or a loop the
             linear model cannot describe (then nothing is co-simulated).
         SimulationError: a dwell failed; names the frequency and the reason.
     """
-    from cosim.master import parameter_values
-    from cosim.system import load_system
+    from cosim.runtime.parameters import parameter_values
+    from cosim.runtime.system import load_system
 
     overrides = dict(overrides or {})
     omega = frequencies() if omega is None else np.asarray(omega, dtype=float)
@@ -179,7 +167,7 @@ def measure(ssp: Path, configuration: str | None, overrides: Mapping[str, Any] |
     cached = _read_cache(cache, key) if cache else None
     if cached is None:
         body, wheel = _run_dwells(ssp, configuration, overrides, omega, amplitude, step_size, decay, workers,
-                                  progress, name)
+                                  progress, name, engine)
         if cache:
             _write_cache(cache, key, body, wheel)
     else:
@@ -188,44 +176,18 @@ def measure(ssp: Path, configuration: str | None, overrides: Mapping[str, Any] |
                              step_size, model)
 
 
-def _run_dwells(ssp, configuration, overrides, omega, amplitude, step_size, decay, workers, progress, name):
-    from tqdm import tqdm
-
+def _run_dwells(ssp, configuration, overrides, omega, amplitude, step_size, decay, workers, progress, name, engine):
     tasks = [(configuration, overrides, float(w), amplitude, step_size, decay) for w in omega]
-    workers = max(1, min(workers or os.cpu_count() or 1, len(tasks)))
-    results: dict[float, Any] = {}
-    with tqdm(total=len(tasks), unit="freq", desc=f"sine dwell {name}", disable=not progress, leave=False) as bar:
-        if workers == 1:
-            from cosim.system import load_system
-
-            with load_system(ssp) as system:
-                for task in tasks:
-                    results[task[2]] = _dwell_outcome(system, task)[1:]
-                    bar.update()
-        else:
-            import multiprocessing
-
-            # spawn, not fork: a forked child would inherit loaded FMU libraries and their Python state.
-            context = multiprocessing.get_context("spawn")
-            try:
-                with ProcessPoolExecutor(workers, mp_context=context, initializer=_worker_start,
-                                         initargs=(str(ssp),)) as pool:
-                    futures = [pool.submit(_worker_dwell, task) for task in tasks]
-                    for future in as_completed(futures):
-                        outcome = future.result()
-                        results[outcome[0]] = outcome[1:]
-                        bar.update()
-            except BrokenProcessPool:
-                raise SimulationError("a sine-dwell worker process died; from a script, call measure() under "
-                                      "'if __name__ == \"__main__\":' (worker processes are spawned), or pass "
-                                      "workers=1") from None
-    failures = [(w, r[0]) for w, r in results.items() if isinstance(r[0], str)]
+    if engine is None:
+        with Engine(min(workers or os.cpu_count() or 1, len(tasks))) as engine:
+            outcomes = engine.map(_dwell_outcome, ssp, tasks, "freq", f"sine dwell {name}", progress)
+    else:
+        outcomes = engine.map(_dwell_outcome, ssp, tasks, "freq", f"sine dwell {name}", progress)
+    failures = [outcome[:2] for outcome in outcomes if isinstance(outcome[1], str)]
     if failures:
         w, reason = min(failures)
         raise SimulationError(f"sine dwell at {w:.4g} rad/s failed: {reason}")
-    body = np.array([results[float(w)][0] for w in omega])
-    wheel = np.array([results[float(w)][1] for w in omega])
-    return body, wheel
+    return np.array([outcome[1] for outcome in outcomes]), np.array([outcome[2] for outcome in outcomes])
 
 
 def _cache_key(ssp: Path, configuration, overrides, omega, step_size, amplitude) -> str:
@@ -233,7 +195,7 @@ def _cache_key(ssp: Path, configuration, overrides, omega, step_size, amplitude)
     with open(ssp, "rb") as archive:
         for block in iter(lambda: archive.read(1 << 20), b""):
             digest.update(block)
-    from cosim.master import DEFAULT_COUPLING
+    from cosim.runtime.schedule import DEFAULT_COUPLING
 
     settings = {"version": _CACHE_VERSION, "coupling": DEFAULT_COUPLING, "configuration": configuration, "overrides": sorted(overrides.items()),
                 "omega": [float(w) for w in omega], "step": step_size, "amplitude": amplitude,
@@ -254,28 +216,11 @@ def _read_cache(cache: Path, key: str):
 
 
 def _write_cache(cache: Path, key: str, body: np.ndarray, wheel: np.ndarray) -> None:
-    from cosim.results import atomic_output
+    from cosim.files import atomic_output
 
     with atomic_output(cache / f"frequency_response_{key}.npz") as partial:
         with open(partial, "wb") as handle:
             np.savez(handle, body=body, wheel=wheel)
-
-
-def run_frequency_response(ssp: Path, configurations: list[str], overrides: Mapping[str, Any], omega: np.ndarray,
-                           step_size: float, amplitude: float, workers: int | None, out_dir: Path,
-                           cache: Path | None = None) -> list[FrequencyResponse]:
-    """``suspension frequency-response``: measure, write a CSV per configuration and one plot, print a table."""
-    from cosim.plots import plot_frequency_responses, save_figure
-
-    responses = []
-    for configuration in configurations:
-        response = measure(ssp, configuration, overrides, omega, step_size, amplitude, workers, cache)
-        responses.append(response)
-        print(f"wrote {response.to_csv(out_dir / f'frequency_response_{configuration}.csv')}")
-    title = f"sine dwell, {amplitude * 1000:g} mm road, step {step_size * 1000:g} ms"
-    print(f"wrote {save_figure(plot_frequency_responses(responses, title), out_dir / 'frequency_response.png')}")
-    print(format_comparison(responses))
-    return responses
 
 
 def format_comparison(responses: list[FrequencyResponse]) -> str:

@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 
 from actuator.hydraulic_sizing import THESIS_CH4, size
-from cosim.actuator_sizing import HYDRAULIC_CONFIGURATION, assess
+from cosim.analysis.actuator_sizing import HYDRAULIC_CONFIGURATION, assess
 from fmu_runtime.declarations import INCH, LBF_PER_FT, LBF_PER_MA
-from cosim.metrics import step_metrics
+from cosim.analysis.metrics import step_metrics
 
 STEPS = (0.01, 0.1016)  # m: a small step and the thesis's +4 in (-4 in mirrors it until the tire can lift off)
 FREQUENCIES = (1.0, 10.0, 100.0)  # Hz, for the small-signal check
@@ -39,9 +39,9 @@ def small_signal(fmu: Path, kind: str, frequency: float, amplitude: float) -> co
 
 def hydraulic_section(ssp: Path, out_dir: Path) -> list[str]:
     """Markdown lines of the ch. III section; writes ``hydraulic_step.png``."""
-    from cosim.master import simulate
-    from cosim.plots import plot_step_responses, save_figure
-    from cosim.system import load_system
+    from cosim.runtime.master import simulate
+    from cosim.report.plots import plot_step_responses, save_figure
+    from cosim.runtime.system import load_system
 
     sizing = size(**THESIS_CH4)
     p, linear = sizing.parameters, sizing.parameters.linearised()

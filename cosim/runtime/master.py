@@ -41,101 +41,21 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
-from graphlib import CycleError, TopologicalSorter
 from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from fmu_runtime.declarations import derivative_name, parse_derivative
 from cosim.errors import ConfigurationError, ParameterError, SimulationError
-from cosim.instance import FmuInstance, FmuFailure
-from cosim.results import Result
-from cosim.system import System, typed_value
+from cosim.runtime.instance import FmuFailure, FmuInstance
+from cosim.runtime.parameters import resolve_parameters
+from cosim.runtime.pool import pool_of
+from cosim.runtime.results import Result
+from cosim.runtime.schedule import (COUPLINGS, DEFAULT_COUPLING, EXCHANGED_ORDER, GET, GET_DERIVATIVES, SET,
+                                    Operation, base_name, derivative_order, exchanged_links, per_instance,
+                                    propagation_schedule)
+from cosim.runtime.system import System
 
 _TIME_RESOLUTION = 1e-9  # relative: how exactly stop - start must be a multiple of the step
-COUPLINGS = ("taylor2", "taylor1", "gauss-seidel", "jacobi")
-DEFAULT_COUPLING = "taylor2"
-# The highest derivative each scheme exchanges.
-EXCHANGED_ORDER = {"taylor2": 2, "taylor1": 1, "gauss-seidel": 0, "jacobi": 0}
-GET, SET, GET_DERIVATIVES, SET_DERIVATIVES = "get", "set", "get-derivatives", "set-derivatives"
-
-
-@dataclass(frozen=True, eq=False)
-class Operation:
-    """One FMI call of the propagation: get outputs into, or set inputs from, the row.
-
-    ``kind`` is ``get`` (fmi2GetReal), ``set`` (fmi2SetReal), ``get-derivatives``
-    (fmi2GetRealOutputDerivatives) or ``set-derivatives`` (fmi2SetRealInputDerivatives);
-    the names of derivatives are ``der(x)``, ``der(der(x))`` of the variable x.
-    """
-
-    instance: str
-    kind: str
-    names: tuple[str, ...]
-    slots: np.ndarray  # row indices (0 is time): get: where outputs go; set: where values come from
-
-    @property
-    def reads(self) -> bool:
-        """True for the calls that read outputs."""
-        return self.kind in (GET, GET_DERIVATIVES)
-
-
-def resolve_parameters(system: System, configuration: str | None = None,
-                       overrides: Mapping[str, Any] | None = None) -> dict[str, dict[str, Any]]:
-    """Parameter values per instance: the configuration, then ``overrides``.
-
-    ``overrides`` maps ``instance.variable`` to a value or to its text (as given on the
-    command line); text is converted to the variable's FMI type.
-
-    Raises:
-        ConfigurationError: for a name that is not a parameter of the system (listing
-            the known ones) or a value that does not convert.
-    """
-    system = system.for_configuration(configuration)
-    values = system.configuration_values(configuration)
-    unknown, mistyped = [], []
-    for instance, parameters in values.items():
-        variables = system.components[instance].variables
-        for name, value in parameters.items():
-            variable = variables.get(name)
-            if variable is None or variable.causality != "parameter":
-                unknown.append(f"{instance}.{name}")
-            elif _type_problem(variable.type, value):
-                mistyped.append(f"{instance}.{name} = {value!r}: expected a {variable.type}")
-    label = f"parameter set {configuration or '(SSD bindings)'}"
-    problems = ([f"{label} names unknown parameters {', '.join(unknown)}; known: "
-                 f"{', '.join(system.parameter_names())}"] if unknown else []) + [f"{label}: {m}" for m in mistyped]
-    if problems:
-        raise ConfigurationError("\n".join(problems), tuple(problems))
-    for qualified, value in (overrides or {}).items():
-        instance, _, name = qualified.partition(".")
-        component = system.components.get(instance)
-        variable = component.variables.get(name) if component else None
-        if variable is None or variable.causality != "parameter":
-            raise ConfigurationError(f"unknown parameter {qualified!r}; known: {', '.join(system.parameter_names())}")
-        value = typed_value(variable.type, value, qualified)
-        if _type_problem(variable.type, value):
-            raise ConfigurationError(f"{qualified} = {value!r}: expected a {variable.type}")
-        values[instance][name] = value
-    return values
-
-
-def _type_problem(kind: str, value: Any) -> bool:
-    """True if ``value`` is not of FMI type ``kind`` (an integer is a Real too)."""
-    if kind == "Boolean":
-        return not isinstance(value, (bool, np.bool_))
-    if kind == "String":
-        return not isinstance(value, str)
-    numeric = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
-    return not numeric or (kind == "Integer" and not isinstance(value, (int, np.integer)))
-
-
-def parameter_values(system: System, configuration: str | None = None,
-                     overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """The resolved parameters as one mapping ``instance.variable`` -> value."""
-    return {f"{instance}.{name}": value
-            for instance, values in resolve_parameters(system, configuration, overrides).items()
-            for name, value in values.items()}
 
 
 def communication_steps(start_time: float, stop_time: float, step_size: float) -> int:
@@ -163,110 +83,6 @@ def communication_steps(start_time: float, stop_time: float, step_size: float) -
     return steps
 
 
-def derivative_order(name: str) -> int:
-    """n of a derivative ``der(...(x))`` nested n times (``instance.`` prefix allowed), 0 for others."""
-    for candidate in (name, name.partition(".")[2]):
-        derivative = parse_derivative(candidate)
-        if derivative:
-            return derivative[1]
-    return 0
-
-
-def _base(name: str) -> str:
-    derivative = parse_derivative(name)
-    return derivative[0] if derivative else name
-
-
-def interpolation_order(component) -> tuple[bool, int]:
-    """(canInterpolateInputs, maxOutputDerivativeOrder) of a component's model description."""
-    co_simulation = getattr(component.model_description, "coSimulation", None)
-    return (bool(getattr(co_simulation, "canInterpolateInputs", False)),
-            int(getattr(co_simulation, "maxOutputDerivativeOrder", 0) or 0))
-
-
-def exchanged_links(system: System, order: int) -> tuple[list[tuple[tuple[str, str], tuple[str, str]]], list[str]]:
-    """The (source, target) pairs the propagation carries: every connection, and for each the
-    derivatives up to ``order`` where the target interpolates its inputs and the source
-    provides them (names ``der(x)``, ...); and why the others are held, one line per instance."""
-    links, held = [], {}
-    for connection in system.connections:
-        links.append((connection.source, connection.target))
-        if order < 1:
-            continue
-        (source, output), (target, name) = connection.source, connection.target
-        interpolates = interpolation_order(system.components[target])[0]
-        provided = min(order, interpolation_order(system.components[source])[1])
-        for n in range(1, provided + 1 if interpolates else 1):
-            links.append(((source, derivative_name(output, n)), (target, derivative_name(name, n))))
-        if not interpolates:
-            held[target] = f"{target} cannot interpolate its inputs (canInterpolateInputs is not true)"
-        elif provided < order:
-            held.setdefault(target, f"{target}.{name}: its source {source} provides output derivatives up to "
-                                    f"order {provided} only (maxOutputDerivativeOrder)")
-    return links, list(held.values())
-
-
-def propagation_schedule(system: System, order: int = 2) -> tuple[list[str], list[Operation]]:
-    """Result columns and the ordered get/set calls of one communication point, with the
-    output derivatives up to ``order`` exchanged where the FMUs support it (0: values
-    only, inputs held).
-
-    Raises:
-        ConfigurationError: for an algebraic loop, naming the variables in it.
-    """
-    links, _ = exchanged_links(system, order)
-    source_of = {target: source for source, target in links}
-    derivatives = list(dict.fromkeys(f"{i}.{n}" for (i, n), _ in links if derivative_order(n)))
-    columns = system.output_names() + derivatives
-    slot = {name: i + 1 for i, name in enumerate(columns)}  # row index: column 0 is time
-    graph: dict[tuple[str, str, str], set] = {}
-    for component in system.components.values():
-        fed = [n for (instance, n) in source_of if instance == component.name]
-        for name in fed:
-            source = source_of[(component.name, name)]
-            graph[(_kind(SET, name), component.name, name)] = {(_kind(GET, source[1]), *source)}
-        direct = {output.variable.name: None if output.dependencies is None else {d.name for d in output.dependencies}
-                  for output in component.model_description.outputs}
-        for column in columns:
-            instance, _, name = column.partition(".")
-            if instance != component.name or _base(name) not in direct:
-                continue
-            n, depends_on = derivative_order(name), direct[_base(name)]
-            feeds = [f for f in fed if derivative_order(f) < n or derivative_order(f) == n and
-                     (depends_on is None or _base(f) in depends_on)]
-            graph[(_kind(GET, name), component.name, name)] = {(_kind(SET, f), component.name, f) for f in feeds}
-    sorter = TopologicalSorter(graph)
-    try:
-        sorter.prepare()
-    except CycleError as error:
-        loop = " -> ".join(f"{i}.{n}" for _, i, n in error.args[1])
-        raise ConfigurationError(f"algebraic loop through direct feed-through: {loop}") from None
-    operations = []
-    for kind, instance, names in _grouped_calls(sorter, graph):
-        if kind in (GET, GET_DERIVATIVES):
-            slots = [slot[f"{instance}.{n}"] for n in names]
-        else:
-            slots = [slot["{}.{}".format(*source_of[(instance, n)])] for n in names]
-        operations.append(Operation(instance, kind, names, np.array(slots, dtype=np.intp)))
-    return columns, operations
-
-
-def _kind(kind: str, name: str) -> str:
-    """The FMI call that gets (sets) ``name``: a value, or a derivative ``der(x)``."""
-    if not derivative_order(name):
-        return kind
-    return GET_DERIVATIVES if kind == GET else SET_DERIVATIVES
-
-
-def fmi_calls_per_step(system: System, coupling: str = DEFAULT_COUPLING) -> int:
-    """FMI calls of one communication step of ``coupling``: the get and set calls of the
-    propagation (Jacobi: one of each per FMU) and one doStep per FMU."""
-    _, operations = propagation_schedule(system, EXCHANGED_ORDER[coupling])
-    if coupling == "jacobi":
-        operations = _per_instance(operations, SET) + _per_instance(operations, GET)
-    return len(operations) + len(system.components)
-
-
 def _output_stride(output_interval: float, step_size: float, steps: int) -> int:
     """Communication steps per recorded row.
 
@@ -283,46 +99,6 @@ def _output_stride(output_interval: float, step_size: float, steps: int) -> int:
         raise ConfigurationError(f"output interval = {output_interval!r} s: expected a whole fraction of the "
                                  f"simulated interval ({steps} steps of {step_size!r} s)")
     return stride
-
-
-def _grouped_calls(sorter: TopologicalSorter, graph: dict) -> list[tuple[str, str, tuple[str, ...]]]:
-    """Dependency order in few FMI calls: one call takes all the ready gets (or sets) of one
-    instance, and a call is put off while another get (set) of the same instance that does
-    not depend on it is still to become ready, so that the two can share a call (the plant's
-    state outputs wait for its accelerations; its road input waits for the actuator force)."""
-    ancestors: dict = {}
-
-    def prerequisites(node) -> set:
-        if node not in ancestors:
-            found = set()
-            for parent in graph.get(node, ()):
-                found |= {parent} | prerequisites(parent)
-            ancestors[node] = found
-        return ancestors[node]
-
-    pending = set(graph) | {parent for parents in graph.values() for parent in parents}
-    ready: set = set()
-    calls = []
-    while sorter.is_active():
-        ready |= set(sorter.get_ready())
-        groups: dict[tuple[str, str], list[str]] = {}
-        for kind, instance, name in sorted(ready):
-            groups.setdefault((kind, instance), []).append(name)
-
-        def premature(group) -> bool:
-            nodes = {(*group, n) for n in groups[group]}
-            return any(node[:2] == group and node not in ready and not nodes & prerequisites(node)
-                       for node in pending)
-
-        timely = [g for g in sorted(groups) if not premature(g)]
-        kind, instance = max(timely or sorted(groups), key=lambda g: len(groups[g]))
-        names = tuple(groups[(kind, instance)])
-        calls.append((kind, instance, names))
-        nodes = [(kind, instance, n) for n in names]
-        ready.difference_update(nodes)
-        pending.difference_update(nodes)
-        sorter.done(*nodes)
-    return calls
 
 
 def simulate(system: System, configuration: str | None = None, overrides: Mapping[str, Any] | None = None,
@@ -342,7 +118,7 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
         SimulationError: a component failed during the run, naming it and the time; its
             ``partial`` holds the results up to the last complete communication point, and
             every FMU of the run is freed. After a whole run the system keeps the FMUs for
-            its next one (see :meth:`cosim.system.System.acquire`).
+            its next one (see cosim.runtime.pool).
     """
     if coupling not in COUPLINGS:
         raise ConfigurationError(f"coupling = {coupling!r}: expected one of {', '.join(COUPLINGS)}")
@@ -355,11 +131,12 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
     data = np.zeros((steps // stride + 1, len(columns) + 1))
     data[:, 0] = start_time + np.arange(steps // stride + 1) * stride * step_size
     run = Run(data, steps, stride, start_time, step_size, progress)
+    pool = pool_of(system)
     instances: dict[str, FmuInstance] = {}
     completed = False
     try:
         for name, component in system.components.items():
-            instances[name] = system.acquire(component)
+            instances[name] = pool.acquire(component)
         _check_parameters(instances, parameters, start_time)
         if coupling == "jacobi":
             _run_jacobi(instances, operations, run)
@@ -382,7 +159,7 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
                               run.partial(columns, completed, configuration)) from None
     finally:  # a whole run hands its FMUs back for the next (fmi2Reset); a failed one frees them
         for instance in instances.values():
-            system.release(instance) if completed else instance.free()
+            pool.release(instance) if completed else instance.free()
     return Result(["time", *columns], data, configuration=configuration or "", step_size=step_size)
 
 
@@ -395,8 +172,9 @@ def _say_what_is_held(system: System, order: int) -> None:
     if order < 1:
         return
     for reason in exchanged_links(system, order)[1]:
-        if reason not in system.notices:
-            system.notices.add(reason)
+        notices = pool_of(system).notices
+        if reason not in notices:
+            notices.add(reason)
             warnings.warn(f"{reason}: its inputs are held over each step (first-order coupling for it)",
                           HeldInputsWarning, stacklevel=3)
 
@@ -489,8 +267,8 @@ def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], 
     previous communication point, step every FMU, get every output.
     """
     data, steps, stride, step_size, progress = run.data, run.steps, run.stride, run.step_size, run.progress
-    sets = [(fast_call(instances[o.instance], o), o.slots) for o in _per_instance(operations, SET)]
-    gets = [(fast_call(instances[o.instance], o), o.slots) for o in _per_instance(operations, GET)]
+    sets = [(fast_call(instances[o.instance], o), o.slots) for o in per_instance(operations, SET)]
+    gets = [(fast_call(instances[o.instance], o), o.slots) for o in per_instance(operations, GET)]
     row = data[0]
     try:
         for _ in instances:
@@ -530,17 +308,6 @@ def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], 
         raise
 
 
-def _per_instance(operations: list[Operation], kind: str) -> list[Operation]:
-    """The ``kind`` calls of ``operations`` merged into one per instance (Jacobi needs no order)."""
-    merged: dict[str, list[Operation]] = {}
-    for operation in operations:
-        if operation.kind == kind:
-            merged.setdefault(operation.instance, []).append(operation)
-    return [Operation(instance, kind, tuple(n for o in group for n in o.names),
-                      np.concatenate([o.slots for o in group]))
-            for instance, group in merged.items()]
-
-
 def fast_call(instance: FmuInstance, operation: Operation):
     """The prepared ctypes call of ``operation``: a reader (returns the values) or a writer
     (``write(row, slots)``)."""
@@ -548,7 +315,7 @@ def fast_call(instance: FmuInstance, operation: Operation):
         return instance.real_reader(operation.names)
     if operation.kind == SET:
         return instance.real_writer(operation.names)
-    variables = [(_base(n), derivative_order(n)) for n in operation.names]
+    variables = [(base_name(n), derivative_order(n)) for n in operation.names]
     if operation.kind == GET_DERIVATIVES:
         return instance.derivative_reader(variables)
     return instance.derivative_writer(variables)

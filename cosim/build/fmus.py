@@ -37,69 +37,25 @@ import subprocess
 import sys
 import tempfile
 import zipfile
-from dataclasses import dataclass
-from importlib import import_module
 from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree.ElementTree import tostring
 
+from cosim.build.components import COMPONENTS, PROJECT_PACKAGES, ComponentBuild, package_folder, slave_class
+from cosim.build.cross_check import write as write_cross_check
 from cosim.errors import ConfigurationError
-from cosim.results import atomic_output
+from cosim.files import atomic_output
+from cosim.paths import SSP_NAME, built_folder, ssp_sources
+from cosim.runtime.system import BUILT_GUID
+from fmu_runtime import __version__
 from fmu_runtime.declarations import DERIVATIVE_ORDER, INPUT, derivative_name
 
-REPOSITORY = Path(__file__).resolve().parent.parent
-SSP_SOURCE = REPOSITORY / "ssp"
-SSP_NAME = "ActiveSuspension.ssp"
-RUNTIME = REPOSITORY / "fmu_runtime"
-FRONT_SOURCE = RUNTIME / "front" / "front.c"
-INTERPRETER_QUERY = RUNTIME / "front" / "interpreter_query.py"
+FRONT_SOURCE = package_folder("fmu_runtime") / "front" / "front.c"
+INTERPRETER_QUERY = package_folder("fmu_runtime") / "front" / "interpreter_query.py"
 EXPORT_LIBRARY = "pythonfmu-export.so"
-# The GUID of the model description an FMU was built with, kept beside its Python model: a
-# modelDescription.xml from another build (other value references) is refused, not run.
-BUILT_GUID = "resources/guid.txt"
-# The project's packages an FMU may bundle, and pythonfmu's modules that run inside one.
-PROJECT_PACKAGES = ("fmu_runtime", "plant", "actuator", "controller")
+# pythonfmu's modules that run inside an FMU.
 PYTHONFMU_RUNTIME = ("_version", "default_experiment", "enums", "fmi2slave", "logmsg", "osutil", "variables")
 MODEL_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True, "canInterpolateInputs": True}
-
-
-@dataclass(frozen=True)
-class ComponentBuild:
-    """How to build one FMU: its wrapper script (the class in it whose ``model_name`` is
-    ``model``) and the packages it needs at run time besides the standard library."""
-
-    model: str
-    script: str
-    requirements: tuple[str, ...]
-
-    @property
-    def module(self) -> str:
-        """The wrapper's module name, as the analysis side imports it (``plant.quarter_car_fmu``)."""
-        path = Path(self.script)
-        return ".".join((*path.parent.parts, path.stem)) if path.parts[0] in PROJECT_PACKAGES else path.stem
-
-
-# The one registry of the shipped components.
-COMPONENTS = (
-    ComponentBuild("QuarterCar", "plant/quarter_car_fmu.py", ("numpy", "scipy")),
-    ComponentBuild("RoadProfile", "plant/road_profile_fmu.py", ()),
-    ComponentBuild("LinearActuator", "actuator/linear_actuator_fmu.py", ()),
-    ComponentBuild("HydraulicActuator", "actuator/hydraulic_actuator_fmu.py", ()),
-    ComponentBuild("FeedbackController", "controller/feedback_controller_fmu.py", ()),
-)
-
-
-def slave_class(component: ComponentBuild):
-    """The wrapper class of ``component``, imported as the analysis side sees it."""
-    script = (REPOSITORY / component.script).resolve()
-    if str(script.parent) not in sys.path and component.module == script.stem:
-        sys.path.insert(0, str(script.parent))
-    module = import_module(component.module)
-    for value in vars(module).values():
-        if isinstance(value, type) and getattr(value, "model_name", None) == component.model \
-                and value.__module__ == module.__name__:
-            return value
-    raise ConfigurationError(f"{component.script} defines no FMU wrapper with model_name = {component.model!r}")
 
 
 # -- the Python interpreter the FMUs are built for ---------------------------------------------
@@ -197,8 +153,8 @@ def _bundled_packages(script: Path) -> list[str]:
                 parts = node.module.split(".")
                 if parts[0] in PROJECT_PACKAGES:
                     needed.add(parts[0])
-                    queue.append(REPOSITORY.joinpath(*parts).with_suffix(".py"))
-                    queue.append(REPOSITORY.joinpath(*parts, "__init__.py"))
+                    folder = package_folder(parts[0]).joinpath(*parts[1:])
+                    queue += [folder.with_suffix(".py"), folder / "__init__.py"]
     return sorted(needed)
 
 
@@ -207,7 +163,7 @@ def bundle(component: ComponentBuild, guid: str, class_name: str) -> dict[str, s
     which imports the wrapper class ``class_name``."""
     import pythonfmu
 
-    script = (REPOSITORY / component.script).resolve()
+    script = component.path
     package = package_name(component.model, guid)
     files = {f"resources/{package}/__init__.py":
              f'"""The Python code of the {component.model} FMU, build {guid}."""\n',
@@ -217,7 +173,7 @@ def bundle(component: ComponentBuild, guid: str, class_name: str) -> dict[str, s
         source = Path(pythonfmu.__file__).parent / f"{name}.py"
         files[f"resources/{package}/pythonfmu/{name}.py"] = source.read_text()
     for top in _bundled_packages(script):
-        for source in sorted((REPOSITORY / top).glob("*.py")):
+        for source in sorted(package_folder(top).glob("*.py")):
             files[f"resources/{package}/{top}/{source.name}"] = private_source(source.read_text(), package, str(source))
     wrapper = component.module
     if wrapper.split(".")[0] not in PROJECT_PACKAGES:  # a script outside the packages (a test's FMU)
@@ -320,8 +276,10 @@ def build_fmu(component: ComponentBuild, destination: Path, front: Path | None =
     return target
 
 
-def pack_ssp(fmu_paths: list[Path], destination: Path, source: Path = SSP_SOURCE) -> Path:
-    """Zip the SSD, the parameter sets and the FMUs into ``destination/ActiveSuspension.ssp``."""
+def pack_ssp(fmu_paths: list[Path], destination: Path, source: Path | None = None) -> Path:
+    """Zip the SSD, the parameter sets and the FMUs into ``destination/ActiveSuspension.ssp``
+    (``source``: the SSP sources, by default ``ssp/`` of the project folder, see cosim.paths)."""
+    source = source or ssp_sources()
     target = destination / SSP_NAME
     with atomic_output(target) as partial:
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
@@ -335,7 +293,7 @@ def pack_ssp(fmu_paths: list[Path], destination: Path, source: Path = SSP_SOURCE
     return target
 
 
-def variant_ssds(source: Path = SSP_SOURCE) -> dict[str, str]:
+def variant_ssds(source: Path) -> dict[str, str]:
     """One SSD per configuration, named after it, so that any SSP tool can run any configuration.
 
     A configuration with its own ``ssp/<name>.ssd`` (another component, as the hydraulic
@@ -351,11 +309,14 @@ def variant_ssds(source: Path = SSP_SOURCE) -> dict[str, str]:
     return variants
 
 
-def build_all(destination: Path = REPOSITORY / "fmus", progress=print, python: str | None = None) -> list[Path]:
-    """Build every FMU and the SSP into ``destination``; return the written paths.
+def build_all(destination: Path | None = None, progress=print, python: str | None = None) -> list[Path]:
+    """Build every FMU and the SSP into ``destination`` (default: ``fmus/`` of the project
+    folder, see cosim.paths); return the written paths.
 
     ``python``: the interpreter a host without Python loads (default: this one).
     """
+    destination = destination or built_folder()
+    source = ssp_sources()  # before anything is built: a missing project folder fails at once
     destination.mkdir(parents=True, exist_ok=True)
     requirements = tuple(sorted({name for c in COMPONENTS for name in c.requirements}))
     # this build's own interpreter may lack a shared libpython (a warning); one asked for must have it
@@ -370,10 +331,7 @@ def build_all(destination: Path = REPOSITORY / "fmus", progress=print, python: s
             progress(f"building {destination / component.model}.fmu")
             fmus.append(build_fmu(component, destination, front, interpreter, progress))
     progress(f"packing {destination / SSP_NAME}")
-    ssp = pack_ssp(fmus, destination)
-    from cosim import __version__
-    from cosim.cross_check import write as write_cross_check
-
+    ssp = pack_ssp(fmus, destination, source)
     progress(f"writing the FMI cross-check files under {destination / 'cross-check'}")
     for fmu in fmus:
         write_cross_check(fmu, destination / "cross-check", __version__)

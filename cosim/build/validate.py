@@ -13,7 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cosim.errors import ConfigurationError
-from cosim.system import PARAMETERS_FOLDER, System, load_system
+from cosim.runtime.system import PARAMETERS_FOLDER, System, load_system
 
 
 def validate(ssp: Path, extra_fmus: list[Path] = ()) -> list[str]:
@@ -147,7 +147,7 @@ def _ssd_connector_units(tree) -> dict[tuple[str, str], str]:
 
 
 def _configuration_problems(system: System, configuration: str) -> list[str]:
-    from cosim.master import resolve_parameters
+    from cosim.runtime.parameters import resolve_parameters
 
     where = f"{PARAMETERS_FOLDER}/{configuration}"
     try:

@@ -11,21 +11,21 @@ import argparse
 import sys
 from pathlib import Path
 
-from cosim.build import REPOSITORY, SSP_NAME
+from cosim.build.fmus import REPOSITORY, SSP_NAME
 from cosim.errors import SimulationError, SuspensionError
 
 DEFAULT_SSP = Path("fmus") / SSP_NAME
 
 
 def _build(arguments) -> int:
-    from cosim.build import build_all
+    from cosim.build.fmus import build_all
 
     build_all(Path(arguments.destination), python=arguments.python)
     return 0
 
 
 def _validate(arguments) -> int:
-    from cosim.validate import validate
+    from cosim.build.validate import validate
 
     problems = validate(Path(arguments.ssp), [Path(p) for p in arguments.fmu])
     for problem in problems:
@@ -35,8 +35,8 @@ def _validate(arguments) -> int:
 
 
 def _simulate(arguments) -> int:
-    from cosim.plots import plot_overview, save_figure
-    from cosim.run import load_and_simulate
+    from cosim.report.plots import plot_overview, save_figure
+    from cosim.runtime.progress import load_and_simulate
 
     try:
         result = load_and_simulate(Path(arguments.ssp), arguments.parameters, _assignments(arguments.set),
@@ -66,7 +66,7 @@ def incomplete_path(path: str | Path) -> Path:
 
 
 def _step_response(arguments) -> int:
-    from cosim.step_response import run_step_response
+    from cosim.analysis.step_response import run_step_response
 
     run_step_response(Path(arguments.ssp), arguments.parameters, arguments.height, arguments.time,
                       arguments.stop_time, arguments.step_size, Path(arguments.out_dir))
@@ -74,14 +74,14 @@ def _step_response(arguments) -> int:
 
 
 def _describe(arguments) -> int:
-    from cosim.describe import describe_configuration
+    from cosim.analysis.describe import describe_configuration
 
     print(describe_configuration(Path(arguments.ssp), arguments.parameters, arguments.json))
     return 0
 
 
 def _optimise(arguments) -> int:
-    from cosim.optimise import run_optimise
+    from cosim.analysis.optimise import run_optimise
 
     run_optimise(Path(arguments.ssp), arguments.base, arguments.own_stage1, arguments.horizon,
                  None if arguments.no_verify else arguments.step_size,
@@ -90,7 +90,7 @@ def _optimise(arguments) -> int:
 
 
 def _frequency_response(arguments) -> int:
-    from cosim.frequency_response import frequencies, run_frequency_response
+    from cosim.analysis.frequency_response import frequencies, run_frequency_response
 
     omega = frequencies(arguments.min, arguments.max, arguments.points)
     run_frequency_response(Path(arguments.ssp), arguments.parameters, _assignments(arguments.set), omega,
@@ -100,7 +100,7 @@ def _frequency_response(arguments) -> int:
 
 def _size_actuator(arguments) -> int:
     from actuator.hydraulic_sizing import Choices
-    from cosim.actuator_sizing import run_size_actuator
+    from cosim.analysis.actuator_sizing import run_size_actuator
 
     targets = {"time_constant": arguments.time_constant, "damping": arguments.damping, "gain": arguments.gain}
     choices = Choices(ram_area=arguments.ram_area, supply_pressure=arguments.supply_pressure,
@@ -112,7 +112,7 @@ def _size_actuator(arguments) -> int:
 
 
 def _sweep(arguments) -> int:
-    from cosim.sweep import run_sweep_command
+    from cosim.analysis.sweep import run_sweep_command
 
     roads = arguments.road or ["step:0.1016", "step:-0.1016"]
     run_sweep_command(Path(arguments.ssp), arguments.parameters, arguments.grid, arguments.random, arguments.samples,
@@ -123,7 +123,7 @@ def _sweep(arguments) -> int:
 
 def _step_study(arguments) -> int:
     from fmu_runtime.declarations import INCH
-    from cosim.nonlinear import run_step_study
+    from cosim.analysis.chapter5 import run_step_study
 
     run_step_study(Path(arguments.ssp), arguments.parameters, [h * INCH for h in arguments.heights],
                    arguments.step_size, arguments.stop_time, not arguments.linear_tire, Path(arguments.out_dir))
@@ -131,7 +131,7 @@ def _step_study(arguments) -> int:
 
 
 def _optimise_ch5(arguments) -> int:
-    from cosim.nonlinear import run_optimise_ch5
+    from cosim.analysis.chapter5 import run_optimise_ch5
 
     run_optimise_ch5(Path(arguments.ssp), arguments.base, arguments.step_size,
                      Path(arguments.write) if arguments.write else None)
@@ -139,7 +139,7 @@ def _optimise_ch5(arguments) -> int:
 
 
 def _report(arguments) -> int:
-    from cosim.report import write_report
+    from cosim.report.document import write_report
 
     write_report(Path(arguments.ssp), Path(arguments.out_dir), arguments.workers)
     return 0
@@ -171,7 +171,7 @@ def _command(commands, name: str, summary: str) -> argparse.ArgumentParser:
 
 
 def make_parser() -> argparse.ArgumentParser:
-    from cosim.master import COUPLINGS, DEFAULT_COUPLING
+    from cosim.runtime.schedule import COUPLINGS, DEFAULT_COUPLING
 
     parser = argparse.ArgumentParser(prog="suspension", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -230,7 +230,7 @@ def make_parser() -> argparse.ArgumentParser:
     describe.add_argument("--json", action="store_true", help="print JSON instead of text")
     describe.set_defaults(handler=_describe)
 
-    from cosim.frequency_response import DEFAULT_AMPLITUDE, DEFAULT_STEP
+    from cosim.analysis.frequency_response import DEFAULT_AMPLITUDE, DEFAULT_STEP
 
     response = _command(commands, "frequency-response",
                         "|X2/X0| and |X1/X0| by sine dwell on the FMUs, beside the analytic eq. 4.21 and eq. 4.43")
@@ -253,7 +253,7 @@ def make_parser() -> argparse.ArgumentParser:
                                "(default: %(default)s)")
     response.set_defaults(handler=_frequency_response)
 
-    from cosim.optimise import HORIZON, VERIFY_STEP
+    from cosim.analysis.optimise import HORIZON, VERIFY_STEP
 
     optimise = _command(commands, "optimise", "the thesis ch. IV parameter optimisation, stage by stage")
     _ssp_option(optimise)
@@ -309,7 +309,7 @@ def _sweep_parser(commands) -> None:
 
 
 def _chapter_five_parsers(commands) -> None:
-    from cosim.nonlinear import ASYMMETRIC, BASE, CANCELLATION, STEP
+    from cosim.analysis.chapter5 import ASYMMETRIC, BASE, CANCELLATION, STEP
 
     study = _command(commands, "step-study", "thesis ch. V: +-3 in and +-4 in road steps with tire lift-off; "
                      "J(t) (Fig. 17), peaks and airborne time")

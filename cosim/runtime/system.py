@@ -16,18 +16,20 @@ from __future__ import annotations
 import io
 import shutil
 import tempfile
-import weakref
 import zipfile
-import zlib
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import Any
 
 from cosim.errors import ConfigurationError
+from cosim.runtime.archive import safe_extract
+from cosim.runtime.parameters import typed_value
 
 SSD_NAME = "SystemStructure.ssd"
 PARAMETERS_FOLDER = "resources/parameters"
-MAX_ARCHIVE_BYTES = 512 * 1024 * 1024
+# The GUID of the model description an FMU was built with, kept beside its Python model by
+# our build: a modelDescription.xml from another build (other value references) is refused.
+BUILT_GUID = "resources/guid.txt"
 
 
 @dataclass
@@ -53,7 +55,7 @@ class Connection:
     target: tuple[str, str]
 
 
-@dataclass
+@dataclass(eq=False)
 class System:
     """A loaded SSP: components by instance name, connections and configurations."""
 
@@ -65,8 +67,7 @@ class System:
     description: Any = None  # fmpy's parsed SystemStructureDescription
     variants: dict[str, "System"] = field(default_factory=dict)  # configuration -> its variant SSD's system
     ssd_name: str = SSD_NAME  # the SSD file of this system in the archive
-    pool: dict[str, list] = field(default_factory=dict, repr=False)  # instance name -> FmuInstances to reuse
-    notices: set = field(default_factory=set, repr=False)  # what the master has said of this system once
+    closers: list = field(default_factory=list, repr=False)  # called by close(), see on_close
 
     def for_configuration(self, configuration: str | None) -> "System":
         """The system that runs ``configuration``: its variant, or this one."""
@@ -94,33 +95,17 @@ class System:
             values[name] = _read_parameter_set(ssv) if ssv.exists() else {}
         return values
 
-    def acquire(self, component: Component):
-        """An FmuInstance of ``component``: one a finished run handed back, reset to its
-        instantiated state (fmi2Reset), or a new one. Reuse spares pythonfmu's fmi2Instantiate,
-        which runs the FMU's Python module anew each time and keeps the old classes alive."""
-        from cosim.instance import FmuFailure, FmuInstance
-
-        pool = self.pool.get(component.name, [])
-        while pool:
-            instance = pool.pop()
-            try:
-                instance.reset()
-                return instance
-            except FmuFailure:
-                instance.free()
-        return FmuInstance(component)
-
-    def release(self, instance) -> None:
-        """Keep ``instance`` for the next run; freed by :meth:`close`, or at the latest when
-        the interpreter exits (while it is still healthy, see cosim.instance.release_library_state)."""
-        if not self.pool:
-            weakref.finalize(self, _free_pool, self.pool)
-        self.pool.setdefault(instance.name, []).append(instance)
+    def on_close(self, callback) -> None:
+        """Call ``callback()`` when this system (or the system it is a variant of) is closed,
+        before the unpacked archive is deleted: how the runtime frees what it keeps for a
+        system (see cosim.runtime.pool)."""
+        self.closers.append(callback)
 
     def close(self) -> None:
-        """Free the kept FMU instances (of the variants too) and delete the unpacked archive."""
+        """Run the close callbacks (of the variants too), then delete the unpacked archive."""
         for system in (self, *self.variants.values()):
-            _free_pool(system.pool)
+            while system.closers:
+                system.closers.pop()()
         shutil.rmtree(self.directory, ignore_errors=True)
 
     def __enter__(self) -> "System":
@@ -128,12 +113,6 @@ class System:
 
     def __exit__(self, *exc) -> None:
         self.close()
-
-
-def _free_pool(pool: dict[str, list]) -> None:
-    for instances in pool.values():
-        while instances:
-            instances.pop().free()
 
 
 def load_system(path: str | Path) -> System:
@@ -192,42 +171,6 @@ def _check_archive(path: Path) -> None:
             raise ConfigurationError(f"{path} has no {SSD_NAME} at its root")
 
 
-def safe_extract(path: Path, directory: Path, limit: int = MAX_ARCHIVE_BYTES) -> None:
-    """Unpack the zip archive (SSP or FMU) at ``path`` into ``directory``.
-
-    Raises:
-        ConfigurationError: for an entry that would land outside ``directory`` (an
-            absolute path, ``..``, a backslash or drive letter), an archive that would
-            unpack to more than ``limit`` bytes (as its entries declare it, and as they
-            are read), or a damaged archive; nothing outside ``directory`` is written.
-    """
-    try:
-        with zipfile.ZipFile(path) as archive:
-            entries = archive.infolist()
-            for entry in entries:
-                name = PurePosixPath(entry.filename)
-                if name.is_absolute() or ".." in name.parts or "\\" in entry.filename or ":" in entry.filename:
-                    raise ConfigurationError(f"{path}: archive entry {entry.filename!r} would escape the archive "
-                                             "folder; entries must be relative paths inside it")
-            if sum(entry.file_size for entry in entries) > limit:
-                raise ConfigurationError(f"{path}: unpacks to more than the limit of {limit} bytes")
-            written = 0
-            for entry in entries:
-                target = directory / entry.filename
-                if entry.is_dir():
-                    target.mkdir(parents=True, exist_ok=True)
-                    continue
-                target.parent.mkdir(parents=True, exist_ok=True)
-                with archive.open(entry) as source, open(target, "wb") as sink:
-                    for block in iter(lambda: source.read(1 << 20), b""):
-                        written += len(block)
-                        if written > limit:  # entries that lie about their size
-                            raise ConfigurationError(f"{path}: unpacks to more than the limit of {limit} bytes")
-                        sink.write(block)
-    except (zipfile.BadZipFile, zipfile.LargeZipFile, zlib.error, EOFError, OSError) as error:
-        raise ConfigurationError(f"{path}: cannot unpack (damaged archive, or no room to write it): {error}") from None
-
-
 def _read_ssd(path: Path, name: str = SSD_NAME):
     """Parse and schema-check the SSD ``name`` of the archive (fmpy reads SystemStructure.ssd only,
     so a variant is handed to it as the SystemStructure.ssd of an archive in memory that holds
@@ -265,8 +208,6 @@ def _model_description(fmu: Path):
 
 def _built_guid(fmu: Path) -> str | None:
     """The GUID our build stored beside the model (``resources/guid.txt``); None for other FMUs."""
-    from cosim.build import BUILT_GUID
-
     with zipfile.ZipFile(fmu) as archive:
         return archive.read(BUILT_GUID).decode().strip() if BUILT_GUID in archive.namelist() else None
 
@@ -371,24 +312,3 @@ def _read_parameter_set(ssv: Path) -> dict[str, Any]:
 
 def _parameter_values(parameter_set) -> dict[str, Any]:
     return {p.name: typed_value(p.type, p.value, p.name) for p in parameter_set.parameters}
-
-
-def typed_value(kind: str, value: Any, name: str) -> Any:
-    """``value`` as FMI type ``kind`` (``Real``, ``Integer``, ``Boolean``, ``String``); text is
-    converted, anything else is returned as it is.
-
-    Raises:
-        ConfigurationError: for text that is not a valid ``kind``, naming ``name``.
-    """
-    if not isinstance(value, str):
-        return value
-    try:
-        if kind == "Real":
-            return float(value)
-        if kind == "Integer":
-            return int(value)
-        if kind == "Boolean":
-            return {"true": True, "false": False, "1": True, "0": False}[value.strip().lower()]
-        return value
-    except (KeyError, ValueError):
-        raise ConfigurationError(f"{name} = {value!r}: expected a {kind}") from None

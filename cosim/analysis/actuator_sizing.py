@@ -99,8 +99,8 @@ def run_size_actuator(targets: dict[str, float], choices: Choices, write_to: Pat
 def write_configuration(sizing: Sizing, parameters_root: Path, base: str = "thesis-ch4-optimised") -> Path:
     """``<root>/thesis-ch4-optimised-hydraulic/``: the road, plant and controller of the repository's
     configuration ``base``, and the sized actuator."""
-    from cosim.parameter_sets import write_configuration as copy_configuration
-    from cosim.parameter_sets import write_parameter_set
+    from cosim.runtime.configurations import write_configuration as copy_configuration
+    from cosim.runtime.configurations import write_parameter_set
 
     target = parameters_root / HYDRAULIC_CONFIGURATION
     linear = sizing.parameters.linearised()
@@ -108,7 +108,7 @@ def write_configuration(sizing: Sizing, parameters_root: Path, base: str = "thes
                    f"by 'suspension size-actuator' to tau = {linear['time_constant'] * 1000:.4g} ms, C1 = "
                    f"{linear['damping'] / LBF_PER_FT:.4g} lb s/ft, G = {linear['gain'] / LBF_PER_MA:.4g} lb/mA; "
                    "road: +4 in step at 0.1 s")
-    from cosim.build import SSP_SOURCE
+    from cosim.build.fmus import SSP_SOURCE
 
     copy_configuration(SSP_SOURCE / "parameters" / base, target, description, {})
     declarations = {f.metadata["fmi"].name: f.metadata["fmi"].unit

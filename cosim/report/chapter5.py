@@ -6,7 +6,7 @@ import math
 from pathlib import Path
 
 from fmu_runtime.declarations import INCH, LBF, LBF_PER_FT, LBF_PER_MA
-from cosim.nonlinear import (
+from cosim.analysis.chapter5 import (
     ASYMMETRIC,
     BASE,
     CANCELLATION,
@@ -38,9 +38,9 @@ CANCELLATION_REMARKS = {
 
 def nonlinear_section(ssp: Path, out_dir: Path) -> list[str]:
     """Markdown lines of the ch. V section; writes its five figures into ``out_dir``."""
-    from cosim.master import parameter_values
-    from cosim.plots import plot_body_accelerations, plot_body_and_axle, plot_integral_square, save_figure
-    from cosim.system import load_system
+    from cosim.runtime.parameters import parameter_values
+    from cosim.report.plots import plot_body_accelerations, plot_body_and_axle, plot_integral_square, save_figure
+    from cosim.runtime.system import load_system
 
     cancellations = ("passive", CANCELLATION_DIP, CANCELLATION_BUMP, CANCELLATION)
     with load_system(ssp) as system:

@@ -1,0 +1,128 @@
+"""The one engine for many independent co-simulations of one SSP: in this process, or on Dask.
+
+Sweeps and sine dwells both run here. A task is ``function(system, item)``: ``system`` is
+the SSP loaded once per process (a worker keeps it for all its tasks), and ``function``
+returns the item's outcome without raising for a failure of the item itself (a sweep
+records it in its row, a dwell reports it with its frequency). With one worker and no
+scheduler everything runs in this process; otherwise on a local dask.distributed
+cluster of worker processes (spawned, not forked: a forked child would inherit loaded
+FMU libraries and their Python state), or on an existing cluster given by its
+scheduler address. Results come back in the order of the items, whoever ran them.
+
+Typical use::
+
+    with Engine(workers=2) as engine:
+        rows = engine.map(run_case, ssp, cases, unit="case", description="sweep")
+"""
+
+from __future__ import annotations
+
+import atexit
+import math
+import os
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+from tqdm import tqdm
+
+from cosim.errors import ConfigurationError, SimulationError
+from cosim.runtime.system import System, load_system
+
+TASKS_PER_WORKER = 8  # few enough to keep the scheduler's share small, enough to balance and show progress
+
+_SYSTEMS: dict[tuple, System] = {}
+
+
+def loaded_system(ssp: str | Path) -> System:
+    """The SSP at ``ssp`` loaded once per process, and again when the file changes."""
+    path = Path(ssp).resolve()
+    stat = path.stat()
+    key = (str(path), stat.st_mtime_ns, stat.st_size)
+    if key not in _SYSTEMS:
+        for old in [k for k in _SYSTEMS if k[0] == key[0]]:
+            _SYSTEMS.pop(old).close()
+        _SYSTEMS[key] = load_system(path)
+        atexit.register(_SYSTEMS[key].close)
+    return _SYSTEMS[key]
+
+
+def run_chunk(function: Callable, ssp: str, items: Sequence) -> list:
+    """The outcomes of several items: one Dask task, so that scheduling costs little per item."""
+    system = loaded_system(ssp)
+    return [function(system, item) for item in items]
+
+
+class Engine:
+    """Where tasks run: ``workers`` local processes (default: one per core; 1: this process),
+    or the dask.distributed cluster at ``scheduler``. The cluster starts on the first
+    :meth:`map` that needs it and stops when the engine is closed."""
+
+    def __init__(self, workers: int | None = None, scheduler: str | None = None):
+        if workers is not None and workers < 1:
+            raise ConfigurationError(f"workers = {workers!r}: expected a whole number of at least 1")
+        self.workers = workers or os.cpu_count() or 1
+        self.scheduler = scheduler
+        self._cluster = None
+        self._client = None
+
+    @property
+    def local(self) -> bool:
+        """True if tasks run in this process."""
+        return self.scheduler is None and self.workers == 1
+
+    def map(self, function: Callable[[System, Any], Any], ssp: str | Path, items: Sequence, unit: str = "task",
+            description: str = "", progress: bool = True) -> list:
+        """``[function(system, item) for item in items]`` with ``system`` the SSP at ``ssp``."""
+        items = list(items)
+        with tqdm(total=len(items), unit=unit, desc=description, disable=not progress, leave=False) as bar:
+            if self.local or len(items) <= 1:
+                system, outcomes = loaded_system(ssp), []
+                for item in items:
+                    outcomes.append(function(system, item))
+                    bar.update()
+                return outcomes
+            return self._map_on_dask(function, str(Path(ssp).resolve()), items, bar)
+
+    def _map_on_dask(self, function, ssp: str, items: list, bar) -> list:
+        from distributed import as_completed
+
+        client = self._connect()
+        size = max(1, math.ceil(len(items) / (TASKS_PER_WORKER * max(1, len(client.scheduler_info()["workers"])))))
+        starts = range(0, len(items), size)
+        futures = {client.submit(run_chunk, function, ssp, items[start:start + size], pure=False): start
+                   for start in starts}
+        outcomes: list = [None] * len(items)
+        try:
+            for future in as_completed(futures):
+                chunk = future.result()
+                start = futures[future]
+                outcomes[start:start + len(chunk)] = chunk
+                bar.update(len(chunk))
+        except Exception as error:  # a worker died (KilledWorker) or the cluster went away
+            raise SimulationError(f"a worker of the Dask cluster failed: {type(error).__name__}: {error}") from None
+        return outcomes
+
+    def _connect(self):
+        if self._client is None:
+            from distributed import Client, LocalCluster
+
+            if self.scheduler is None:
+                self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                             dashboard_address=None)
+            self._client = Client(self._cluster or self.scheduler)
+        return self._client
+
+    def close(self) -> None:
+        """Stop the local cluster, if one was started."""
+        if self._client is not None:
+            self._client.close()
+            self._client = None
+        if self._cluster is not None:
+            self._cluster.close()
+            self._cluster = None
+
+    def __enter__(self) -> "Engine":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,92 @@
+"""Parameter values of a run: a configuration's, then the caller's overrides, checked against
+the FMUs' declarations before anything runs."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, Mapping
+
+import numpy as np
+
+from cosim.errors import ConfigurationError
+
+if TYPE_CHECKING:
+    from cosim.runtime.system import System
+
+
+def resolve_parameters(system: System, configuration: str | None = None,
+                       overrides: Mapping[str, Any] | None = None) -> dict[str, dict[str, Any]]:
+    """Parameter values per instance: the configuration, then ``overrides``.
+
+    ``overrides`` maps ``instance.variable`` to a value or to its text (as given on the
+    command line); text is converted to the variable's FMI type.
+
+    Raises:
+        ConfigurationError: for a name that is not a parameter of the system (listing
+            the known ones) or a value that does not convert.
+    """
+    system = system.for_configuration(configuration)
+    values = system.configuration_values(configuration)
+    unknown, mistyped = [], []
+    for instance, parameters in values.items():
+        variables = system.components[instance].variables
+        for name, value in parameters.items():
+            variable = variables.get(name)
+            if variable is None or variable.causality != "parameter":
+                unknown.append(f"{instance}.{name}")
+            elif _type_problem(variable.type, value):
+                mistyped.append(f"{instance}.{name} = {value!r}: expected a {variable.type}")
+    label = f"parameter set {configuration or '(SSD bindings)'}"
+    problems = ([f"{label} names unknown parameters {', '.join(unknown)}; known: "
+                 f"{', '.join(system.parameter_names())}"] if unknown else []) + [f"{label}: {m}" for m in mistyped]
+    if problems:
+        raise ConfigurationError("\n".join(problems), tuple(problems))
+    for qualified, value in (overrides or {}).items():
+        instance, _, name = qualified.partition(".")
+        component = system.components.get(instance)
+        variable = component.variables.get(name) if component else None
+        if variable is None or variable.causality != "parameter":
+            raise ConfigurationError(f"unknown parameter {qualified!r}; known: {', '.join(system.parameter_names())}")
+        value = typed_value(variable.type, value, qualified)
+        if _type_problem(variable.type, value):
+            raise ConfigurationError(f"{qualified} = {value!r}: expected a {variable.type}")
+        values[instance][name] = value
+    return values
+
+
+def _type_problem(kind: str, value: Any) -> bool:
+    """True if ``value`` is not of FMI type ``kind`` (an integer is a Real too)."""
+    if kind == "Boolean":
+        return not isinstance(value, (bool, np.bool_))
+    if kind == "String":
+        return not isinstance(value, str)
+    numeric = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+    return not numeric or (kind == "Integer" and not isinstance(value, (int, np.integer)))
+
+
+def parameter_values(system: System, configuration: str | None = None,
+                     overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The resolved parameters as one mapping ``instance.variable`` -> value."""
+    return {f"{instance}.{name}": value
+            for instance, values in resolve_parameters(system, configuration, overrides).items()
+            for name, value in values.items()}
+
+
+def typed_value(kind: str, value: Any, name: str) -> Any:
+    """``value`` as FMI type ``kind`` (``Real``, ``Integer``, ``Boolean``, ``String``); text is
+    converted, anything else is returned as it is.
+
+    Raises:
+        ConfigurationError: for text that is not a valid ``kind``, naming ``name``.
+    """
+    if not isinstance(value, str):
+        return value
+    try:
+        if kind == "Real":
+            return float(value)
+        if kind == "Integer":
+            return int(value)
+        if kind == "Boolean":
+            return {"true": True, "false": False, "1": True, "0": False}[value.strip().lower()]
+        return value
+    except (KeyError, ValueError):
+        raise ConfigurationError(f"{name} = {value!r}: expected a {kind}") from None
