@@ -61,7 +61,8 @@ class Null{model}(_Real):
 def build_null_ssp(folder: Path) -> Path:
     """A copy of the SSP whose FMUs do nothing but have every variable and the same FMI layer
     (built by the project's build: front library, derivative interface, private package)."""
-    from cosim.build.fmus import COMPONENTS, ComponentBuild, build_fmu, slave_class
+    from cosim.build.components import ComponentBuild, COMPONENTS, slave_class
+    from cosim.build.fmus import build_fmu
 
     null_ssp = folder / "Null.ssp"
     null = {}
@@ -149,7 +150,8 @@ def monolithic(steps: int) -> float:
     """The closed loop of the same parameters as one discrete linear system, in a NumPy loop."""
     from scipy.linalg import expm
 
-    from cosim import LinearModel, load_system, parameter_values
+    from cosim import load_system, parameter_values
+    from cosim.analysis.linear import LinearModel
 
     with load_system(SSP) as system:
         model = LinearModel.from_values(parameter_values(system, CONFIGURATION))

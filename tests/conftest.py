@@ -10,10 +10,11 @@ from pathlib import Path
 
 import pytest
 
+from cosim.build.components import MODELS  # the one registry of components
+
 REPOSITORY = Path(__file__).resolve().parent.parent
 FMUS = REPOSITORY / "fmus"
 SSP = FMUS / "ActiveSuspension.ssp"
-MODELS = tuple(c.model for c in __import__("cosim.build.fmus", fromlist=["COMPONENTS"]).COMPONENTS)
 CLI = Path(sys.executable).parent / "suspension"
 
 sys.path.insert(0, str(Path(__file__).parent))  # for tests/reference.py

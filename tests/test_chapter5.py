@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from fmu_runtime.declarations import INCH
-from cosim.analysis.chapter5 import (ASYMMETRIC, BASE, CANCELLATION, CANCELLATION_DIP, STEP, asymmetric_overrides,
-                             cancellation_gains, limits, simulate_step)
+from cosim.analysis.chapter5 import asymmetric_overrides, cancellation_gains, limits, simulate_step
+from cosim.analysis.defaults import ASYMMETRIC, CANCELLATION, CANCELLATION_DIP, CH5_BASE, CH5_STEP
 from reference import hybrid_step
 
 
-@pytest.mark.parametrize("configuration", [BASE, ASYMMETRIC, CANCELLATION])
+@pytest.mark.parametrize("configuration", [CH5_BASE, ASYMMETRIC, CANCELLATION])
 @pytest.mark.parametrize("inches", [4, -4])
 def test_step_study_j_matches_the_hybrid_reference(system, configuration_parameters, configuration, inches):
     """J at the study's step against the located hybrid monolithic solution (lift-off,
@@ -26,11 +26,11 @@ def test_step_study_j_matches_the_hybrid_reference(system, configuration_paramet
     expected = np.trapezoid(reference["body.a"] ** 2, time)
     assert run.metrics.integral_square_body_acceleration == pytest.approx(expected, rel=0.002)
     airborne = np.trapezoid(1.0 - reference["tire.contact"], time)
-    assert run.metrics.airborne_time == pytest.approx(airborne, abs=2 * STEP + 0.02 * airborne)
+    assert run.metrics.airborne_time == pytest.approx(airborne, abs=2 * CH5_STEP + 0.02 * airborne)
 
 
 def _sum_j(system, gains) -> float:
-    return sum(simulate_step(system, BASE, s * 4 * INCH, overrides=asymmetric_overrides(*gains))
+    return sum(simulate_step(system, CH5_BASE, s * 4 * INCH, overrides=asymmetric_overrides(*gains))
                .metrics.integral_square_body_acceleration for s in (1, -1))
 
 
@@ -53,7 +53,7 @@ def test_shipped_asymmetric_gains_are_a_local_optimum(system, configuration_para
 
 def test_cancellation_configurations_cancel_spring_and_damper(configuration_parameters):
     p = configuration_parameters[CANCELLATION]
-    for name, value in cancellation_gains(configuration_parameters[BASE]).items():
+    for name, value in cancellation_gains(configuration_parameters[CH5_BASE]).items():
         assert p[name] == pytest.approx(value, rel=1e-12)
     assert p["actuator.force_max"] > 0 > p["actuator.force_min"]
 
@@ -67,7 +67,7 @@ def test_dip_limit_is_a_local_optimum_and_holds_the_spring(system, configuration
     gains = cancellation_gains(p)
 
     def run(force_max):
-        return simulate_step(system, BASE, -3 * INCH, overrides={**gains, **limits(force_max, 0.0)})
+        return simulate_step(system, CH5_BASE, -3 * INCH, overrides={**gains, **limits(force_max, 0.0)})
 
     best = run(p["actuator.force_max"])
     for factor in (0.98, 1.02):

@@ -13,10 +13,11 @@ from conftest import SSP, run_cli
 from reference import closed_loop_matrices, monolithic_step
 
 from cosim import simulate
-from cosim.analysis.frequency_response import DEFAULT_STEP, measure
+from cosim.analysis.defaults import DWELL_STEP
+from cosim.analysis.frequency_response import measure
 from cosim.analysis.linear import LinearModel, decibels, reference_response
-from cosim.analysis.optimise import (BOUNDS, STAGES, THESIS_STAGE_ONE, VERIFY_STEP, cosimulated_tracking, model_target,
-                            optimise_parameters, optimise_stages, tracking_cost)
+from cosim.analysis.defaults import VERIFY_STEP
+from cosim.analysis.optimise import BOUNDS, cosimulated_tracking, model_target, optimise_parameters, optimise_stages, STAGES, THESIS_STAGE_ONE, tracking_cost
 
 STAGE_CONFIGURATIONS = [stage.configuration for stage in STAGES]
 
@@ -185,7 +186,7 @@ def test_passive_frequency_response_matches_eq_2_4(built):
 def test_cosimulated_frequency_response_within_a_quarter_db(built, configuration):
     """At the default step, co-simulated and analytic agree within 0.25 dB up to 100 rad/s
     (frequencies where the coupling error was largest in the full sweep)."""
-    response = measure(SSP, configuration, omega=[30.0, 80.0, 100.0], step_size=DEFAULT_STEP, workers=2,
+    response = measure(SSP, configuration, omega=[30.0, 80.0, 100.0], step_size=DWELL_STEP, workers=2,
                        progress=False)
     assert response.max_difference_db() < 0.25
     # The wheel-hop invariant point holds in the co-simulation too.

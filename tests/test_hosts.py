@@ -22,7 +22,7 @@ from fmpy.util import read_csv
 
 from conftest import FMUS, MODELS, REPOSITORY, assert_within_peak, configuration_plan
 from cosim import __version__, simulate
-from cosim.build.cross_check import INPUTS, STEP, STOP, folder
+from cosim.build.cross_check import STEP, STOP, folder, input_names
 
 BARE = {"HOME": os.environ.get("HOME", "/root"), "PATH": "/usr/bin:/bin"}  # env -i HOME=$HOME PATH=/usr/bin:/bin
 TOLERANCE = 1e-9  # of each output's peak
@@ -67,9 +67,9 @@ def test_the_c_host_reproduces_each_cross_check_reference_from_a_bare_environmen
     reference = read_csv(str(directory / f"{model}_ref.csv"))
     outputs = list(reference.dtype.names[1:])
     plan = [f"fmu m {fmu}", f"step {STEP!r}", f"stop {STOP!r}", *(f"output m {vr[n]}" for n in outputs)]
-    if INPUTS[model]:
+    if input_names(model):
         plan += [f"inputs {directory / f'{model}_in.csv'}",
-                 *(f"input m {vr[n]} {column + 1}" for column, n in enumerate(INPUTS[model]))]
+                 *(f"input m {vr[n]} {column + 1}" for column, n in enumerate(input_names(model)))]
     done, result = run_host(c_host, plan, tmp_path)
     assert done.returncode == 0, done.stderr
     expected = np.column_stack([reference[n] for n in reference.dtype.names])
@@ -89,7 +89,7 @@ def test_the_c_host_drives_the_standard_derivative_functions(built, c_host, tmp_
     (fmi2SetRealInputDerivatives, one call for both inputs and orders), its output
     derivatives read by fmi2GetRealOutputDerivatives: the same as the Python slave in-process
     given the same polynomials, and the exact solution's derivatives as the core reports them."""
-    from cosim.build.fmus import COMPONENTS, slave_class
+    from cosim.build.components import COMPONENTS, slave_class
 
     fmu = FMUS / "QuarterCar.fmu"
     vr = references(fmu)

@@ -123,9 +123,10 @@ def other_build(tmp_path_factory) -> Path:
     assert 'parameter("height", 4 * INCH' in text
     road.write_text(text.replace('parameter("height", 4 * INCH', 'parameter("height", 2 * INCH'))
     done = subprocess.run([sys.executable, "-c", "import sys; from pathlib import Path; "
-                           "from cosim.build.fmus import COMPONENTS, build_fmu, REPOSITORY; "
-                           "assert str(REPOSITORY) == sys.argv[1], REPOSITORY; "
-                           "build_fmu(next(c for c in COMPONENTS if c.model == 'RoadProfile'), Path(sys.argv[1]))",
+                           "from cosim.build.components import component_of, package_folder; "
+                           "from cosim.build.fmus import build_fmu; "
+                           "assert package_folder('plant') == Path(sys.argv[1], 'plant'), package_folder('plant'); "
+                           "build_fmu(component_of('RoadProfile'), Path(sys.argv[1]))",
                            str(root)], capture_output=True, text=True, cwd=root, timeout=300,
                           env={"PATH": "/usr/bin:/bin", "PYTHONPATH": str(root)})
     assert done.returncode == 0, done.stderr

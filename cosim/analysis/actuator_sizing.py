@@ -10,7 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from pathlib import Path
 
-from actuator.hydraulic_sizing import Choices, Sizing, parameter_values, size
+from actuator.hydraulic_sizing import Sizing, parameter_values
+from cosim.paths import configurations_folder
+from cosim.runtime.configurations import write_configuration as copy_configuration, write_parameter_set
 from fmu_runtime.declarations import INCH, LBF, LBF_PER_FT, LBF_PER_MA
 
 HYDRAULIC_CONFIGURATION = "thesis-ch4-optimised-hydraulic"
@@ -86,31 +88,17 @@ def format_sizing(sizing: Sizing, targets: dict[str, float], hardware: Hardware 
     return "\n".join(lines)
 
 
-def run_size_actuator(targets: dict[str, float], choices: Choices, write_to: Path | None,
-                      base: str = "thesis-ch4-optimised") -> Sizing:
-    """Size, print, and optionally write the hydraulic configuration beside ``base``'s gains."""
-    sizing = size(targets["time_constant"], targets["damping"], targets["gain"], choices)
-    print(format_sizing(sizing, targets))
-    if write_to is not None:
-        print(f"wrote {write_configuration(sizing, write_to, base)}")
-    return sizing
-
-
 def write_configuration(sizing: Sizing, parameters_root: Path, base: str = "thesis-ch4-optimised") -> Path:
     """``<root>/thesis-ch4-optimised-hydraulic/``: the road, plant and controller of the repository's
     configuration ``base``, and the sized actuator."""
-    from cosim.runtime.configurations import write_configuration as copy_configuration
-    from cosim.runtime.configurations import write_parameter_set
-
     target = parameters_root / HYDRAULIC_CONFIGURATION
     linear = sizing.parameters.linearised()
     description = (f"Thesis ch. IV optimised gains ({base}) with the physical hydraulic actuator of ch. III, sized "
                    f"by 'suspension size-actuator' to tau = {linear['time_constant'] * 1000:.4g} ms, C1 = "
                    f"{linear['damping'] / LBF_PER_FT:.4g} lb s/ft, G = {linear['gain'] / LBF_PER_MA:.4g} lb/mA; "
                    "road: +4 in step at 0.1 s")
-    from cosim.build.fmus import SSP_SOURCE
 
-    copy_configuration(SSP_SOURCE / "parameters" / base, target, description, {})
+    copy_configuration(configurations_folder() / base, target, description, {})
     declarations = {f.metadata["fmi"].name: f.metadata["fmi"].unit
                     for f in fields(sizing.parameters)}
     values = {name: (value, declarations[name]) for name, value in parameter_values(sizing.parameters).items()}

@@ -17,25 +17,28 @@ and force cancellation with saturation.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable, Iterable
 
 import numpy as np
+from scipy.optimize import brentq, minimize, minimize_scalar
+from tqdm import tqdm
 
-from fmu_runtime.declarations import INCH, LBF, LBF_PER_MA
+from cosim.analysis.defaults import (ASYMMETRIC, CANCELLATION, CANCELLATION_BUMP, CANCELLATION_DIP, CH5_BASE,
+                                     CH5_STEP)
+from cosim.analysis.linear import LinearModel
 from cosim.analysis.metrics import StepMetrics, integral_square, step_metrics
+from cosim.files import write_csv
+from cosim.runtime.configurations import write_configuration
+from cosim.runtime.master import simulate
+from cosim.runtime.parameters import parameter_values
 from cosim.runtime.results import Result
+from fmu_runtime.declarations import INCH, LBF, LBF_PER_MA
 
-# s: with the default taylor2 coupling, J co-simulated at this step is within 0.1 % of the hybrid
-# monolithic solution (at most 0.084 % measured for the ch. V configurations at +-3 and +-4 in).
-STEP = 1e-3
 STEP_TIME, STOP_TIME = 0.1, 3.0  # s
 HEIGHTS = (3 * INCH, -3 * INCH, 4 * INCH, -4 * INCH)  # m, the thesis's road steps
 LIFTOFF = {"plant.tire.liftoff": True}
-BASE = "thesis-ch4-optimised"  # the ch. IV design that ch. V starts from
-ASYMMETRIC, CANCELLATION = "thesis-ch5-asymmetric", "thesis-ch5-cancellation"
-CANCELLATION_DIP, CANCELLATION_BUMP = "thesis-ch5-cancellation-dip", "thesis-ch5-cancellation-bump"
 THESIS_GAINS = {"negative": 415.0, "positive": 710.0, "symmetric": 360.0}  # lb/mA, Fig. 16
 THESIS_REDUCTIONS = {4 * INCH: -0.33, -4 * INCH: -0.17}  # J against the symmetric actuator, Fig. 17
 CANCELLATION_HEIGHT = 3 * INCH  # m, Figs. 19-22
@@ -64,23 +67,19 @@ class StepRun:
         return integral_square(self.result, "plant.body.z")
 
 
-def simulate_step(system, configuration: str, height: float, step_size: float = STEP, stop_time: float = STOP_TIME,
+def simulate_step(system, configuration: str, height: float, step_size: float = CH5_STEP, stop_time: float = STOP_TIME,
                   overrides: dict | None = None, liftoff: bool = True) -> StepRun:
     """Co-simulate ``configuration`` over one road step."""
-    from cosim.runtime.master import simulate
-
     result = simulate(system, configuration, {**road_step(height, liftoff), **(overrides or {})}, stop_time,
                       step_size)
     return StepRun(configuration, height, result)
 
 
-def step_study(system, configurations: Iterable[str], heights: Iterable[float] = HEIGHTS, step_size: float = STEP,
+def step_study(system, configurations: Iterable[str], heights: Iterable[float] = HEIGHTS, step_size: float = CH5_STEP,
                stop_time: float = STOP_TIME, liftoff: bool = True, progress: bool = False) -> list[StepRun]:
     """Every configuration over every road step."""
     cases = [(c, h) for c in configurations for h in heights]
     if progress:
-        from tqdm import tqdm
-
         cases = tqdm(cases, desc="step study", unit="run", leave=False)
     return [simulate_step(system, c, h, step_size, stop_time, liftoff=liftoff) for c, h in cases]
 
@@ -105,37 +104,11 @@ def format_study(runs: list[StepRun], reference: str | None = None) -> str:
 
 def write_study_csv(runs: list[StepRun], path: Path) -> Path:
     """One row per run: configuration, step and the metrics (SI)."""
-    import csv
-
-    from cosim.files import atomic_output
-
-    with atomic_output(path) as partial, partial.open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(["configuration", "step_height_m", "ise_body_acceleration_m2_s3",
-                         "peak_body_acceleration_m_s2", "peak_suspension_deflection_m", "airborne_time_s",
-                         "ise_body_displacement_m2_s"])
-        for run in runs:
-            m = run.metrics
-            writer.writerow([run.configuration, repr(run.height), repr(m.integral_square_body_acceleration),
-                             repr(m.peak_body_acceleration), repr(m.peak_suspension_deflection),
-                             repr(m.airborne_time), repr(run.body_displacement_ise)])
-    return path
-
-
-def run_step_study(ssp: Path, configurations: list[str], heights: list[float], step_size: float, stop_time: float,
-                   liftoff: bool, out_dir: Path) -> list[StepRun]:
-    """``suspension step-study``: print the table, write step_study.csv and step_study.png."""
-    from cosim.report.plots import plot_integral_square, save_figure
-    from cosim.runtime.system import load_system
-
-    with load_system(ssp) as system:
-        runs = step_study(system, configurations, heights, step_size, stop_time, liftoff, progress=True)
-    print(format_study(runs, configurations[0]))
-    csv_path = write_study_csv(runs, out_dir / "step_study.csv")
-    png_path = save_figure(plot_integral_square(runs, "integral-square body acceleration J(t) (thesis Fig. 17)"),
-                           out_dir / "step_study.png")
-    print(f"wrote {csv_path}\nwrote {png_path}")
-    return runs
+    columns = ["configuration", "step_height_m", "ise_body_acceleration_m2_s3", "peak_body_acceleration_m_s2",
+               "peak_suspension_deflection_m", "airborne_time_s", "ise_body_displacement_m2_s"]
+    return write_csv(path, columns, [[run.configuration, run.height, run.metrics.integral_square_body_acceleration,
+                                      run.metrics.peak_body_acceleration, run.metrics.peak_suspension_deflection,
+                                      run.metrics.airborne_time, run.body_displacement_ise] for run in runs])
 
 
 # -- the asymmetric actuator (Figs. 16-17) ------------------------------------------------------
@@ -159,7 +132,7 @@ def asymmetric_overrides(gain_negative: float, gain_positive: float) -> dict:
     return {"actuator.gain_negative": gain_negative, "actuator.gain_positive": gain_positive}
 
 
-def optimise_asymmetric(system, base: str = BASE, height: float = 4 * INCH, step_size: float = STEP,
+def optimise_asymmetric(system, base: str = CH5_BASE, height: float = 4 * INCH, step_size: float = CH5_STEP,
                         report: Callable[[str], None] = print) -> AsymmetricOptimum:
     """Minimise J(+height) + J(-height) over the thesis's two potentiometers.
 
@@ -168,10 +141,6 @@ def optimise_asymmetric(system, base: str = BASE, height: float = 4 * INCH, step
     Nelder-Mead on (k, p) from (1, 1), i.e. from the symmetric actuator. A loop made
     unstable by too much gain gives a huge J and is left by the search.
     """
-    from scipy.optimize import minimize
-
-    from cosim.runtime.parameters import parameter_values
-
     gain = parameter_values(system, base)["actuator.gain"]
     evaluations = []
 
@@ -202,12 +171,6 @@ def optimise_asymmetric(system, base: str = BASE, height: float = 4 * INCH, step
 
 def gain_margin(values: dict) -> float:
     """The factor on the actuator gain G (G_nom held) at which the linear loop turns unstable."""
-    from dataclasses import replace
-
-    from scipy.optimize import brentq
-
-    from cosim.analysis.linear import LinearModel
-
     model = LinearModel.from_values(values)
 
     def growth(factor: float) -> float:
@@ -249,7 +212,7 @@ class CancellationTuning:
     cost: float
 
 
-def tune_cancellation(system, base: str = BASE, height: float = CANCELLATION_HEIGHT, step_size: float = STEP,
+def tune_cancellation(system, base: str = CH5_BASE, height: float = CANCELLATION_HEIGHT, step_size: float = CH5_STEP,
                       report: Callable[[str], None] = print) -> list[CancellationTuning]:
     """The limits of Figs. 20 and 21, found by minimising the body-displacement ISE.
 
@@ -260,10 +223,6 @@ def tune_cancellation(system, base: str = BASE, height: float = CANCELLATION_HEI
     force K2 |step|. Then both limits together for the sum over both steps, from a 5 x 5 grid
     polished by Nelder-Mead.
     """
-    from scipy.optimize import minimize, minimize_scalar
-
-    from cosim.runtime.parameters import parameter_values
-
     values = parameter_values(system, base)
     gains = cancellation_gains(values)
     bound = 2.0 * values["plant.spring.stiffness"] * height
@@ -304,27 +263,6 @@ def tune_cancellation(system, base: str = BASE, height: float = CANCELLATION_HEI
                                float(polished.fun))]
 
 
-# -- the command --------------------------------------------------------------------------------
-
-def run_optimise_ch5(ssp: Path, base: str, step_size: float, write_to: Path | None) -> None:
-    """``suspension optimise-ch5``: both searches, printed; with ``write_to`` written as configurations."""
-    from cosim.runtime.parameters import parameter_values
-    from cosim.runtime.system import load_system
-
-    with load_system(ssp) as system:
-        print(f"asymmetric actuator: minimise J(+4 in) + J(-4 in) over (total gain, positive gain), from {base}")
-        asymmetric = optimise_asymmetric(system, base, step_size=step_size)
-        print("force cancellation: limits minimising the body-displacement ISE over 3 in steps")
-        tunings = tune_cancellation(system, base, step_size=step_size)
-        base_values = parameter_values(system, base)
-    print(format_asymmetric(asymmetric))
-    print(format_cancellation(tunings))
-    if write_to is not None:
-        for path in write_configurations(write_to, base, base_values, asymmetric, tunings):
-            print(f"wrote {path}")
-        print("run 'suspension build' to pack them into the SSP")
-
-
 def format_asymmetric(optimum: AsymmetricOptimum) -> str:
     lines = [f"G_neg = {optimum.gain_negative / LBF_PER_MA:.1f} lb/mA, G_pos = {optimum.gain_positive / LBF_PER_MA:.1f}"
              f" lb/mA (symmetric {optimum.symmetric_gain / LBF_PER_MA:.0f}; thesis 415 and 710), "
@@ -343,8 +281,6 @@ def format_cancellation(tunings: list[CancellationTuning]) -> str:
 def write_configurations(parameters_root: Path, base: str, values: dict, asymmetric: AsymmetricOptimum,
                          tunings: list[CancellationTuning]) -> list[Path]:
     """The ch. V configurations as copies of ``base`` with lift-off and the found values."""
-    from cosim.runtime.configurations import write_configuration
-
     source = parameters_root / base
     written = [write_configuration(
         source, parameters_root / ASYMMETRIC,

@@ -9,13 +9,12 @@ from typing import Any
 import numpy as np
 
 from cosim.analysis.linear import LinearModel
+from cosim.runtime.parameters import parameter_values
+from cosim.runtime.system import load_system
 
 
 def describe_configuration(ssp: Path, configuration: str | None, as_json: bool = False) -> str:
     """The description of ``configuration`` as text (or JSON), or the list of configurations."""
-    from cosim.runtime.parameters import parameter_values
-    from cosim.runtime.system import load_system
-
     with load_system(ssp) as system:
         if configuration is None:
             if as_json:

@@ -18,19 +18,22 @@ import hashlib
 import json
 import math
 import os
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
-from cosim.errors import ConfigurationError, SimulationError
+from cosim.analysis.defaults import DWELL_AMPLITUDE, DWELL_STEP, FREQUENCY_RANGE
 from cosim.analysis.linear import LinearModel, decibels, reference_response
+from cosim.analysis.parallel import Engine
+from cosim.errors import ConfigurationError, SimulationError, SuspensionError
+from cosim.files import atomic_output, write_csv
+from cosim.runtime.master import simulate
+from cosim.runtime.parameters import parameter_values
+from cosim.runtime.schedule import DEFAULT_COUPLING
+from cosim.runtime.system import load_system
 
-DEFAULT_STEP = 1e-3  # s: with the default taylor2 coupling, within 0.003 dB of the analytic response (README)
-DEFAULT_AMPLITUDE = 0.0254  # m: the SAE comfort limits are stated for a 1 in sine road (thesis ch. II)
 SETTLE_E_FOLDS = 10.0  # the slowest transient has fallen to exp(-10) = 5e-5 of its start
 MAX_WINDOW = 1.0  # s: fit window, whole periods when shorter than this
 _CACHE_VERSION = 2  # 2: the coupling scheme is part of the key
@@ -61,21 +64,17 @@ class FrequencyResponse:
 
     def to_csv(self, path: Path) -> Path:
         """omega, then magnitude [dB] and phase [deg] of each response, written whole or not at all."""
-        from cosim.files import atomic_output
-
         columns = {"omega [rad/s]": self.omega}
         for label, value in (("cosim X2/X0", self.body), ("analytic X2/X0", self.analytic_body),
                              ("cosim X1/X0", self.wheel), ("analytic X1/X0", self.analytic_wheel),
                              ("reference X2/X0", self.reference)):
             columns[f"{label} [dB]"] = decibels(value)
             columns[f"{label} phase [deg]"] = np.degrees(np.angle(value))
-        with atomic_output(path) as partial:
-            np.savetxt(partial, np.column_stack(list(columns.values())), delimiter=",",
-                       header=",".join(columns), comments="", fmt="%.10g")
-        return path
+        return write_csv(path, list(columns), np.column_stack(list(columns.values())))
 
 
-def frequencies(minimum: float = 0.5, maximum: float = 500.0, points: int = 31) -> np.ndarray:
+def frequencies(minimum: float = FREQUENCY_RANGE[0], maximum: float = FREQUENCY_RANGE[1],
+                points: int = FREQUENCY_RANGE[2]) -> np.ndarray:
     """Log-spaced angular frequencies [rad/s], both ends included.
 
     Raises:
@@ -107,8 +106,6 @@ def fit_sine(time: np.ndarray, signal: np.ndarray, omega: float) -> complex:
 def dwell(system, configuration: str | None, overrides: Mapping[str, Any], omega: float, amplitude: float,
           step_size: float, decay_rate: float) -> tuple[complex, complex]:
     """Co-simulate one sine dwell and return the fitted (X2/X0, X1/X0)."""
-    from cosim.runtime.master import simulate
-
     fit_start, stop = dwell_times(omega, step_size, decay_rate)
     road = {"road.profile": "sine", "road.height": amplitude, "road.frequency": omega, "road.time": 0.0}
     result = simulate(system, configuration, {**overrides, **road}, stop_time=stop, step_size=step_size)
@@ -125,13 +122,12 @@ def _dwell_outcome(system, arguments: tuple) -> tuple:
     try:
         return (omega, *dwell(system, *arguments))
     except Exception as error:  # any failure of one dwell is reported with its frequency
-        from cosim.errors import SuspensionError
 
         return (omega, str(error) if isinstance(error, SuspensionError) else f"{type(error).__name__}: {error}")
 
 
 def measure(ssp: Path, configuration: str | None, overrides: Mapping[str, Any] | None = None,
-            omega: np.ndarray | None = None, step_size: float = DEFAULT_STEP, amplitude: float = DEFAULT_AMPLITUDE,
+            omega: np.ndarray | None = None, step_size: float = DWELL_STEP, amplitude: float = DWELL_AMPLITUDE,
             workers: int | None = None, cache: Path | None = None, progress: bool = True,
             engine: Engine | None = None) -> FrequencyResponse:
     """The sine-dwell frequency response of ``configuration``, with the analytic one beside it.
@@ -145,9 +141,6 @@ def measure(ssp: Path, configuration: str | None, overrides: Mapping[str, Any] |
             linear model cannot describe (then nothing is co-simulated).
         SimulationError: a dwell failed; names the frequency and the reason.
     """
-    from cosim.runtime.parameters import parameter_values
-    from cosim.runtime.system import load_system
-
     overrides = dict(overrides or {})
     omega = frequencies() if omega is None else np.asarray(omega, dtype=float)
     if not (math.isfinite(step_size) and 0 < step_size <= 0.01):
@@ -195,7 +188,6 @@ def _cache_key(ssp: Path, configuration, overrides, omega, step_size, amplitude)
     with open(ssp, "rb") as archive:
         for block in iter(lambda: archive.read(1 << 20), b""):
             digest.update(block)
-    from cosim.runtime.schedule import DEFAULT_COUPLING
 
     settings = {"version": _CACHE_VERSION, "coupling": DEFAULT_COUPLING, "configuration": configuration, "overrides": sorted(overrides.items()),
                 "omega": [float(w) for w in omega], "step": step_size, "amplitude": amplitude,
@@ -216,8 +208,6 @@ def _read_cache(cache: Path, key: str):
 
 
 def _write_cache(cache: Path, key: str, body: np.ndarray, wheel: np.ndarray) -> None:
-    from cosim.files import atomic_output
-
     with atomic_output(cache / f"frequency_response_{key}.npz") as partial:
         with open(partial, "wb") as handle:
             np.savez(handle, body=body, wheel=wheel)

@@ -22,12 +22,13 @@ Typical use::
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields as dataclass_fields, replace
 from functools import cached_property
 from typing import Any, Mapping
 
 import numpy as np
 
+from actuator.hydraulic_actuator import HydraulicActuatorParameters
 from cosim.errors import ConfigurationError, ParameterError
 from fmu_runtime.declarations import SLUG
 from plant.quarter_car import contact_matrices
@@ -229,10 +230,7 @@ def _with_hydraulic_linearisation(values: Mapping[str, Any]) -> Mapping[str, Any
     """For HydraulicActuator parameters, add the tau, C1 and G of its centre linearisation."""
     if "actuator.time_constant" in values or "actuator.ram.area" not in values:
         return values
-    from dataclasses import fields as dataclass_fields
 
-    from actuator.hydraulic_actuator import HydraulicActuatorParameters
-    from cosim.errors import ParameterError
 
     names = {f.metadata["fmi"].name: f.name for f in dataclass_fields(HydraulicActuatorParameters)}
     given = {names[key[len("actuator."):]]: value for key, value in values.items()

@@ -29,11 +29,11 @@ import scipy.linalg
 import scipy.optimize
 import scipy.signal
 
-from cosim.errors import ConfigurationError
-from cosim.analysis.linear import REFERENCE_DENOMINATOR, REFERENCE_NUMERATOR, LinearModel, OUTPUTS
+from cosim.analysis.defaults import HORIZON, VERIFY_STEP
+from cosim.analysis.linear import (LinearModel, NAMES, OUTPUTS, REFERENCE_DENOMINATOR, REFERENCE_NUMERATOR,
+                                   SYMBOL_FIELDS)
+from cosim.runtime.master import simulate
 
-HORIZON = 3.0  # s: the reference model's slowest pole (-4.43 /s) has decayed to 2e-6 by then
-VERIFY_STEP = 1e-3  # s: co-simulated J within 2 % of the analytic J for the shipped stages
 
 # Search bounds in thesis units, and why (see the README's "Gain optimisation").
 BOUNDS = {
@@ -153,8 +153,6 @@ def optimise_stages(base: LinearModel, stages=STAGES, own_stage_one: bool = Fals
 
 def si_overrides(model: LinearModel, names: tuple[str, ...] = ("tau", "C1", *FEEDBACK)) -> dict[str, float]:
     """``instance.variable`` SI values of the thesis symbols ``names`` of ``model``."""
-    from cosim.analysis.linear import NAMES, SYMBOL_FIELDS
-
     return {NAMES[SYMBOL_FIELDS[name][0]]: getattr(model.parameters, SYMBOL_FIELDS[name][0]) for name in names}
 
 
@@ -171,8 +169,6 @@ class Tracking:
 def cosimulated_tracking(system, configuration: str, overrides: Mapping[str, float] | None = None,
                          horizon: float = HORIZON, step_size: float = VERIFY_STEP, height: float = 0.1016) -> Tracking:
     """Co-simulate the FMUs over a road step of ``height`` at t = 0; J normalised to a unit step."""
-    from cosim.runtime.master import simulate
-
     road = {"road.profile": "step", "road.height": height, "road.time": 0.0}
     result = simulate(system, configuration, {**(overrides or {}), **road}, stop_time=horizon, step_size=step_size)
     time = result["time"]
@@ -205,36 +201,3 @@ def format_stage_table(results: list[StageResult], cosimulated: list[float], the
             rows.append(f"| 1 (thesis) | tau, C1 | {thesis['tau'] * 1000:.4g} | {thesis['C1']:.4g} | 0 | 0 | 0 | 0 | 0 "
                         f"| {thesis_stage_one_cost:.5g} | |")
     return "\n".join([header, *rows])
-
-
-def run_optimise(ssp, base: str, own_stage_one: bool, horizon: float, step_size: float | None,
-                 write_to=None) -> list[StageResult]:
-    """``suspension optimise``: search every stage, verify by co-simulation, print, write configurations."""
-    from cosim.build.fmus import SSP_SOURCE
-    from cosim.runtime.parameters import parameter_values
-    from cosim.runtime.configurations import write_configuration
-    from cosim.runtime.system import load_system
-
-    if not (math.isfinite(horizon) and 0 < horizon <= 60):
-        raise ConfigurationError(f"horizon = {horizon!r} s: expected a number in (0, 60] s")
-    with load_system(ssp) as system:
-        start = LinearModel.from_values(parameter_values(system, base))
-        results = optimise_stages(start, own_stage_one=own_stage_one, horizon=horizon, progress=print)
-        thesis_stage_one = start.with_thesis_values(**THESIS_STAGE_ONE, **{name: 0.0 for name in FEEDBACK})
-        cosimulated = []
-        for result in results:
-            if step_size is None:
-                cosimulated.append(math.nan)
-                continue
-            print(f"stage {result.stage.number}: co-simulating the FMUs at {step_size * 1000:g} ms")
-            cosimulated.append(cosimulated_tracking(system, base, si_overrides(result.model), horizon, step_size).cost)
-    print(f"\ncost J = integral of (x2 - x2_ref)^2 dt over {horizon:g} s for a unit road step; gains in thesis units "
-          "(lb s/ft, lb s2/ft, lb/ft)\n")
-    print(format_stage_table(results, cosimulated, tracking_cost(thesis_stage_one, horizon=horizon)))
-    if write_to is not None:
-        source = SSP_SOURCE / "parameters" / base
-        for result in results:
-            target = write_configuration(source, write_to / result.stage.configuration, stage_description(result, horizon),
-                                         si_overrides(result.model))
-            print(f"wrote {target}")
-    return results

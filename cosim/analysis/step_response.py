@@ -1,4 +1,4 @@
-"""The main job of ``make run``: road-step responses of configurations side by side."""
+"""Road-step responses of configurations side by side (the main job of ``make run``)."""
 
 from __future__ import annotations
 
@@ -6,26 +6,25 @@ from pathlib import Path
 
 import numpy as np
 
-from fmu_runtime.declarations import INCH
 from cosim.analysis.metrics import step_metrics
-from cosim.report.plots import plot_step_responses, save_figure
-from cosim.runtime.results import Result, atomic_output
+from cosim.files import write_csv
 from cosim.runtime.master import simulate
+from cosim.runtime.results import Result
 from cosim.runtime.system import load_system
+from fmu_runtime.declarations import INCH
 
 
-def run_step_response(ssp: Path, configurations: list[str], height: float, step_time: float,
-                      stop_time: float, step_size: float, out_dir: Path) -> dict[str, Result]:
-    """Co-simulate each configuration over a road step; write CSV and PNG; print a table."""
+def step_responses(ssp: Path, configurations: list[str], height: float, step_time: float, stop_time: float,
+                   step_size: float) -> dict[str, Result]:
+    """Co-simulate each configuration over a road step of ``height`` [m] at ``step_time`` [s]."""
     road = {"road.profile": "step", "road.height": height, "road.time": step_time}
     with load_system(ssp) as system:
-        results = {name: simulate(system, name, road, stop_time, step_size) for name in configurations}
-    csv_path = write_comparison_csv(results, out_dir / "step_response.csv")
-    title = f"road step {height * 1000:.1f} mm ({height / INCH:.2f} in) at {step_time} s, step {step_size * 1000:g} ms"
-    png_path = save_figure(plot_step_responses(results, title), out_dir / "step_response.png")
-    print(format_table(results))
-    print(f"wrote {csv_path}\nwrote {png_path}")
-    return results
+        return {name: simulate(system, name, road, stop_time, step_size) for name in configurations}
+
+
+def title(height: float, step_time: float, step_size: float) -> str:
+    """The plot title of a road step."""
+    return f"road step {height * 1000:.1f} mm ({height / INCH:.2f} in) at {step_time} s, step {step_size * 1000:g} ms"
 
 
 def write_comparison_csv(results: dict[str, Result], path: Path) -> Path:
@@ -35,9 +34,7 @@ def write_comparison_csv(results: dict[str, Result], path: Path) -> Path:
     for name, result in results.items():
         columns += [f"{name}/{c}" for c in result.columns[1:]]
         blocks.append(result.data[:, 1:])
-    with atomic_output(path) as partial:
-        np.savetxt(partial, np.hstack(blocks), delimiter=",", header=",".join(columns), comments="", fmt="%.12g")
-    return path
+    return write_csv(path, columns, np.hstack(blocks))
 
 
 def format_table(results: dict[str, Result]) -> str:

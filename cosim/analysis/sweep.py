@@ -19,11 +19,11 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
+from cosim.analysis.metrics import airborne_time, integral_square, peak, root_mean_square
 from cosim.analysis.parallel import Engine
 from cosim.errors import ConfigurationError, SuspensionError
 from cosim.files import atomic_output, write_csv
 from cosim.runtime import communication_steps, load_system, resolve_parameters, simulate
-from cosim.analysis.metrics import airborne_time, integral_square, peak, root_mean_square
 
 METRICS = ("ise_body_acceleration", "rms_body_acceleration", "peak_suspension_deflection", "peak_tire_force",
            "rms_tire_force", "airborne_time")

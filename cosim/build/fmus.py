@@ -41,7 +41,10 @@ from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree.ElementTree import tostring
 
-from cosim.build.components import COMPONENTS, PROJECT_PACKAGES, ComponentBuild, package_folder, slave_class
+import fmpy
+import pythonfmu
+
+from cosim.build.components import COMPONENTS, ComponentBuild, PROJECT_PACKAGES, package_folder, slave_class
 from cosim.build.cross_check import write as write_cross_check
 from cosim.errors import ConfigurationError
 from cosim.files import atomic_output
@@ -96,8 +99,6 @@ def interpreter_record(python: str | os.PathLike = sys.executable, requirements:
 
 def compile_front(destination: Path) -> Path:
     """The front library, compiled with the system's C compiler against fmpy's FMI 2.0 headers."""
-    import fmpy
-
     compiler = os.environ.get("CC", "gcc")
     target = destination / "front.so"
     command = [compiler, "-O2", "-Wall", "-Wno-format-truncation", "-shared", "-fPIC",
@@ -161,8 +162,6 @@ def _bundled_packages(script: Path) -> list[str]:
 def bundle(component: ComponentBuild, guid: str, class_name: str) -> dict[str, str]:
     """The FMU's Python files (archive name -> text): the private package and its entry module,
     which imports the wrapper class ``class_name``."""
-    import pythonfmu
-
     script = component.path
     package = package_name(component.model, guid)
     files = {f"resources/{package}/__init__.py":
@@ -249,8 +248,6 @@ def build_fmu(component: ComponentBuild, destination: Path, front: Path | None =
     text of ``resources/interpreter.txt`` (if None, this interpreter's, as build_all records
     it: without a shared libpython, a warning through ``progress``).
     """
-    import pythonfmu
-
     with tempfile.TemporaryDirectory(prefix="suspension_build_") as staging:
         staging = Path(staging)
         front = front or compile_front(staging)

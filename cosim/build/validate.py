@@ -10,9 +10,15 @@ their declared min/max; and that every SSD keeps to the portable SSP subset
 
 from __future__ import annotations
 
+import zipfile
 from pathlib import Path
 
+from fmpy.ssp.ssd import find_components
+from fmpy.validation import validate_fmu
+from lxml import etree
+
 from cosim.errors import ConfigurationError
+from cosim.runtime.parameters import resolve_parameters
 from cosim.runtime.system import PARAMETERS_FOLDER, System, load_system
 
 
@@ -37,10 +43,6 @@ def validate(ssp: Path, extra_fmus: list[Path] = ()) -> list[str]:
 
 
 def _fmu_problems(fmu: Path) -> list[str]:
-    import zipfile
-
-    from fmpy.validation import validate_fmu
-
     if not fmu.is_file():
         return [f"no FMU at {fmu}"]
     if not zipfile.is_zipfile(fmu):
@@ -49,9 +51,6 @@ def _fmu_problems(fmu: Path) -> list[str]:
 
 
 def _connector_problems(system: System) -> list[str]:
-    from fmpy.ssp.ssd import find_components
-    from lxml import etree
-
     problems = []
     # fmpy's reader keeps no connector units: read them from the unpacked SSD
     units = _ssd_connector_units(etree.parse(str(system.directory / system.ssd_name)))
@@ -84,8 +83,6 @@ def portable_subset_problems(directory: Path, ssd_name: str) -> list[str]:
     connections between components only; component-level parameter bindings to .ssv files
     under resources/ with bare FMU variable names; FMUs under resources/.
     """
-    from lxml import etree
-
     where = f"{ssd_name}: portable SSP subset:"
     root = etree.parse(str(directory / ssd_name)).getroot()
     problems = []
@@ -116,8 +113,6 @@ def portable_subset_problems(directory: Path, ssd_name: str) -> list[str]:
 
 
 def _binding_problems(directory: Path, where: str, component: str, binding) -> list[str]:
-    from lxml import etree
-
     source = binding.get("source")
     if source is None:
         return [f"{where} component {component!r}: inline parameter values; bind an .ssv under resources/"]
@@ -147,8 +142,6 @@ def _ssd_connector_units(tree) -> dict[tuple[str, str], str]:
 
 
 def _configuration_problems(system: System, configuration: str) -> list[str]:
-    from cosim.runtime.parameters import resolve_parameters
-
     where = f"{PARAMETERS_FOLDER}/{configuration}"
     try:
         values = resolve_parameters(system, configuration)

@@ -5,25 +5,12 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from cosim.analysis.chapter5 import asymmetric_overrides, CANCELLATION_HEIGHT, format_study, gain_margin, HEIGHTS, simulate_step, step_study, StepRun, THESIS_GAINS, THESIS_REDUCTIONS
+from cosim.analysis.defaults import ASYMMETRIC, CANCELLATION, CANCELLATION_BUMP, CANCELLATION_DIP, CH5_BASE, CH5_STEP
+from cosim.report.plots import plot_body_accelerations, plot_body_and_axle, plot_integral_square, save_figure
+from cosim.runtime.parameters import parameter_values
+from cosim.runtime.system import load_system
 from fmu_runtime.declarations import INCH, LBF, LBF_PER_FT, LBF_PER_MA
-from cosim.analysis.chapter5 import (
-    ASYMMETRIC,
-    BASE,
-    CANCELLATION,
-    CANCELLATION_BUMP,
-    CANCELLATION_DIP,
-    CANCELLATION_HEIGHT,
-    HEIGHTS,
-    STEP,
-    THESIS_GAINS,
-    THESIS_REDUCTIONS,
-    StepRun,
-    asymmetric_overrides,
-    format_study,
-    gain_margin,
-    simulate_step,
-    step_study,
-)
 
 NONLINEAR_FIGURES = 5  # PNG files the section writes
 
@@ -38,27 +25,23 @@ CANCELLATION_REMARKS = {
 
 def nonlinear_section(ssp: Path, out_dir: Path) -> list[str]:
     """Markdown lines of the ch. V section; writes its five figures into ``out_dir``."""
-    from cosim.runtime.parameters import parameter_values
-    from cosim.report.plots import plot_body_accelerations, plot_body_and_axle, plot_integral_square, save_figure
-    from cosim.runtime.system import load_system
-
     cancellations = ("passive", CANCELLATION_DIP, CANCELLATION_BUMP, CANCELLATION)
     with load_system(ssp) as system:
-        study = step_study(system, [BASE, ASYMMETRIC, "passive"], HEIGHTS)
+        study = step_study(system, [CH5_BASE, ASYMMETRIC, "passive"], HEIGHTS)
         steps = (CANCELLATION_HEIGHT, -CANCELLATION_HEIGHT)
         cancelled = step_study(system, cancellations, steps)
         thesis_gains = asymmetric_overrides(THESIS_GAINS["negative"] * LBF_PER_MA, THESIS_GAINS["positive"] * LBF_PER_MA)
-        with_thesis_gains = {h: simulate_step(system, BASE, h, overrides=thesis_gains) for h in THESIS_REDUCTIONS}
-        halved = {h: simulate_step(system, BASE, h, STEP / 2) for h in THESIS_REDUCTIONS}
-        values = {name: parameter_values(system, name) for name in (BASE, ASYMMETRIC, *cancellations)}
-    margin = gain_margin(values[BASE])
+        with_thesis_gains = {h: simulate_step(system, CH5_BASE, h, overrides=thesis_gains) for h in THESIS_REDUCTIONS}
+        halved = {h: simulate_step(system, CH5_BASE, h, CH5_STEP / 2) for h in THESIS_REDUCTIONS}
+        values = {name: parameter_values(system, name) for name in (CH5_BASE, ASYMMETRIC, *cancellations)}
+    margin = gain_margin(values[CH5_BASE])
 
     def runs(configurations, heights, source=study):
         return [r for r in source if r.configuration in configurations and r.height in heights]
 
     figures = {
         "ch5_integral_square.png": plot_integral_square(
-            runs((BASE, ASYMMETRIC), THESIS_REDUCTIONS), "J(t) with the symmetric and the asymmetric actuator "
+            runs((CH5_BASE, ASYMMETRIC), THESIS_REDUCTIONS), "J(t) with the symmetric and the asymmetric actuator "
             "(thesis Fig. 17), tire lift-off on"),
         "ch5_passive.png": plot_body_and_axle(runs(("passive",), steps, cancelled),
                                               "passive car, 3 in road steps (thesis Fig. 19)"),
@@ -86,9 +69,9 @@ def _study_lines(study: list[StepRun]) -> list[str]:
         "Every run below has the unilateral tire on (`plant.tire.liftoff`): the wheel leaves the road when the "
         "total tire load (M1 + M2) g + K1 (x0 - x1) would pull, and the plant locates each contact change inside "
         "the communication step. J is the integral of body acceleration squared over the 3 s run, co-simulated at "
-        f"{STEP * 1000:g} ms. 'J change' is against {BASE} (the symmetric actuator, G = 360 lb/mA) over the same "
+        f"{CH5_STEP * 1000:g} ms. 'J change' is against {CH5_BASE} (the symmetric actuator, G = 360 lb/mA) over the same "
         "step. Y is the suspension deflection, 'airborne' the time without tire contact.", "",
-        "```", format_study(study, BASE), "```",
+        "```", format_study(study, CH5_BASE), "```",
     ]
 
 
@@ -99,26 +82,26 @@ def _asymmetric_lines(study, values, with_thesis_gains, margin: float, halved) -
         "", "### The asymmetric actuator (Figs. 16-17)", "",
         "The thesis adjusted two potentiometers on the analog computer: the total actuator gain (both current signs) "
         "and the gain of positive currents alone. `suspension optimise-ch5` does the same two-parameter search "
-        f"(Nelder-Mead from the symmetric actuator) on {BASE} with lift-off, minimising J(+4 in) + J(-4 in): the "
+        f"(Nelder-Mead from the symmetric actuator) on {CH5_BASE} with lift-off, minimising J(+4 in) + J(-4 in): the "
         "two step signs are combined by adding their J, as one integrator fed by both runs would.", "",
         "| | G_neg [lb/mA] | G_pos [lb/mA] | J change, +4 in | J change, -4 in |",
         "|---|---|---|---|---|",
         f"| thesis (Fig. 16-17) | {THESIS_GAINS['negative']:.0f} | {THESIS_GAINS['positive']:.0f} | "
         f"{THESIS_REDUCTIONS[4 * INCH]:+.0%} | {THESIS_REDUCTIONS[-4 * INCH]:+.0%} |",
         f"| ours, {ASYMMETRIC} | {g_neg:.1f} | {g_pos:.1f} | "
-        f"{_j(study, ASYMMETRIC, 4 * INCH) / _j(study, BASE, 4 * INCH) - 1:+.1%} | "
-        f"{_j(study, ASYMMETRIC, -4 * INCH) / _j(study, BASE, -4 * INCH) - 1:+.1%} |",
+        f"{_j(study, ASYMMETRIC, 4 * INCH) / _j(study, CH5_BASE, 4 * INCH) - 1:+.1%} | "
+        f"{_j(study, ASYMMETRIC, -4 * INCH) / _j(study, CH5_BASE, -4 * INCH) - 1:+.1%} |",
     ]
     thesis_j = {h: run.metrics.integral_square_body_acceleration for h, run in with_thesis_gains.items()}
     lines.append(f"| the thesis's gains in our loop | {THESIS_GAINS['negative']:.0f} | {THESIS_GAINS['positive']:.0f} | "
-                 + " | ".join(_change(thesis_j[h], _j(study, BASE, h)) for h in THESIS_REDUCTIONS) + " |")
+                 + " | ".join(_change(thesis_j[h], _j(study, CH5_BASE, h)) for h in THESIS_REDUCTIONS) + " |")
     lines += [
-        "", f"Our {BASE} loop turns unstable when the actuator gain exceeds {margin:.3f} times G "
+        "", f"Our {CH5_BASE} loop turns unstable when the actuator gain exceeds {margin:.3f} times G "
         f"({margin * 360:.0f} lb/mA, from the poles of the linear loop): its C3 and C6 are our own ch. IV optimum, "
         "which the thesis did not print, and they leave less gain margin than the thesis's loop must have had.",
         "", "Accuracy of these J: the default coupling's error is third order in the step (issue 9); halving the "
-        "step changes J of " + BASE + " by "
-        + ", ".join(f"{halved[h].metrics.integral_square_body_acceleration / _j(study, BASE, h) - 1:+.3%}"
+        "step changes J of " + CH5_BASE + " by "
+        + ", ".join(f"{halved[h].metrics.integral_square_body_acceleration / _j(study, CH5_BASE, h) - 1:+.3%}"
                     f" ({h / INCH:+.0f} in)" for h in halved)
         + ". For a third-order error that puts each J within 8/7 of that change of the step-free value, well "
         "below the changes between configurations.",
@@ -134,7 +117,7 @@ def _change(value: float, base: float) -> str:
 
 
 def _cancellation_lines(cancelled: list[StepRun], values) -> list[str]:
-    base = values[BASE]
+    base = values[CH5_BASE]
     damping = (base["plant.damper.damping"] + base["actuator.damping"]) / LBF_PER_FT
     lines = [
         "", "### Force cancellation with saturation (Figs. 18-22)", "",
@@ -175,7 +158,7 @@ def _difference_lines(study, margin: float, cancelled, values: dict) -> list[str
     passive = sum(run_of("passive", s * CANCELLATION_HEIGHT).body_displacement_ise for s in (1, -1))
     both_peak = max(run_of(CANCELLATION, s * CANCELLATION_HEIGHT).metrics.peak_body_acceleration for s in (1, -1))
     passive_peak = max(run_of("passive", s * CANCELLATION_HEIGHT).metrics.peak_body_acceleration for s in (1, -1))
-    reductions = {h: _j(study, ASYMMETRIC, h) / _j(study, BASE, h) - 1 for h in THESIS_REDUCTIONS}
+    reductions = {h: _j(study, ASYMMETRIC, h) / _j(study, CH5_BASE, h) - 1 for h in THESIS_REDUCTIONS}
     g_neg, g_pos = values["actuator.gain_negative"] / LBF_PER_MA, values["actuator.gain_positive"] / LBF_PER_MA
     higher = "negative" if g_neg > g_pos else "positive"
     more, less = ("bump", "dip") if reductions[4 * INCH] < reductions[-4 * INCH] else ("dip", "bump")

@@ -14,11 +14,21 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from cosim.analysis.frequency_response import DEFAULT_STEP, FrequencyResponse, frequencies, measure
+from cosim.analysis.defaults import DWELL_STEP
+from cosim.analysis.frequency_response import frequencies, FrequencyResponse, measure
 from cosim.analysis.linear import LinearModel, decibels
-from cosim.analysis.optimise import HORIZON, STAGES, THESIS_STAGE_ONE, VERIFY_STEP, Tracking, cosimulated_tracking, tracking_cost
-from cosim.report.hydraulic import hydraulic_section
+from cosim.analysis.defaults import HORIZON, VERIFY_STEP
+from cosim.analysis.optimise import cosimulated_tracking, STAGES, THESIS_STAGE_ONE, Tracking, tracking_cost
+from cosim.analysis.parallel import Engine
+from cosim.analysis.step_response import format_table
+from cosim.errors import ConfigurationError
+from cosim.files import atomic_output
 from cosim.report.chapter5 import NONLINEAR_FIGURES, nonlinear_section
+from cosim.report.hydraulic import hydraulic_section
+from cosim.report.step_response import write_step_responses
+from cosim.report.plots import plot_frequency_responses, plot_tracking, save_figure
+from cosim.runtime.parameters import parameter_values
+from cosim.runtime.system import load_system
 
 REPORT_POINTS = 25  # frequencies per response, 0.5-500 rad/s
 HIGH_BAND = 30.0  # rad/s: peaks below are the body's, above the wheel hop's
@@ -47,13 +57,12 @@ class Design:
 
 def write_report(ssp: Path, out_dir: Path, workers: int | None = None) -> Path:
     """Co-simulate everything the report shows and write ``out_dir/report.md``."""
-    from cosim.report.plots import save_figure
-    from cosim.files import atomic_output
-    from cosim.analysis.step_response import format_table, run_step_response
-
     out_dir.mkdir(parents=True, exist_ok=True)
-    steps = run_step_response(ssp, ["passive", "thesis-ch4-initial", "thesis-ch4-optimised"], 0.1016, 0.1, 3.0,
-                              1e-3, out_dir)
+    steps, written = write_step_responses(ssp, ["passive", "thesis-ch4-initial", "thesis-ch4-optimised"], 0.1016, 0.1,
+                                          3.0, 1e-3, out_dir)
+    print(format_table(steps))
+    for path in written:
+        print(f"wrote {path}")
     designs = analyse(ssp, workers, out_dir / "cache")
     invariant = {name: _invariant_point(ssp, name, design.model, out_dir / "cache")
                  for name, design in designs.items()}
@@ -76,10 +85,6 @@ def write_report(ssp: Path, out_dir: Path, workers: int | None = None) -> Path:
 
 def analyse(ssp: Path, workers: int | None, cache: Path | None) -> dict[str, Design]:
     """Every configuration of the report: its linear loop and J, a co-simulated road step, a sine dwell."""
-    from cosim.errors import ConfigurationError
-    from cosim.runtime.parameters import parameter_values
-    from cosim.runtime.system import load_system
-
     names = ["passive", "thesis-ch4-initial", *(stage.configuration for stage in STAGES)]
     designs = {}
     with load_system(ssp) as system:
@@ -93,14 +98,13 @@ def analyse(ssp: Path, workers: int | None, cache: Path | None) -> dict[str, Des
             designs[name] = Design(name, model, tracking_cost(model),
                                    cosimulated_tracking(system, name, step_size=VERIFY_STEP))
     omega = frequencies(0.5, 500.0, REPORT_POINTS)
-    for name, design in designs.items():
-        design.response = measure(ssp, name, omega=omega, step_size=DEFAULT_STEP, workers=workers, cache=cache)
+    with Engine(workers) as engine:  # one cluster for every design's dwells, started only if a dwell is not cached
+        for name, design in designs.items():
+            design.response = measure(ssp, name, omega=omega, step_size=DWELL_STEP, cache=cache, engine=engine)
     return designs
 
 
 def _figures(designs: dict[str, Design]) -> dict:
-    from cosim.report.plots import plot_frequency_responses, plot_tracking
-
     def response(name: str, title: str):
         return plot_frequency_responses([designs[name].response], title)
 
@@ -121,7 +125,7 @@ def _invariant_point(ssp: Path, name: str, model: LinearModel, cache: Path) -> t
     """(omega1, co-simulated |X2/X0| dB, analytic dB) at omega1 = sqrt(K1/M1)."""
     p = model.parameters
     omega1 = math.sqrt(p.tire / p.wheel_mass)
-    response = measure(ssp, name, omega=[omega1], step_size=DEFAULT_STEP, workers=1, cache=cache, progress=False)
+    response = measure(ssp, name, omega=[omega1], step_size=DWELL_STEP, workers=1, cache=cache, progress=False)
     return omega1, float(decibels(response.body[0])), float(decibels(response.analytic_body[0]))
 
 
@@ -151,7 +155,7 @@ def _passive_section(passive: Design) -> list[str]:
         "",
         f"Poles {poles} 1/s (thesis, corrected: -2.82 ± 7.54j and -34.6 ± 66.7j). The plant integrates its "
         "inputs exactly, and the road enters each step as the Taylor polynomial of its elevation, rate and "
-        f"acceleration, so at {DEFAULT_STEP * 1000:g} ms the largest difference from eq. 2.4 (corrected) up to "
+        f"acceleration, so at {DWELL_STEP * 1000:g} ms the largest difference from eq. 2.4 (corrected) up to "
         f"100 rad/s is {passive.response.max_difference_db():.4f} dB.",
         "",
         "![passive frequency response](fig3_passive.png)",

@@ -6,11 +6,15 @@ import math
 from pathlib import Path
 
 import numpy as np
+from fmpy import simulate_fmu
 
 from actuator.hydraulic_sizing import THESIS_CH4, size
 from cosim.analysis.actuator_sizing import HYDRAULIC_CONFIGURATION, assess
-from fmu_runtime.declarations import INCH, LBF_PER_FT, LBF_PER_MA
 from cosim.analysis.metrics import step_metrics
+from cosim.report.plots import plot_step_responses, save_figure
+from cosim.runtime.master import simulate
+from cosim.runtime.system import load_system
+from fmu_runtime.declarations import INCH, LBF_PER_FT, LBF_PER_MA
 
 STEPS = (0.01, 0.1016)  # m: a small step and the thesis's +4 in (-4 in mirrors it until the tire can lift off)
 FREQUENCIES = (1.0, 10.0, 100.0)  # Hz, for the small-signal check
@@ -18,8 +22,6 @@ FREQUENCIES = (1.0, 10.0, 100.0)  # Hz, for the small-signal check
 
 def small_signal(fmu: Path, kind: str, frequency: float, amplitude: float) -> complex:
     """Force per unit input of the built HydraulicActuator.fmu alone (fmpy), at ``frequency`` [Hz]."""
-    from fmpy import simulate_fmu
-
     omega, step = 2 * math.pi * frequency, 1e-4
     stop = 0.1 + 3.0 / frequency if frequency >= 1 else 3.0
     time = np.arange(0.0, stop + step / 2, step)
@@ -39,10 +41,6 @@ def small_signal(fmu: Path, kind: str, frequency: float, amplitude: float) -> co
 
 def hydraulic_section(ssp: Path, out_dir: Path) -> list[str]:
     """Markdown lines of the ch. III section; writes ``hydraulic_step.png``."""
-    from cosim.runtime.master import simulate
-    from cosim.report.plots import plot_step_responses, save_figure
-    from cosim.runtime.system import load_system
-
     sizing = size(**THESIS_CH4)
     p, linear = sizing.parameters, sizing.parameters.linearised()
     lines = [

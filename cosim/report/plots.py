@@ -8,10 +8,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 from matplotlib.figure import Figure
 
+from cosim.analysis.linear import decibels, reference_response
+from cosim.analysis.metrics import running_integral_square
 from cosim.files import atomic_output
 from cosim.runtime.results import Result
+from fmu_runtime.declarations import INCH
 
 _OVERVIEW = (
     ("plant.body.z", 1000.0, "body displacement x2 [mm]"),
@@ -55,10 +59,6 @@ def plot_step_responses(results: dict[str, Result], title: str) -> Figure:
 
 def plot_frequency_responses(responses, title: str, reference: bool = True) -> Figure:
     """Bode magnitude of X2/X0 (top) and X1/X0 (bottom): analytic lines, co-simulated markers."""
-    import numpy as np
-
-    from cosim.analysis.linear import decibels
-
     figure = Figure(figsize=(9, 7.5), constrained_layout=True)
     top, bottom = figure.subplots(2, 1, sharex=True)
     for index, response in enumerate(responses):
@@ -71,8 +71,6 @@ def plot_frequency_responses(responses, title: str, reference: bool = True) -> F
             axis.semilogx(response.omega, decibels(measured), "o", color=colour, markersize=4, fillstyle="none",
                           label=f"{response.configuration} (co-simulated)")
     if reference and responses:
-        from cosim.analysis.linear import reference_response
-
         dense = np.logspace(np.log10(responses[0].omega[0]), np.log10(responses[0].omega[-1]), 600)
         top.semilogx(dense, decibels(reference_response(dense)), "k--", linewidth=1,
                      label="reference model eq. 4.43")
@@ -126,15 +124,11 @@ def _by_height(runs) -> dict[float, list]:
 
 
 def _height_title(height: float) -> str:
-    from fmu_runtime.declarations import INCH
-
     return f"{'bump' if height > 0 else 'dip'}: road step {height / INCH:+.0f} in"
 
 
 def plot_integral_square(runs, title: str) -> Figure:
     """J(t), the running integral of body acceleration squared, one panel per road step (Fig. 17)."""
-    from cosim.analysis.metrics import running_integral_square
-
     grouped = _by_height(runs)
     columns = 2 if len(grouped) > 1 else 1
     rows = -(-len(grouped) // columns)
@@ -172,8 +166,6 @@ def _panels_per_height(runs, title: str, ylabel: str, draw) -> Figure:
 
 def plot_body_and_axle(runs, title: str) -> Figure:
     """Body and axle displacement in inches, one panel per road step (thesis Figs. 19-21)."""
-    from fmu_runtime.declarations import INCH
-
     def draw(axis, group):
         for run in group:
             prefix = f"{run.configuration}: " if len(group) > 1 else ""

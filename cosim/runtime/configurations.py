@@ -11,7 +11,11 @@ import tempfile
 from pathlib import Path
 from typing import Mapping
 
+from lxml import etree
+
 from cosim.errors import ConfigurationError
+from cosim.files import atomic_output
+from fmu_runtime.declarations import BASE_UNITS
 
 SSV_NAMESPACE = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 
@@ -26,8 +30,6 @@ def write_configuration(source: Path, target: Path, description: str, values: Ma
         ConfigurationError: for a name that the source configuration does not set, or
             a value of another type than the parameter's.
     """
-    from lxml import etree
-
     if not any(source.glob("*.ssv")):
         raise ConfigurationError(f"no parameter set (.ssv files) in {source}")
     remaining = dict(values)
@@ -67,11 +69,6 @@ def write_parameter_set(path: Path, set_name: str, description: str, values: Map
 
     The units are declared with their SI base units (fmu_runtime.declarations.BASE_UNITS).
     """
-    from lxml import etree
-
-    from fmu_runtime.declarations import BASE_UNITS
-    from cosim.files import atomic_output
-
     ssc = "http://ssp-standard.org/SSP1/SystemStructureCommon"
     root = etree.Element(f"{{{SSV_NAMESPACE}}}ParameterSet", nsmap={"ssc": ssc, "ssv": SSV_NAMESPACE},
                          version="1.0", name=set_name, description=description)

@@ -8,17 +8,21 @@ that returned fmi2Error or fmi2Fatal is not called again, except to be freed.
 from __future__ import annotations
 
 import ctypes
+import shutil
+import tempfile
 from ctypes import byref
+from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import numpy as np
-
 from fmpy.fmi1 import calloc, free
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real, fmi2True,
                        fmi2ValueReference)
+from fmpy.logging import addLoggerProxy
 
 from cosim.errors import SuspensionError
+from cosim.runtime.archive import safe_extract
 
 _STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
 
@@ -53,8 +57,6 @@ def _make_callbacks() -> fmi2CallbackFunctions:
     callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
     callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
     try:
-        from fmpy.logging import addLoggerProxy
-
         addLoggerProxy(byref(callbacks))
     except ImportError:  # without fmpy's proxy, printf-style messages arrive unformatted
         pass
@@ -112,12 +114,6 @@ class FmuInstance:
 
     def _unzipped(self):
         """The FMU unpacked beside it (once per archive), by the same guarded unpacking as the SSP."""
-        import shutil
-        import tempfile
-        from pathlib import Path
-
-        from cosim.runtime.archive import safe_extract
-
         folder = self.component.fmu_path.with_suffix("")
         if not folder.is_dir():
             staging = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))

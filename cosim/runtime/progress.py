@@ -5,9 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Mapping
 
+from tqdm import tqdm
+
 from cosim.runtime.master import communication_steps, simulate
-from cosim.runtime.schedule import DEFAULT_COUPLING
 from cosim.runtime.results import Result
+from cosim.runtime.schedule import DEFAULT_COUPLING
 from cosim.runtime.system import load_system
 
 _PROGRESS_FROM_STEPS = 20_000  # shorter runs finish before a bar would help
@@ -22,7 +24,6 @@ def load_and_simulate(ssp: Path, configuration: str | None, overrides: Mapping[s
         if steps < _PROGRESS_FROM_STEPS:
             return simulate(system, configuration, overrides, stop_time, step_size, start_time, coupling=coupling,
                             output_interval=output_interval)
-        from tqdm import tqdm
 
         with tqdm(total=steps, unit="step", desc=configuration or "simulate", leave=False) as bar:
             def progress(done: int, total: int) -> None:

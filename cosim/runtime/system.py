@@ -21,6 +21,10 @@ from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import Any
 
+from fmpy import read_model_description
+from fmpy.ssp.ssd import find_components, read_ssd, read_ssv
+from lxml import etree
+
 from cosim.errors import ConfigurationError
 from cosim.runtime.archive import safe_extract
 from cosim.runtime.parameters import typed_value
@@ -175,8 +179,6 @@ def _read_ssd(path: Path, name: str = SSD_NAME):
     """Parse and schema-check the SSD ``name`` of the archive (fmpy reads SystemStructure.ssd only,
     so a variant is handed to it as the SystemStructure.ssd of an archive in memory that holds
     the parameter sets too)."""
-    from fmpy.ssp.ssd import read_ssd
-
     source = str(path)
     if name != SSD_NAME:
         source = io.BytesIO()
@@ -196,8 +198,6 @@ _DESCRIPTIONS: dict[tuple[Path, float], Any] = {}
 
 
 def _model_description(fmu: Path):
-    from fmpy import read_model_description
-
     key = (fmu, fmu.stat().st_mtime)
     if key not in _DESCRIPTIONS:
         if len(_DESCRIPTIONS) > 64:  # unpacked archives come and go: keep the cache small
@@ -213,8 +213,6 @@ def _built_guid(fmu: Path) -> str | None:
 
 
 def _load_components(ssd, directory: Path, path: Path) -> tuple[dict[str, Component], list[str]]:
-    from fmpy.ssp.ssd import find_components
-
     components, problems = {}, []
     for element in find_components(ssd.system):
         fmu = directory / (element.source or "")
@@ -296,14 +294,10 @@ def _configurations(directory: Path) -> dict[str, str]:
 
 
 def _ssv_description(ssv: Path) -> str:
-    from lxml import etree
-
     return etree.parse(str(ssv)).getroot().get("description", "")
 
 
 def _read_parameter_set(ssv: Path) -> dict[str, Any]:
-    from fmpy.ssp.ssd import read_ssv
-
     try:
         return _parameter_values(read_ssv(str(ssv), validate=True))
     except Exception as error:  # schema or XML errors from fmpy/lxml

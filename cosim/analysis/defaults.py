@@ -1,0 +1,23 @@
+"""The analyses' default settings and the configuration names they start from.
+
+Kept in one module that imports nothing, so that ``suspension --help`` shows them
+without importing the analysis stack (SciPy, python-control). Each is used by the
+module named beside it; the numbers are justified there.
+"""
+
+# cosim.analysis.frequency_response: sine dwells
+DWELL_STEP = 1e-3  # s: with the default taylor2 coupling, within 0.003 dB of the analytic response (README)
+DWELL_AMPLITUDE = 0.0254  # m: the SAE comfort limits are stated for a 1 in sine road (thesis ch. II)
+FREQUENCY_RANGE = (0.5, 500.0, 31)  # rad/s lowest, highest, and the number of log-spaced points
+
+# cosim.analysis.optimise: the ch. IV optimisation
+HORIZON = 3.0  # s: the reference model's slowest pole (-4.43 /s) has decayed to 2e-6 by then
+VERIFY_STEP = 1e-3  # s: co-simulated J within 2 % of the analytic J for the shipped stages
+
+# cosim.analysis.chapter5: the ch. V study
+# s: with the default taylor2 coupling, J co-simulated at this step is within 0.1 % of the hybrid
+# monolithic solution (at most 0.084 % measured for the ch. V configurations at +-3 and +-4 in).
+CH5_STEP = 1e-3
+CH5_BASE = "thesis-ch4-optimised"  # the ch. IV design that ch. V starts from
+ASYMMETRIC, CANCELLATION = "thesis-ch5-asymmetric", "thesis-ch5-cancellation"
+CANCELLATION_DIP, CANCELLATION_BUMP = "thesis-ch5-cancellation-dip", "thesis-ch5-cancellation-bump"

@@ -1,0 +1,26 @@
+"""``suspension build``: the FMUs, the SSP archive and the cross-check files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from cosim.cli.common import command
+from cosim.paths import PROJECT_RULE
+
+
+def add_parser(commands) -> None:
+    parser = command(commands, "build", "build the FMUs and the SSP archive")
+    parser.add_argument("--destination", default=None,
+                        help=f"output folder (default: fmus/ of the project folder: {PROJECT_RULE})")
+    parser.add_argument("--python", metavar="EXE", default=None,
+                        help="the Python interpreter that a host without Python (a C tool) loads to run the FMUs; it "
+                             "needs a shared libpython and numpy and scipy (default: the one running this build; a "
+                             "user can override it with SUSPENSION_FMU_PYTHON=EXE)")
+    parser.set_defaults(handler=run)
+
+
+def run(arguments) -> int:
+    from cosim.build.fmus import build_all
+
+    build_all(Path(arguments.destination) if arguments.destination else None, python=arguments.python)
+    return 0

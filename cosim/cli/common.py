@@ -1,0 +1,71 @@
+"""What the sub-commands share: options, and reading NAME=VALUE assignments.
+
+Light to import: the sub-commands register their parsers from here without importing
+what they run.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from cosim.errors import SuspensionError
+from cosim.paths import DEFAULT_SSP, PROJECT_RULE, configurations_folder
+
+
+def command(commands, name: str, summary: str) -> argparse.ArgumentParser:
+    """Add the sub-command ``name`` with a one-line ``summary``."""
+    return commands.add_parser(name, help=summary, description=summary[0].upper() + summary[1:] + ".")
+
+
+def ssp_option(parser: argparse.ArgumentParser) -> None:
+    """``--ssp``: the SSP archive to run."""
+    parser.add_argument("--ssp", default=str(DEFAULT_SSP), help="SSP archive (default: %(default)s, as written "
+                        "by 'suspension build' in the project folder)")
+
+
+def configuration_option(parser: argparse.ArgumentParser, help: str, default=None, several: bool = False) -> None:
+    """``--configuration``: one (or with ``several``, one or more) of the SSP's configurations.
+    ``--parameters``, its former name, is accepted too."""
+    parser.add_argument("--configuration", "--parameters", dest="configuration", metavar="NAME", default=default,
+                        nargs="+" if several else None, help=help)
+
+
+def run_options(parser: argparse.ArgumentParser, stop_time: float, step_size: float = 1e-3,
+                step_help: str = "") -> None:
+    """``--stop-time`` and ``--step-size``."""
+    parser.add_argument("--stop-time", type=float, default=stop_time, help="stop time in s (default: %(default)s)")
+    parser.add_argument("--step-size", type=float, default=step_size,
+                        help=step_help or "communication step in s (default: %(default)s)")
+
+
+def set_option(parser: argparse.ArgumentParser, help: str) -> None:
+    """``--set NAME=VALUE``, repeatable."""
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help=help)
+
+
+def write_option(parser: argparse.ArgumentParser, what: str) -> None:
+    """``--write [DIR]``: write configurations into DIR, by default the project's ``ssp/parameters``."""
+    parser.add_argument("--write", nargs="?", const="", metavar="DIR",
+                        help=f"write {what} into DIR (default when given without DIR: ssp/parameters of the project "
+                             f"folder: {PROJECT_RULE}); then run 'suspension build'")
+
+
+def written_folder(value: str | None) -> Path | None:
+    """The folder of ``--write``: None if not given, the project's configurations if given empty."""
+    if value is None:
+        return None
+    if value == "":
+        return configurations_folder()
+    return Path(value)
+
+
+def assignments(items: list[str]) -> dict[str, str]:
+    """``NAME=VALUE`` items as a mapping."""
+    values = {}
+    for item in items:
+        name, separator, value = item.partition("=")
+        if not separator or not name:
+            raise SuspensionError(f"--set {item!r}: expected NAME=VALUE, e.g. --set road.height=0.1016")
+        values[name.strip()] = value.strip()
+    return values
