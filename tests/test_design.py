@@ -198,7 +198,7 @@ def test_frequency_response_cli_writes_csv_and_plot(built, tmp_path):
                         "--step-size", "0.001", "--out-dir", "out", cwd=tmp_path)
     assert completed.returncode == 0, completed.stderr
     data = np.genfromtxt(tmp_path / "out" / "frequency_response_passive.csv", delimiter=",", names=True)
-    assert len(data) == 4 and data["omega_rads"][0] == pytest.approx(0.5) and data["omega_rads"][-1] == 500
+    assert len(data) == 4 and data["omega_rads"][0] == pytest.approx(0.5) and data["omega_rads"][-1] == pytest.approx(500, rel=1e-15)
     assert np.max(np.abs(data["cosim_X2X0_dB"][:3] - data["analytic_X2X0_dB"][:3])) < 0.01
     assert (tmp_path / "out" / "frequency_response.png").read_bytes()[:4] == b"\x89PNG"
     bad = run_cli("frequency-response", "--ssp", str(SSP), "--step-size", "-1", cwd=tmp_path)
