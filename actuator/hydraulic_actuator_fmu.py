@@ -1,10 +1,10 @@
 """FMU wrapper of the hydraulic actuator: maps connectors to :mod:`actuator.hydraulic_actuator`."""
 
-from actuator.actuator_slave import ActuatorSlave
+from actuator.actuator_fmu import ActuatorFmu
 from actuator.hydraulic_actuator import INPUTS, OUTPUTS, HydraulicActuator, HydraulicActuatorParameters
 
 
-class HydraulicActuatorFmu(ActuatorSlave):
+class HydraulicActuatorFmu(ActuatorFmu):
     """Solenoid, four-way open-centre spool valve and ram (thesis ch. III), same connectors as LinearActuator."""
 
     model_name = "HydraulicActuator"

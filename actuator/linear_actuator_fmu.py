@@ -1,10 +1,10 @@
 """FMU wrapper of the linear actuator: maps connectors to :mod:`actuator.linear_actuator`."""
 
-from actuator.actuator_slave import ActuatorSlave
+from actuator.actuator_fmu import ActuatorFmu
 from actuator.linear_actuator import INPUTS, OUTPUTS, LinearActuator, LinearActuatorParameters
 
 
-class LinearActuatorFmu(ActuatorSlave):
+class LinearActuatorFmu(ActuatorFmu):
     """First-order electrohydraulic actuator (eq. 4.4) with asymmetric gains and saturation."""
 
     model_name = "LinearActuator"

@@ -72,6 +72,6 @@ def test_sweep_cli_writes_parquet_and_csv(built, tmp_path):
     assert completed.returncode == 0, completed.stderr
     table = pyarrow.parquet.read_table(tmp_path / "out" / "sweep.parquet").to_pydict()
     assert table["case"] == [0, 1] and table["status"] == ["ok", "ok"]
-    assert (tmp_path / "out" / "sweep.csv").read_text().splitlines()[0].startswith('"case"')
+    assert (tmp_path / "out" / "sweep.csv").read_text().splitlines()[0].startswith("case,actuator.damping,")
     bad = run_cli("sweep", "--ssp", str(SSP), "--road", "bump:1", "--workers", "1", cwd=tmp_path)
     assert bad.returncode == 2 and "road 'bump:1'" in bad.stderr

@@ -8,7 +8,7 @@ and ``outputs(...)`` (with them); this base class maps the connectors once for b
 from fmu_runtime.fmi_slave import DeclaredSlave
 
 
-class ActuatorSlave(DeclaredSlave):
+class ActuatorFmu(DeclaredSlave):
     """Base of the actuator FMU wrappers; subclasses name the core and its declarations."""
 
     def advance(self, time, step_size):
