@@ -11,7 +11,7 @@ __all__ = ["SuspensionError", "ParameterError", "ConfigurationError", "Simulatio
 
 
 class ConfigurationError(SuspensionError, ValueError):
-    """A system description, parameter set or option is inconsistent.
+    """A system description, configuration or option is inconsistent.
 
     ``problems`` lists each problem found, when several were found at once.
     """

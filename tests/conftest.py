@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import shutil
 import subprocess
 import sys
@@ -11,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from cosim.build.components import MODELS  # the one registry of components
+from cosim.cli import main
 
 REPOSITORY = Path(__file__).resolve().parent.parent
 FMUS = REPOSITORY / "fmus"
@@ -21,8 +24,16 @@ sys.path.insert(0, str(Path(__file__).parent))  # for tests/reference.py
 
 
 def run_cli(*arguments, cwd) -> subprocess.CompletedProcess:
-    """Run the ``suspension`` command as a user would, in ``cwd``."""
-    return subprocess.run([str(CLI), *arguments], capture_output=True, text=True, cwd=cwd, timeout=600)
+    """Run ``suspension ARGUMENTS`` in ``cwd``, in this process (``cosim.cli.main``): its exit
+    status and what it printed, as a CompletedProcess. (``test_the_console_script_runs``
+    starts the installed command itself.)"""
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with contextlib.chdir(cwd), contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        try:
+            status = main(list(arguments))
+        except SystemExit as exit:  # argparse's usage errors and --help
+            status = exit.code if isinstance(exit.code, int) else 2
+    return subprocess.CompletedProcess(["suspension", *arguments], status, stdout.getvalue(), stderr.getvalue())
 
 
 def edited_ssp(target: Path, edits: dict) -> Path:

@@ -181,7 +181,7 @@ def test_a_boolean_parameter_given_a_number_is_refused(system):
     (["--set", "plant.tire.liftoff=maybe"], "plant.tire.liftoff = 'maybe': expected a Boolean"),
 ])
 def test_cli_bad_times_and_types(tmp_path, arguments, culprit):
-    completed = run_cli("simulate", "--ssp", str(SSP), "--parameters", "passive", *arguments, "--out", "r.csv",
+    completed = run_cli("simulate", "--ssp", str(SSP), "--configuration", "passive", *arguments, "--out", "r.csv",
                         cwd=tmp_path)
     assert completed.returncode == 2 and culprit in completed.stderr, completed.stderr
     assert "Traceback" not in completed.stderr and not list(tmp_path.iterdir())

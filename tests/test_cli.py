@@ -25,7 +25,7 @@ def test_validate_counts_problems(built, tmp_path):
 
 
 def test_simulate_writes_csv_and_plot(built, tmp_path):
-    completed = run_cli("simulate", "--ssp", str(SSP), "--parameters", "thesis-ch4-initial",
+    completed = run_cli("simulate", "--ssp", str(SSP), "--configuration", "thesis-ch4-initial",
                         "--set", "road.height=0.0762", "--stop-time", "1.0", "--out", "result.csv",
                         "--plot", "result.png", cwd=tmp_path)
     assert completed.returncode == 0, completed.stderr
@@ -49,10 +49,16 @@ def test_step_response_job(built, tmp_path):
     assert header[0] == "time" and "passive/plant.body.a" in header and "thesis-ch4-initial/plant.body.z" in header
 
 
-def test_help_lists_the_commands():
+def test_the_console_script_runs(built, tmp_path):
+    """The installed ``suspension`` command itself: its help lists every sub-command, and a
+    purposeful error is one ``error:`` paragraph with exit status 2."""
     completed = subprocess.run([str(CLI), "--help"], capture_output=True, text=True)
-    for command in ("build", "validate", "simulate", "step-response"):
+    for command in ("build", "validate", "simulate", "step-response", "describe", "frequency-response", "optimise",
+                    "size-actuator", "sweep", "step-study", "optimise-ch5", "report"):
         assert command in completed.stdout
+    failed = subprocess.run([str(CLI), "simulate", "--ssp", str(tmp_path / "missing.ssp")], capture_output=True,
+                            text=True, cwd=tmp_path)
+    assert failed.returncode == 2 and failed.stderr.startswith("error: no SSP file at ") and not failed.stdout
 
 
 def test_readme_python_example_runs(built, tmp_path, monkeypatch):
@@ -87,7 +93,7 @@ def test_validate_checks_parameter_sets_against_the_fmus_bounds(built, tmp_path)
 
 
 def test_step_study_prints_writes_and_compares(built, tmp_path):
-    completed = run_cli("step-study", "--ssp", str(SSP), "--parameters", "thesis-ch4-optimised",
+    completed = run_cli("step-study", "--ssp", str(SSP), "--configuration", "thesis-ch4-optimised",
                         "thesis-ch5-asymmetric", "--heights", "-4", "--stop-time", "1.0", "--step-size", "0.001",
                         "--out-dir", "study", cwd=tmp_path)
     assert completed.returncode == 0, completed.stderr
@@ -101,7 +107,7 @@ def test_step_study_prints_writes_and_compares(built, tmp_path):
 
 
 def test_step_study_names_an_unknown_configuration(built, tmp_path):
-    completed = run_cli("step-study", "--ssp", str(SSP), "--parameters", "no-such-design", "--heights", "3",
+    completed = run_cli("step-study", "--ssp", str(SSP), "--configuration", "no-such-design", "--heights", "3",
                         "--out-dir", "study", cwd=tmp_path)
     assert completed.returncode == 2
     assert "no-such-design" in completed.stderr and "thesis-ch5-asymmetric" in completed.stderr

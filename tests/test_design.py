@@ -88,18 +88,18 @@ def test_reference_model_has_unit_dc_gain():
 
 
 def test_describe_cli_text_and_json(built, tmp_path):
-    text = run_cli("describe", "--ssp", str(SSP), "--parameters", "passive", cwd=tmp_path)
+    text = run_cli("describe", "--ssp", str(SSP), "--configuration", "passive", cwd=tmp_path)
     assert text.returncode == 0, text.stderr
     assert "-2.8223 + 7.5439j" in text.stdout and "-34.5777 + 66.6532j" in text.stdout
     assert re.search(r"plant\.body\.mass += 291\.878058", text.stdout)
-    data = json.loads(run_cli("describe", "--ssp", str(SSP), "--parameters", "thesis-ch4-optimised", "--json",
+    data = json.loads(run_cli("describe", "--ssp", str(SSP), "--configuration", "thesis-ch4-optimised", "--json",
                               cwd=tmp_path).stdout)
     assert data["order"] == 5 and len(data["poles"]) == 5
     assert data["thesis_values"]["tau"] == pytest.approx(0.0012)
     assert data["parameters"]["actuator.damping"] == pytest.approx(84 * 14.5939029)
     listing = run_cli("describe", "--ssp", str(SSP), cwd=tmp_path)
     assert all(name in listing.stdout for name in ["passive", "thesis-ch4-initial", *STAGE_CONFIGURATIONS])
-    unknown = run_cli("describe", "--ssp", str(SSP), "--parameters", "nope", cwd=tmp_path)
+    unknown = run_cli("describe", "--ssp", str(SSP), "--configuration", "nope", cwd=tmp_path)
     assert unknown.returncode == 2 and "unknown configuration 'nope'" in unknown.stderr
 
 
@@ -194,7 +194,7 @@ def test_cosimulated_frequency_response_within_a_quarter_db(built, configuration
 
 
 def test_frequency_response_cli_writes_csv_and_plot(built, tmp_path):
-    completed = run_cli("frequency-response", "--ssp", str(SSP), "--parameters", "passive", "--points", "4",
+    completed = run_cli("frequency-response", "--ssp", str(SSP), "--configuration", "passive", "--points", "4",
                         "--step-size", "0.001", "--out-dir", "out", cwd=tmp_path)
     assert completed.returncode == 0, completed.stderr
     data = np.genfromtxt(tmp_path / "out" / "frequency_response_passive.csv", delimiter=",", names=True)

@@ -131,7 +131,7 @@ def test_archive_entries_escaping_the_folder_are_refused(tmp_path):
     (["--set", "plant.body.mass"], "expected NAME=VALUE"),
     (["--set", "plant.body.mass=heavy"], "plant.body.mass = 'heavy': expected a Real"),
     (["--ssp", "missing.ssp"], "no SSP file at missing.ssp"),
-    (["--parameters", "sporty"], "unknown configuration 'sporty'"),
+    (["--configuration", "sporty"], "unknown configuration 'sporty'"),
 ])
 def test_cli_errors_are_clear_and_write_nothing(tmp_path, arguments, culprit):
     (tmp_path / "corrupt.ssp").write_bytes(b"not a zip")

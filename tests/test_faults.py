@@ -108,7 +108,7 @@ def test_each_error_status_of_each_call_stops_the_master(built, instances, monke
 
 @pytest.mark.parametrize("kind", ["discard", "exception", "nan"])
 def test_cli_keeps_the_results_in_a_file_marked_incomplete(faulty_ssp, tmp_path, kind):
-    completed = run_cli("simulate", "--ssp", str(faulty_ssp), "--parameters", "thesis-ch4-optimised",
+    completed = run_cli("simulate", "--ssp", str(faulty_ssp), "--configuration", "thesis-ch4-optimised",
                         "--set", f"controller.fault.kind={kind}", "--set", f"controller.fault.time={FAULT_TIME}",
                         "--stop-time", "0.2", "--out", "result.csv", cwd=tmp_path)
     assert completed.returncode == 2, completed.stderr

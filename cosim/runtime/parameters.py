@@ -35,7 +35,7 @@ def resolve_parameters(system: System, configuration: str | None = None,
                 unknown.append(f"{instance}.{name}")
             elif _type_problem(variable.type, value):
                 mistyped.append(f"{instance}.{name} = {value!r}: expected a {variable.type}")
-    label = f"parameter set {configuration or '(SSD bindings)'}"
+    label = f"configuration {configuration or '(SSD bindings)'}"
     problems = ([f"{label} names unknown parameters {', '.join(unknown)}; known: "
                  f"{', '.join(system.parameter_names())}"] if unknown else []) + [f"{label}: {m}" for m in mistyped]
     if problems:

@@ -1,4 +1,4 @@
-"""Load an SSP archive: components, connections and parameter sets, checked up front.
+"""Load an SSP archive: components, connections and configurations, checked up front.
 
 :func:`load_system` unpacks the archive into a temporary folder, parses the
 SystemStructure.ssd with fmpy's SSD reader (which validates it against the SSP 1.0
@@ -6,9 +6,10 @@ schema), reads each FMU's model description and checks the whole system before
 anything runs: every connection joins an existing output to an existing input of the
 same unit, and every FMU input is connected. All problems are reported at once.
 
-Parameter sets ("configurations") are the folders ``resources/parameters/<name>/``
-of the archive, one ``<instance>.ssv`` per component; without a configuration the
-SSD's own parameter bindings apply.
+A configuration is a folder ``resources/parameters/<name>/`` of the archive holding one
+SSP parameter set (``<instance>.ssv``) per component; without a configuration the SSD's
+own parameter bindings apply. A :class:`System` is a description only: what runs it
+keeps its own state (the FMU instances, cosim.runtime.pool) and is told when it closes.
 """
 
 from __future__ import annotations
@@ -141,7 +142,7 @@ def load_system(path: str | Path) -> System:
             variant, found = _system(path, directory, f"{name}.ssd", configurations)
             problems += [f"{name}.ssd: {problem}" for problem in found]
             if name not in configurations:
-                problems.append(f"{name}.ssd: no parameter set resources/parameters/{name}/ for this variant")
+                problems.append(f"{name}.ssd: no configuration folder resources/parameters/{name}/ for this variant")
             system.variants[name] = variant
         if problems:
             raise ConfigurationError(f"{path}: {len(problems)} problem(s):\n  " + "\n  ".join(problems), problems)
