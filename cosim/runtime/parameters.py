@@ -3,14 +3,12 @@ the FMUs' declarations before anything runs."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import Any, Mapping
 
 import numpy as np
 
 from cosim.errors import ConfigurationError
-
-if TYPE_CHECKING:
-    from cosim.runtime.system import System
+from cosim.runtime.system import System, typed_value
 
 
 def resolve_parameters(system: System, configuration: str | None = None,
@@ -69,24 +67,3 @@ def parameter_values(system: System, configuration: str | None = None,
     return {f"{instance}.{name}": value
             for instance, values in resolve_parameters(system, configuration, overrides).items()
             for name, value in values.items()}
-
-
-def typed_value(kind: str, value: Any, name: str) -> Any:
-    """``value`` as FMI type ``kind`` (``Real``, ``Integer``, ``Boolean``, ``String``); text is
-    converted, anything else is returned as it is.
-
-    Raises:
-        ConfigurationError: for text that is not a valid ``kind``, naming ``name``.
-    """
-    if not isinstance(value, str):
-        return value
-    try:
-        if kind == "Real":
-            return float(value)
-        if kind == "Integer":
-            return int(value)
-        if kind == "Boolean":
-            return {"true": True, "false": False, "1": True, "0": False}[value.strip().lower()]
-        return value
-    except (KeyError, ValueError):
-        raise ConfigurationError(f"{name} = {value!r}: expected a {kind}") from None

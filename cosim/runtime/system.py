@@ -28,7 +28,6 @@ from lxml import etree
 
 from cosim.errors import ConfigurationError
 from cosim.runtime.archive import safe_extract
-from cosim.runtime.parameters import typed_value
 
 SSD_NAME = "SystemStructure.ssd"
 PARAMETERS_FOLDER = "resources/parameters"
@@ -307,3 +306,24 @@ def _read_parameter_set(ssv: Path) -> dict[str, Any]:
 
 def _parameter_values(parameter_set) -> dict[str, Any]:
     return {p.name: typed_value(p.type, p.value, p.name) for p in parameter_set.parameters}
+
+
+def typed_value(kind: str, value: Any, name: str) -> Any:
+    """``value`` as FMI type ``kind`` (``Real``, ``Integer``, ``Boolean``, ``String``); text is
+    converted, anything else is returned as it is.
+
+    Raises:
+        ConfigurationError: for text that is not a valid ``kind``, naming ``name``.
+    """
+    if not isinstance(value, str):
+        return value
+    try:
+        if kind == "Real":
+            return float(value)
+        if kind == "Integer":
+            return int(value)
+        if kind == "Boolean":
+            return {"true": True, "false": False, "1": True, "0": False}[value.strip().lower()]
+        return value
+    except (KeyError, ValueError):
+        raise ConfigurationError(f"{name} = {value!r}: expected a {kind}") from None
