@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 INSTALLED := $(VENV)/.installed
 BUILT := fmus/.built
 FMU_SOURCES := $(wildcard plant/*.py actuator/*.py controller/*.py fmu_runtime/*.py fmu_runtime/front/*) \
-	cosim/__init__.py cosim/errors.py cosim/results.py cosim/build.py cosim/cross_check.py \
+	$(wildcard cosim/*.py cosim/build/*.py) cosim/runtime/system.py \
 	$(wildcard ssp/*.ssd) $(wildcard ssp/parameters/*/*.ssv)
 
 .PHONY: run test build clean
@@ -21,7 +21,7 @@ build: $(BUILT)
 
 $(INSTALLED): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test]'
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[analysis,test]'
 	touch $@
 
 $(BUILT): $(INSTALLED) $(FMU_SOURCES)

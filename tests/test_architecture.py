@@ -161,6 +161,24 @@ def test_the_runtime_runs_without_the_analysis_stack(built, tmp_path):
     assert float(value) > 0.0 and asked.strip() == "[]"
 
 
+def test_a_command_that_needs_a_missing_part_of_the_analysis_stack_says_so(built, tmp_path):
+    done = run_python(f"""
+        import sys
+
+        class Block:
+            def find_spec(self, name, path=None, target=None):
+                if name.split(".")[0] == "control":
+                    raise ModuleNotFoundError(f"No module named {{name!r}}", name=name)
+
+        sys.meta_path.insert(0, Block())
+        from cosim.cli import main
+        sys.exit(main(["describe", "--ssp", {str(SSP)!r}, "--configuration", "passive"]))
+        """, tmp_path)
+    assert done.returncode == 2 and not done.stdout, done.stderr
+    assert done.stderr.startswith("error: 'suspension describe' needs control, which is not installed: it is part "
+                                  "of the analysis stack, pip install 'active-suspension[analysis]'"), done.stderr
+
+
 def test_plotting_leaves_the_matplotlib_backend_alone(built, tmp_path):
     """A notebook user's backend survives importing the plots and saving a figure."""
     done = run_python(f"""

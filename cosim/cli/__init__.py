@@ -16,6 +16,8 @@ from cosim.cli import (build, chapter5, describe, frequency_response, optimise, 
                        step_response, sweep, validate)
 from cosim.errors import SuspensionError
 
+# The optional analysis stack (pyproject's extra "analysis"): a command that needs a missing part says so.
+ANALYSIS_STACK = ("matplotlib", "control", "dask", "distributed", "pyarrow")
 # In the order --help lists them.
 COMMANDS = (build, validate, simulate, step_response, describe, frequency_response, optimise, size_actuator, sweep,
             chapter5, report)
@@ -37,6 +39,12 @@ def main(argv: list[str] | None = None) -> int:
         return arguments.handler(arguments)
     except SuspensionError as error:
         print(f"error: {error}", file=sys.stderr)
+        return 2
+    except ModuleNotFoundError as error:
+        if (error.name or "").split(".")[0] not in ANALYSIS_STACK:
+            raise
+        print(f"error: 'suspension {arguments.command}' needs {error.name}, which is not installed: it is part of "
+              "the analysis stack, pip install 'active-suspension[analysis]' (make run installs it)", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
