@@ -112,3 +112,26 @@ def test_step_study_names_an_unknown_configuration(built, tmp_path):
     assert completed.returncode == 2
     assert "no-such-design" in completed.stderr and "thesis-ch5-asymmetric" in completed.stderr
     assert not (tmp_path / "study").exists()
+
+
+def test_the_project_folder_is_found_from_the_variable_then_the_working_directory(tmp_path, monkeypatch):
+    """cosim.paths: $SUSPENSION_PROJECT, else the nearest folder holding ssp/SystemStructure.ssd at or
+    above the working directory; a variable naming a folder without the sources is an error."""
+    from cosim.errors import ConfigurationError
+    from cosim.paths import built_folder, configurations_folder, project_root
+
+    other = tmp_path / "other"
+    (other / "ssp").mkdir(parents=True)
+    (other / "ssp" / "SystemStructure.ssd").write_text("<ssd/>")
+    monkeypatch.delenv("SUSPENSION_PROJECT", raising=False)
+    monkeypatch.chdir(other / "ssp")
+    assert project_root() == other and configurations_folder() == other / "ssp" / "parameters"
+    monkeypatch.chdir(REPOSITORY / "tests" / "hosts")
+    assert project_root() == REPOSITORY and built_folder() == REPOSITORY / "fmus"
+    monkeypatch.setenv("SUSPENSION_PROJECT", str(other))
+    assert project_root() == other
+    monkeypatch.setenv("SUSPENSION_PROJECT", str(tmp_path))
+    with pytest.raises(ConfigurationError, match=r"SUSPENSION_PROJECT=.*: no ssp/SystemStructure.ssd there"):
+        project_root()
+    completed = run_cli("build", cwd=tmp_path)
+    assert completed.returncode == 2 and "SUSPENSION_PROJECT=" in completed.stderr

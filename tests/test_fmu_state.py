@@ -7,16 +7,11 @@ import pytest
 from fmpy import read_model_description
 
 from conftest import FMUS, MODELS
+from cosim.build.cross_check import input_names
 from test_fmus import Driven
 
-# Inputs of each model, driven by a deterministic signal so that every state variable moves.
-INPUTS = {
-    "QuarterCar": ("road.z", "actuator.force"),
-    "RoadProfile": (),
-    "LinearActuator": ("current", "stroke.velocity"),
-    "HydraulicActuator": ("current", "stroke.velocity"),
-    "FeedbackController": ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a"),
-}
+# Every input of each model (cosim.build.cross_check.input_names), driven by a deterministic signal
+# so that every state variable moves.
 SCALE = {"road.z": 0.05, "actuator.force": 2000.0, "current": 0.004, "stroke.velocity": 0.2}
 
 
@@ -28,9 +23,9 @@ def _run(driven: Driven, model: str, start: int, stop: int) -> np.ndarray:
     """Step from communication point ``start`` to ``stop`` (1 ms) with inputs that depend on k."""
     rows = []
     for k in range(start, stop):
-        if INPUTS[model]:
+        if input_names(model):
             driven.set(**{n.replace(".", "__"): SCALE.get(n, 1.0) * np.sin(0.37 * k + i)
-                          for i, n in enumerate(INPUTS[model])})
+                          for i, n in enumerate(input_names(model))})
         driven.fmu.doStep(k * 1e-3, 1e-3)
         rows.append(driven.get(*_outputs(driven)))
     return np.array(rows)
