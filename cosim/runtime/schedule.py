@@ -54,6 +54,7 @@ def derivative_order(name: str) -> int:
 
 
 def base_name(name: str) -> str:
+    """The variable x of a derivative ``der(...(x))``; any other name as it is."""
     derivative = parse_derivative(name)
     return derivative[0] if derivative else name
 
