@@ -135,3 +135,37 @@ def test_the_project_folder_is_found_from_the_variable_then_the_working_director
         project_root()
     completed = run_cli("build", cwd=tmp_path)
     assert completed.returncode == 2 and "SUSPENSION_PROJECT=" in completed.stderr
+
+
+def test_the_packages_work_installed_outside_a_checkout(built, tmp_path):
+    """The packages copied as an installation puts them (no ssp/ beside them), run from a folder
+    outside the checkout: they co-simulate a built SSP; a build finds no project folder and says
+    so; with SUSPENSION_PROJECT naming the sources it builds FMUs that run as the shipped ones."""
+    import shutil
+    import sys
+
+    site, elsewhere = tmp_path / "site", tmp_path / "elsewhere"
+    for package in ("cosim", "fmu_runtime", "plant", "actuator", "controller"):
+        shutil.copytree(REPOSITORY / package, site / package, ignore=shutil.ignore_patterns("__pycache__"))
+    elsewhere.mkdir()
+
+    def suspension(*arguments, **environment):
+        return subprocess.run([sys.executable, "-c", "import sys, cosim; from cosim.cli import main; "
+                               "print('from', cosim.__file__); sys.exit(main(sys.argv[1:]))", *arguments],
+                              capture_output=True, text=True, cwd=elsewhere, timeout=600,
+                              env={"PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "PYTHONPATH": str(site),
+                                   **environment})
+
+    shipped = suspension("simulate", "--ssp", str(SSP), "--configuration", "thesis-ch4-initial", "--stop-time",
+                         "0.5", "--out", "shipped.csv")
+    assert shipped.returncode == 0, shipped.stderr
+    assert f"from {site / 'cosim' / '__init__.py'}" in shipped.stdout
+    lost = suspension("build", "--destination", "built")
+    assert lost.returncode == 2 and "error: no project folder" in lost.stderr and not (elsewhere / "built").exists()
+    built_here = suspension("build", "--destination", "built", SUSPENSION_PROJECT=str(REPOSITORY))
+    assert built_here.returncode == 0, built_here.stderr
+    again = suspension("simulate", "--ssp", "built/ActiveSuspension.ssp", "--configuration", "thesis-ch4-initial",
+                       "--stop-time", "0.5", "--out", "again.csv")
+    assert again.returncode == 0, again.stderr
+    first, second = (np.loadtxt(elsewhere / name, delimiter=",", skiprows=1) for name in ("shipped.csv", "again.csv"))
+    assert first.shape == second.shape and np.array_equal(first, second)
