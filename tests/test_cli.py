@@ -169,3 +169,11 @@ def test_the_packages_work_installed_outside_a_checkout(built, tmp_path):
     assert again.returncode == 0, again.stderr
     first, second = (np.loadtxt(elsewhere / name, delimiter=",", skiprows=1) for name in ("shipped.csv", "again.csv"))
     assert first.shape == second.shape and np.array_equal(first, second)
+
+
+def test_the_former_option_name_still_chooses_the_configuration(built, tmp_path):
+    """--configuration is the option's name; --parameters, its former name, still works and is not advertised."""
+    new = run_cli("describe", "--ssp", str(SSP), "--configuration", "passive", cwd=tmp_path)
+    old = run_cli("describe", "--ssp", str(SSP), "--parameters", "passive", cwd=tmp_path)
+    assert new.returncode == old.returncode == 0 and new.stdout == old.stdout and "configuration passive" in new.stdout
+    assert "--parameters" not in run_cli("simulate", "--help", cwd=tmp_path).stdout

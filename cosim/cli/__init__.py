@@ -10,6 +10,7 @@ written then.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from cosim.cli import (build, chapter5, describe, frequency_response, optimise, report, simulate, size_actuator,
@@ -49,6 +50,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the output went to a reader that stopped (| head): no traceback
+        sys.stdout = open(os.devnull, "w")
+        return 1
 
 
 if __name__ == "__main__":

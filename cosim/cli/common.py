@@ -27,8 +27,9 @@ def ssp_option(parser: argparse.ArgumentParser) -> None:
 def configuration_option(parser: argparse.ArgumentParser, help: str, default=None, several: bool = False) -> None:
     """``--configuration``: one (or with ``several``, one or more) of the SSP's configurations.
     ``--parameters``, its former name, is accepted too."""
-    parser.add_argument("--configuration", "--parameters", dest="configuration", metavar="NAME", default=default,
-                        nargs="+" if several else None, help=help)
+    parser.add_argument("--configuration", metavar="NAME", default=default, nargs="+" if several else None, help=help)
+    parser.add_argument("--parameters", dest="configuration", metavar="NAME", default=default,
+                        nargs="+" if several else None, help=argparse.SUPPRESS)
 
 
 def run_options(parser: argparse.ArgumentParser, stop_time: float, step_size: float = 1e-3,
