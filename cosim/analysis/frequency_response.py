@@ -122,7 +122,6 @@ def _dwell_outcome(system, arguments: tuple) -> tuple:
     try:
         return (omega, *dwell(system, *arguments))
     except Exception as error:  # any failure of one dwell is reported with its frequency
-
         return (omega, str(error) if isinstance(error, SuspensionError) else f"{type(error).__name__}: {error}")
 
 

@@ -230,8 +230,6 @@ def _with_hydraulic_linearisation(values: Mapping[str, Any]) -> Mapping[str, Any
     """For HydraulicActuator parameters, add the tau, C1 and G of its centre linearisation."""
     if "actuator.time_constant" in values or "actuator.ram.area" not in values:
         return values
-
-
     names = {f.metadata["fmi"].name: f.name for f in dataclass_fields(HydraulicActuatorParameters)}
     given = {names[key[len("actuator."):]]: value for key, value in values.items()
              if key.startswith("actuator.") and key[len("actuator."):] in names}
