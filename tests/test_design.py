@@ -13,11 +13,11 @@ from conftest import SSP, run_cli
 from reference import closed_loop_matrices, monolithic_step
 
 from cosim import simulate
-from cosim.analysis.defaults import DWELL_STEP
+from cosim.analysis.defaults import DWELL_STEP, VERIFY_STEP
 from cosim.analysis.frequency_response import measure
 from cosim.analysis.linear import LinearModel, decibels, reference_response
-from cosim.analysis.defaults import VERIFY_STEP
-from cosim.analysis.optimise import BOUNDS, cosimulated_tracking, model_target, optimise_parameters, optimise_stages, STAGES, THESIS_STAGE_ONE, tracking_cost
+from cosim.analysis.optimise import (BOUNDS, STAGES, THESIS_STAGE_ONE, cosimulated_tracking, model_target,
+                                     optimise_parameters, optimise_stages, tracking_cost)
 
 STAGE_CONFIGURATIONS = [stage.configuration for stage in STAGES]
 

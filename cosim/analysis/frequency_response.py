@@ -187,10 +187,9 @@ def _cache_key(ssp: Path, configuration, overrides, omega, step_size, amplitude)
     with open(ssp, "rb") as archive:
         for block in iter(lambda: archive.read(1 << 20), b""):
             digest.update(block)
-
-    settings = {"version": _CACHE_VERSION, "coupling": DEFAULT_COUPLING, "configuration": configuration, "overrides": sorted(overrides.items()),
-                "omega": [float(w) for w in omega], "step": step_size, "amplitude": amplitude,
-                "settle": SETTLE_E_FOLDS, "window": MAX_WINDOW}
+    settings = {"version": _CACHE_VERSION, "coupling": DEFAULT_COUPLING, "configuration": configuration,
+                "overrides": sorted(overrides.items()), "omega": [float(w) for w in omega], "step": step_size,
+                "amplitude": amplitude, "settle": SETTLE_E_FOLDS, "window": MAX_WINDOW}
     digest.update(json.dumps(settings, default=str).encode())
     return digest.hexdigest()[:24]
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from cosim.analysis.chapter5 import asymmetric_overrides, CANCELLATION_HEIGHT, format_study, gain_margin, HEIGHTS, simulate_step, step_study, StepRun, THESIS_GAINS, THESIS_REDUCTIONS
+from cosim.analysis.chapter5 import (CANCELLATION_HEIGHT, HEIGHTS, THESIS_GAINS, THESIS_REDUCTIONS, StepRun,
+                                     asymmetric_overrides, format_study, gain_margin, simulate_step, step_study)
 from cosim.analysis.defaults import ASYMMETRIC, CANCELLATION, CANCELLATION_BUMP, CANCELLATION_DIP, CH5_BASE, CH5_STEP
 from cosim.report.plots import plot_body_accelerations, plot_body_and_axle, plot_integral_square, save_figure
 from cosim.runtime.parameters import parameter_values
