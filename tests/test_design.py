@@ -182,6 +182,27 @@ def test_passive_frequency_response_matches_eq_2_4(built):
     assert response.max_difference_db() < 0.01
 
 
+def test_sine_dwells_are_the_same_on_dask_and_in_process_and_a_cached_response_is_read_back(built, tmp_path):
+    """The dwells run on the sweep engine (cosim.analysis.parallel): two Dask workers give the very
+    numbers of this process; a response in the cache is read back without dwelling again, and a
+    change of settings misses it."""
+    omega = [2.0, 8.0, 60.0]
+    serial = measure(SSP, "thesis-ch4-initial", omega=omega, workers=1, cache=tmp_path, progress=False)
+    assert len(list(tmp_path.glob("frequency_response_*.npz"))) == 1
+    parallel = measure(SSP, "thesis-ch4-initial", omega=omega, workers=2, progress=False)
+    assert np.array_equal(serial.body, parallel.body) and np.array_equal(serial.wheel, parallel.wheel)
+
+    class NoDwells:
+        def map(self, *arguments, **options):
+            raise AssertionError("dwelt again instead of reading the cache")
+
+    again = measure(SSP, "thesis-ch4-initial", omega=omega, cache=tmp_path, engine=NoDwells(), progress=False)
+    assert np.array_equal(again.body, serial.body) and np.array_equal(again.wheel, serial.wheel)
+    with pytest.raises(AssertionError, match="dwelt again"):
+        measure(SSP, "thesis-ch4-initial", omega=omega, amplitude=0.01, cache=tmp_path, engine=NoDwells(),
+                progress=False)
+
+
 @pytest.mark.parametrize("configuration", ["thesis-ch4-optimised", "thesis-ch4-stage4"])
 def test_cosimulated_frequency_response_within_a_quarter_db(built, configuration):
     """At the default step, co-simulated and analytic agree within 0.25 dB up to 100 rad/s
