@@ -1,4 +1,4 @@
-"""Build the FMUs and pack them with the SSD and parameter sets.
+"""Build the FMUs and pack them with the SSDs and the configurations into the SSP archive.
 
 ``suspension build`` writes ``fmus/<Model>.fmu`` for each component and
 ``fmus/ActiveSuspension.ssp``: SystemStructure.ssd (bound to ``passive``) and one variant
@@ -274,7 +274,7 @@ def build_fmu(component: ComponentBuild, destination: Path, front: Path | None =
 
 
 def pack_ssp(fmu_paths: list[Path], destination: Path, source: Path | None = None) -> Path:
-    """Zip the SSD, the parameter sets and the FMUs into ``destination/ActiveSuspension.ssp``
+    """Zip the SSDs, the configurations (.ssv files) and the FMUs into ``destination/ActiveSuspension.ssp``
     (``source``: the SSP sources, by default ``ssp/`` of the project folder, see cosim.paths)."""
     source = source or ssp_sources()
     target = destination / SSP_NAME
