@@ -32,12 +32,10 @@ def configuration_option(parser: argparse.ArgumentParser, help: str, default=Non
                         nargs="+" if several else None, help=argparse.SUPPRESS)
 
 
-def run_options(parser: argparse.ArgumentParser, stop_time: float, step_size: float = 1e-3,
-                step_help: str = "") -> None:
-    """``--stop-time`` and ``--step-size``."""
+def run_options(parser: argparse.ArgumentParser, stop_time: float) -> None:
+    """``--stop-time`` and ``--step-size`` (1 ms by default)."""
     parser.add_argument("--stop-time", type=float, default=stop_time, help="stop time in s (default: %(default)s)")
-    parser.add_argument("--step-size", type=float, default=step_size,
-                        help=step_help or "communication step in s (default: %(default)s)")
+    parser.add_argument("--step-size", type=float, default=1e-3, help="communication step in s (default: %(default)s)")
 
 
 def set_option(parser: argparse.ArgumentParser, help: str) -> None:
