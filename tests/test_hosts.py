@@ -89,7 +89,7 @@ def test_the_c_host_drives_the_standard_derivative_functions(built, c_host, tmp_
     (fmi2SetRealInputDerivatives, one call for both inputs and orders), its output
     derivatives read by fmi2GetRealOutputDerivatives: the same as the Python slave in-process
     given the same polynomials, and the exact solution's derivatives as the core reports them."""
-    from cosim.build.components import COMPONENTS, slave_class
+    from cosim.build.components import component_of, slave_class
 
     fmu = FMUS / "QuarterCar.fmu"
     vr = references(fmu)
@@ -107,7 +107,7 @@ def test_the_c_host_drives_the_standard_derivative_functions(built, c_host, tmp_
     done, result = run_host(c_host, plan, tmp_path)
     assert done.returncode == 0, done.stderr
 
-    slave = slave_class(next(c for c in COMPONENTS if c.model == "QuarterCar"))(instance_name="reference")
+    slave = slave_class(component_of("QuarterCar"))(instance_name="reference")
     internal = {v.name: r for r, v in slave.vars.items()}
     names = {("wheel.a", 1): "der(wheel.a)", ("wheel.a", 2): "der(der(wheel.a))", ("body.a", 1): "der(body.a)",
              ("body.a", 2): "der(der(body.a))", ("wheel.z", 1): "wheel.v", ("body.v", 2): "der(body.a)"}

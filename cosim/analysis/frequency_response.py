@@ -14,6 +14,7 @@ by the SSP's content and the run's settings, so an unchanged rerun costs nothing
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
@@ -170,10 +171,8 @@ def measure(ssp: Path, configuration: str | None, overrides: Mapping[str, Any] |
 
 def _run_dwells(ssp, configuration, overrides, omega, amplitude, step_size, decay, workers, progress, name, engine):
     tasks = [(configuration, overrides, float(w), amplitude, step_size, decay) for w in omega]
-    if engine is None:
-        with Engine(min(workers or os.cpu_count() or 1, len(tasks))) as engine:
-            outcomes = engine.map(_dwell_outcome, ssp, tasks, "freq", f"sine dwell {name}", progress)
-    else:
+    own = Engine(min(workers or os.cpu_count() or 1, len(tasks))) if engine is None else contextlib.nullcontext(engine)
+    with own as engine:
         outcomes = engine.map(_dwell_outcome, ssp, tasks, "freq", f"sine dwell {name}", progress)
     failures = [outcome[:2] for outcome in outcomes if isinstance(outcome[1], str)]
     if failures:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from functools import partial
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping
@@ -92,25 +93,14 @@ def cases(design: list[dict[str, float]], roads: list[Road]) -> list[Case]:
 
 # -- one case, in whichever process runs it -------------------------------------------------
 
-@dataclass(frozen=True)
-class CaseRun:
-    """What every case of a sweep shares: the configuration it starts from and the run's times."""
-
-    configuration: str | None
-    stop_time: float
-    step_size: float
-    case: Case
-
-
-def run_case(system, task: CaseRun) -> dict[str, Any]:
+def run_case(system, case: Case, configuration: str | None, stop_time: float, step_size: float) -> dict[str, Any]:
     """Co-simulate one case; its row: metrics, or status ``failed`` and the error. Never raises
     for a failure of the case itself."""
-    case = task.case
     row: dict[str, Any] = {"case": case.index, **case.parameters, "road.profile": case.road.profile,
                            "road.height": case.road.height, "road.frequency": case.road.frequency}
     try:
-        result = simulate(system, task.configuration, {**case.road.overrides(), **case.parameters},
-                          stop_time=task.stop_time, step_size=task.step_size)
+        result = simulate(system, configuration, {**case.road.overrides(), **case.parameters},
+                          stop_time=stop_time, step_size=step_size)
         row.update(status="ok", error="", **case_metrics(result))
     except SuspensionError as error:
         row.update(status="failed", error=str(error).splitlines()[0], **{m: math.nan for m in METRICS})
@@ -140,9 +130,9 @@ def run_sweep(ssp: Path, configuration: str | None, all_cases: list[Case], stop_
         ConfigurationError: unknown parameter names or options, found before anything runs.
     """
     _check(ssp, configuration, all_cases, stop_time, step_size)
-    tasks = [CaseRun(configuration, stop_time, step_size, case) for case in all_cases]
+    one_case = partial(run_case, configuration=configuration, stop_time=stop_time, step_size=step_size)
     with Engine(workers, scheduler) as engine:
-        rows = engine.map(run_case, ssp, tasks, unit="case", description="sweep", progress=progress)
+        rows = engine.map(one_case, ssp, all_cases, unit="case", description="sweep", progress=progress)
     return sorted(rows, key=lambda row: row["case"])
 
 

@@ -14,23 +14,22 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from cosim.analysis.defaults import DWELL_STEP
-from cosim.analysis.frequency_response import frequencies, FrequencyResponse, measure
+from cosim.analysis.defaults import DWELL_STEP, FREQUENCY_RANGE, HORIZON, VERIFY_STEP
+from cosim.analysis.frequency_response import FrequencyResponse, frequencies, measure
 from cosim.analysis.linear import LinearModel, decibels
-from cosim.analysis.defaults import HORIZON, VERIFY_STEP
-from cosim.analysis.optimise import cosimulated_tracking, STAGES, THESIS_STAGE_ONE, Tracking, tracking_cost
+from cosim.analysis.optimise import STAGES, THESIS_STAGE_ONE, Tracking, cosimulated_tracking, tracking_cost
 from cosim.analysis.parallel import Engine
 from cosim.analysis.step_response import format_table
 from cosim.errors import ConfigurationError
 from cosim.files import atomic_output
 from cosim.report.chapter5 import NONLINEAR_FIGURES, nonlinear_section
 from cosim.report.hydraulic import hydraulic_section
-from cosim.report.step_response import write_step_responses
 from cosim.report.plots import plot_frequency_responses, plot_tracking, save_figure
+from cosim.report.step_response import write_step_responses
 from cosim.runtime.parameters import parameter_values
 from cosim.runtime.system import load_system
 
-REPORT_POINTS = 25  # frequencies per response, 0.5-500 rad/s
+REPORT_POINTS = 25  # frequencies per response over the default range (0.5-500 rad/s)
 HIGH_BAND = 30.0  # rad/s: peaks below are the body's, above the wheel hop's
 
 # What the thesis says of each configuration, for the table (ch. II, IV; SPEC 5.8-5.9).
@@ -97,7 +96,7 @@ def analyse(ssp: Path, workers: int | None, cache: Path | None) -> dict[str, Des
             print(f"report: road step of {name} against the reference model")
             designs[name] = Design(name, model, tracking_cost(model),
                                    cosimulated_tracking(system, name, step_size=VERIFY_STEP))
-    omega = frequencies(0.5, 500.0, REPORT_POINTS)
+    omega = frequencies(*FREQUENCY_RANGE[:2], REPORT_POINTS)
     with Engine(workers) as engine:  # one cluster for every design's dwells, started only if a dwell is not cached
         for name, design in designs.items():
             design.response = measure(ssp, name, omega=omega, step_size=DWELL_STEP, cache=cache, engine=engine)
