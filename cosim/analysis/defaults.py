@@ -11,6 +11,10 @@ DWELL_AMPLITUDE = 0.0254  # m: the SAE comfort limits are stated for a 1 in sine
 FREQUENCY_RANGE = (0.5, 500.0, 31)  # rad/s lowest, highest, and the number of log-spaced points
 
 # cosim.analysis.optimise: the ch. IV optimisation
+# The readings of eq. 4.43 (cosim.analysis.linear.REFERENCE_MODELS, SPEC 5.7), and the one that the shipped
+# thesis-ch4-optimised follows: its optimised design agrees with the thesis's remarks (the report shows both).
+READINGS = ("constant", "scaled")
+SHIPPED_READING = "constant"
 HORIZON = 3.0  # s: the reference model's slowest pole (-4.43 /s) has decayed to 2e-6 by then
 VERIFY_STEP = 1e-3  # s: co-simulated J within 2 % of the analytic J for the shipped stages
 

@@ -29,6 +29,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from actuator.hydraulic_actuator import HydraulicActuatorParameters
+from cosim.analysis.defaults import SHIPPED_READING
 from cosim.errors import ConfigurationError, ParameterError
 from fmu_runtime.declarations import SLUG
 from plant.quarter_car import contact_matrices
@@ -37,9 +38,40 @@ from plant.quarter_car import contact_matrices
 OUTPUTS = ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a", "suspension.deflection", "actuator.force")
 STATES = ("wheel.z", "wheel.v", "body.z", "body.v", "actuator.force")
 
-# eq. 4.43 scaled by 750 to unit DC gain (SPEC 5.7): the ch. IV reference model.
-REFERENCE_NUMERATOR = 750.0 * np.array([1.0, 1205.0, 3200.0])
-REFERENCE_DENOMINATOR = np.array([1.0, 130.5, 7784.0, 147000.0, 1051000.0, 2400000.0])
+
+
+@dataclass(frozen=True)
+class ReferenceModel:
+    """One reading of the ch. IV reference model eq. 4.43, X2/X0 with unit DC gain (SPEC 5.7)."""
+
+    name: str
+    numerator: tuple[float, ...]
+    denominator: tuple[float, ...]
+    summary: str
+
+    def response(self, omega: np.ndarray) -> np.ndarray:
+        """X2/X0 at ``omega`` [rad/s]."""
+        s = 1j * np.asarray(omega, dtype=float)
+        return np.polyval(self.numerator, s) / np.polyval(self.denominator, s)
+
+    def zeros(self) -> list[complex]:
+        return _sorted_roots(np.asarray(self.numerator))
+
+    def transfer_function(self):
+        """As a python-control TransferFunction."""
+        import control
+
+        return control.tf(list(self.numerator), list(self.denominator))
+
+
+_EQ_4_43_DENOMINATOR = (1.0, 130.5, 7784.0, 147000.0, 1051000.0, 2400000.0)
+# eq. 4.43 prints (s^2 + 1205 s + 3200) / (s^5 + ... + 2400000): DC gain 1/750. Its two readings:
+REFERENCE_MODELS = {
+    "constant": ReferenceModel("constant", (1.0, 1205.0, 2400000.0), _EQ_4_43_DENOMINATOR,
+                               "the numerator's constant 3200 read as 2400000"),
+    "scaled": ReferenceModel("scaled", (750.0, 750.0 * 1205.0, 750.0 * 3200.0), _EQ_4_43_DENOMINATOR,
+                             "the printed model scaled by 750"),
+}
 
 
 @dataclass(frozen=True)
@@ -265,17 +297,18 @@ def _closed_loop(p: LinearParameters) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return a, b, c, d
 
 
-def reference_transfer_function():
-    """The reference model eq. 4.43 with unit DC gain, as a python-control TransferFunction."""
-    import control
+def reference_model(reading: str = SHIPPED_READING) -> ReferenceModel:
+    """The reference model eq. 4.43 in ``reading`` (a key of REFERENCE_MODELS)."""
+    try:
+        return REFERENCE_MODELS[reading]
+    except KeyError:
+        raise ConfigurationError(f"unknown reading {reading!r} of eq. 4.43: expected one of "
+                                 f"{', '.join(REFERENCE_MODELS)}") from None
 
-    return control.tf(REFERENCE_NUMERATOR, REFERENCE_DENOMINATOR)
 
-
-def reference_response(omega: np.ndarray) -> np.ndarray:
+def reference_response(omega: np.ndarray, reading: str = SHIPPED_READING) -> np.ndarray:
     """The reference model's X2/X0 at ``omega`` [rad/s]."""
-    s = 1j * np.asarray(omega, dtype=float)
-    return np.polyval(REFERENCE_NUMERATOR, s) / np.polyval(REFERENCE_DENOMINATOR, s)
+    return reference_model(reading).response(omega)
 
 
 def _sorted_roots(coefficients: np.ndarray) -> list[complex]:

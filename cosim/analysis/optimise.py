@@ -6,9 +6,19 @@ model's output for a unit road step, over HORIZON seconds,
     J = integral_0^T (x2(t) - x2_ref(t))^2 dt        [s, for a unit step; m^2 s for a step of 1 m]
 
 computed exactly from the linear loop (finite-horizon Gramian of the error system via
-a Lyapunov equation), so it is smooth and defined for unstable trials as well (they
-get huge costs). The search is scipy's differential evolution on log J within the
+a Lyapunov equation). The search is scipy's differential evolution on log J within the
 bounds below, then polished by L-BFGS-B; it is deterministic for a given seed.
+
+The search admits only loops whose every pole has settled to 2 % (e^-4) within the
+horizon, Re(p) <= -4/T. J over T cannot see what happens after T, and J barely sees the
+wheel hop at all (x2 hardly moves at sqrt(K1/M1), the invariant point): without the bound
+the optimum of the "constant" reading puts the wheel-hop poles on the imaginary axis
+(Re = +0.5 /s over 3 s), a loop that never settles. With it that optimum sits on the
+bound, a lightly damped wheel hop: the thesis's "high resonant peak".
+
+The reference model has two readings (SPEC 5.7, ``linear.REFERENCE_MODELS``); each stage
+ships as ``Stage.configuration`` for the shipped reading and with the reading's name
+appended for the other (``stage_configuration``).
 
 The thesis's stages (ch. IV): (tau, C1) with every feedback gain zero, then C6 and C3,
 then C2 and C5, then C4. Each stage frees its own parameters and holds those of the
@@ -30,8 +40,7 @@ import scipy.optimize
 import scipy.signal
 
 from cosim.analysis.defaults import HORIZON, VERIFY_STEP
-from cosim.analysis.linear import (LinearModel, NAMES, OUTPUTS, REFERENCE_DENOMINATOR, REFERENCE_NUMERATOR,
-                                   SYMBOL_FIELDS)
+from cosim.analysis.linear import LinearModel, NAMES, OUTPUTS, SHIPPED_READING, SYMBOL_FIELDS, reference_model
 from cosim.runtime.master import simulate
 
 
@@ -47,6 +56,7 @@ BOUNDS = {
 }
 
 THESIS_STAGE_ONE = {"tau": 0.0012, "C1": 84.0}
+SETTLED = 4.0  # every loop pole has Re(p) <= -SETTLED / horizon: settled to e^-4 (2 %) within the horizon
 
 
 @dataclass(frozen=True)
@@ -79,10 +89,21 @@ class StageResult:
     evaluations: int
 
 
-def reference_state_space() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(a, b, c, d) of the reference model eq. 4.43 (unit DC gain)."""
-    a, b, c, d = scipy.signal.tf2ss(REFERENCE_NUMERATOR, REFERENCE_DENOMINATOR)
+def stage_configuration(stage: Stage, reading: str = SHIPPED_READING) -> str:
+    """The configuration that ships ``stage`` optimised against ``reading`` of eq. 4.43."""
+    return stage.configuration if reading == SHIPPED_READING else f"{stage.configuration}-{reading}"
+
+
+def reference_state_space(reading: str = SHIPPED_READING) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """(a, b, c, d) of the reference model eq. 4.43 in ``reading`` (unit DC gain)."""
+    reference = reference_model(reading)
+    a, b, c, d = scipy.signal.tf2ss(reference.numerator, reference.denominator)
     return a, b[:, 0], c[0], float(d[0, 0])
+
+
+def settles(model: LinearModel, horizon: float = HORIZON) -> bool:
+    """Whether every pole of the loop has Re(p) <= -SETTLED / horizon."""
+    return bool(np.max(np.linalg.eigvals(model.a).real) <= -SETTLED / horizon)
 
 
 def model_target(model: LinearModel, output: str = "body.z"):
@@ -122,12 +143,16 @@ def tracking_cost(model: LinearModel, target=None, horizon: float = HORIZON) -> 
 
 def optimise_parameters(model: LinearModel, free: tuple[str, ...], target=None, horizon: float = HORIZON,
                         bounds: Mapping[str, tuple[float, float]] = BOUNDS, seed: int = 1):
-    """Minimise tracking_cost over the thesis-unit parameters ``free``; return (model, cost, evaluations)."""
+    """Minimise tracking_cost over the thesis-unit parameters ``free`` among the loops that settle
+    within the horizon; return (model, cost, evaluations)."""
     box = [bounds[name] for name in free]
 
     def log_cost(x: np.ndarray) -> float:
-        cost = tracking_cost(model.with_thesis_values(**dict(zip(free, x))), target, horizon)
-        # Unstable trials can overflow to inf; log(0) of a perfect match is kept finite.
+        trial = model.with_thesis_values(**dict(zip(free, x)))
+        if not settles(trial, horizon):
+            return 1e3
+        cost = tracking_cost(trial, target, horizon)
+        # log(0) of a perfect match is kept finite.
         return math.log(cost + 1e-30) if cost < math.inf else 1e3
 
     result = scipy.optimize.differential_evolution(log_cost, box, seed=seed, tol=1e-8, atol=0.0, maxiter=400,
@@ -137,13 +162,16 @@ def optimise_parameters(model: LinearModel, free: tuple[str, ...], target=None, 
 
 
 def optimise_stages(base: LinearModel, stages=STAGES, own_stage_one: bool = False, horizon: float = HORIZON,
+                    reading: str = SHIPPED_READING,
                     progress: Callable[[str], None] = lambda message: None) -> list[StageResult]:
-    """Run the thesis's stages from ``base`` (its plant and actuator gain; feedback zeroed)."""
+    """Run the thesis's stages from ``base`` (its plant and actuator gain; feedback zeroed),
+    following ``reading`` of eq. 4.43."""
     model = base.with_thesis_values(**{name: 0.0 for name in ("C1", *FEEDBACK)})
+    target = reference_state_space(reading)
     results = []
     for stage in stages:
         progress(f"stage {stage.number}: optimising {', '.join(stage.free)}")
-        optimum, cost, evaluations = optimise_parameters(model, stage.free, horizon=horizon)
+        optimum, cost, evaluations = optimise_parameters(model, stage.free, target=target, horizon=horizon)
         results.append(StageResult(stage, optimum.thesis_values(), cost, optimum, evaluations))
         model = optimum
         if stage.number == 1 and not own_stage_one:
@@ -167,23 +195,26 @@ class Tracking:
 
 
 def cosimulated_tracking(system, configuration: str, overrides: Mapping[str, float] | None = None,
-                         horizon: float = HORIZON, step_size: float = VERIFY_STEP, height: float = 0.1016) -> Tracking:
+                         horizon: float = HORIZON, step_size: float = VERIFY_STEP, height: float = 0.1016,
+                         reading: str = SHIPPED_READING) -> Tracking:
     """Co-simulate the FMUs over a road step of ``height`` at t = 0; J normalised to a unit step."""
     road = {"road.profile": "step", "road.height": height, "road.time": 0.0}
     result = simulate(system, configuration, {**(overrides or {}), **road}, stop_time=horizon, step_size=step_size)
     time = result["time"]
-    a, b, c, d = reference_state_space()
+    a, b, c, d = reference_state_space(reading)
     _, reference, _ = scipy.signal.lsim((a, b[:, None], c[None, :], [[d]]), np.ones_like(time), time)
     body = result["plant.body.z"] / height
     return Tracking(time, body, reference, float(np.trapezoid((body - reference) ** 2, time)))
 
 
-def stage_description(result: StageResult, horizon: float = HORIZON) -> str:
+def stage_description(result: StageResult, horizon: float = HORIZON, reading: str = SHIPPED_READING) -> str:
     """The description attribute of a stage's shipped configuration."""
     values = ", ".join(f"{name} = {result.values[name]:.6g}" for name in ("tau", "C1", *FEEDBACK))
-    return (f"Thesis ch. IV optimisation stage {result.stage.number} ({result.stage.summary}), found by "
-            f"'suspension optimise': {values} (thesis units: s, lb s/ft, lb s2/ft, lb/ft); "
-            f"J = {result.cost:.6g} s over {horizon:g} s; road: +4 in step at 0.1 s")
+    summary = result.stage.summary if reading == SHIPPED_READING else result.stage.summary.split(";")[0]
+    return (f"Thesis ch. IV optimisation stage {result.stage.number} ({summary}), found by "
+            f"'suspension optimise --reading {reading}' (eq. 4.43 with {reference_model(reading).summary}): "
+            f"{values} (thesis units: s, lb s/ft, lb s2/ft, lb/ft); J = {result.cost:.6g} s over {horizon:g} s, "
+            f"every pole settled to 2 % within it; road: +4 in step at 0.1 s")
 
 
 def format_stage_table(results: list[StageResult], cosimulated: list[float], thesis_stage_one_cost: float) -> str:
