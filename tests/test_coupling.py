@@ -19,7 +19,7 @@ from cosim.runtime.schedule import DEFAULT_COUPLING
 
 GOAL = 0.005  # share of the peak
 CONFIGURATIONS = ("passive", "thesis-ch4-initial", "thesis-ch4-stage1", "thesis-ch4-optimised", "thesis-ch4-stage3",
-                  "thesis-ch4-stage4", "thesis-ch4-optimised-hydraulic")
+                  "thesis-ch4-stage4", "thesis-ch4-optimised-hydraulic", "thesis-ch4-optimised-scaled")
 CH5 = ("thesis-ch5-asymmetric", "thesis-ch5-cancellation-dip", "thesis-ch5-cancellation-bump",
        "thesis-ch5-cancellation")
 CASES = [Case(c, 4 * INCH) for c in CONFIGURATIONS] + [Case(c, h) for c in CH5 for h in CH5_HEIGHTS]

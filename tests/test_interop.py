@@ -12,7 +12,7 @@ from cosim import simulate
 from cosim.runtime.libcosim import run_libcosim
 
 CONFIGURATIONS = ["passive", "thesis-ch4-initial", "thesis-ch4-stage1", "thesis-ch4-optimised", "thesis-ch4-stage3",
-                  "thesis-ch4-stage4", "thesis-ch4-optimised-hydraulic", "thesis-ch5-asymmetric",
+                  "thesis-ch4-stage4", "thesis-ch4-optimised-hydraulic", "thesis-ch4-optimised-scaled", "thesis-ch5-asymmetric",
                   "thesis-ch5-cancellation-dip", "thesis-ch5-cancellation-bump", "thesis-ch5-cancellation"]
 
 

@@ -5,15 +5,20 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
+
 from cosim.analysis.chapter5 import (CANCELLATION_HEIGHT, HEIGHTS, THESIS_GAINS, THESIS_REDUCTIONS, StepRun,
                                      asymmetric_overrides, format_study, gain_margin, simulate_step, step_study)
 from cosim.analysis.defaults import ASYMMETRIC, CANCELLATION, CANCELLATION_BUMP, CANCELLATION_DIP, CH5_BASE, CH5_STEP
+from cosim.analysis.metrics import running_integral_square
+from cosim.report.asymmetric_map import map_section
+from cosim.report.characteristics import characteristics_section
 from cosim.report.plots import plot_body_accelerations, plot_body_and_axle, plot_integral_square, save_figure
 from cosim.runtime.parameters import parameter_values
 from cosim.runtime.system import load_system
 from fmu_runtime.declarations import INCH, LBF, LBF_PER_FT, LBF_PER_MA
 
-NONLINEAR_FIGURES = 5  # PNG files the section writes
+NONLINEAR_FIGURES = 8  # PNG files the section writes, the map's and the characteristics' included
 
 # What the thesis says of Figs. 19-22 (ch. V), for the cancellation table.
 CANCELLATION_REMARKS = {
@@ -24,8 +29,12 @@ CANCELLATION_REMARKS = {
 }
 
 
-def nonlinear_section(ssp: Path, out_dir: Path) -> list[str]:
-    """Markdown lines of the ch. V section; writes its five figures into ``out_dir``."""
+WINDOWS = (3.0, 10.0, 40.0)  # s: the thesis's 3 s runs, and longer ones while the body still drifts
+LITTLE = 0.10  # a relative ISE change within 10 % counts as "little" (better or worse)
+
+
+def nonlinear_section(ssp: Path, out_dir: Path, cache: Path | None = None, workers: int | None = None) -> list[str]:
+    """Markdown lines of the ch. V section; writes its figures into ``out_dir``."""
     cancellations = ("passive", CANCELLATION_DIP, CANCELLATION_BUMP, CANCELLATION)
     with load_system(ssp) as system:
         study = step_study(system, [CH5_BASE, ASYMMETRIC, "passive"], HEIGHTS)
@@ -35,6 +44,8 @@ def nonlinear_section(ssp: Path, out_dir: Path) -> list[str]:
         with_thesis_gains = {h: simulate_step(system, CH5_BASE, h, overrides=thesis_gains) for h in THESIS_REDUCTIONS}
         halved = {h: simulate_step(system, CH5_BASE, h, CH5_STEP / 2) for h in THESIS_REDUCTIONS}
         values = {name: parameter_values(system, name) for name in (CH5_BASE, ASYMMETRIC, *cancellations)}
+        long_runs = [simulate_step(system, name, h, stop_time=WINDOWS[-1]) for name in ("passive", CANCELLATION_DIP,
+                                                                                         CANCELLATION) for h in steps]
     margin = gain_margin(values[CH5_BASE])
 
     def runs(configurations, heights, source=study):
@@ -55,8 +66,13 @@ def nonlinear_section(ssp: Path, out_dir: Path) -> list[str]:
     }
     for name, figure in figures.items():
         save_figure(figure, out_dir / name)
-    return [*_study_lines(study), *_asymmetric_lines(study, values, with_thesis_gains, margin, halved),
-            *_cancellation_lines(cancelled, values), *_difference_lines(study, margin, cancelled, values[ASYMMETRIC])]
+    save_figure(plot_body_and_axle(runs((CANCELLATION,), steps, long_runs),
+                                   f"{CANCELLATION} over {WINDOWS[-1]:g} s"), out_dir / "ch5_cancellation_long.png")
+    return [*_study_lines(study), *characteristics_section(ssp, out_dir),
+            *_asymmetric_lines(study, values, with_thesis_gains, margin, halved),
+            *map_section(ssp, out_dir, cache, workers),
+            *_cancellation_lines(cancelled, values), *window_lines(long_runs),
+            *_difference_lines(study, margin, cancelled, values[ASYMMETRIC], long_runs)]
 
 
 def _j(runs: list[StepRun], configuration: str, height: float) -> float:
@@ -98,8 +114,9 @@ def _asymmetric_lines(study, values, with_thesis_gains, margin: float, halved) -
                  + " | ".join(_change(thesis_j[h], _j(study, CH5_BASE, h)) for h in THESIS_REDUCTIONS) + " |")
     lines += [
         "", f"Our {CH5_BASE} loop turns unstable when the actuator gain exceeds {margin:.3f} times G "
-        f"({margin * 360:.0f} lb/mA, from the poles of the linear loop): its C3 and C6 are our own ch. IV optimum, "
-        "which the thesis did not print, and they leave less gain margin than the thesis's loop must have had.",
+        f"({margin * 360:.0f} lb/mA, from the poles of the linear loop), so the thesis's G_pos = "
+        f"{THESIS_GAINS['positive']:.0f} lb/mA is out of its reach. The map below measures what other (C3, C6) "
+        "can reach.",
         "", "Accuracy of these J: the default coupling's error is third order in the step (issue 9); halving the "
         "step changes J of " + CH5_BASE + " by "
         + ", ".join(f"{halved[h].metrics.integral_square_body_acceleration / _j(study, CH5_BASE, h) - 1:+.3%}"
@@ -148,7 +165,44 @@ def _cancellation_lines(cancelled: list[StepRun], values) -> list[str]:
     return lines
 
 
-def _difference_lines(study, margin: float, cancelled, values: dict) -> list[str]:
+def _at(run: StepRun, time: float, values: np.ndarray) -> float:
+    return float(np.interp(time, run.result["time"], values))
+
+
+def judge(value: float, reference: float, threshold: float = LITTLE) -> str:
+    """How ``value`` compares with ``reference`` (lower is better): within ``threshold`` is "little"."""
+    change = value / reference - 1.0
+    if abs(change) <= threshold:
+        return f"little different from ({change:+.0%})"
+    return f"{'better' if change < 0 else 'worse'} than ({change:+.0%})"
+
+
+def window_lines(long_runs: list[StepRun]) -> list[str]:
+    """The cancellation runs over WINDOWS: where the body is, and the ISE of x2 over each window."""
+    header = " | ".join(f"body at {w:g} s [in]" for w in WINDOWS) + " | " + \
+        " | ".join(f"ISE x2 over {w:g} s [in² s]" for w in WINDOWS)
+    lines = ["", f"The thesis judged these runs over 3 s, while the body is still moving. Over {WINDOWS[-1]:g} s:", "",
+             f"| configuration | step | {header} |", "|---|---|" + "---|" * (2 * len(WINDOWS))]
+    ise = {}
+    for run in long_runs:
+        z = run.result["plant.body.z"]
+        running = running_integral_square(run.result, "plant.body.z")
+        ise[(run.configuration, run.height)] = [_at(run, w, running) / INCH ** 2 for w in WINDOWS]
+        lines.append(f"| {run.configuration} | {run.height / INCH:+.0f} in | "
+                     + " | ".join(f"{_at(run, w, z) / INCH:.2f}" for w in WINDOWS) + " | "
+                     + " | ".join(f"{value:.3g}" for value in ise[(run.configuration, run.height)]) + " |")
+    lines += ["", "What holds over which window (a change within 10 % counts as little):", ""]
+    for name in (CANCELLATION_DIP, CANCELLATION):
+        for index, window in enumerate(WINDOWS):
+            both = sum(v[index] for (n, _), v in ise.items() if n == name)
+            passive = sum(v[index] for (n, _), v in ise.items() if n == "passive")
+            lines.append(f"- {name} over {window:g} s: ISE x2 of both steps {both:.3g} in² s, "
+                         f"{judge(both, passive)} the passive car's {passive:.3g}.")
+    lines += ["", f"![cancellation over {WINDOWS[-1]:g} s](ch5_cancellation_long.png)"]
+    return lines
+
+
+def _difference_lines(study, margin: float, cancelled, values: dict, long_runs: list[StepRun]) -> list[str]:
     def run_of(configuration, height):
         return next(r for r in cancelled if r.configuration == configuration and r.height == height)
 
@@ -160,6 +214,10 @@ def _difference_lines(study, margin: float, cancelled, values: dict) -> list[str
     both_peak = max(run_of(CANCELLATION, s * CANCELLATION_HEIGHT).metrics.peak_body_acceleration for s in (1, -1))
     passive_peak = max(run_of("passive", s * CANCELLATION_HEIGHT).metrics.peak_body_acceleration for s in (1, -1))
     reductions = {h: _j(study, ASYMMETRIC, h) / _j(study, CH5_BASE, h) - 1 for h in THESIS_REDUCTIONS}
+    dip_long = next(r for r in long_runs if r.configuration == CANCELLATION_DIP and r.height > 0)
+    drift = [_at(dip_long, w, dip_long.result["plant.body.z"]) / INCH for w in WINDOWS]
+    settled = abs(drift[-1] - drift[0]) <= 0.1  # in: the body has stopped moving after 3 s
+    bump_to_dip = _j(study, CH5_BASE, 4 * INCH) / _j(study, CH5_BASE, -4 * INCH)
     g_neg, g_pos = values["actuator.gain_negative"] / LBF_PER_MA, values["actuator.gain_positive"] / LBF_PER_MA
     higher = "negative" if g_neg > g_pos else "positive"
     more, less = ("bump", "dip") if reductions[4 * INCH] < reductions[-4 * INCH] else ("dip", "bump")
@@ -170,17 +228,22 @@ def _difference_lines(study, margin: float, cancelled, values: dict) -> list[str
         f"G_pos = {g_pos:.0f} lb/mA instead of 415 and 710. The search is limited by stability: our loop has a gain "
         f"margin of {margin:.2f}, and the thesis's 710 lb/mA makes it unstable. As in the thesis both gains rise "
         f"above 360 lb/mA and the {more} gains more than the {less}; unlike the thesis, the {higher} gain is the "
-        "higher one here (adding the two J weights the bump, whose J is about twice the dip's).",
+        f"higher one here (adding the two J weights the bump, whose J is {bump_to_dip:.1f} times the dip's).",
         f"- Cancellation, limits for the dip: the 3 in dip leaves the body within {abs(dip_dip.result['plant.body.z'].min()) / INCH:.2f} in "
         f"of its position (passive: {abs(passive_dip.result['plant.body.z'].min()) / INCH:.2f} in), and the 3 in bump "
         f"then lifts the body to {dip_bump.max():.1f} in with {dip_bump[-1]:.1f} in at 3 s; the thesis saw "
-        "the dip absorbed almost entirely and a rise of about 6 in with 3 in steady state. Here the body still "
+        "the dip absorbed almost entirely and a rise of about 6 in with 3 in steady state. "
+        + ("The body has settled by 3 s" if settled else
+           "That is no steady state: the body is at " + ", ".join(f"{z:.2f} in at {w:g} s" for z, w in
+                                                                  zip(drift, WINDOWS)))
+        + ". Here the body still "
         "follows part of the fall: while the wheel drops, the damper force B Y' adds to the spring's and exceeds "
         "F_max, so the actuator saturates until the wheel lands.",
         f"- Cancellation, limits for both steps: body-displacement ISE {both / INCH ** 2:.3g} in² s against "
         f"{passive / INCH ** 2:.3g} for the passive car, and peak body acceleration {both_peak:.3g} against "
-        f"{passive_peak:.3g} m/s²: as in the thesis, little improvement over the passive system, and the initial "
-        "peak is reduced very little.",
+        f"{passive_peak:.3g} m/s² over 3 s: the ISE is {judge(both, passive)} the passive car's and the peak "
+        f"{judge(both_peak, passive_peak)} it; the thesis saw little improvement. Over longer windows see the "
+        "table above.",
         "- The thesis's figures are images and its analog runs are not tabulated, so the comparison is with the "
         "numbers and remarks of its text.",
     ]

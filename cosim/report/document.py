@@ -16,8 +16,13 @@ from pathlib import Path
 
 from cosim.analysis.defaults import DWELL_STEP, FREQUENCY_RANGE, HORIZON, VERIFY_STEP
 from cosim.analysis.frequency_response import FrequencyResponse, frequencies, measure
-from cosim.analysis.linear import LinearModel, decibels
-from cosim.analysis.optimise import STAGES, THESIS_STAGE_ONE, Tracking, cosimulated_tracking, tracking_cost
+import numpy as np
+import scipy.signal
+
+from cosim.analysis.defaults import READINGS, SHIPPED_READING
+from cosim.analysis.linear import LinearModel, decibels, reference_model
+from cosim.analysis.optimise import (STAGES, THESIS_STAGE_ONE, Tracking, cosimulated_tracking, reference_state_space,
+                                     stage_configuration, tracking_cost)
 from cosim.analysis.parallel import Engine
 from cosim.analysis.step_response import format_table
 from cosim.errors import ConfigurationError
@@ -31,6 +36,8 @@ from cosim.runtime.system import load_system
 
 REPORT_POINTS = 25  # frequencies per response over the default range (0.5-500 rad/s)
 HIGH_BAND = 30.0  # rad/s: peaks below are the body's, above the wheel hop's
+HIGH_PEAK = 11.0  # dB: a wheel-hop peak of |X2/X0| rising this far above the valley below it is "high" (the
+# thesis: "rises approximately 22 db"; half of that still reads as a high peak, a shallow maximum does not)
 
 # What the thesis says of each configuration, for the table (ch. II, IV; SPEC 5.8-5.9).
 THESIS_REMARKS = {
@@ -38,6 +45,7 @@ THESIS_REMARKS = {
     "thesis-ch4-initial": "eq. 4.42 (C4 = C6 = 0): ~7.6 rad/s, damping ~0.8",
     "thesis-ch4-stage1": "tau = 1.2 ms, C1 = 84 lb s/ft",
     "thesis-ch4-optimised": "Fig. 10: good time-domain match, high resonant peak at wheel hop",
+    "thesis-ch4-optimised-scaled": "stage 2 against eq. 4.43 scaled by 750 (SPEC 5.7)",
     "thesis-ch4-stage3": "Fig. 12: low frequencies kept, resonant peak slightly higher",
     "thesis-ch4-stage4": "Fig. 13: wheel-hop peak lower, low frequencies much worse",
 }
@@ -71,8 +79,9 @@ def write_report(ssp: Path, out_dir: Path, workers: int | None = None) -> Path:
     print("report: the hydraulic actuator (ch. III)")
     hydraulic = hydraulic_section(ssp, out_dir)
     print("report: large steps with tire lift-off (ch. V)")
-    nonlinear = nonlinear_section(ssp, out_dir)
-    sections = (_header(format_table(steps)), _passive_section(designs["passive"]), _stage_section(designs),
+    nonlinear = nonlinear_section(ssp, out_dir, out_dir / "cache", workers)
+    sections = (_header(format_table(steps)), _passive_section(designs["passive"]), readings_section(designs),
+                _stage_section(designs),
                 _invariant_section(invariant, designs["passive"]), _accuracy_section(designs), hydraulic,
                 _differences_section(designs), nonlinear)
     path = out_dir / "report.md"
@@ -84,7 +93,8 @@ def write_report(ssp: Path, out_dir: Path, workers: int | None = None) -> Path:
 
 def analyse(ssp: Path, workers: int | None, cache: Path | None) -> dict[str, Design]:
     """Every configuration of the report: its linear loop and J, a co-simulated road step, a sine dwell."""
-    names = ["passive", "thesis-ch4-initial", *(stage.configuration for stage in STAGES)]
+    names = ["passive", "thesis-ch4-initial", *(stage.configuration for stage in STAGES),
+             *(stage_configuration(STAGES[1], r) for r in READINGS if r != SHIPPED_READING)]
     designs = {}
     with load_system(ssp) as system:
         missing = [name for name in names if name not in system.configurations]
@@ -94,13 +104,85 @@ def analyse(ssp: Path, workers: int | None, cache: Path | None) -> dict[str, Des
         for name in names:
             model = LinearModel.from_values(parameter_values(system, name))
             print(f"report: road step of {name} against the reference model")
-            designs[name] = Design(name, model, tracking_cost(model),
-                                   cosimulated_tracking(system, name, step_size=VERIFY_STEP))
+            reading = reading_of(name)
+            designs[name] = Design(name, model, tracking_cost(model, reference_state_space(reading)),
+                                   cosimulated_tracking(system, name, step_size=VERIFY_STEP, reading=reading))
     omega = frequencies(*FREQUENCY_RANGE[:2], REPORT_POINTS)
     with Engine(workers) as engine:  # one cluster for every design's dwells, started only if a dwell is not cached
         for name, design in designs.items():
             design.response = measure(ssp, name, omega=omega, step_size=DWELL_STEP, cache=cache, engine=engine)
     return designs
+
+
+def reading_of(configuration: str) -> str:
+    """The reading of eq. 4.43 that ``configuration`` was optimised against."""
+    return next((r for r in READINGS if r != SHIPPED_READING and configuration.endswith(f"-{r}")), SHIPPED_READING)
+
+
+def wheel_hop_rise(model: LinearModel) -> tuple[float, float, float] | None:
+    """(peak dB, rad/s, rise dB) of the wheel-hop maximum of |X2/X0| and how far it rises above the
+    lowest |X2/X0| between 10 rad/s and it; None without a maximum there."""
+    hop = model.peaks(HIGH_BAND)["hop"]
+    if hop is None:
+        return None
+    below = decibels(model.body_response(np.geomspace(10.0, hop[1], 2000)))
+    return hop[0], hop[1], hop[0] - float(below.min())
+
+
+def agrees_with_thesis(model: LinearModel) -> bool:
+    """The thesis's remarks on its stage-2 design: the deflection feedback opposes the spring force
+    (C6 > 0) and |X2/X0| has a high resonant peak at wheel hop (rising at least HIGH_PEAK)."""
+    rise = wheel_hop_rise(model)
+    return model.thesis_values()["C6"] > 0 and rise is not None and rise[2] >= HIGH_PEAK
+
+
+def step_overshoot(reading: str) -> float:
+    """Overshoot of the reference model's unit step response."""
+    reference = reference_model(reading)
+    _, response = scipy.signal.step((reference.numerator, reference.denominator), T=np.linspace(0, 3, 30001))
+    return float(response.max() - 1.0)
+
+
+def readings_section(designs: dict[str, Design]) -> list[str]:
+    """Both readings of eq. 4.43, their stage-2 designs against the thesis's remarks, and which one ships."""
+    lines = [
+        "## The reference model eq. 4.43: two readings (SPEC 5.7)", "",
+        "Eq. 4.43 as printed has DC gain 1/750. Read with its constant 3200 as 2400000 ('constant') or scaled by 750 "
+        "('scaled'), it has unit gain. `suspension optimise --reading R` runs the staged search against either; "
+        "both stage-2 designs (C6, C3 on the thesis's stage-one actuator) are here. The thesis says of its design "
+        "that the deflection feedback 'opposes the spring force' (C6 > 0) and that Fig. 10 has a 'high resonant "
+        f"peak' at wheel hop that 'rises approximately 22 db' yet 'remains at -20 db'. A design agrees when C6 > 0 "
+        f"and its wheel-hop maximum of |X2/X0| rises at least {HIGH_PEAK:g} dB above the valley below it.", "",
+        "| reading | reference zeros | reference step overshoot | configuration | C3 [lb s/ft] | C6 [lb/ft] | J [s] "
+        "| poles [1/s] | wheel-hop peak of X2/X0 | rise | agrees with the thesis |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    verdicts = {}
+    for reading in READINGS:
+        name = stage_configuration(STAGES[1], reading)
+        design = designs[name]
+        v = design.model.thesis_values()
+        rise = wheel_hop_rise(design.model)
+        verdicts[reading] = agrees_with_thesis(design.model)
+        zeros = ", ".join(_pole(z) for z in reference_model(reading).zeros() if z.imag >= 0)
+        poles = ", ".join(_pole(p) for p in design.model.description()["poles"] if p.imag >= 0)
+        peak = "none" if rise is None else f"{rise[0]:.1f} dB at {rise[1]:.3g} rad/s"
+        lines.append(f"| {reading}{' (shipped)' if reading == SHIPPED_READING else ''} | {zeros} | "
+                     f"{step_overshoot(reading):.1%} | {name} | {v['C3']:.1f} | {v['C6']:.1f} | {design.cost:.4g} | "
+                     f"{poles} | {peak} | {'-' if rise is None else f'{rise[2]:.1f} dB'} | "
+                     f"{'yes' if verdicts[reading] else 'no'} |")
+    agreeing = [r for r, ok in verdicts.items() if ok]
+    shipped = (f"Only the '{agreeing[0]}' reading's design agrees" if len(agreeing) == 1 else
+               f"{len(agreeing)} readings' designs agree")
+    return lines + [
+        "", f"{shipped}; `thesis-ch4-optimised` ships the '{SHIPPED_READING}' reading"
+        + ("" if agreeing == [SHIPPED_READING] else " (which the remarks do not single out)")
+        + ", and stages 3 and 4, ch. V and the hydraulic variant build on it. The search admits only loops that "
+        "settle to 2 % within the 3 s horizon (every pole at Re <= -4/3 1/s): J barely sees the wheel hop, and "
+        "without that bound the 'constant' optimum puts the wheel-hop poles on the imaginary axis. That optimum "
+        "lies on the bound, a lightly damped wheel hop, the high peak the thesis describes.", "",
+        "![both readings](readings_frequency_response.png)", "",
+    ]
 
 
 def _figures(designs: dict[str, Design]) -> dict:
@@ -110,12 +192,17 @@ def _figures(designs: dict[str, Design]) -> dict:
     return {
         "fig3_passive.png": response("passive", "Fig. 3: passive car, |X/X0| (sine dwell, 1 ms)"),
         "fig10_stage2.png": response("thesis-ch4-optimised", "Fig. 10: stage 2 (C6, C3), thesis-ch4-optimised"),
-        "fig11_step.png": plot_tracking({n: d.tracking for n, d in designs.items() if n != "passive"},
+        "readings_frequency_response.png": plot_frequency_responses(
+            [designs[stage_configuration(STAGES[1], r)].response for r in READINGS],
+            "stage 2 against each reading of eq. 4.43", reference=READINGS),
+        "fig11_step.png": plot_tracking({n: d.tracking for n, d in designs.items()
+                                         if n != "passive" and reading_of(n) == SHIPPED_READING},
                                         "Fig. 11: body response to a unit road step against eq. 4.43"),
         "fig12_stage3.png": response("thesis-ch4-stage3", "Fig. 12: stage 3 (C2, C5 added)"),
         "fig13_stage4.png": response("thesis-ch4-stage4", "Fig. 13: stage 4 (C4 added)"),
         "stages_frequency_response.png": plot_frequency_responses(
-            [d.response for n, d in designs.items() if n != "passive" and d.response],
+            [d.response for n, d in designs.items() if n != "passive" and d.response
+             and reading_of(n) == SHIPPED_READING],
             "ch. IV design stages, co-simulated and analytic"),
     }
 
@@ -134,7 +221,8 @@ def _header(step_table: str) -> list[str]:
         "",
         "Made by `suspension report` (`make run`): every curve marked co-simulated comes from the built FMUs "
         "in `fmus/ActiveSuspension.ssp`, run by the project's fmpy master; the analytic curves are the linear "
-        "loop of the same parameters (eq. 4.21); the reference model is eq. 4.43 scaled to unit DC gain.",
+        "loop of the same parameters (eq. 4.21); the reference model is eq. 4.43 with unit DC gain, in the reading "
+        f"'{SHIPPED_READING}' unless a row says otherwise (see 'two readings').",
         "",
         "## Road step (+4 in at 0.1 s, 1 ms step)",
         "",
@@ -237,25 +325,35 @@ def _accuracy_section(designs: dict[str, Design]) -> list[str]:
 
 
 def _differences_section(designs: dict[str, Design]) -> list[str]:
-    kept, passive = designs["thesis-ch4-optimised"].model.peaks(HIGH_BAND), designs["passive"].model.peaks(HIGH_BAND)
+    kept = designs["thesis-ch4-optimised"].model
+    passive = designs["passive"].model.peaks(HIGH_BAND)
     ours = designs["thesis-ch4-stage1"]
     values = ours.model.thesis_values()
+    rise = wheel_hop_rise(kept)
+    zeros = designs["thesis-ch4-initial"].model.description()["zeros"]
+    pair = next((z for z in zeros if z.imag > 0), None)
+    numerator = ("real zeros " + ", ".join(f"{z.real:.3g}" for z in zeros)) if pair is None else \
+        f"{abs(pair):.1f} rad/s with damping {-pair.real / abs(pair):.2f} (zeros {_pole(pair)})"
+    stage3, stage4 = (designs[name].model.peaks(HIGH_BAND) for name in ("thesis-ch4-stage3", "thesis-ch4-stage4"))
     return [
         "## Differences from the thesis (ch. II-IV)",
         "",
         f"- Stage 1: our (tau, C1) optimum is tau = {values['tau'] * 1000:.3g} ms (the lower bound is "
-        f"1 ms), C1 = {values['C1']:.3g} lb s/ft, not 1.2 ms and 84; the cost is flat there (the thesis's "
-        f"point costs {(_thesis_stage_one_cost(ours) / ours.cost - 1) * 100:.1f} % more). The thesis's performance "
+        f"1 ms), C1 = {values['C1']:.3g} lb s/ft, not 1.2 ms and 84; the thesis's point costs "
+        f"{(_thesis_stage_one_cost(ours) / ours.cost - 1) * 100:.1f} % more. The thesis's performance "
         "index (a quadratic form in its state vector) and horizon are not given, so ours, the squared "
         "body-displacement error over 3 s, can rank flat optima differently.",
         "- Stage 2: the thesis does not print its C6 and C3; ours are found again on its stage-one actuator. "
-        f"Its |X2/X0| has only a shallow maximum near the invariant point ({_peak(kept['hop'])}), as the thesis "
-        "says it 'remains at -20 db'; the high resonant peak is the wheel's |X1/X0| "
-        f"({_peak(kept['wheel'])}, {kept['wheel'][0] - passive['wheel'][0]:.1f} dB above the passive car's "
-        "largest), where the thesis reads a rise of about 22 dB.",
-        "- Stages 3 and 4: as in the thesis, C2 and C5 keep the low frequencies and raise a resonant peak (here "
-        "near 110 rad/s); C4 lowers that peak only slightly and raises the body peak a little, where the thesis "
-        "saw the low-frequency response deteriorate greatly. Our C4 is small, since its J barely improves.",
+        + ("Its |X2/X0| has no wheel-hop maximum." if rise is None else
+           f"Its |X2/X0| peaks at {rise[0]:.1f} dB at {rise[1]:.3g} rad/s, {rise[2]:.1f} dB above the valley "
+           "below (the thesis: a rise of about 22 dB that 'remains at -20 db')")
+        + f"; the wheel's |X1/X0| peaks at {_peak(kept.peaks(HIGH_BAND)['wheel'])}, "
+        f"{kept.peaks(HIGH_BAND)['wheel'][0] - passive['wheel'][0]:.1f} dB above the passive car's largest.",
+        f"- Stages 3 and 4: the wheel-hop maximum of |X2/X0| is {_peak(stage3['hop'])} with C2 and C5 (the thesis: "
+        f"'a slight increase in the resonant peak') and {_peak(stage4['hop'])} with C4 added (the thesis: C4 "
+        "'reduced the high frequency resonance peak, but greatly deteriorated the low frequency component').",
+        f"- The initial design's numerator (thesis: C2 = -0.5, C3 = -185, C6 = 970 put it near wheel hop, 'about "
+        f"73 rad/sec and a damping ratio of .3'): from `suspension describe` (eq. 4.21) it is {numerator}.",
         "- The thesis's body frequency 8.3 rad/s is 8.05 rad/s for its own parameters (SPEC 5.8), and eq. 2.4 "
         "as printed has wrong coefficients (SPEC 5.1-5.2); the figures here use the corrected forms.",
         "- The thesis's 7.6 rad/s and damping 0.8 for the initial design come from eq. 4.42 with C4 = C6 = 0; "

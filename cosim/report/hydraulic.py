@@ -100,10 +100,30 @@ def hydraulic_section(ssp: Path, out_dir: Path) -> list[str]:
                          f"{m.peak_body_acceleration:.4g} | {m.integral_square_body_acceleration:.4g} | "
                          f"{m.peak_suspension_deflection * 1000:.4g} | "
                          f"{np.max(np.abs(result['actuator.force'])) / 1000:.4g} | {flow} |")
-    lines += ["", "For the small step the two actuators agree; for 4 in the orifice law's square root lowers the "
-              "force as the load pressure rises, and the hydraulic actuator lets more acceleration through.",
-              "", "![hydraulic step](hydraulic_step.png)", ""]
+    lines += ["", *agreement_lines(results), "", "![hydraulic step](hydraulic_step.png)", ""]
     return lines
+
+
+AGREE = 0.02  # the two actuators agree when J and the peak body acceleration differ by at most 2 %
+
+
+def agreement_lines(results: dict) -> list[str]:
+    """Per road step, whether the hydraulic actuator agrees with the linear one (within AGREE), computed."""
+    sentences = []
+    for height, pair in results.items():
+        linear, hydraulic = (step_metrics(pair[name]) for name in ("thesis-ch4-optimised", HYDRAULIC_CONFIGURATION))
+        j = hydraulic.integral_square_body_acceleration / linear.integral_square_body_acceleration - 1.0
+        peak = hydraulic.peak_body_acceleration / linear.peak_body_acceleration - 1.0
+        if max(abs(j), abs(peak)) <= AGREE:
+            verdict = "the two actuators agree"
+        elif j > 0:
+            verdict = ("the hydraulic actuator lets more acceleration through: the orifice law's square root "
+                       "lowers its force as the load pressure rises")
+        else:
+            verdict = "the hydraulic actuator lets less acceleration through"
+        sentences.append(f"For the {height * 1000:.1f} mm step {verdict} (J {j:+.1%}, peak body acceleration "
+                         f"{peak:+.1%}; agreement means within {AGREE:.0%}).")
+    return [" ".join(sentences)]
 
 
 def _small_signal_lines(fmu: Path, sizing, linear: dict[str, float]) -> list[str]:

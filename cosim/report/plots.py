@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from cosim.analysis.defaults import SHIPPED_READING
 from cosim.analysis.linear import decibels, reference_response
 from cosim.analysis.metrics import running_integral_square
 from cosim.files import atomic_output
@@ -57,8 +58,9 @@ def plot_step_responses(results: dict[str, Result], title: str) -> Figure:
     return figure
 
 
-def plot_frequency_responses(responses, title: str, reference: bool = True) -> Figure:
-    """Bode magnitude of X2/X0 (top) and X1/X0 (bottom): analytic lines, co-simulated markers."""
+def plot_frequency_responses(responses, title: str, reference: bool | tuple[str, ...] = True) -> Figure:
+    """Bode magnitude of X2/X0 (top) and X1/X0 (bottom): analytic lines, co-simulated markers; with
+    ``reference`` the reference model eq. 4.43 (True: the shipped reading; or the readings named)."""
     figure = Figure(figsize=(9, 7.5), constrained_layout=True)
     top, bottom = figure.subplots(2, 1, sharex=True)
     for index, response in enumerate(responses):
@@ -72,8 +74,10 @@ def plot_frequency_responses(responses, title: str, reference: bool = True) -> F
                           label=f"{response.configuration} (co-simulated)")
     if reference and responses:
         dense = np.logspace(np.log10(responses[0].omega[0]), np.log10(responses[0].omega[-1]), 600)
-        top.semilogx(dense, decibels(reference_response(dense)), "k--", linewidth=1,
-                     label="reference model eq. 4.43")
+        readings = (SHIPPED_READING,) if reference is True else reference
+        for style, reading in zip(("k--", "k:", "k-."), readings):
+            label = "reference model eq. 4.43" + (f" ('{reading}')" if reference is not True else "")
+            top.semilogx(dense, decibels(reference_response(dense, reading)), style, linewidth=1, label=label)
     if responses:
         p = responses[0].model.parameters
         top.plot([np.sqrt(p.tire / p.wheel_mass)], [decibels(p.wheel_mass / p.body_mass)], "kx", markersize=9,

@@ -1,0 +1,182 @@
+"""The report's map of what an asymmetric actuator can reach over (C3, C6), with and without
+the thesis's analog limits (cosim.analysis.asymmetric_map)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from cosim.analysis.asymmetric_map import (ANALOG_LIMITS, C3_GRID, C6_GRID, Cell, check_against_fmus, compute_map,
+                                           map_cells)
+from cosim.analysis.chapter5 import THESIS_GAINS, THESIS_REDUCTIONS
+from cosim.analysis.defaults import CH5_BASE
+from cosim.analysis.parallel import Engine
+from cosim.files import write_csv
+from cosim.report.plots import save_figure
+from cosim.runtime.parameters import parameter_values
+from cosim.runtime.system import load_system
+from fmu_runtime.declarations import INCH, LBF, LBF_PER_FT
+
+# The designs marked on the map: (C3, C6) of these configurations.
+MARKED = ("thesis-ch4-optimised", "thesis-ch4-optimised-scaled", "thesis-ch4-initial")
+NEAR_SYMMETRIC = 0.10  # a gain ratio within 10 % of 1 counts as nearly symmetric
+THESIS_RATIO = THESIS_GAINS["positive"] / THESIS_GAINS["negative"]
+SETTINGS = {"none": None, "analog": ANALOG_LIMITS}
+
+
+def map_section(ssp: Path, out_dir: Path, cache: Path | None, workers: int | None = None) -> list[str]:
+    """Markdown lines of the map section; writes ``asymmetric_map.png`` and ``asymmetric_map.csv``."""
+    maps = {}
+    with Engine(workers) as engine:
+        for name, limits in SETTINGS.items():
+            print(f"report: asymmetric-actuator map over (C3, C6), limits: {name}")
+            maps[name] = compute_map(ssp, CH5_BASE, limits=limits, engine=engine, cache=cache)
+    with load_system(ssp) as system:
+        base = parameter_values(system, CH5_BASE)
+        marked = {name: _design(parameter_values(system, name)) for name in MARKED}
+        designs = {setting: map_cells(base, list(marked.values()), limits) for setting, limits in SETTINGS.items()}
+        shipped = designs["none"][0]
+        accuracy = check_against_fmus(system, CH5_BASE, shipped)
+    save_figure(plot_map(maps, marked), out_dir / "asymmetric_map.png")
+    write_map_csv(maps, out_dir / "asymmetric_map.csv")
+    return map_lines(maps, designs, marked, accuracy)
+
+
+def _design(values: dict) -> tuple[float, float]:
+    return (values["controller.gain.wheel_velocity"] / LBF_PER_FT, values["controller.gain.deflection"] / LBF_PER_FT)
+
+
+def summary(cells: list[Cell]) -> dict[str, float]:
+    """What the map's stable cells reach: best changes, gain ratios and what asymmetry adds."""
+    stable = [c for c in cells if c.stable]
+    best = min(stable, key=lambda c: c.change(0))
+    bump = min(stable, key=lambda c: c.bump_change)
+    ratios = [c.ratio for c in stable]
+    return {"best_plus": best.change(0), "best_minus": best.change(1), "best_ratio": best.ratio,
+            "best_c3": best.c3, "best_c6": best.c6, "best_gains": best.best,
+            "bump_plus": bump.bump_change, "bump_c3": bump.c3, "bump_c6": bump.c6,
+            "ratio_low": min(ratios), "ratio_high": max(ratios),
+            "asymmetry": min(c.asymmetry_gain for c in stable), "stable": len(stable), "cells": len(cells)}
+
+
+def conclusions(summaries: dict[str, dict[str, float]]) -> list[str]:
+    """Sentences of conclusion, each computed from the map's numbers against a stated threshold."""
+    thesis_plus = THESIS_REDUCTIONS[4 * INCH]
+    free, analog = summaries["none"], summaries["analog"]
+    lines = []
+    for label, s in (("Without limits", free), ("With the analog limits", analog)):
+        reaches = s["best_plus"] <= thesis_plus
+        lines.append(
+            f"- {label}, the best two-gain actuator of the map's stable cells cuts J(+4 in) by {-s['best_plus']:.0%} "
+            f"(at C3 = {s['best_c3']:.0f}, C6 = {s['best_c6']:.0f}; -4 in: {s['best_minus']:+.0%}), which "
+            + ("reaches" if reaches else "does not reach") + f" the thesis's {thesis_plus:.0%}; optimised for "
+            f"+4 in alone, {s['bump_plus']:+.0%}.")
+    symmetric = all(abs(s["ratio_low"] - 1) <= 3 * NEAR_SYMMETRIC and abs(s["ratio_high"] - 1) <= 3 * NEAR_SYMMETRIC
+                    for s in summaries.values())
+    low = min(s["ratio_low"] for s in summaries.values())
+    high = max(s["ratio_high"] for s in summaries.values())
+    lines.append(
+        f"- The best two-gain actuators have G_pos / G_neg from {low:.2f} to {high:.2f}"
+        + (", never the thesis's " if high < THESIS_RATIO else ", reaching the thesis's ") + f"{THESIS_RATIO:.2f}"
+        + (": they are nearly symmetric." if symmetric else "."))
+    for label, s in (("without limits", free), ("with the analog limits", analog)):
+        small = -s["asymmetry"] <= NEAR_SYMMETRIC
+        lines.append(
+            f"- Asymmetry itself, {label}: the best two-gain actuator lowers J(+4 in) + J(-4 in) at most "
+            f"{-s['asymmetry']:.1%} below the best single gain of the same cell, so "
+            + ("the reductions come from the total gain, not from treating the two current signs differently."
+               if small else "treating the two current signs differently matters in part of the map."))
+    return lines
+
+
+def map_lines(maps: dict[str, list[Cell]], designs: dict[str, list[Cell]], marked: dict, accuracy: float) -> list[str]:
+    summaries = {name: summary(cells) for name, cells in maps.items()}
+    lines = [
+        "", "### What an asymmetric actuator can reach over (C3, C6)", "",
+        f"The thesis's -33 % (+4 in) depends on the loop it started from, whose C3 and C6 it did not print. For "
+        f"each (C3, C6) of a {len(C3_GRID)} x {len(C6_GRID)} grid (the rest of {CH5_BASE}), `cosim.analysis."
+        "asymmetric_map` searches (G_neg, G_pos) as the thesis's potentiometers did (a 9 x 9 grid of 0.5-2 times "
+        "G, then two finer grids) for the least J(+4 in) + J(-4 in), with tire lift-off. 'Change' is against the "
+        "symmetric actuator at G = 360 lb/mA of the same cell; a cell whose loop is unstable at G has none. "
+        f"The runs are one vectorised hybrid ODE (RK4 at 0.5 ms), not the FMUs: at {CH5_BASE}'s own best actuator "
+        f"its J is within {accuracy:.2%} of the co-simulated FMUs'. The thesis's analog computer bounded the "
+        f"force to ±{ANALOG_LIMITS['force'] / LBF:.0f} lb and its rate to ±{ANALOG_LIMITS['rate'] / LBF:,.0f} "
+        "lb/s (appendix); the second map adds those limits. Every cell is in `asymmetric_map.csv`.", "",
+        "![asymmetric map](asymmetric_map.png)", "",
+    ]
+    for name, title in (("none", "no limits"), ("analog", "the thesis's analog limits")):
+        lines += [f"J change for +4 in / -4 in (G_pos / G_neg) of the best two-gain actuator, {title}:", "",
+                  "| C3 \\ C6 [lb/ft] | " + " | ".join(f"{c6:.0f}" for c6 in C6_GRID) + " |",
+                  "|---|" + "---|" * len(C6_GRID)]
+        for c3 in C3_GRID:
+            row = [c for c in maps[name] if c.c3 == c3]
+            lines.append(f"| {c3:.0f} lb s/ft | " + " | ".join(_cell_text(c) for c in row) + " |")
+        lines.append("")
+    lines += ["The ch. IV designs, searched the same way:", "",
+              "| design | C3 | C6 | gain margin | limits | G_neg, G_pos [lb/mA] | change +4 in | change -4 in "
+              "| asymmetry adds |", "|---|---|---|---|---|---|---|---|---|"]
+    for setting, cells in designs.items():
+        for name, cell in zip(marked, cells):
+            lines.append(f"| {name} | {cell.c3:.1f} | {cell.c6:.1f} | {cell.gain_margin:.3f} | {setting} | "
+                         f"{cell.best[0]:.0f}, {cell.best[1]:.0f} | {_percent(cell.change(0))} | "
+                         f"{_percent(cell.change(1))} | {-cell.asymmetry_gain:.1%} |")
+    lines += [f"| thesis (Fig. 16-17) | | | | | {THESIS_GAINS['negative']:.0f}, {THESIS_GAINS['positive']:.0f} | "
+              f"{THESIS_REDUCTIONS[4 * INCH]:+.0%} | {THESIS_REDUCTIONS[-4 * INCH]:+.0%} | |", "",
+              "What the numbers say:", "", *conclusions(summaries), ""]
+    return lines
+
+
+def _percent(value: float) -> str:
+    return "unstable at G" if math.isnan(value) else f"{value:+.0%}"
+
+
+def _cell_text(cell: Cell) -> str:
+    if not cell.stable:
+        return "unstable at G"
+    return f"{cell.change(0):+.0%} / {cell.change(1):+.0%} ({cell.ratio:.2f})"
+
+
+def plot_map(maps: dict[str, list[Cell]], marked: dict) -> Figure:
+    """Best J change for +4 in and -4 in over (C3, C6), without and with the analog limits."""
+    figure = Figure(figsize=(11, 8.5), constrained_layout=True)
+    axes = figure.subplots(2, 2, sharex=True, sharey=True)
+    extent = (C6_GRID[0], C6_GRID[-1], C3_GRID[0], C3_GRID[-1])
+    half = ((C6_GRID[1] - C6_GRID[0]) / 2, (C3_GRID[1] - C3_GRID[0]) / 2)
+    extent = (extent[0] - half[0], extent[1] + half[0], extent[2] - half[1], extent[3] + half[1])
+    image = None
+    for row, (name, title) in enumerate((("none", "no limits"), ("analog", "analog limits"))):
+        grid = {(c.c3, c.c6): c for c in maps[name]}
+        for column, (index, step) in enumerate(((0, "+4 in"), (1, "-4 in"))):
+            axis = axes[row, column]
+            values = np.array([[grid[(c3, c6)].change(index) * 100 for c6 in C6_GRID] for c3 in C3_GRID])
+            image = axis.imshow(values, origin="lower", extent=extent, aspect="auto", cmap="viridis_r", vmin=-100,
+                                vmax=20)
+            for c3 in C3_GRID:
+                for c6 in C6_GRID:
+                    cell = grid[(c3, c6)]
+                    text = "unstable" if not cell.stable else f"{cell.change(index):+.0%}\n{cell.ratio:.2f}"
+                    axis.text(c6, c3, text, ha="center", va="center", fontsize=6.5, color="w")
+            for label, (c3, c6) in marked.items():
+                axis.plot([c6], [c3], "r*", markersize=10)
+                axis.annotate(label.replace("thesis-ch4-", ""), (c6, c3), textcoords="offset points",
+                              xytext=(4, 4), fontsize=7, color="r")
+            axis.set_title(f"best J change, {step}, {title} (number below: G_pos / G_neg)", fontsize=9)
+            axis.set_xlabel("C6 [lb/ft]")
+            axis.set_ylabel("C3 [lb s/ft]")
+    figure.colorbar(image, ax=axes, label="J change against G = 360 lb/mA [%]", shrink=0.6)
+    figure.suptitle("Asymmetric actuator, best (G_neg, G_pos) for J(+4 in) + J(-4 in), tire lift-off on")
+    return figure
+
+
+def write_map_csv(maps: dict[str, list[Cell]], path: Path) -> Path:
+    """One row per limits setting and cell (thesis units for gains, SI for J)."""
+    columns = ["limits", "C3_lb_s_per_ft", "C6_lb_per_ft", "gain_margin", "J_plus_symmetric_m2_s3",
+               "J_minus_symmetric_m2_s3", "G_neg_lb_per_mA", "G_pos_lb_per_mA", "J_plus_m2_s3", "J_minus_m2_s3",
+               "change_plus", "change_minus", "G_neg_bump_lb_per_mA", "G_pos_bump_lb_per_mA", "change_plus_bump",
+               "one_gain_lb_per_mA", "asymmetry_gain"]
+    rows = [[name, c.c3, c.c6, c.gain_margin, *c.symmetric, *c.best, *c.best_j, c.change(0), c.change(1), *c.bump,
+             c.bump_change, c.one_gain, c.asymmetry_gain] for name, cells in maps.items() for c in cells]
+    return write_csv(path, columns, rows, quote_names=False)
