@@ -115,7 +115,7 @@ def map_lines(maps: dict[str, list[Cell]], designs: dict[str, list[Cell]], marke
             row = [c for c in maps[name] if c.c3 == c3]
             lines.append(f"| {c3:.0f} lb s/ft | " + " | ".join(_cell_text(c) for c in row) + " |")
         lines.append("")
-    lines += ["The ch. IV designs, searched the same way:", "",
+    lines += [f"The (C3, C6) of the ch. IV designs (the rest of {CH5_BASE}), searched the same way:", "",
               "| design | C3 | C6 | gain margin | limits | G_neg, G_pos [lb/mA] | change +4 in | change -4 in "
               "| asymmetry adds |", "|---|---|---|---|---|---|---|---|---|"]
     for setting, cells in designs.items():
