@@ -14,9 +14,10 @@ from cosim.analysis.linear import REFERENCE_MODELS, LinearModel
 from cosim.analysis.optimise import STAGES, optimise_stages, settles, stage_configuration
 from cosim.report.asymmetric_map import conclusions
 from cosim.report.chapter5 import judge
-from cosim.report.characteristics import actuator_characteristic
+from cosim.report.characteristics import CURRENT, RAMP, actuator_characteristic
 from cosim.report.document import agrees_with_thesis, step_overshoot, wheel_hop_rise
 from cosim.report.hydraulic import agreement_lines
+from cosim.runtime.parameters import parameter_values
 from cosim.runtime.results import Result
 from fmu_runtime.declarations import INCH, LBF_PER_MA
 
@@ -25,8 +26,6 @@ SCALED = stage_configuration(STAGES[1], "scaled")
 
 @pytest.fixture(scope="module")
 def models(system):
-    from cosim.runtime.parameters import parameter_values
-
     return {name: LinearModel.from_values(parameter_values(system, name))
             for name in ("thesis-ch4-initial", "thesis-ch4-optimised", SCALED)}
 
@@ -107,8 +106,6 @@ def test_actuator_characteristic_through_fmpy(built, configuration_parameters):
     """The LinearActuator.fmu's static characteristic: slope G_pos above zero current, G_neg
     below (thesis-ch5-asymmetric), and the force held at the limits (cancellation). The force
     follows the ramp one time constant late, so it is compared with the characteristic there."""
-    from cosim.report.characteristics import CURRENT, RAMP
-
     for name in (ASYMMETRIC, CANCELLATION, CANCELLATION_DIP):
         v = {key[len("actuator."):]: value for key, value in configuration_parameters[name].items()
              if key.startswith("actuator.")}

@@ -41,6 +41,7 @@ from cosim.analysis.chapter5 import STEP_TIME, STOP_TIME, asymmetric_overrides, 
 from cosim.analysis.parallel import Engine
 from cosim.files import atomic_output
 from cosim.runtime.parameters import parameter_values
+from cosim.runtime.system import load_system
 from fmu_runtime.declarations import INCH, LBF, LBF_PER_FT, LBF_PER_MA
 
 HEIGHT = 4 * INCH  # m: the thesis's +-4 in steps
@@ -256,8 +257,6 @@ def compute_map(ssp: Path, configuration: str, c3_values: Sequence[float] = C3_G
     The other parameters are those of ``configuration``; with ``cache`` (a folder) a map of the
     same parameters and settings is read back instead of computed.
     """
-    from cosim.runtime.system import load_system
-
     with load_system(ssp) as system:
         values = parameter_values(system, configuration)
     settings = {"version": _CACHE_VERSION, "values": sorted(values.items()), "c3": list(c3_values),
