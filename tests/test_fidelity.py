@@ -14,7 +14,9 @@ from cosim.analysis.linear import REFERENCE_MODELS, LinearModel
 from cosim.analysis.optimise import STAGES, optimise_stages, settles, stage_configuration
 from cosim.report.asymmetric_map import conclusions
 from cosim.report.chapter5 import judge
-from cosim.report.characteristics import CURRENT, RAMP, actuator_characteristic
+from actuator.hydraulic_actuator import HydraulicActuatorParameters
+from cosim.analysis.actuator_sizing import HYDRAULIC_CONFIGURATION
+from cosim.report.characteristics import CURRENT, RAMP, actuator_characteristic, centre_gradients, valve_curves
 from cosim.report.document import agrees_with_thesis, step_overshoot, wheel_hop_rise
 from cosim.report.hydraulic import agreement_lines
 from cosim.runtime.parameters import parameter_values
@@ -117,6 +119,27 @@ def test_actuator_characteristic_through_fmpy(built, configuration_parameters):
         expected = np.clip(np.where(late > 0, g_pos, g_neg) * late, v.get("force_min", -1e12),
                            v.get("force_max", 1e12))
         np.testing.assert_allclose(force, expected, rtol=2e-3, atol=5e-3 * np.max(np.abs(expected)))
+
+
+def test_valve_curves_through_fmpy_give_the_linearised_gradients(built, configuration_parameters):
+    """Fig. 5 from the HydraulicActuator.fmu: Cx and Cp read off its pressure-flow curves at the
+    centre (eqs. 3.3-3.4) within 1 % of the orifice law's linearisation; each curve falls with
+    load pressure, and the centre curve passes through zero flow at zero pressure."""
+    from dataclasses import fields
+
+    p = {key[len("actuator."):]: value for key, value in configuration_parameters[HYDRAULIC_CONFIGURATION].items()
+         if key.startswith("actuator.")}
+    curves = valve_curves(built / "HydraulicActuator.fmu", p)
+    cx, cp = centre_gradients(curves, p)
+    linear = HydraulicActuatorParameters(**{f.name: p[f.metadata["fmi"].name]
+                                            for f in fields(HydraulicActuatorParameters)}).linearised()
+    assert cx == pytest.approx(linear["flow_gain"], rel=0.01)
+    assert cp == pytest.approx(linear["pressure_coefficient"], rel=0.01)
+    for pressure, flow in curves.values():
+        order = np.argsort(pressure)
+        assert np.all(np.diff(flow[order]) <= 1e-9)
+    pressure, flow = curves[0.0]
+    assert abs(np.interp(0.0, np.sort(pressure), flow[np.argsort(pressure)])) < 1e-3 * np.max(np.abs(flow))
 
 
 def test_conclusions_follow_the_numbers():
