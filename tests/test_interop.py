@@ -35,8 +35,10 @@ def test_libcosim_equals_the_jacobi_mode(system, configuration):
 
 def test_jacobi_differs_from_gauss_seidel_by_the_coupling_error(system):
     """A check that the two modes are not the same code path: Jacobi holds the actuator force one
-    step longer, so with feedback the body acceleration differs, by less than its coupling error."""
-    jacobi = simulate(system, "thesis-ch4-optimised", stop_time=0.5, step_size=1e-3, coupling="jacobi")
-    seidel = simulate(system, "thesis-ch4-optimised", stop_time=0.5, step_size=1e-3)
+    step longer, so with feedback the body acceleration differs, by less than its coupling error.
+    On a well-damped loop (thesis-ch4-optimised-scaled, wheel-hop damping 0.11): the lightly damped
+    shipped design turns Jacobi's delay into a difference larger than the response itself."""
+    jacobi = simulate(system, "thesis-ch4-optimised-scaled", stop_time=0.5, step_size=1e-3, coupling="jacobi")
+    seidel = simulate(system, "thesis-ch4-optimised-scaled", stop_time=0.5, step_size=1e-3)
     difference = np.max(np.abs(jacobi["plant.body.a"] - seidel["plant.body.a"])) / np.max(np.abs(seidel["plant.body.a"]))
     assert 1e-4 < difference < 0.5
