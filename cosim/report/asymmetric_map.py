@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from cosim.analysis.asymmetric_map import (ANALOG_LIMITS, C3_GRID, C6_GRID, Cell, check_against_fmus, compute_map,
-                                           map_cells)
+from cosim.analysis.asymmetric_map import (ANALOG_LIMITS, C3_GRID, C6_GRID, HEIGHT, Cell, Loop, check_against_fmus,
+                                           compute_map, integral_square, map_cells)
 from cosim.analysis.chapter5 import THESIS_GAINS, THESIS_REDUCTIONS
-from cosim.analysis.defaults import CH5_BASE
+from cosim.analysis.defaults import ASYMMETRIC, CH5_BASE
 from cosim.analysis.parallel import Engine
 from cosim.files import write_csv
 from cosim.report.plots import save_figure
@@ -40,9 +40,21 @@ def map_section(ssp: Path, out_dir: Path, cache: Path | None, workers: int | Non
         designs = {setting: map_cells(base, list(marked.values()), limits) for setting, limits in SETTINGS.items()}
         shipped = designs["none"][0]
         accuracy = check_against_fmus(system, CH5_BASE, shipped)
+        searched = parameter_values(system, ASYMMETRIC)
+    loop = Loop.from_values(base)
+    nelder_mead = sum(float(integral_square(loop, base["controller.gain.wheel_velocity"],
+                                            base["controller.gain.deflection"], searched["actuator.gain_negative"],
+                                            searched["actuator.gain_positive"], sign * HEIGHT)) for sign in (1, -1))
     save_figure(plot_map(maps, marked), out_dir / "asymmetric_map.png")
     write_map_csv(maps, out_dir / "asymmetric_map.csv")
-    return map_lines(maps, designs, marked, accuracy)
+    lines = map_lines(maps, designs, marked, accuracy)
+    grid = sum(shipped.best_j)
+    return lines + [
+        f"How close the grid comes: in {CH5_BASE}'s own cell it reaches J(+4 in) + J(-4 in) = {grid:.4g} m²/s³; "
+        f"the Nelder-Mead search of `suspension optimise-ch5` ({ASYMMETRIC}) reaches {nelder_mead:.4g}. "
+        + ("Near the stability margin J changes sharply with the gains, so a cell's value is what its grid "
+           "reaches, an upper bound on the cell's best." if nelder_mead < grid else
+           "The grid finds at least what the local search finds."), ""]
 
 
 def _design(values: dict) -> tuple[float, float]:

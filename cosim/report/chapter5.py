@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.analysis.chapter5 import (CANCELLATION_HEIGHT, HEIGHTS, THESIS_GAINS, THESIS_REDUCTIONS, StepRun,
+from cosim.analysis.chapter5 import (CANCELLATION_HEIGHT, HEIGHTS, STOP_TIME, THESIS_GAINS, THESIS_REDUCTIONS, StepRun,
                                      asymmetric_overrides, format_study, gain_margin, simulate_step, step_study)
 from cosim.analysis.defaults import ASYMMETRIC, CANCELLATION, CANCELLATION_BUMP, CANCELLATION_DIP, CH5_BASE, CH5_STEP
 from cosim.analysis.metrics import running_integral_square
@@ -117,6 +117,7 @@ def _asymmetric_lines(study, values, with_thesis_gains, margin: float, halved) -
         f"({margin * 360:.0f} lb/mA, from the poles of the linear loop), so the thesis's G_pos = "
         f"{THESIS_GAINS['positive']:.0f} lb/mA is out of its reach. The map below measures what other (C3, C6) "
         "can reach.",
+        "", _road_holding(study),
         "", "Accuracy of these J: the default coupling's error is third order in the step (issue 9); halving the "
         "step changes J of " + CH5_BASE + " by "
         + ", ".join(f"{halved[h].metrics.integral_square_body_acceleration / _j(study, CH5_BASE, h) - 1:+.3%}"
@@ -126,6 +127,19 @@ def _asymmetric_lines(study, values, with_thesis_gains, margin: float, halved) -
         "", "![J(t)](ch5_integral_square.png)",
     ]
     return lines
+
+
+def _airborne(runs: list[StepRun], configuration: str) -> float:
+    return max(r.metrics.airborne_time for r in runs if r.configuration == configuration and abs(r.height) == 4 * INCH)
+
+
+def _road_holding(study: list[StepRun]) -> str:
+    """What J leaves out: how long the wheel is off the road with the asymmetric actuator."""
+    ours, base = _airborne(study, ASYMMETRIC), _airborne(study, CH5_BASE)
+    more = ours > base * (1 + LITTLE)
+    return (f"J weighs body acceleration only: over the +-4 in steps the wheel of {ASYMMETRIC} is off the road "
+            f"up to {ours:.2f} s of the {STOP_TIME:g} s run, against {base:.2f} s with the symmetric actuator"
+            + (", so the lower J is bought with road holding." if more else "."))
 
 
 def _change(value: float, base: float) -> str:
@@ -219,16 +233,21 @@ def _difference_lines(study, margin: float, cancelled, values: dict, long_runs: 
     settled = abs(drift[-1] - drift[0]) <= 0.1  # in: the body has stopped moving after 3 s
     bump_to_dip = _j(study, CH5_BASE, 4 * INCH) / _j(study, CH5_BASE, -4 * INCH)
     g_neg, g_pos = values["actuator.gain_negative"] / LBF_PER_MA, values["actuator.gain_positive"] / LBF_PER_MA
-    higher = "negative" if g_neg > g_pos else "positive"
-    more, less = ("bump", "dip") if reductions[4 * INCH] < reductions[-4 * INCH] else ("dip", "bump")
+    symmetric = THESIS_GAINS["symmetric"]
+    rise = ("both gains rise above" if min(g_neg, g_pos) > symmetric else
+            "both gains fall below" if max(g_neg, g_pos) < symmetric else "the gains straddle")
+    like = {True: "as in the thesis", False: "unlike the thesis"}
+    bump_more = reductions[4 * INCH] < reductions[-4 * INCH]
     return [
         "", "### Differences from the thesis (ch. V)", "",
         f"- Asymmetric gains: our optimum cuts J by {-reductions[4 * INCH]:.1%} (+4 in) and "
         f"{-reductions[-4 * INCH]:.1%} (-4 in) against the thesis's 33 % and 17 %, with G_neg = {g_neg:.0f} and "
         f"G_pos = {g_pos:.0f} lb/mA instead of 415 and 710. The search is limited by stability: our loop has a gain "
-        f"margin of {margin:.2f}, and the thesis's 710 lb/mA makes it unstable. As in the thesis both gains rise "
-        f"above 360 lb/mA and the {more} gains more than the {less}; unlike the thesis, the {higher} gain is the "
-        f"higher one here (adding the two J weights the bump, whose J is {bump_to_dip:.1f} times the dip's).",
+        f"margin of {margin:.2f}, and the thesis's 710 lb/mA makes it unstable. Here {rise} {symmetric:.0f} lb/mA "
+        f"(in the thesis both rise); {like[g_pos > g_neg]}, the positive gain is the higher one (ratio "
+        f"{g_pos / g_neg:.2f}, thesis {THESIS_GAINS['positive'] / THESIS_GAINS['negative']:.2f}); "
+        f"{like[bump_more]}, the {'bump' if bump_more else 'dip'} gains more (adding the two J weights the bump, "
+        f"whose J is {bump_to_dip:.1f} times the dip's).",
         f"- Cancellation, limits for the dip: the 3 in dip leaves the body within {abs(dip_dip.result['plant.body.z'].min()) / INCH:.2f} in "
         f"of its position (passive: {abs(passive_dip.result['plant.body.z'].min()) / INCH:.2f} in), and the 3 in bump "
         f"then lifts the body to {dip_bump.max():.1f} in with {dip_bump[-1]:.1f} in at 3 s; the thesis saw "
