@@ -163,14 +163,16 @@ def plot_map(maps: dict[str, list[Cell]], marked: dict) -> Figure:
         grid = {(c.c3, c.c6): c for c in maps[name]}
         for column, (index, step) in enumerate(((0, "+4 in"), (1, "-4 in"))):
             axis = axes[row, column]
+            axis.set_facecolor("0.85")  # cells unstable at G have no change
             values = np.array([[grid[(c3, c6)].change(index) * 100 for c6 in C6_GRID] for c3 in C3_GRID])
             image = axis.imshow(values, origin="lower", extent=extent, aspect="auto", cmap="viridis_r", vmin=-100,
                                 vmax=20)
             for c3 in C3_GRID:
                 for c6 in C6_GRID:
                     cell = grid[(c3, c6)]
-                    text = "unstable" if not cell.stable else f"{cell.change(index):+.0%}\n{cell.ratio:.2f}"
-                    axis.text(c6, c3, text, ha="center", va="center", fontsize=6.5, color="w")
+                    text = "unstable\nat G" if not cell.stable else f"{cell.change(index):+.0%}\n{cell.ratio:.2f}"
+                    axis.text(c6, c3, text, ha="center", va="center", fontsize=6.5,
+                              color="w" if cell.stable else "0.3")
             for label, (c3, c6) in marked.items():
                 axis.plot([c6], [c3], "r*", markersize=10)
                 axis.annotate(label.replace("thesis-ch4-", ""), (c6, c3), textcoords="offset points",

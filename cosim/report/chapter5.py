@@ -18,7 +18,7 @@ from cosim.runtime.parameters import parameter_values
 from cosim.runtime.system import load_system
 from fmu_runtime.declarations import INCH, LBF, LBF_PER_FT, LBF_PER_MA
 
-NONLINEAR_FIGURES = 8  # PNG files the section writes, the map's and the characteristics' included
+NONLINEAR_FIGURES = 9  # PNG files the section writes, the map, the characteristics and Fig. 5 included
 
 # What the thesis says of Figs. 19-22 (ch. V), for the cancellation table.
 CANCELLATION_REMARKS = {
