@@ -6,7 +6,7 @@ module named beside it; the numbers are justified there.
 """
 
 # cosim.analysis.frequency_response: sine dwells
-DWELL_STEP = 1e-3  # s: with the default taylor2 coupling, within 0.003 dB of the analytic response (README)
+DWELL_STEP = 1e-3  # s: with the default taylor2 coupling, within 0.006 dB of the analytic response (README)
 DWELL_AMPLITUDE = 0.0254  # m: the SAE comfort limits are stated for a 1 in sine road (thesis ch. II)
 FREQUENCY_RANGE = (0.5, 500.0, 31)  # rad/s lowest, highest, and the number of log-spaced points
 
