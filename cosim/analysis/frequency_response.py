@@ -27,6 +27,7 @@ import numpy as np
 
 from cosim.analysis.defaults import DWELL_AMPLITUDE, DWELL_STEP, FREQUENCY_RANGE
 from cosim.analysis.linear import LinearModel, decibels, reference_response
+from cosim.analysis.optimise import reading_of
 from cosim.analysis.parallel import Engine
 from cosim.errors import ConfigurationError, SimulationError, SuspensionError
 from cosim.files import atomic_output, write_csv
@@ -55,7 +56,8 @@ class FrequencyResponse:
 
     @property
     def reference(self) -> np.ndarray:
-        return reference_response(self.omega)
+        """The reference model eq. 4.43 in the reading the configuration follows."""
+        return reference_response(self.omega, reading_of(self.configuration))
 
     def max_difference_db(self, up_to: float = 100.0) -> float:
         """Largest |co-simulated - analytic| in dB of X2/X0 and X1/X0 for omega <= up_to."""

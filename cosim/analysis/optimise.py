@@ -39,7 +39,7 @@ import scipy.linalg
 import scipy.optimize
 import scipy.signal
 
-from cosim.analysis.defaults import HORIZON, VERIFY_STEP
+from cosim.analysis.defaults import HORIZON, READINGS, VERIFY_STEP
 from cosim.analysis.linear import LinearModel, NAMES, OUTPUTS, SHIPPED_READING, SYMBOL_FIELDS, reference_model
 from cosim.runtime.master import simulate
 
@@ -92,6 +92,11 @@ class StageResult:
 def stage_configuration(stage: Stage, reading: str = SHIPPED_READING) -> str:
     """The configuration that ships ``stage`` optimised against ``reading`` of eq. 4.43."""
     return stage.configuration if reading == SHIPPED_READING else f"{stage.configuration}-{reading}"
+
+
+def reading_of(configuration: str) -> str:
+    """The reading of eq. 4.43 that ``configuration`` follows: the one its name ends with, else the shipped."""
+    return next((r for r in READINGS if r != SHIPPED_READING and configuration.endswith(f"-{r}")), SHIPPED_READING)
 
 
 def reference_state_space(reading: str = SHIPPED_READING) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:

@@ -21,8 +21,8 @@ import scipy.signal
 
 from cosim.analysis.defaults import READINGS, SHIPPED_READING
 from cosim.analysis.linear import LinearModel, decibels, reference_model
-from cosim.analysis.optimise import (STAGES, THESIS_STAGE_ONE, Tracking, cosimulated_tracking, reference_state_space,
-                                     stage_configuration, tracking_cost)
+from cosim.analysis.optimise import (STAGES, THESIS_STAGE_ONE, Tracking, cosimulated_tracking, reading_of,
+                                     reference_state_space, stage_configuration, tracking_cost)
 from cosim.analysis.parallel import Engine
 from cosim.analysis.step_response import format_table
 from cosim.errors import ConfigurationError
@@ -112,11 +112,6 @@ def analyse(ssp: Path, workers: int | None, cache: Path | None) -> dict[str, Des
         for name, design in designs.items():
             design.response = measure(ssp, name, omega=omega, step_size=DWELL_STEP, cache=cache, engine=engine)
     return designs
-
-
-def reading_of(configuration: str) -> str:
-    """The reading of eq. 4.43 that ``configuration`` was optimised against."""
-    return next((r for r in READINGS if r != SHIPPED_READING and configuration.endswith(f"-{r}")), SHIPPED_READING)
 
 
 def wheel_hop_rise(model: LinearModel) -> tuple[float, float, float] | None:
