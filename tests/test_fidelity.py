@@ -160,13 +160,16 @@ def test_hydraulic_agreement_follows_the_runs():
     """'The two actuators agree' only when J and the peak agree within 2 %."""
     time = np.linspace(0.0, 1.0, 101)
 
-    def result(scale: float) -> Result:
+    def result(scale: float, force: float = 1000.0) -> Result:
         a = scale * np.sin(10 * time)
         columns = {"time": time, "plant.body.a": a, "plant.suspension.deflection": 0 * time,
-                   "plant.tire.contact": 1 + 0 * time}
+                   "plant.tire.contact": 1 + 0 * time, "actuator.force": force * np.sin(10 * time)}
         return Result(list(columns), np.column_stack(list(columns.values())))
 
-    same = agreement_lines({0.01: {"thesis-ch4-optimised": result(1.0), "thesis-ch4-optimised-hydraulic": result(1.001)}})
-    assert "the two actuators agree" in same[0]
-    more = agreement_lines({0.01: {"thesis-ch4-optimised": result(1.0), "thesis-ch4-optimised-hydraulic": result(1.2)}})
-    assert "lets more acceleration through" in more[0]
+    def lines(scale: float, force: float = 1000.0) -> str:
+        runs = {"thesis-ch4-optimised": result(1.0, force), "thesis-ch4-optimised-hydraulic": result(scale)}
+        return agreement_lines({0.01: runs}, force_limit=2000.0)[0]
+
+    assert "the two actuators agree" in lines(1.001)
+    assert "lets more acceleration through within its force limit" in lines(1.2)
+    assert "beyond the ram's limit" in lines(1.2, force=3000.0)

@@ -135,7 +135,7 @@ def step_overshoot(reading: str) -> float:
     """Overshoot of the reference model's unit step response."""
     reference = reference_model(reading)
     _, response = scipy.signal.step((reference.numerator, reference.denominator), T=np.linspace(0, 3, 30001))
-    return float(response.max() - 1.0)
+    return max(float(response.max() - 1.0), 0.0)
 
 
 def readings_section(designs: dict[str, Design]) -> list[str]:

@@ -69,8 +69,8 @@ def hydraulic_section(ssp: Path, out_dir: Path) -> list[str]:
         *(f"| {q} | {v} | {o} | {'yes' if ok else '**no**'} |" for q, v, o, ok in assess(sizing)),
         "",
         f"How realistic the thesis's actuator is: an open-centre valve of effective damping C1 spends about "
-        f"2 F_limit² / C1 at the centre whatever the ram and pressure chosen; for the {sizing.force_limit / 1000:.3g} "
-        f"kN this system's +4 in step needs, that is {2 * sizing.force_limit ** 2 / THESIS_CH4['damping'] / 1e3:.3g} "
+        f"2 F_limit² / C1 at the centre whatever the ram and pressure chosen; for the force limit of "
+        f"{sizing.force_limit / 1000:.3g} kN chosen here, that is {2 * sizing.force_limit ** 2 / THESIS_CH4['damping'] / 1e3:.3g} "
         "kW and hundreds of litres a minute, through metering ports tens of centimetres wide. C1 = 84 lb s/ft is "
         "too small for a valve a car could feed; and tau = 1.2 ms asks for a litre of oil per chamber, where a "
         "compact ram would give a much shorter lag and the neglected solenoid dynamics (ch. III) would set it.",
@@ -100,25 +100,32 @@ def hydraulic_section(ssp: Path, out_dir: Path) -> list[str]:
                          f"{m.peak_body_acceleration:.4g} | {m.integral_square_body_acceleration:.4g} | "
                          f"{m.peak_suspension_deflection * 1000:.4g} | "
                          f"{np.max(np.abs(result['actuator.force'])) / 1000:.4g} | {flow} |")
-    lines += ["", *agreement_lines(results), "", "![hydraulic step](hydraulic_step.png)", ""]
+    lines += ["", *agreement_lines(results, sizing.force_limit), "", "![hydraulic step](hydraulic_step.png)", ""]
     return lines
 
 
 AGREE = 0.02  # the two actuators agree when J and the peak body acceleration differ by at most 2 %
 
 
-def agreement_lines(results: dict) -> list[str]:
-    """Per road step, whether the hydraulic actuator agrees with the linear one (within AGREE), computed."""
+def agreement_lines(results: dict, force_limit: float) -> list[str]:
+    """Per road step, whether the hydraulic actuator agrees with the linear one (within AGREE), and
+    whether the linear one asks for more than the ram's force limit A (Ps - Pr), computed."""
     sentences = []
     for height, pair in results.items():
         linear, hydraulic = (step_metrics(pair[name]) for name in ("thesis-ch4-optimised", HYDRAULIC_CONFIGURATION))
         j = hydraulic.integral_square_body_acceleration / linear.integral_square_body_acceleration - 1.0
         peak = hydraulic.peak_body_acceleration / linear.peak_body_acceleration - 1.0
+        asked = float(np.max(np.abs(pair["thesis-ch4-optimised"]["actuator.force"])))
         if max(abs(j), abs(peak)) <= AGREE:
             verdict = "the two actuators agree"
+        elif asked > force_limit:
+            verdict = (f"the linear actuator applies up to {asked / 1000:.3g} kN, beyond the ram's limit A (Ps - Pr) = "
+                       f"{force_limit / 1000:.3g} kN, and the hydraulic one lets "
+                       + ("more" if j > 0 else "less") + " acceleration through")
         elif j > 0:
-            verdict = ("the hydraulic actuator lets more acceleration through: the orifice law's square root "
-                       "lowers its force as the load pressure rises")
+            verdict = (f"the hydraulic actuator lets more acceleration through within its force limit (the linear "
+                       f"one applies up to {asked / 1000:.3g} kN of {force_limit / 1000:.3g}): the orifice law's "
+                       "square root lowers its force as the load pressure rises")
         else:
             verdict = "the hydraulic actuator lets less acceleration through"
         sentences.append(f"For the {height * 1000:.1f} mm step {verdict} (J {j:+.1%}, peak body acceleration "
