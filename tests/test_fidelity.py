@@ -145,7 +145,7 @@ def test_valve_curves_through_fmpy_give_the_linearised_gradients(built, configur
 def test_conclusions_follow_the_numbers():
     """A sentence of conclusion changes when the number it describes crosses its threshold."""
     summary = {"best_plus": -0.40, "best_minus": -0.2, "best_c3": -100.0, "best_c6": 400.0, "bump_plus": -0.45,
-               "ratio_low": 0.9, "ratio_high": 1.1, "asymmetry": -0.01}
+               "ratio_low": 0.9, "ratio_high": 1.1, "asymmetry": -0.01, "stable": 30, "cells": 49}
     text = " ".join(conclusions({"none": summary, "analog": summary}))
     assert "cuts J(+4 in) by 40% " in text and ", which reaches the thesis's" in text
     assert "not from treating the two current signs differently" in text and "never the thesis's 1.71" in text

@@ -101,6 +101,12 @@ def conclusions(summaries: dict[str, dict[str, float]]) -> list[str]:
             f"{-s['asymmetry']:.1%} below the best single gain of the same cell, so "
             + ("the reductions come from the total gain, not from treating the two current signs differently."
                if small else "treating the two current signs differently matters in part of the map."))
+    lines.append(
+        f"- The analog limits' effect: they change the best reachable cut of J(+4 in) from {-free['best_plus']:.0%} "
+        f"to {-analog['best_plus']:.0%}, and what asymmetry adds at best from {-free['asymmetry']:.1%} to "
+        f"{-analog['asymmetry']:.1%}; of the map's {free['cells']} cells, {analog['stable']} are stable at G either "
+        "way: near rest the limits are inactive, so they cannot stabilise a loop that is unstable at G; they only bound "
+        "its oscillation.")
     return lines
 
 
