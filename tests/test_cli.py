@@ -106,6 +106,21 @@ def test_step_study_prints_writes_and_compares(built, tmp_path):
     assert (tmp_path / "study" / "step_study.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_asymmetric_map_cli_writes_its_cells(built, tmp_path):
+    """A 1 x 2 map: one CSV row per cell with the grid's gains; a badly spaced grid is refused."""
+    completed = run_cli("asymmetric-map", "--ssp", str(SSP), "--c3", "-100", "--c6", "100", "400", "--limits", "none",
+                        "--workers", "1", "--out-dir", "map", cwd=tmp_path)
+    assert completed.returncode == 0, completed.stderr
+    rows = list(csv.DictReader(open(tmp_path / "map" / "asymmetric_map.csv")))
+    assert [(float(r["C3_lb_s_per_ft"]), float(r["C6_lb_per_ft"])) for r in rows] == [(-100.0, 100.0), (-100.0, 400.0)]
+    assert all(float(r["J_plus_m2_s3"]) <= float(r["J_plus_symmetric_m2_s3"]) + float(r["J_minus_symmetric_m2_s3"])
+               for r in rows)
+    assert "| -100 lb s/ft |" in completed.stdout
+    refused = run_cli("asymmetric-map", "--ssp", str(SSP), "--c3", "0", "-100", "--c6", "100", cwd=tmp_path)
+    assert refused.returncode == 2 and "--c3 0 -100: expected finite values, ascending and evenly spaced" in \
+        refused.stderr
+
+
 def test_step_study_names_an_unknown_configuration(built, tmp_path):
     completed = run_cli("step-study", "--ssp", str(SSP), "--configuration", "no-such-design", "--heights", "3",
                         "--out-dir", "study", cwd=tmp_path)

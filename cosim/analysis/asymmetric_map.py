@@ -37,6 +37,7 @@ from typing import Sequence
 
 import numpy as np
 
+from cosim.analysis.defaults import MAP_C3, MAP_C6
 from cosim.analysis.chapter5 import STEP_TIME, STOP_TIME, asymmetric_overrides, gain_margin, simulate_step
 from cosim.analysis.parallel import Engine
 from cosim.files import atomic_output
@@ -50,10 +51,7 @@ FACTORS = np.geomspace(0.5, 2.0, 9)  # G_neg / G and G_pos / G of the coarse sea
 REFINE = 2  # finer 5 x 5 grids around each criterion's best point, each a third of the previous spacing
 ANALOG_LIMITS = {"force": 2000 * LBF, "rate": 41500 * LBF}  # N, N/s: the thesis's analog computer scaling
 DIVERGED = 1.0  # m: a displacement beyond this is a loop gone unstable
-# The map's grid, thesis units: C3 from none to 1.4 times B + C1 of wheel-velocity feedback, C6 from a
-# 36 % stiffer spring to K2 - C6 = 70 lb/ft; it holds both readings' stage-2 designs and the initial one.
-C3_GRID = tuple(float(c) for c in np.linspace(-300.0, 0.0, 7))  # lb s/ft
-C6_GRID = tuple(float(c) for c in np.linspace(-500.0, 1300.0, 7))  # lb/ft
+C3_GRID, C6_GRID = MAP_C3, MAP_C6  # lb s/ft, lb/ft (cosim.analysis.defaults)
 _CACHE_VERSION = 1
 
 

@@ -23,5 +23,10 @@ VERIFY_STEP = 1e-3  # s: co-simulated J within 2 % of the analytic J for the shi
 # monolithic solution (at most 0.084 % measured for the ch. V configurations at +-3 and +-4 in).
 CH5_STEP = 1e-3
 CH5_BASE = "thesis-ch4-optimised"  # the ch. IV design that ch. V starts from
+# cosim.analysis.asymmetric_map: the (C3, C6) grid, thesis units. C3 from none to 1.4 times B + C1 of
+# wheel-velocity feedback, C6 from a 36 % stiffer spring to K2 - C6 = 70 lb/ft; it holds both readings'
+# stage-2 designs and the initial one.
+MAP_C3 = (-300.0, -250.0, -200.0, -150.0, -100.0, -50.0, 0.0)  # lb s/ft
+MAP_C6 = (-500.0, -200.0, 100.0, 400.0, 700.0, 1000.0, 1300.0)  # lb/ft
 ASYMMETRIC, CANCELLATION = "thesis-ch5-asymmetric", "thesis-ch5-cancellation"
 CANCELLATION_DIP, CANCELLATION_BUMP = "thesis-ch5-cancellation-dip", "thesis-ch5-cancellation-bump"

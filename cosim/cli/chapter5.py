@@ -1,10 +1,11 @@
-"""``suspension step-study`` and ``suspension optimise-ch5``: thesis ch. V."""
+"""``suspension step-study``, ``suspension optimise-ch5`` and ``suspension asymmetric-map``: thesis ch. V."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
-from cosim.analysis.defaults import ASYMMETRIC, CANCELLATION, CH5_BASE, CH5_STEP
+from cosim.analysis.defaults import ASYMMETRIC, CANCELLATION, CH5_BASE, CH5_STEP, MAP_C3, MAP_C6
 from cosim.cli.common import command, configuration_option, ssp_option, write_option, written_folder
 
 STUDY_CONFIGURATIONS = [CH5_BASE, ASYMMETRIC, "passive", CANCELLATION]
@@ -37,6 +38,25 @@ def add_parser(commands) -> None:
                           help="communication step in s (default: %(default)s)")
     write_option(optimise, "thesis-ch5-asymmetric and the three thesis-ch5-cancellation configurations")
     optimise.set_defaults(handler=run_optimise_ch5)
+
+    mapped = command(commands, "asymmetric-map", "thesis ch. V: what an asymmetric actuator reaches over a grid "
+                     "of (C3, C6), the best (G_neg, G_pos) for J(+4 in) + J(-4 in) per cell")
+    ssp_option(mapped)
+    configuration_option(mapped, "the configuration giving the car, the actuator and the other gains "
+                                 "(default: %(default)s)", CH5_BASE)
+    mapped.add_argument("--c3", nargs="+", type=float, default=list(MAP_C3), metavar="LB_S_PER_FT",
+                        help="wheel-velocity gains C3, evenly spaced (default: %(default)s)")
+    mapped.add_argument("--c6", nargs="+", type=float, default=list(MAP_C6), metavar="LB_PER_FT",
+                        help="deflection gains C6, evenly spaced (default: %(default)s)")
+    mapped.add_argument("--limits", nargs="+", choices=("none", "analog"), default=["none", "analog"],
+                        help="without limits, and/or with the thesis's analog limits |F| <= 2000 lb, "
+                             "|F'| <= 41,500 lb/s (default: both)")
+    mapped.add_argument("--workers", type=int, default=None,
+                        help="worker processes of the local Dask cluster (default: one per core; 1: no Dask)")
+    mapped.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                        help="run on the existing dask.distributed cluster at this address instead")
+    mapped.add_argument("--out-dir", default="out", help="folder for asymmetric_map.csv/.png (default: %(default)s)")
+    mapped.set_defaults(handler=run_asymmetric_map)
 
 
 def run_step_study(arguments) -> int:
@@ -75,4 +95,35 @@ def run_optimise_ch5(arguments) -> int:
         for path in write_configurations(write_to, base, base_values, asymmetric, tunings):
             print(f"wrote {path}")
         print("run 'suspension build' to pack them into the SSP")
+    return 0
+
+
+def run_asymmetric_map(arguments) -> int:
+    from cosim.analysis.asymmetric_map import ANALOG_LIMITS, compute_map
+    from cosim.analysis.parallel import Engine
+    from cosim.errors import ConfigurationError
+    from cosim.report.asymmetric_map import conclusions, map_table, plot_map, summary, write_map_csv
+    from cosim.report.plots import save_figure
+
+    for name, values in (("--c3", arguments.c3), ("--c6", arguments.c6)):
+        steps = {round(b - a, 9) for a, b in zip(values, values[1:])}
+        if len(steps) > 1 or any(step <= 0 for step in steps) or not all(math.isfinite(v) for v in values):
+            raise ConfigurationError(f"{name} {' '.join(f'{v:g}' for v in values)}: expected finite values, "
+                                     "ascending and evenly spaced")
+    out_dir = Path(arguments.out_dir)
+    maps = {}
+    with Engine(arguments.workers, arguments.scheduler) as engine:
+        for name in arguments.limits:
+            print(f"asymmetric-actuator map of {arguments.configuration}, limits: {name}")
+            maps[name] = compute_map(Path(arguments.ssp), arguments.configuration, arguments.c3, arguments.c6,
+                                     ANALOG_LIMITS if name == "analog" else None, engine, out_dir / "cache")
+    for name, cells in maps.items():
+        print(f"\nJ change for +4 in / -4 in (G_pos / G_neg), limits: {name}")
+        print("\n".join(map_table(cells)))
+    stable = {name: cells for name, cells in maps.items() if any(c.stable for c in cells)}
+    if len(stable) == 2:
+        print("\n" + "\n".join(conclusions({name: summary(cells) for name, cells in stable.items()})))
+    written = [write_map_csv(maps, out_dir / "asymmetric_map.csv"),
+               save_figure(plot_map(maps, {}), out_dir / "asymmetric_map.png")]
+    print("\n".join(f"wrote {path}" for path in written))
     return 0

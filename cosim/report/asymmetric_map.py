@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from cosim.analysis.asymmetric_map import (ANALOG_LIMITS, C3_GRID, C6_GRID, HEIGHT, Cell, Loop, check_against_fmus,
-                                           compute_map, integral_square, map_cells)
+from cosim.analysis.asymmetric_map import (ANALOG_LIMITS, HEIGHT, Cell, Loop, check_against_fmus, compute_map,
+                                           integral_square, map_cells)
 from cosim.analysis.chapter5 import THESIS_GAINS, THESIS_REDUCTIONS
 from cosim.analysis.defaults import ASYMMETRIC, CH5_BASE
 from cosim.analysis.parallel import Engine
@@ -110,12 +110,29 @@ def conclusions(summaries: dict[str, dict[str, float]]) -> list[str]:
     return lines
 
 
+def grids(cells: list[Cell]) -> tuple[list[float], list[float]]:
+    """The map's C3 and C6 values, ascending."""
+    return sorted({c.c3 for c in cells}), sorted({c.c6 for c in cells})
+
+
+def map_table(cells: list[Cell]) -> list[str]:
+    """Markdown table: per C3 (rows) and C6 (columns) the best changes and the gain ratio."""
+    c3_grid, c6_grid = grids(cells)
+    lines = ["| C3 \\ C6 [lb/ft] | " + " | ".join(f"{c6:.0f}" for c6 in c6_grid) + " |",
+             "|---|" + "---|" * len(c6_grid)]
+    for c3 in c3_grid:
+        row = sorted((c for c in cells if c.c3 == c3), key=lambda c: c.c6)
+        lines.append(f"| {c3:.0f} lb s/ft | " + " | ".join(_cell_text(c) for c in row) + " |")
+    return lines
+
+
 def map_lines(maps: dict[str, list[Cell]], designs: dict[str, list[Cell]], marked: dict, accuracy: float) -> list[str]:
     summaries = {name: summary(cells) for name, cells in maps.items()}
+    c3_grid, c6_grid = grids(maps["none"])
     lines = [
         "", "### What an asymmetric actuator can reach over (C3, C6)", "",
         f"The thesis's -33 % (+4 in) depends on the loop it started from, whose C3 and C6 it did not print. For "
-        f"each (C3, C6) of a {len(C3_GRID)} x {len(C6_GRID)} grid (the rest of {CH5_BASE}), `cosim.analysis."
+        f"each (C3, C6) of a {len(c3_grid)} x {len(c6_grid)} grid (the rest of {CH5_BASE}), `cosim.analysis."
         "asymmetric_map` searches (G_neg, G_pos) as the thesis's potentiometers did (a 9 x 9 grid of 0.5-2 times "
         "G, then two finer grids) for the least J(+4 in) + J(-4 in), with tire lift-off. 'Change' is against the "
         "symmetric actuator at G = 360 lb/mA of the same cell; a cell whose loop is unstable at G has none. "
@@ -127,12 +144,7 @@ def map_lines(maps: dict[str, list[Cell]], designs: dict[str, list[Cell]], marke
     ]
     for name, title in (("none", "no limits"), ("analog", "the thesis's analog limits")):
         lines += [f"J change for +4 in / -4 in (G_pos / G_neg) of the best two-gain actuator, {title}:", "",
-                  "| C3 \\ C6 [lb/ft] | " + " | ".join(f"{c6:.0f}" for c6 in C6_GRID) + " |",
-                  "|---|" + "---|" * len(C6_GRID)]
-        for c3 in C3_GRID:
-            row = [c for c in maps[name] if c.c3 == c3]
-            lines.append(f"| {c3:.0f} lb s/ft | " + " | ".join(_cell_text(c) for c in row) + " |")
-        lines.append("")
+                  *map_table(maps[name]), ""]
     lines += [f"The (C3, C6) of the ch. IV designs (the rest of {CH5_BASE}), searched the same way:", "",
               "| design | C3 | C6 | gain margin | limits | G_neg, G_pos [lb/mA] | change +4 in | change -4 in "
               "| asymmetry adds |", "|---|---|---|---|---|---|---|---|---|"]
@@ -157,24 +169,29 @@ def _cell_text(cell: Cell) -> str:
     return f"{cell.change(0):+.0%} / {cell.change(1):+.0%} ({cell.ratio:.2f})"
 
 
+LIMIT_TITLES = {"none": "no limits", "analog": "analog limits"}
+
+
 def plot_map(maps: dict[str, list[Cell]], marked: dict) -> Figure:
-    """Best J change for +4 in and -4 in over (C3, C6), without and with the analog limits."""
-    figure = Figure(figsize=(11, 8.5), constrained_layout=True)
-    axes = figure.subplots(2, 2, sharex=True, sharey=True)
-    extent = (C6_GRID[0], C6_GRID[-1], C3_GRID[0], C3_GRID[-1])
-    half = ((C6_GRID[1] - C6_GRID[0]) / 2, (C3_GRID[1] - C3_GRID[0]) / 2)
-    extent = (extent[0] - half[0], extent[1] + half[0], extent[2] - half[1], extent[3] + half[1])
+    """Best J change for +4 in and -4 in over an evenly spaced (C3, C6) grid, one row per limits setting."""
+    figure = Figure(figsize=(11, 4.5 * len(maps)), constrained_layout=True)
+    axes = np.atleast_2d(figure.subplots(len(maps), 2, sharex=True, sharey=True, squeeze=False))
+    c3_grid, c6_grid = grids(next(iter(maps.values())))
+    half = ((c6_grid[-1] - c6_grid[0]) / max(len(c6_grid) - 1, 1) / 2 or 50.0,
+            (c3_grid[-1] - c3_grid[0]) / max(len(c3_grid) - 1, 1) / 2 or 25.0)
+    extent = (c6_grid[0] - half[0], c6_grid[-1] + half[0], c3_grid[0] - half[1], c3_grid[-1] + half[1])
     image = None
-    for row, (name, title) in enumerate((("none", "no limits"), ("analog", "analog limits"))):
+    for row, name in enumerate(maps):
+        title = LIMIT_TITLES[name]
         grid = {(c.c3, c.c6): c for c in maps[name]}
         for column, (index, step) in enumerate(((0, "+4 in"), (1, "-4 in"))):
             axis = axes[row, column]
             axis.set_facecolor("0.85")  # cells unstable at G have no change
-            values = np.array([[grid[(c3, c6)].change(index) * 100 for c6 in C6_GRID] for c3 in C3_GRID])
+            values = np.array([[grid[(c3, c6)].change(index) * 100 for c6 in c6_grid] for c3 in c3_grid])
             image = axis.imshow(values, origin="lower", extent=extent, aspect="auto", cmap="viridis_r", vmin=-100,
                                 vmax=20)
-            for c3 in C3_GRID:
-                for c6 in C6_GRID:
+            for c3 in c3_grid:
+                for c6 in c6_grid:
                     cell = grid[(c3, c6)]
                     text = "unstable\nat G" if not cell.stable else f"{cell.change(index):+.0%}\n{cell.ratio:.2f}"
                     axis.text(c6, c3, text, ha="center", va="center", fontsize=6.5,
