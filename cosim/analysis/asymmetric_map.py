@@ -37,8 +37,8 @@ from typing import Sequence
 
 import numpy as np
 
-from cosim.analysis.defaults import MAP_C3, MAP_C6
 from cosim.analysis.chapter5 import STEP_TIME, STOP_TIME, asymmetric_overrides, gain_margin, simulate_step
+from cosim.analysis.defaults import MAP_C3, MAP_C6
 from cosim.analysis.parallel import Engine
 from cosim.files import atomic_output
 from cosim.runtime.parameters import parameter_values
