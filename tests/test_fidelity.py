@@ -19,9 +19,9 @@ from cosim.analysis.actuator_sizing import HYDRAULIC_CONFIGURATION
 from cosim.report.characteristics import CURRENT, RAMP, actuator_characteristic, centre_gradients, valve_curves
 from cosim.report.document import agrees_with_thesis, step_overshoot, wheel_hop_rise
 from cosim.report.hydraulic import agreement_lines
-from cosim.runtime.parameters import parameter_values
+from cosim.runtime.parameters import parameter_values, resolve_parameters
 from cosim.runtime.results import Result
-from fmu_runtime.declarations import INCH, LBF_PER_MA
+from fmu_runtime.declarations import INCH, LBF_PER_MA, from_fmi_values
 
 SCALED = stage_configuration(STAGES[1], "scaled")
 
@@ -104,13 +104,12 @@ def test_analog_limits_bound_the_force_and_its_rate(configuration_parameters):
     assert np.isfinite(free) and np.isfinite(bounded) and abs(bounded / free - 1) > 0.01
 
 
-def test_actuator_characteristic_through_fmpy(built, configuration_parameters):
+def test_actuator_characteristic_through_fmpy(built, system):
     """The LinearActuator.fmu's static characteristic: slope G_pos above zero current, G_neg
     below (thesis-ch5-asymmetric), and the force held at the limits (cancellation). The force
     follows the ramp one time constant late, so it is compared with the characteristic there."""
     for name in (ASYMMETRIC, CANCELLATION, CANCELLATION_DIP):
-        v = {key[len("actuator."):]: value for key, value in configuration_parameters[name].items()
-             if key.startswith("actuator.")}
+        v = resolve_parameters(system, name)["actuator"]
         current, force = actuator_characteristic(built / "LinearActuator.fmu", v)
         keep = np.abs(current) > 1e-4
         current, force = current[keep][200:], force[keep][200:]
@@ -121,18 +120,14 @@ def test_actuator_characteristic_through_fmpy(built, configuration_parameters):
         np.testing.assert_allclose(force, expected, rtol=2e-3, atol=5e-3 * np.max(np.abs(expected)))
 
 
-def test_valve_curves_through_fmpy_give_the_linearised_gradients(built, configuration_parameters):
+def test_valve_curves_through_fmpy_give_the_linearised_gradients(built, system):
     """Fig. 5 from the HydraulicActuator.fmu: Cx and Cp read off its pressure-flow curves at the
     centre (eqs. 3.3-3.4) within 1 % of the orifice law's linearisation; each curve falls with
     load pressure, and the centre curve passes through zero flow at zero pressure."""
-    from dataclasses import fields
-
-    p = {key[len("actuator."):]: value for key, value in configuration_parameters[HYDRAULIC_CONFIGURATION].items()
-         if key.startswith("actuator.")}
+    p = resolve_parameters(system, HYDRAULIC_CONFIGURATION)["actuator"]
     curves = valve_curves(built / "HydraulicActuator.fmu", p)
     cx, cp = centre_gradients(curves, p)
-    linear = HydraulicActuatorParameters(**{f.name: p[f.metadata["fmi"].name]
-                                            for f in fields(HydraulicActuatorParameters)}).linearised()
+    linear = from_fmi_values(HydraulicActuatorParameters, p).linearised()
     assert cx == pytest.approx(linear["flow_gain"], rel=0.01)
     assert cp == pytest.approx(linear["pressure_coefficient"], rel=0.01)
     for pressure, flow in curves.values():

@@ -14,7 +14,6 @@
 
 from __future__ import annotations
 
-from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
@@ -26,26 +25,25 @@ from actuator.hydraulic_actuator import HydraulicActuatorParameters
 from cosim.analysis.actuator_sizing import HYDRAULIC_CONFIGURATION
 from cosim.analysis.defaults import ASYMMETRIC, CANCELLATION, CANCELLATION_DIP, CH5_BASE
 from cosim.report.plots import save_figure
-from cosim.runtime.parameters import parameter_values
+from cosim.runtime.parameters import resolve_parameters
 from cosim.runtime.system import load_system
-from fmu_runtime.declarations import INCH, LBF
+from fmu_runtime.declarations import INCH, LBF, from_fmi_values
 
 RAMP = 4.0  # s: 3300 actuator time constants, so the force is the static characteristic within 0.1 %
 CURRENT = 0.010  # A: +-10 mA covers the limits of the ch. V configurations
-ACTUATOR_NAMES = ("gain", "gain_negative", "gain_positive", "force_max", "force_min", "time_constant", "damping")
 CURVES = {CH5_BASE: "symmetric G (Fig. 16)", ASYMMETRIC: "asymmetric gains (Fig. 16)",
           CANCELLATION: "limits for both steps (Fig. 18, saturation)",
           CANCELLATION_DIP: "limits for the dip, F_min = 0 (Fig. 18, diode)"}
 
 
 def actuator_characteristic(fmu: Path, parameters: dict) -> tuple[np.ndarray, np.ndarray]:
-    """(current [A], force [N]) of the actuator FMU under a slow current ramp, through fmpy."""
+    """(current [A], force [N]) of the actuator FMU with ``parameters`` (its own names) under a slow
+    current ramp, through fmpy."""
     time = np.array([0.0, RAMP])
     signals = np.array(list(zip(time, [-CURRENT, CURRENT], [0.0, 0.0])),
                        dtype=[("time", float), ("current", float), ("stroke.velocity", float)])
-    start = {name: value for name, value in parameters.items() if name in ACTUATOR_NAMES}
     result = simulate_fmu(str(fmu), start_time=0.0, stop_time=RAMP, step_size=1e-3, output_interval=1e-3,
-                          start_values=start, input=signals, output=["force"])
+                          start_values=parameters, input=signals, output=["force"])
     current = np.interp(result["time"], time, [-CURRENT, CURRENT])
     return current, result["force"]
 
@@ -112,21 +110,18 @@ def characteristics_section(ssp: Path, out_dir: Path) -> list[str]:
     """Markdown lines and the figures ``characteristics.png`` and ``fig5_valve.png``."""
     fmu = ssp.parent / "LinearActuator.fmu"
     with load_system(ssp) as system:
-        values = {name: parameter_values(system, name) for name in (*CURVES, HYDRAULIC_CONFIGURATION)}
+        actuators = {name: resolve_parameters(system, name)["actuator"] for name in (*CURVES, HYDRAULIC_CONFIGURATION)}
         liftoff = simulate_step(system, CH5_BASE, -4 * INCH)
-    hydraulic = {key[len("actuator."):]: value for key, value in values[HYDRAULIC_CONFIGURATION].items()
-                 if key.startswith("actuator.")}
+    hydraulic = actuators[HYDRAULIC_CONFIGURATION]
     curves = valve_curves(ssp.parent / "HydraulicActuator.fmu", hydraulic)
     save_figure(valve_figure(curves, hydraulic), out_dir / "fig5_valve.png")
     cx, cp = centre_gradients(curves, hydraulic)
-    linear = HydraulicActuatorParameters(**{f.name: hydraulic[f.metadata["fmi"].name]
-                                            for f in fields(HydraulicActuatorParameters)}).linearised()
+    linear = from_fmi_values(HydraulicActuatorParameters, hydraulic, "actuator").linearised()
     figure = Figure(figsize=(11, 4.5), constrained_layout=True)
     left, right = figure.subplots(1, 2)
     skip = int(0.02 / 1e-3)  # the first 20 ms: the force still rising from 0 to the characteristic
     for name, label in CURVES.items():
-        actuator = {key[len("actuator."):]: value for key, value in values[name].items() if key.startswith("actuator.")}
-        current, force = actuator_characteristic(fmu, actuator)
+        current, force = actuator_characteristic(fmu, actuators[name])
         left.plot(current[skip:] * 1000, force[skip:] / LBF, label=f"{name}: {label}")
     left.set_xlabel("current i [mA]")
     left.set_ylabel("actuator force F [lb]")
