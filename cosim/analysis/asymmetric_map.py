@@ -39,6 +39,7 @@ import numpy as np
 
 from cosim.analysis.chapter5 import STEP_TIME, STOP_TIME, asymmetric_overrides, gain_margin, simulate_step
 from cosim.analysis.defaults import MAP_C3, MAP_C6
+from cosim.analysis.linear import LinearModel, LinearParameters
 from cosim.analysis.parallel import Engine
 from cosim.files import atomic_output
 from cosim.runtime.parameters import parameter_values
@@ -57,31 +58,21 @@ _CACHE_VERSION = 1
 
 @dataclass(frozen=True)
 class Loop:
-    """The loop's parameters (SI) from a configuration's ``instance.variable`` values."""
+    """The linear loop's parameters (SI) and the static wheel load that lift-off releases."""
 
-    m1: float
-    m2: float
-    k1: float
-    k2: float
-    b: float
-    weight: float
-    liftoff: bool
-    tau: float
-    c1: float
-    gain: float  # G, N/A
-    c2: float
-    c4: float
-    c5: float
-    g_nom: float
+    parameters: LinearParameters
+    weight: float  # N: (M1 + M2) g
 
     @classmethod
-    def from_values(cls, v: dict) -> "Loop":
-        m1, m2 = v["plant.wheel.mass"], v["plant.body.mass"]
-        return cls(m1, m2, v["plant.tire.stiffness"], v["plant.spring.stiffness"], v["plant.damper.damping"],
-                   (m1 + m2) * v.get("plant.gravity", 9.80665), True, v["actuator.time_constant"],
-                   v["actuator.damping"], v["actuator.gain"], v["controller.gain.wheel_acceleration"],
-                   v["controller.gain.body_acceleration"], v["controller.gain.body_velocity"],
-                   v["controller.actuator_gain"])
+    def from_values(cls, values: dict) -> "Loop":
+        """From a configuration's ``instance.variable`` values."""
+        p = LinearModel.from_values(values).parameters
+        return cls(p, (p.wheel_mass + p.body_mass) * values.get("plant.gravity", 9.80665))
+
+    @property
+    def gain(self) -> float:
+        """G [N/A]."""
+        return self.parameters.gain
 
 
 def integral_square(loop: Loop, c3, c6, g_neg, g_pos, height: float, limits: dict | None = None,
@@ -95,23 +86,21 @@ def integral_square(loop: Loop, c3, c6, g_neg, g_pos, height: float, limits: dic
     shape = c3.shape
     force_limit = limits["force"] if limits else math.inf
     rate_limit = limits["rate"] if limits else math.inf
-    p = loop
+    p = loop.parameters
     # The current's terms in the lane's gains; C2 x1'' and C4 x2'' enter through the accelerations.
-    c3, c6, g_neg, g_pos = c3 / p.g_nom, c6 / p.g_nom, g_neg.ravel(), g_pos.ravel()
+    c3, c6, g_neg, g_pos = c3 / p.actuator_gain, c6 / p.actuator_gain, g_neg.ravel(), g_pos.ravel()
     c3, c6 = c3.ravel(), c6.ravel()
 
     def rates(x):
         x1, v1, x2, v2, f = x
         deflection = x1 - x2
-        suspension = p.k2 * deflection + p.b * (v1 - v2)
-        tire = p.k1 * (height - x1)
-        if p.liftoff:
-            tire = np.maximum(tire, -p.weight)
-        a1 = (tire - suspension - f) / p.m1
-        a2 = (suspension + f) / p.m2
-        current = (p.c2 * a1 + p.c4 * a2 + p.c5 * v2) / p.g_nom + c3 * v1 - c6 * deflection
-        target = -p.c1 * (v2 - v1) + np.where(current >= 0.0, g_pos, g_neg) * current
-        rate = np.clip((target - f) / p.tau, -rate_limit, rate_limit)
+        suspension = p.spring * deflection + p.damper * (v1 - v2)
+        tire = np.maximum(p.tire * (height - x1), -loop.weight)  # the tire lifts off rather than pull
+        a1 = (tire - suspension - f) / p.wheel_mass
+        a2 = (suspension + f) / p.body_mass
+        current = (p.c2 * a1 + p.c4 * a2 + p.c5 * v2) / p.actuator_gain + c3 * v1 - c6 * deflection
+        target = -p.damping * (v2 - v1) + np.where(current >= 0.0, g_pos, g_neg) * current
+        rate = np.clip((target - f) / p.time_constant, -rate_limit, rate_limit)
         rate = np.where(((f >= force_limit) & (rate > 0)) | ((f <= -force_limit) & (rate < 0)), 0.0, rate)
         return np.stack([v1, a1, v2, a2, rate]), a2
 
