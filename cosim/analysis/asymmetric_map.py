@@ -40,10 +40,9 @@ import numpy as np
 from cosim.analysis.chapter5 import STEP_TIME, STOP_TIME, asymmetric_overrides, gain_margin, simulate_step
 from cosim.analysis.defaults import MAP_C3, MAP_C6
 from cosim.analysis.linear import LinearModel, LinearParameters
-from cosim.analysis.parallel import Engine
+from cosim.analysis.parallel import Engine, loaded_system
 from cosim.files import atomic_output
 from cosim.runtime.parameters import parameter_values
-from cosim.runtime.system import load_system
 from fmu_runtime.declarations import INCH, LBF, LBF_PER_FT, LBF_PER_MA
 
 HEIGHT = 4 * INCH  # m: the thesis's +-4 in steps
@@ -244,8 +243,7 @@ def compute_map(ssp: Path, configuration: str, c3_values: Sequence[float] = C3_G
     The other parameters are those of ``configuration``; with ``cache`` (a folder) a map of the
     same parameters and settings is read back instead of computed.
     """
-    with load_system(ssp) as system:
-        values = parameter_values(system, configuration)
+    values = parameter_values(loaded_system(ssp), configuration)  # the SSP the in-process engine runs too
     settings = {"version": _CACHE_VERSION, "values": sorted(values.items()), "c3": list(c3_values),
                 "c6": list(c6_values), "limits": limits, "factors": [float(f) for f in FACTORS], "refine": REFINE,
                 "step": INTEGRATION_STEP, "height": HEIGHT, "stop": STOP_TIME, "start": STEP_TIME}
