@@ -39,8 +39,8 @@ import scipy.linalg
 import scipy.optimize
 import scipy.signal
 
-from cosim.analysis.defaults import HORIZON, READINGS, VERIFY_STEP
-from cosim.analysis.linear import LinearModel, NAMES, OUTPUTS, SHIPPED_READING, SYMBOL_FIELDS, reference_model
+from cosim.analysis.defaults import HORIZON, READINGS, SHIPPED_READING, VERIFY_STEP
+from cosim.analysis.linear import LinearModel, NAMES, OUTPUTS, SYMBOL_FIELDS, reference_model
 from cosim.runtime.master import simulate
 
 

@@ -13,11 +13,10 @@ from cosim.analysis.asymmetric_map import (ANALOG_LIMITS, HEIGHT, Cell, Loop, ch
                                            integral_square, map_cells)
 from cosim.analysis.chapter5 import THESIS_GAINS, THESIS_REDUCTIONS
 from cosim.analysis.defaults import ASYMMETRIC, CH5_BASE
-from cosim.analysis.parallel import Engine
+from cosim.analysis.parallel import Engine, loaded_system
 from cosim.files import write_csv
 from cosim.report.plots import save_figure
 from cosim.runtime.parameters import parameter_values
-from cosim.runtime.system import load_system
 from fmu_runtime.declarations import INCH, LBF, LBF_PER_FT
 
 # The designs marked on the map: (C3, C6) of these configurations.
@@ -34,13 +33,13 @@ def map_section(ssp: Path, out_dir: Path, cache: Path | None, workers: int | Non
         for name, limits in SETTINGS.items():
             print(f"report: asymmetric-actuator map over (C3, C6), limits: {name}")
             maps[name] = compute_map(ssp, CH5_BASE, limits=limits, engine=engine, cache=cache)
-    with load_system(ssp) as system:
-        base = parameter_values(system, CH5_BASE)
-        marked = {name: _design(parameter_values(system, name)) for name in MARKED}
-        designs = {setting: map_cells(base, list(marked.values()), limits) for setting, limits in SETTINGS.items()}
-        shipped = designs["none"][0]
-        accuracy = check_against_fmus(system, CH5_BASE, shipped)
-        searched = parameter_values(system, ASYMMETRIC)
+    system = loaded_system(ssp)  # the SSP compute_map has loaded in this process
+    base = parameter_values(system, CH5_BASE)
+    marked = {name: _design(parameter_values(system, name)) for name in MARKED}
+    designs = {setting: map_cells(base, list(marked.values()), limits) for setting, limits in SETTINGS.items()}
+    shipped = designs["none"][0]
+    accuracy = check_against_fmus(system, CH5_BASE, shipped)
+    searched = parameter_values(system, ASYMMETRIC)
     loop = Loop.from_values(base)
     nelder_mead = sum(float(integral_square(loop, base["controller.gain.wheel_velocity"],
                                             base["controller.gain.deflection"], searched["actuator.gain_negative"],
