@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 INSTALLED := $(VENV)/.installed
 BUILT := fmus/.built
-FMU_SOURCES := $(wildcard plant/*.py actuator/*.py controller/*.py fmu_runtime/*.py fmu_runtime/front/*) \
+FMU_SOURCES := $(wildcard plant/*.py plant/roads/* actuator/*.py controller/*.py fmu_runtime/*.py fmu_runtime/front/*) \
 	$(wildcard cosim/*.py cosim/build/*.py) cosim/runtime/system.py \
 	$(wildcard ssp/*.ssd) $(wildcard ssp/parameters/*/*.ssv)
 

@@ -36,6 +36,7 @@ from fmu_runtime.declarations import (
     from_fmi_values,
     parameter_declarations,
     parse_derivative,
+    raise_parameter_problems,
 )
 from fmu_runtime import __version__
 from fmu_runtime.errors import ParameterError
@@ -323,11 +324,14 @@ class DeclaredSlave(Fmi2Slave):
             self.model, self._rejection = None, ""
             try:
                 parameters = from_fmi_values(self.parameters_class, self.parameter_values, self.instance_name)
+                try:  # a core may reject what only it can check (a road's CSV file)
+                    self.model = self.create_model(parameters)
+                except ParameterError as error:
+                    raise_parameter_problems(error.problems, self.instance_name)
             except ParameterError as error:  # names instance.variable, value and range
                 self._rejection = str(error)
                 self.log(self._rejection, Fmi2Status.error)
                 return False
-            self.model = self.create_model(parameters)
         return self.model is not None
 
     def _output(self, name: str) -> float:

@@ -5,15 +5,16 @@ from plant.road_profile import OUTPUTS, RoadProfile, RoadProfileParameters
 
 
 class RoadProfileFmu(DeclaredSlave):
-    """Road elevation under the tire: flat, step or sine."""
+    """Road elevation under the tire: flat, step, sine, ISO 8608 random, bump, pothole or a CSV road."""
 
     model_name = "RoadProfile"
     parameters_class = RoadProfileParameters
     outputs = OUTPUTS
-    description = "Road profile (flat, step or sine) under one wheel station (SI units)"
+    description = ("Road profile (flat, step, sine, ISO 8608 random road, bump, pothole or CSV file) under one "
+                   "wheel station (SI units)")
 
     def create_model(self, parameters):
-        return RoadProfile(parameters)
+        return RoadProfile(parameters, self.resources)
 
     def advance(self, time, step_size):
         pass  # the road is a function of time alone

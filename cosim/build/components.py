@@ -26,12 +26,24 @@ class ComponentBuild:
 
     ``script`` is ``<package>/<module>.py`` for a wrapper in one of the project's packages
     (found where Python imports that package from), or a path of its own (relative to the
-    project folder) for a wrapper outside them, as a test's FMU.
+    project folder) for a wrapper outside them, as a test's FMU. ``data`` names folders
+    ``<package>/<folder>`` whose files the FMU carries in ``resources/<folder>/``.
     """
 
     model: str
     script: str
     requirements: tuple[str, ...]
+    data: tuple[str, ...] = ()
+
+    def data_files(self) -> list[tuple[Path, str]]:
+        """(file, name in the FMU) of every data file the FMU carries."""
+        files = []
+        for folder in self.data:
+            top, *rest = Path(folder).parts
+            source = package_folder(top).joinpath(*rest)
+            files += [(path, f"resources/{Path(*rest)}/{path.name}") for path in sorted(source.iterdir())
+                      if path.is_file()]
+        return files
 
     @property
     def module(self) -> str:
@@ -51,7 +63,7 @@ class ComponentBuild:
 
 COMPONENTS = (
     ComponentBuild("QuarterCar", "plant/quarter_car_fmu.py", ("numpy", "scipy")),
-    ComponentBuild("RoadProfile", "plant/road_profile_fmu.py", ()),
+    ComponentBuild("RoadProfile", "plant/road_profile_fmu.py", ("numpy",), data=("plant/roads",)),
     ComponentBuild("LinearActuator", "actuator/linear_actuator_fmu.py", ()),
     ComponentBuild("HydraulicActuator", "actuator/hydraulic_actuator_fmu.py", ()),
     ComponentBuild("FeedbackController", "controller/feedback_controller_fmu.py", ()),

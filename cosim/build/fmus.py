@@ -265,6 +265,8 @@ def build_fmu(component: ComponentBuild, destination: Path, front: Path | None =
                           "libpythonfmu-export.so", f"binaries/linux64/{EXPORT_LIBRARY}")
                 for name, text in bundle(component, guid, wrapper.__name__).items():
                     fmu.writestr(name, text)
+                for path, name in component.data_files():
+                    fmu.write(path, name)
                 fmu.writestr("resources/derivatives.txt", derivative_table(slave))
                 fmu.writestr("resources/interpreter.txt", interpreter)
                 fmu.write(INTERPRETER_QUERY, f"resources/{INTERPRETER_QUERY.name}")
