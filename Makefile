@@ -7,7 +7,7 @@ INSTALLED := $(VENV)/.installed
 BUILT := fmus/.built
 FMU_SOURCES := $(wildcard plant/*.py plant/roads/* actuator/*.py controller/*.py fmu_runtime/*.py fmu_runtime/front/*) \
 	$(wildcard cosim/*.py cosim/build/*.py) cosim/runtime/system.py \
-	$(wildcard ssp/*.ssd) $(wildcard ssp/parameters/*/*.ssv)
+	$(wildcard ssp/*.ssd ssp/*.toml) $(wildcard ssp/parameters/*/*.ssv)
 
 .PHONY: run test build clean
 

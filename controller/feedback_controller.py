@@ -13,26 +13,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fmu_runtime.declarations import (INPUT, LBF_PER_FT, LBF_PER_MA, OUTPUT, Variable, derivative_name, parameter,
-                                      validate_fields, with_derivatives)
-
-SENSORS = ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a")
-INPUTS = with_derivatives((
-    Variable("wheel.z", INPUT, "m", "Measured wheel displacement (x1)"),
-    Variable("wheel.v", INPUT, "m/s", "Measured wheel velocity (x1')"),
-    Variable("wheel.a", INPUT, "m/s2", "Measured wheel acceleration (x1'')"),
-    Variable("body.z", INPUT, "m", "Measured body displacement (x2)"),
-    Variable("body.v", INPUT, "m/s", "Measured body velocity (x2')"),
-    Variable("body.a", INPUT, "m/s2", "Measured body acceleration (x2'')"),
-))
-SENSOR_RATES = tuple(derivative_name(n) for n in SENSORS)
-SENSOR_SECOND = tuple(derivative_name(n, 2) for n in SENSORS)
-OUTPUTS = (
-    Variable("current", OUTPUT, "A", "Commanded valve current (i)", depends_on=SENSORS),
-    Variable("der(current)", OUTPUT, "A/s", "Current rate, the law applied to the sensors' rates",
-             depends_on=SENSOR_RATES),
-    Variable("der(der(current))", OUTPUT, "A/s2", "Second derivative of the current", depends_on=SENSOR_SECOND),
-)
+from controller.sensors import INPUTS, OUTPUTS, SENSORS  # noqa: F401  (the connectors, shared by every law)
+from fmu_runtime.declarations import LBF_PER_FT, LBF_PER_MA, parameter, validate_fields
 
 
 @dataclass(frozen=True)
@@ -65,6 +47,10 @@ class FeedbackController:
         # per unit of G_nom, as plain floats: this runs three times per communication point
         self._gains = (-p.deflection / g, p.wheel_velocity / g, p.wheel_acceleration / g, p.deflection / g,
                        p.body_velocity / g, p.body_acceleration / g)
+
+    def sensor_gains(self) -> tuple[float, ...]:
+        """The law's gains [A per unit] on the sensors, in SENSORS order."""
+        return self._gains
 
     def current(self, wheel_z: float, wheel_v: float, wheel_a: float,
                 body_z: float, body_v: float, body_a: float) -> float:

@@ -30,3 +30,13 @@ MAP_C3 = (-300.0, -250.0, -200.0, -150.0, -100.0, -50.0, 0.0)  # lb s/ft
 MAP_C6 = (-500.0, -200.0, 100.0, 400.0, 700.0, 1000.0, 1300.0)  # lb/ft
 ASYMMETRIC, CANCELLATION = "thesis-ch5-asymmetric", "thesis-ch5-cancellation"
 CANCELLATION_DIP, CANCELLATION_BUMP = "thesis-ch5-cancellation-dip", "thesis-ch5-cancellation-bump"
+
+# cosim.analysis.design and cosim.analysis.tradeoff: beyond the thesis. The designs act on the car and
+# the optimised actuator of DESIGN_BASE; the shipped ones, from comfort to road holding per family.
+DESIGN_BASE = "thesis-ch4-optimised"
+BEYOND = ("skyhook-comfort", "skyhook-hybrid", "skyhook-semi-active", "lqr-comfort", "lqr-balanced", "lqr-handling",
+          "hinf-balanced")
+THESIS_MARKED = ("passive", "thesis-ch4-initial", "thesis-ch4-optimised", "thesis-ch4-stage4")
+TRADEOFF_SPEED = 20.0  # m/s, 72 km/h
+TRADEOFF_CLASS = "C"
+TRADEOFF_FAMILIES = ("passive", "skyhook", "lqr", "hinf")  # cosim.analysis.tradeoff: the swept families

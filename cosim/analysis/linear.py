@@ -29,9 +29,12 @@ from typing import Any, Mapping
 import numpy as np
 
 from actuator.hydraulic_actuator import HydraulicActuatorParameters
+from controller.feedback_controller import FeedbackParameters
+from controller.skyhook_controller import SkyhookController, SkyhookParameters
+from controller.state_feedback_controller import StateFeedbackController, StateFeedbackParameters
 from cosim.analysis.defaults import SHIPPED_READING
 from cosim.errors import ConfigurationError, ParameterError
-from fmu_runtime.declarations import SLUG
+from fmu_runtime.declarations import SLUG, from_fmi_values, parameter_declarations
 from plant.quarter_car import contact_matrices
 
 # Closed-loop outputs, in row order of LinearModel.c / .d.
@@ -131,12 +134,35 @@ class LinearModel:
                 stiffness or time constant.
         """
         values = _with_hydraulic_linearisation(values)
+        gains = _law_gains(values)
+        if gains is not None:  # another linear law: its equivalent C2..C6 on G_nom = G
+            plant = cls.plant_parameters(values)
+            g = plant.gain
+            return cls.from_parameters(replace(plant, c2=g * gains[2], c3=g * gains[1], c4=g * gains[5],
+                                               c5=g * gains[4], c6=g * gains[3]))
         missing = [qualified for qualified in NAMES.values() if qualified not in values]
         if missing:
             raise ConfigurationError("the linear analysis needs the parameters of QuarterCar, LinearActuator and "
-                                     f"FeedbackController; missing: {', '.join(missing)}")
+                                     f"a linear controller law; missing: {', '.join(missing)}")
         return cls.from_parameters(LinearParameters(**{field: float(values[qualified])
                                                        for field, qualified in NAMES.items()}))
+
+    @staticmethod
+    def plant_parameters(values: Mapping[str, Any]) -> LinearParameters:
+        """The plant's and actuator's parameters of ``values``, with no feedback (C2..C6 = 0,
+        G_nom = G): what a design starts from.
+
+        Raises:
+            ConfigurationError: when a parameter of the plant or the actuator is missing.
+        """
+        values = _with_hydraulic_linearisation(values)
+        names = {field: qualified for field, qualified in NAMES.items() if not qualified.startswith("controller.")}
+        missing = [qualified for qualified in names.values() if qualified not in values]
+        if missing:
+            raise ConfigurationError(f"the linear analysis needs the parameters of QuarterCar and LinearActuator; "
+                                     f"missing: {', '.join(missing)}")
+        given = {field: float(values[qualified]) for field, qualified in names.items()}
+        return LinearParameters(**given, c2=0.0, c3=0.0, c4=0.0, c5=0.0, c6=0.0, actuator_gain=given["gain"])
 
     @classmethod
     def from_parameters(cls, p: LinearParameters) -> "LinearModel":
@@ -256,6 +282,36 @@ class LinearModel:
     def slowest_decay_rate(self) -> float:
         """The smallest -Re(pole) of the loop [1/s]: how fast transients die out."""
         return float(-np.max(np.linalg.eigvals(self.a).real))
+
+
+# The controller laws other than FeedbackController that the linear loop takes: parameters, core.
+_LAWS = ((SkyhookParameters, SkyhookController), (StateFeedbackParameters, StateFeedbackController))
+
+
+def _law_gains(values: Mapping[str, Any]) -> tuple[float, ...] | None:
+    """The sensor gains (A per unit, SENSORS order) of a controller other than FeedbackController
+    in ``values``, None for FeedbackController's parameters (or none).
+
+    Raises:
+        ConfigurationError: an invalid parameter, or a law that is not linear (semi-active skyhook).
+    """
+    given = {key[len("controller."):]: value for key, value in values.items() if key.startswith("controller.")}
+    feedback = {d.name for d in parameter_declarations(FeedbackParameters)}
+    if not given or set(given) <= feedback:
+        return None
+    for parameters_class, core in _LAWS:
+        if set(given) <= {d.name for d in parameter_declarations(parameters_class)}:
+            try:
+                gains = core(from_fmi_values(parameters_class, given, "controller")).sensor_gains()
+            except ParameterError as error:
+                raise ConfigurationError(str(error)) from None
+            if gains is None:
+                raise ConfigurationError(f"controller: the {core.__name__} with these parameters is not linear "
+                                         f"({', '.join(f'{k} = {v!r}' for k, v in given.items() if isinstance(v, str))})"
+                                         "; the linear analysis needs a linear law")
+            return gains
+    raise ConfigurationError(f"controller parameters {', '.join(sorted(given))}: no controller law the linear "
+                             "analysis knows has them all")
 
 
 def _with_hydraulic_linearisation(values: Mapping[str, Any]) -> Mapping[str, Any]:

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import cumulative_trapezoid
 
+from cosim.errors import ConfigurationError
 from cosim.runtime.results import Result
 
 
@@ -57,4 +58,138 @@ def step_metrics(result: Result) -> StepMetrics:
         integral_square_body_acceleration=integral_square(result),
         peak_suspension_deflection=peak(result, "plant.suspension.deflection"),
         airborne_time=airborne_time(result),
+    )
+
+
+# -- ride comfort, road holding and travel (ISO 2631-1, ISO 8608 roads) ------------------------
+#
+# ISO 2631-1:1997 Annex A: the principal vertical weighting Wk as the product of a band limit
+# (high pass at f1, low pass at f2, both second-order Butterworth), an acceleration-velocity
+# transition (f3, f4, Q4) and an upward step (f5, Q5, f6, Q6). Table 3 of the standard gives it
+# at the nominal one-third-octave frequencies; tests/test_metrics.py holds the filter to it.
+WK_CORNERS = {"f1": 0.4, "f2": 100.0, "f3": 12.5, "f4": 12.5, "Q4": 0.63, "f5": 2.37, "Q5": 0.91, "f6": 3.35,
+              "Q6": 0.91}
+GRAVITY = 9.80665  # m/s2, where a run's parameters do not set plant.gravity
+
+
+def wk_sections() -> list[tuple[np.ndarray, np.ndarray]]:
+    """Wk as four second-order sections (numerator, denominator) in s, each of polynomial coefficients."""
+    c = WK_CORNERS
+    w = {key: 2.0 * math.pi * value for key, value in c.items() if key.startswith("f")}
+    w1, w2, w3, w4, w5, w6 = (w[f"f{k}"] for k in range(1, 7))
+    return [
+        (np.array([1.0, 0.0, 0.0]), np.array([1.0, math.sqrt(2.0) * w1, w1 ** 2])),  # high pass
+        (np.array([w2 ** 2]), np.array([1.0, math.sqrt(2.0) * w2, w2 ** 2])),  # low pass
+        (np.array([w4 ** 2 / w3, w4 ** 2]), np.array([1.0, w4 / c["Q4"], w4 ** 2])),  # a-v transition
+        # (1 + s/(Q5 w5) + (s/w5)^2) / (1 + s/(Q6 w6) + (s/w6)^2) (w5/w6)^2, in monic form
+        (np.array([1.0, w5 / c["Q5"], w5 ** 2]), np.array([1.0, w6 / c["Q6"], w6 ** 2])),  # upward step
+    ]
+
+
+def wk_response(frequency: np.ndarray) -> np.ndarray:
+    """The complex Wk weighting at ``frequency`` [Hz]."""
+    s = 2j * math.pi * np.asarray(frequency, dtype=float)
+    response = np.ones_like(s)
+    for numerator, denominator in wk_sections():
+        response = response * np.polyval(numerator, s) / np.polyval(denominator, s)
+    return response
+
+
+def wk_weighted(signal: np.ndarray, time: np.ndarray) -> np.ndarray:
+    """``signal`` filtered by Wk, from rest at ``time[0]`` (the sections in turn, each exact for
+    a signal linear between samples: scipy.signal.lsim's first-order hold)."""
+    from scipy.signal import lsim
+
+    weighted = np.asarray(signal, dtype=float)
+    relative = np.asarray(time, dtype=float) - time[0]
+    for numerator, denominator in wk_sections():
+        weighted = lsim((numerator, denominator), weighted, relative, interp=True)[1]
+    return weighted
+
+
+@dataclass(frozen=True)
+class RideMetrics:
+    """What a suspension engineer compares designs on, over one evaluation window, SI units.
+
+    Dynamic tire load is ``plant.tire.force`` (the tire force from static equilibrium) over the
+    static wheel load (M1 + M2) g; travel is ``plant.suspension.deflection``; actuator power is the
+    mechanical power F Y' it delivers to the suspension (positive: the actuator drives it), and for
+    the HydraulicActuator also the hydraulic power Ps q_supply it draws from the supply.
+    """
+
+    weighted_rms_body_acceleration: float  # m/s2, a_w: ISO 2631-1 Wk-weighted RMS
+    vdv: float  # m/s1.75, vibration dose value (integral of a_w^4 dt)^(1/4)
+    rms_body_acceleration: float  # m/s2, unweighted
+    rms_tire_load: float  # 1, RMS dynamic tire load / static load
+    peak_tire_load: float  # 1, max |dynamic tire load| / static load
+    rms_travel: float  # m
+    peak_travel: float  # m
+    peak_force: float  # N, max |F|
+    peak_power: float  # W, max F Y'
+    mean_power: float  # W, mean F Y' (negative: the actuator dissipates on balance)
+    peak_hydraulic_power: float  # W, max Ps q_supply (NaN for another actuator)
+    mean_hydraulic_power: float  # W, mean Ps q_supply (NaN for another actuator)
+    airborne_time: float  # s
+
+    UNITS = {"weighted_rms_body_acceleration": "m/s2", "vdv": "m/s1.75", "rms_body_acceleration": "m/s2",
+             "rms_tire_load": "1", "peak_tire_load": "1", "rms_travel": "m", "peak_travel": "m",
+             "peak_force": "N", "peak_power": "W", "mean_power": "W", "peak_hydraulic_power": "W",
+             "mean_hydraulic_power": "W", "airborne_time": "s"}
+
+    def as_dict(self) -> dict[str, float]:
+        return {name: getattr(self, name) for name in self.UNITS}
+
+
+def static_wheel_load(parameters: dict) -> float:
+    """(M1 + M2) g [N] from a run's ``instance.variable`` parameter values."""
+    try:
+        masses = float(parameters["plant.body.mass"]) + float(parameters["plant.wheel.mass"])
+    except KeyError as missing:
+        raise ConfigurationError(f"the ride metrics need {missing.args[0]} (the run's parameters do not say)") from None
+    return masses * float(parameters.get("plant.gravity", GRAVITY))
+
+
+def ride_metrics(result: Result, start: float = 0.0) -> RideMetrics:
+    """The ride metrics of ``result`` over ``start`` to its end (a random road's warm-up left out).
+
+    The Wk filter runs from the start of the run, so that its own transient is over by ``start``.
+
+    Raises:
+        ConfigurationError: a window of fewer than two points, or a run without the plant's masses.
+    """
+    time = result["time"]
+    window = time >= start - 1e-9 * max(1.0, abs(start))
+    if np.count_nonzero(window) < 2:
+        raise ConfigurationError(f"metrics from t = {start!r} s: the run ends at {time[-1]:.6g} s; "
+                                 "expected a start at least two points before its end")
+    t = time[window]
+    duration = t[-1] - t[0]
+    load = static_wheel_load(result.parameters)
+
+    def rms(values: np.ndarray) -> float:
+        return math.sqrt(float(np.trapezoid(values ** 2, t)) / duration)
+
+    weighted = wk_weighted(result["plant.body.a"], time)[window]
+    tire, travel = result["plant.tire.force"][window], result["plant.suspension.deflection"][window]
+    force = result["actuator.force"][window]
+    power = force * result["plant.suspension.velocity"][window]
+    if "actuator.supply.flow" in result.columns and "actuator.pressure.supply" in result.parameters:
+        hydraulic = float(result.parameters["actuator.pressure.supply"]) * result["actuator.supply.flow"][window]
+        hydraulic_peak, hydraulic_mean = float(np.max(hydraulic)), float(np.trapezoid(hydraulic, t)) / duration
+    else:
+        hydraulic_peak = hydraulic_mean = math.nan
+    return RideMetrics(
+        weighted_rms_body_acceleration=rms(weighted),
+        vdv=float(np.trapezoid(weighted ** 4, t)) ** 0.25,
+        rms_body_acceleration=rms(result["plant.body.a"][window]),
+        rms_tire_load=rms(tire) / load,
+        peak_tire_load=float(np.max(np.abs(tire))) / load,
+        rms_travel=rms(travel),
+        peak_travel=float(np.max(np.abs(travel))),
+        peak_force=float(np.max(np.abs(force))),
+        peak_power=float(np.max(power)),
+        mean_power=float(np.trapezoid(power, t)) / duration,
+        peak_hydraulic_power=hydraulic_peak,
+        mean_hydraulic_power=hydraulic_mean,
+        airborne_time=float(np.trapezoid(1.0 - result["plant.tire.contact"][window], t)),
     )

@@ -67,6 +67,8 @@ COMPONENTS = (
     ComponentBuild("LinearActuator", "actuator/linear_actuator_fmu.py", ()),
     ComponentBuild("HydraulicActuator", "actuator/hydraulic_actuator_fmu.py", ()),
     ComponentBuild("FeedbackController", "controller/feedback_controller_fmu.py", ()),
+    ComponentBuild("SkyhookController", "controller/skyhook_controller_fmu.py", ()),
+    ComponentBuild("StateFeedbackController", "controller/state_feedback_controller_fmu.py", ()),
 )
 MODELS = tuple(component.model for component in COMPONENTS)
 

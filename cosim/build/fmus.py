@@ -44,11 +44,12 @@ from xml.etree.ElementTree import tostring
 import fmpy
 import pythonfmu
 
-from cosim.build.components import COMPONENTS, ComponentBuild, PROJECT_PACKAGES, package_folder, slave_class
+from cosim.build.components import COMPONENTS, MODELS, ComponentBuild, PROJECT_PACKAGES, package_folder, slave_class
 from cosim.build.cross_check import write as write_cross_check
 from cosim.errors import ConfigurationError
 from cosim.files import atomic_output
 from cosim.paths import SSP_NAME, built_folder, ssp_sources
+from cosim.runtime.configurations import COMPONENT_CHOICES, component_choices
 from cosim.runtime.system import BUILT_GUID
 from fmu_runtime import __version__
 from fmu_runtime.declarations import DERIVATIVE_ORDER, INPUT, derivative_name
@@ -295,16 +296,36 @@ def pack_ssp(fmu_paths: list[Path], destination: Path, source: Path | None = Non
 def variant_ssds(source: Path) -> dict[str, str]:
     """One SSD per configuration, named after it, so that any SSP tool can run any configuration.
 
-    A configuration with its own ``ssp/<name>.ssd`` (another component, as the hydraulic
-    variant) ships that file; every other one gets SystemStructure.ssd with its parameter
-    bindings pointed at ``resources/parameters/<name>/``.
+    A configuration with its own ``ssp/<name>.ssd`` (another component with other connectors,
+    as the hydraulic variant) ships that file; every other one gets SystemStructure.ssd with its
+    parameter bindings pointed at ``resources/parameters/<name>/`` and, where
+    ``ssp/components.toml`` says so, other FMUs with the same connectors (another controller).
     """
     template = (source / "SystemStructure.ssd").read_text()
+    choices = component_choices(source)
+    folders = sorted(p for p in (source / "parameters").iterdir() if p.is_dir())
+    unknown = sorted(set(choices) - {folder.name for folder in folders})
+    if unknown:
+        raise ConfigurationError(f"{source / COMPONENT_CHOICES} names configurations without a folder under "
+                                 f"{source / 'parameters'}: {', '.join(unknown)}")
     variants = {}
-    for folder in sorted(p for p in (source / "parameters").iterdir() if p.is_dir()):
+    for folder in folders:
         own = source / f"{folder.name}.ssd"
-        variants[folder.name] = own.read_text() if own.is_file() else re.sub(
-            r'source="resources/parameters/[^/"]+/', f'source="resources/parameters/{folder.name}/', template)
+        if own.is_file():
+            variants[folder.name] = own.read_text()
+            continue
+        text = re.sub(r'source="resources/parameters/[^/"]+/', f'source="resources/parameters/{folder.name}/',
+                      template)
+        for instance, model in choices.get(folder.name, {}).items():
+            if model not in MODELS:
+                raise ConfigurationError(f"{source / COMPONENT_CHOICES}: [{folder.name}] {instance} = {model!r}: "
+                                         f"expected one of {', '.join(MODELS)}")
+            text, count = re.subn(rf'(<ssd:Component name="{re.escape(instance)}"[^>]*source=")resources/[^"]+\.fmu"',
+                                  rf'\g<1>resources/{model}.fmu"', text)
+            if not count:
+                raise ConfigurationError(f"{source / COMPONENT_CHOICES}: [{folder.name}] names instance {instance!r}, "
+                                         "which SystemStructure.ssd does not have")
+        variants[folder.name] = text
     return variants
 
 

@@ -13,15 +13,15 @@ import argparse
 import os
 import sys
 
-from cosim.cli import (build, chapter5, describe, frequency_response, optimise, report, simulate, size_actuator,
-                       step_response, sweep, validate)
+from cosim.cli import (build, chapter5, describe, design, frequency_response, optimise, report, simulate,
+                       size_actuator, step_response, sweep, tradeoff, validate)
 from cosim.errors import SuspensionError
 
 # The optional analysis stack (pyproject's extra "analysis"): a command that needs a missing part says so.
 ANALYSIS_STACK = ("matplotlib", "control", "dask", "distributed", "pyarrow")
 # In the order --help lists them.
 COMMANDS = (build, validate, simulate, step_response, describe, frequency_response, optimise, size_actuator, sweep,
-            chapter5, report)
+            chapter5, design, tradeoff, report)
 
 
 def make_parser() -> argparse.ArgumentParser:

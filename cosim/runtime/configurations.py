@@ -1,15 +1,20 @@
 """Write configurations: SSP parameter sets (.ssv), one per component instance.
 
 A new configuration is written as a copy of an existing one with some values
-changed, so that it keeps every parameter, its unit and the SSV layout.
+changed, so that it keeps every parameter, its unit and the SSV layout; an instance
+that runs another FMU in the new configuration (another controller) gets a parameter
+set of its own, and the choice of FMU is recorded in ``ssp/components.toml``, from which
+the build writes the configuration's SSD (cosim.build.fmus.variant_ssds).
 """
 
 from __future__ import annotations
 
+import re
 import shutil
 import tempfile
+import tomllib
 from pathlib import Path
-from typing import Mapping
+from typing import Any, Mapping
 
 from lxml import etree
 
@@ -20,11 +25,17 @@ from fmu_runtime.declarations import BASE_UNITS
 SSV_NAMESPACE = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 
 
-def write_configuration(source: Path, target: Path, description: str, values: Mapping[str, float]) -> Path:
+COMPONENT_CHOICES = "components.toml"  # in the SSP sources: configuration -> {instance: model}
+
+
+def write_configuration(source: Path, target: Path, description: str, values: Mapping[str, float],
+                        sets: Mapping[str, Mapping[str, tuple[Any, str]]] | None = None) -> Path:
     """Copy the configuration folder ``source`` to ``target`` with ``values`` changed.
 
     ``values`` maps ``instance.variable`` to a Real value (SI) or, for a Boolean
-    parameter, a bool. The folder is replaced whole, never left half-written.
+    parameter, a bool. ``sets`` gives instances a parameter set of their own instead of the
+    source's (``{instance: {variable: (value, unit)}}``, as :func:`write_parameter_set`). The
+    folder is replaced whole, never left half-written.
 
     Raises:
         ConfigurationError: for a name that the source configuration does not set, or
@@ -34,7 +45,10 @@ def write_configuration(source: Path, target: Path, description: str, values: Ma
         raise ConfigurationError(f"no parameter set (.ssv files) in {source}")
     remaining = dict(values)
     documents = {}
+    sets = dict(sets or {})
     for ssv in sorted(source.glob("*.ssv")):
+        if ssv.stem in sets:
+            continue
         document = etree.parse(str(ssv))
         root = document.getroot()
         root.set("name", target.name)
@@ -56,6 +70,8 @@ def write_configuration(source: Path, target: Path, description: str, values: Ma
     try:
         for name, document in documents.items():
             document.write(str(staging / name), xml_declaration=True, encoding="UTF-8", pretty_print=True)
+        for instance, set_values in sets.items():
+            write_parameter_set(staging / f"{instance}.ssv", target.name, description, set_values)
         if target.exists():
             shutil.rmtree(target)
         staging.rename(target)
@@ -64,8 +80,9 @@ def write_configuration(source: Path, target: Path, description: str, values: Ma
     return target
 
 
-def write_parameter_set(path: Path, set_name: str, description: str, values: Mapping[str, tuple[float, str]]) -> Path:
-    """Write one .ssv of Real parameters: ``values`` maps a name to (value, unit), SI.
+def write_parameter_set(path: Path, set_name: str, description: str, values: Mapping[str, tuple[Any, str]]) -> Path:
+    """Write one .ssv: ``values`` maps a name to (value, unit), SI; a str value is a String
+    parameter and a bool a Boolean one (their unit is ignored).
 
     The units are declared with their SI base units (fmu_runtime.declarations.BASE_UNITS).
     """
@@ -75,11 +92,49 @@ def write_parameter_set(path: Path, set_name: str, description: str, values: Map
     parameters = etree.SubElement(root, f"{{{SSV_NAMESPACE}}}Parameters")
     for name, (value, unit) in values.items():
         parameter = etree.SubElement(parameters, f"{{{SSV_NAMESPACE}}}Parameter", name=name)
-        etree.SubElement(parameter, f"{{{SSV_NAMESPACE}}}Real", value=repr(float(value)), unit=unit)
+        if isinstance(value, bool):
+            etree.SubElement(parameter, f"{{{SSV_NAMESPACE}}}Boolean", value="true" if value else "false")
+        elif isinstance(value, str):
+            etree.SubElement(parameter, f"{{{SSV_NAMESPACE}}}String", value=value)
+        else:
+            etree.SubElement(parameter, f"{{{SSV_NAMESPACE}}}Real", value=repr(float(value)), unit=unit)
     units = etree.SubElement(root, f"{{{SSV_NAMESPACE}}}Units")
-    for unit in sorted({unit for _, unit in values.values()}):
+    for unit in sorted({unit for value, unit in values.values() if not isinstance(value, (bool, str))}):
         element = etree.SubElement(units, f"{{{ssc}}}Unit", name=unit)
         etree.SubElement(element, f"{{{ssc}}}BaseUnit", {k: str(v) for k, v in BASE_UNITS[unit].items()})
     with atomic_output(path) as partial:
         etree.ElementTree(root).write(str(partial), xml_declaration=True, encoding="UTF-8", pretty_print=True)
+    return path
+
+
+def component_choices(sources: Path) -> dict[str, dict[str, str]]:
+    """``{configuration: {instance: model}}`` from ``components.toml`` in the SSP sources
+    (empty when there is none): the configurations that run other FMUs than SystemStructure.ssd's."""
+    path = sources / COMPONENT_CHOICES
+    if not path.is_file():
+        return {}
+    try:
+        choices = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as error:
+        raise ConfigurationError(f"{path}: {error}") from None
+    for configuration, instances in choices.items():
+        if not isinstance(instances, dict) or not all(isinstance(m, str) for m in instances.values()):
+            raise ConfigurationError(f"{path}: [{configuration}] must map instance names to model names, "
+                                     'e.g. controller = "SkyhookController"')
+    return choices
+
+
+def choose_components(sources: Path, configuration: str, instances: Mapping[str, str]) -> Path:
+    """Record in ``components.toml`` that ``configuration`` runs ``instances`` (instance -> model)."""
+    choices = component_choices(sources)
+    choices[configuration] = dict(instances)
+    lines = ["# Configurations that run other FMUs than SystemStructure.ssd's: for each, instance = model.",
+             "# The build writes each one's SSD from SystemStructure.ssd with those components swapped.", ""]
+    for name in sorted(choices):
+        lines.append(f'["{name}"]' if not re.fullmatch(r"[A-Za-z0-9_-]+", name) else f"[{name}]")
+        lines += [f'{instance} = "{model}"' for instance, model in sorted(choices[name].items())]
+        lines.append("")
+    path = sources / COMPONENT_CHOICES
+    with atomic_output(path) as partial:
+        partial.write_text("\n".join(lines))
     return path

@@ -160,7 +160,8 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
     finally:  # a whole run hands its FMUs back for the next (fmi2Reset); a failed one frees them
         for instance in instances.values():
             pool.release(instance) if completed else instance.free()
-    return Result(["time", *columns], data, configuration=configuration or "", step_size=step_size)
+    used = {f"{instance}.{name}": value for instance, values in parameters.items() for name, value in values.items()}
+    return Result(["time", *columns], data, configuration=configuration or "", step_size=step_size, parameters=used)
 
 
 class HeldInputsWarning(UserWarning):

@@ -13,14 +13,17 @@ class Result:
     """Every output of every component at every communication point (SI units).
 
     ``result["plant.body.a"]`` is a column; ``result.values`` the structured array. To
-    look at it: ``cosim.report.plots.plot_overview(result)``.
+    look at it: ``cosim.report.plots.plot_overview(result)``. ``parameters`` holds the
+    parameter values the run used, as ``instance.variable`` (empty where unknown).
     """
 
-    def __init__(self, columns: list[str], data: np.ndarray, configuration: str = "", step_size: float = 0.0):
+    def __init__(self, columns: list[str], data: np.ndarray, configuration: str = "", step_size: float = 0.0,
+                 parameters: dict | None = None):
         self.columns = list(columns)
         self.data = data
         self.configuration = configuration
         self.step_size = step_size
+        self.parameters = dict(parameters or {})
 
     @property
     def values(self) -> np.ndarray:

@@ -1,0 +1,35 @@
+"""The connectors every controller shares (SPEC section 3): the six sensor inputs, with their
+input derivatives, and the commanded current with its derivatives.
+
+A controller is a law of the sensors; a new law keeps these names, so that an SSP variant swaps
+it for another without touching the connections.
+"""
+
+from __future__ import annotations
+
+from fmu_runtime.declarations import INPUT, OUTPUT, Variable, derivative_name, with_derivatives
+
+SENSORS = ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a")
+INPUTS = with_derivatives((
+    Variable("wheel.z", INPUT, "m", "Measured wheel displacement (x1)"),
+    Variable("wheel.v", INPUT, "m/s", "Measured wheel velocity (x1')"),
+    Variable("wheel.a", INPUT, "m/s2", "Measured wheel acceleration (x1'')"),
+    Variable("body.z", INPUT, "m", "Measured body displacement (x2)"),
+    Variable("body.v", INPUT, "m/s", "Measured body velocity (x2')"),
+    Variable("body.a", INPUT, "m/s2", "Measured body acceleration (x2'')"),
+))
+SENSOR_RATES = tuple(derivative_name(n) for n in SENSORS)
+SENSOR_SECOND = tuple(derivative_name(n, 2) for n in SENSORS)
+OUTPUTS = (
+    Variable("current", OUTPUT, "A", "Commanded valve current (i)", depends_on=SENSORS),
+    Variable("der(current)", OUTPUT, "A/s", "Current rate, the law applied to the sensors' rates",
+             depends_on=SENSOR_RATES),
+    Variable("der(der(current))", OUTPUT, "A/s2", "Second derivative of the current", depends_on=SENSOR_SECOND),
+)
+
+
+def linear_current(gains: tuple[float, ...], values: tuple[float, ...]) -> float:
+    """The current of a linear law: ``gains`` [A per unit] on the sensors, in SENSORS order."""
+    k1, k2, k3, k4, k5, k6 = gains
+    x1, v1, a1, x2, v2, a2 = values
+    return k1 * x1 + k2 * v1 + k3 * a1 + k4 * x2 + k5 * v2 + k6 * a2

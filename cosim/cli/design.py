@@ -1,0 +1,109 @@
+"""``suspension design {lqr,hinf,skyhook}``: feedback laws beyond the thesis, written as configurations."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from cosim.cli.common import command, ssp_option, write_option, written_folder
+from cosim.errors import ConfigurationError
+
+BASE = "thesis-ch4-optimised"  # the car and actuator the designs act on: the thesis's optimised actuator
+WEIGHTS = (("--comfort", "comfort", 1.0, "on body acceleration x2'' [s4/m2]"),
+           ("--tire-load", "tire_load", 1.0 / 314.6 ** 2, "on the dynamic tire load K1 (x0 - x1) [1/N2]"),
+           ("--travel", "travel", 1.0 / 0.05 ** 2, "on suspension travel x2 - x1 [1/m2]"),
+           ("--force", "force", 1.0 / 2000.0 ** 2, "on the actuator force F [1/N2], > 0"))
+
+
+def add_parser(commands) -> None:
+    parser = command(commands, "design", "design a feedback law beyond the thesis (LQR, H-infinity state feedback, "
+                                         "skyhook) and write it as a configuration")
+    laws = parser.add_subparsers(dest="law", required=True, metavar="LAW")
+    lqr = laws.add_parser("lqr", help="LQR state feedback (python-control lqr) for the StateFeedbackController",
+                          description="LQR state feedback u = -K x on x = [x1 - x0, x1', x2 - x1, x2'], minimising "
+                                      "the integral of the weighted squares of comfort, tire load, travel and force "
+                                      "(SI weights; see cosim.analysis.design).")
+    hinf = laws.add_parser("hinf", help="H-infinity full-information state feedback (python-control, slycot)",
+                           description="H-infinity state feedback: the least gamma from road velocity to the "
+                                       "weighted outputs (bisection on the game Riccati equation), the gain at "
+                                       "--margin times it; its norm checked by python-control's linfnorm (slycot).")
+    hinf.add_argument("--margin", type=float, default=1.2, help="gamma over its least value (default: %(default)s)")
+    sky = laws.add_parser("skyhook", help="skyhook / groundhook / hybrid damping for the SkyhookController",
+                          description="F = -alpha c_sky x2' + (1 - alpha) c_ground x1', active or semi-active, "
+                                      "turned into current through the actuator.")
+    sky.add_argument("--sky", type=float, default=4000.0, help="c_sky in N s/m (default: %(default)s)")
+    sky.add_argument("--ground", type=float, default=4000.0, help="c_ground in N s/m (default: %(default)s)")
+    sky.add_argument("--blend", type=float, default=1.0, help="alpha, 1 skyhook to 0 groundhook (default: %(default)s)")
+    sky.add_argument("--mode", choices=("active", "semi-active"), default="active", help="default: %(default)s")
+    sky.add_argument("--replaced", type=float, default=0.5,
+                     help="part of the shock absorber B the law cancels, 0 to 1, besides the actuator's C1 "
+                          "(default: %(default)s)")
+    for law, sub in (("lqr", lqr), ("hinf", hinf), ("skyhook", sky)):
+        ssp_option(sub)
+        sub.add_argument("--base", default=BASE, metavar="NAME",
+                         help="configuration giving the car and the actuator (default: %(default)s)")
+        if law != "skyhook":
+            for option, dest, default, text in WEIGHTS:
+                sub.add_argument(option, dest=dest, type=float, default=default,
+                                 help=f"weight {text} (default: %(default).4g)")
+        sub.add_argument("--road-class", default="C", metavar="A-H",
+                         help="ISO 8608 class of the road the report of the design and the configuration use "
+                              "(default: %(default)s)")
+        sub.add_argument("--speed", type=float, default=20.0, help="vehicle speed in m/s (default: %(default)s)")
+        sub.add_argument("--seed", type=int, default=1, help="seed of the random road (default: %(default)s)")
+        sub.add_argument("--name", default=f"{law}-custom", help="configuration name (default: %(default)s)")
+        write_option(sub, "the design as a configuration (and its controller in ssp/components.toml)")
+        sub.set_defaults(handler=run)
+
+
+def run(arguments: argparse.Namespace) -> int:
+    from cosim.analysis import design
+    from cosim.analysis.linear import LinearModel
+    from cosim.analysis.random_road import RandomRoad
+    from cosim.paths import configurations_folder
+    from cosim.runtime import load_system, parameter_values
+
+    road = RandomRoad(arguments.road_class, arguments.speed, arguments.seed)
+    with load_system(Path(arguments.ssp)) as system:
+        values = parameter_values(system, arguments.base)
+    model = design.design_model(values)
+    if arguments.law == "skyhook":
+        if not (0.0 <= arguments.replaced <= 1.0 and math.isfinite(arguments.replaced)):
+            raise ConfigurationError(f"--replaced {arguments.replaced!r}: expected a number in [0, 1]")
+        controller = design.skyhook_values(arguments.sky, arguments.ground, arguments.blend, arguments.mode,
+                                           model.parameters, arguments.replaced)
+        summary = (f"{arguments.mode} hybrid skyhook c_sky = {arguments.sky:g} N s/m, c_ground = "
+                   f"{arguments.ground:g} N s/m, alpha = {arguments.blend:g}, cancelling C1 and "
+                   f"{arguments.replaced:g} of B")
+    else:
+        weights = design.Weights(*(getattr(arguments, dest) for _, dest, _, _ in WEIGHTS))
+        listed = ", ".join(f"{dest} {getattr(weights, dest):.4g}" for _, dest, _, _ in WEIGHTS)
+        if arguments.law == "lqr":
+            gains = design.lqr_gains(model, weights)
+            summary = f"LQR, weights (SI) {listed}"
+        else:
+            found = design.hinf_gains(model, weights, arguments.margin)
+            gains = found.gains
+            summary = (f"H-infinity state feedback, weights (SI) {listed}: gamma = {found.gamma:.4g} "
+                       f"({arguments.margin:g} x the least, {found.gamma_min:.4g}), closed-loop norm "
+                       f"{found.norm:.4g} (slycot AB13DD)")
+        print("force gains K [N per unit of x1 - x0, x1', x2 - x1, x2']: "
+              + ", ".join(f"{k:.6g}" for k in gains))
+        controller = design.state_feedback_values(model, gains)
+    print(summary)
+    for name, (value, unit) in controller.items():
+        print(f"  controller.{name} = {value!r} {unit}".rstrip())
+    closed = {key: value for key, value in values.items() if not key.startswith("controller.")}
+    closed.update({f"controller.{name}": value for name, (value, _) in controller.items()})
+    if arguments.law != "skyhook" or arguments.mode == "active":  # semi-active skyhook is not linear
+        print(design.describe_design(LinearModel.from_values(closed), road))
+    write_to = written_folder(arguments.write)
+    if write_to is not None:
+        description = (f"Beyond the thesis: {summary}; the car and actuator of {arguments.base}; road: "
+                       f"{road.label()}, written by 'suspension design {arguments.law}'")
+        target = design.write_design(write_to, arguments.name, configurations_folder() / arguments.base,
+                                     design.CONTROLLER_MODELS[arguments.law], controller, road, description)
+        print(f"wrote {target} (controller {design.CONTROLLER_MODELS[arguments.law]}, recorded in "
+              f"{write_to.parent / 'components.toml'}); then run 'suspension build'")
+    return 0

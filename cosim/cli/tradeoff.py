@@ -1,0 +1,53 @@
+"""``suspension tradeoff``: each controller family's comfort / road-holding / travel trade-off on an
+ISO 8608 road, on Dask."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from cosim.analysis.defaults import TRADEOFF_CLASS, TRADEOFF_FAMILIES, TRADEOFF_SPEED
+from cosim.cli.common import command, ssp_option
+
+
+def add_parser(commands) -> None:
+    parser = command(commands, "tradeoff", "sweep each controller family's design parameters over an ISO 8608 "
+                                           "road and plot the comfort / road-holding / travel trade-off")
+    ssp_option(parser)
+    parser.add_argument("--families", nargs="+", choices=TRADEOFF_FAMILIES, default=list(TRADEOFF_FAMILIES),
+                        help="families to sweep (default: all); the passive car, the thesis's and the shipped "
+                             "designs are always marked")
+    parser.add_argument("--road-class", default=TRADEOFF_CLASS, metavar="A-H",
+                        help="ISO 8608 road class (default: %(default)s)")
+    parser.add_argument("--speed", type=float, default=TRADEOFF_SPEED, help="vehicle speed in m/s "
+                        "(default: %(default)s)")
+    parser.add_argument("--seed", type=int, default=1, help="seed of the road's phases (default: %(default)s)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="worker processes of the local Dask cluster (default: one per core; 1: no Dask)")
+    parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                        help="run on this existing dask.distributed cluster instead")
+    parser.add_argument("--out-dir", default="out", help="folder for tradeoff.parquet, tradeoff.csv and "
+                        "tradeoff.png (default: %(default)s); its cache/ keeps a study of the same SSP and road")
+    parser.add_argument("--no-cache", action="store_true", help="run every case again")
+    parser.set_defaults(handler=run)
+
+
+def run(arguments) -> int:
+    from cosim.analysis.parallel import Engine
+    from cosim.analysis.random_road import RandomRoad
+    from cosim.analysis.tradeoff import run_tradeoff, write_table
+    from cosim.report.beyond import analytic_check, comparison_table, front_summary, plot_tradeoff, save
+
+    road = RandomRoad(arguments.road_class, arguments.speed, arguments.seed)
+    out = Path(arguments.out_dir)
+    with Engine(arguments.workers, arguments.scheduler) as engine:
+        rows = run_tradeoff(Path(arguments.ssp), road, arguments.families, engine,
+                            None if arguments.no_cache else out / "cache")
+    for path in write_table(rows, out):
+        print(f"wrote {path}")
+    print(f"wrote {save(plot_tradeoff(rows, road.label()), out / 'tradeoff.png')}")
+    failed = [r for r in rows if r["status"] != "ok"]
+    print(f"{len(rows)} cases on {road.label()}: {len(rows) - len(failed)} ok, {len(failed)} failed")
+    for row in failed:
+        print(f"  {row['family']} {row['label']}: {row['error']}")
+    print("\n".join(["", *front_summary(rows), "", *comparison_table(rows), "", *analytic_check(rows)[0]]))
+    return 0
