@@ -13,7 +13,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from controller.sensors import INPUTS, OUTPUTS, SENSORS  # noqa: F401  (the connectors, shared by every law)
 from fmu_runtime.declarations import LBF_PER_FT, LBF_PER_MA, parameter, validate_fields
 
 

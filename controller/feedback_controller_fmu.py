@@ -1,6 +1,7 @@
 """FMU wrapper of the feedback law: maps connectors to :mod:`controller.feedback_controller`."""
 
-from controller.feedback_controller import INPUTS, OUTPUTS, FeedbackController, FeedbackParameters
+from controller.feedback_controller import FeedbackController, FeedbackParameters
+from controller.sensors import INPUTS, OUTPUTS
 from fmu_runtime.fmi_slave import DeclaredSlave
 
 

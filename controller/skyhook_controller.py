@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from controller.sensors import INPUTS, OUTPUTS, SENSORS, linear_current  # noqa: F401  (the connectors)
+from controller.sensors import linear_current
 from fmu_runtime.declarations import LBF_PER_FT, LBF_PER_MA, parameter, validate_fields
 
 MODES = ("active", "semi-active")

@@ -71,6 +71,7 @@ OUTPUTS = (
 _TIME_TOLERANCE = 1e-9
 _LEVEL = {"z": 0.0, "v": 0.0, "a": 0.0, "der(a)": 0.0, "der(der(a))": 0.0}
 ROADS_FOLDER = "roads"  # in the FMU's resources: the shipped CSV roads
+_RESYNC = 64  # steps of the random road's angle recurrence between direct evaluations
 
 
 @dataclass(frozen=True)
@@ -139,6 +140,8 @@ class RoadProfile:
             self._cos = np.stack([amplitude, -amplitude * omega ** 2, amplitude * omega ** 4])
             self._sin = np.stack([-amplitude * omega, amplitude * omega ** 3])
             self._offset = float(np.sum(amplitude * np.cos(phase)))
+            self._last: tuple | None = None  # (elapsed, cosines, sines, steps since computed directly)
+            self._rotation: tuple | None = None  # (step, cos(omega step), sin(omega step))
         elif p.profile == "csv":
             self._abscissa, self._elevation, self._by_distance = read_csv_road(p.file, resources)
             self._slope = np.diff(self._elevation) / np.diff(self._abscissa)
@@ -159,8 +162,8 @@ class RoadProfile:
             return {"z": sine, "v": w * cosine, "a": -w ** 2 * sine, "der(a)": -w ** 3 * cosine,
                     "der(der(a))": w ** 4 * sine}
         if p.profile == "iso8608":
-            angle = self._omega * elapsed + self._phase
-            cosine, sine = self._cos @ np.cos(angle), self._sin @ np.sin(angle)
+            cosines, sines = self._trigonometry(elapsed)
+            cosine, sine = self._cos @ cosines, self._sin @ sines
             return {"z": float(cosine[0]) - self._offset, "v": float(sine[0]), "a": float(cosine[1]),
                     "der(a)": float(sine[1]), "der(der(a))": float(cosine[2])}
         if p.profile in ("bump", "pothole"):
@@ -173,6 +176,29 @@ class RoadProfile:
             return {"z": half * (1.0 - cosine), "v": half * w * sine, "a": half * w ** 2 * cosine,
                     "der(a)": -half * w ** 3 * sine, "der(der(a))": -half * w ** 4 * cosine}
         return self._csv(elapsed if started else -1.0)
+
+    def _trigonometry(self, elapsed: float) -> tuple[np.ndarray, np.ndarray]:
+        """cos and sin of every line's angle at ``elapsed``. A master steps on: one step on from the
+        last time, the angles turn by the same omega h, and the sums of angles give them from the
+        last ones in a third of the time of cos and sin (recomputed directly every _RESYNC steps,
+        so that the rounding stays below 1e-10 of each output's RMS)."""
+        last, rotation = self._last, self._rotation
+        if last is not None and elapsed == last[0]:
+            return last[1], last[2]
+        if last is not None and rotation is not None and last[3] < _RESYNC \
+                and abs(elapsed - last[0] - rotation[0]) <= 1e-12 * max(1.0, elapsed):
+            _, cosines, sines, count = last
+            turn_cos, turn_sin = rotation[1], rotation[2]
+            cosines, sines = cosines * turn_cos - sines * turn_sin, sines * turn_cos + cosines * turn_sin
+            self._last = (elapsed, cosines, sines, count + 1)
+            return cosines, sines
+        angle = self._omega * elapsed + self._phase
+        cosines, sines = np.cos(angle), np.sin(angle)
+        if last is not None and elapsed > last[0] and (rotation is None or rotation[0] != elapsed - last[0]):
+            step = elapsed - last[0]
+            self._rotation = (step, np.cos(self._omega * step), np.sin(self._omega * step))
+        self._last = (elapsed, cosines, sines, 0)
+        return cosines, sines
 
     def _csv(self, elapsed: float) -> dict[str, float]:
         rate = self.parameters.speed if self._by_distance else 1.0

@@ -28,11 +28,15 @@ class Case:
 
 
 def cases(system) -> list[Case]:
-    """Every shipped configuration: its own road step; ch. V configurations at +-3 and +-4 in."""
+    """Every shipped configuration on a road step: its own step; ch. V configurations at +-3 and +-4 in.
+    (The configurations beyond the thesis run a random road; tests/test_beyond.py checks their
+    co-simulation against the linear loop.)"""
     from cosim.runtime.parameters import parameter_values
 
     found = []
     for configuration in system.configurations:
+        if parameter_values(system, configuration)["road.profile"] != "step":
+            continue
         heights = CH5_HEIGHTS if "ch5" in configuration else (parameter_values(system, configuration)["road.height"],)
         found += [Case(configuration, height) for height in heights]
     return found

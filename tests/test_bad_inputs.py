@@ -20,6 +20,8 @@ from actuator.hydraulic_actuator import HydraulicActuatorParameters
 from actuator.linear_actuator import LinearActuatorParameters
 from conftest import SSP, edited_ssp, run_cli
 from controller.feedback_controller import FeedbackParameters
+from controller.skyhook_controller import SkyhookParameters
+from controller.state_feedback_controller import StateFeedbackParameters
 from cosim import load_system, simulate
 from fmu_runtime.declarations import parameter_declarations
 from cosim.errors import ConfigurationError, ParameterError
@@ -31,14 +33,15 @@ from test_fmus import Driven
 COMPONENTS = [("plant", "passive", QuarterCarParameters), ("road", "passive", RoadProfileParameters),
               ("actuator", "passive", LinearActuatorParameters),
               ("actuator", "thesis-ch4-optimised-hydraulic", HydraulicActuatorParameters),
-              ("controller", "passive", FeedbackParameters)]
+              ("controller", "passive", FeedbackParameters), ("controller", "skyhook-comfort", SkyhookParameters),
+              ("controller", "lqr-balanced", StateFeedbackParameters)]
 
 
 def _bad_values(declaration) -> list:
     """Out of the physical range (just beyond each finite bound, or the bound itself when it
     is excluded), NaN and both infinities; for a String, a value not among its choices."""
     if declaration.kind == "String":
-        return ["bumpy"]
+        return ["bumpy"] if declaration.choices else []  # a free text (a file name) is checked where it is used
     if declaration.kind != "Real":
         return []
     values = [math.nan, math.inf, -math.inf]

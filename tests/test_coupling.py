@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from coupling_cases import CH5_HEIGHTS, INCH, STOP_TIME, Case, errors, reference
+from cosim.analysis.defaults import BEYOND
 from cosim import simulate
 from cosim.runtime.schedule import DEFAULT_COUPLING
 
@@ -32,7 +33,9 @@ CASES = [Case(c, 4 * INCH) for c in CONFIGURATIONS] + [Case(c, h) for c in CH5 f
 
 
 def test_the_cases_cover_every_shipped_configuration(system):
-    assert {c.configuration for c in CASES} == set(system.configurations)
+    """Every configuration on a road step; the others are those beyond the thesis, on a random road,
+    whose co-simulation tests/test_beyond.py holds to the linear loop."""
+    assert set(system.configurations) - {c.configuration for c in CASES} == set(BEYOND)
 
 
 def _errors(system, case: Case, step_size: float, coupling: str = DEFAULT_COUPLING) -> dict[str, float]:

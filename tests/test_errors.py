@@ -43,7 +43,7 @@ def test_unknown_set_name_lists_the_known_ones(system):
 
 
 def test_unknown_configuration_lists_the_known_ones(system):
-    with pytest.raises(ConfigurationError, match="unknown configuration 'sporty'.*passive, thesis-ch4-initial"):
+    with pytest.raises(ConfigurationError, match="unknown configuration 'sporty'.*passive, .*thesis-ch4-initial"):
         simulate(system, "sporty", stop_time=0.1)
 
 

@@ -19,6 +19,8 @@ EXPECTED_DEPENDENCIES = {
     "HydraulicActuator": {"force": set(), "pressure": set(), "flow": set(), "supply.flow": set(),
                           "spool.position": set()},
     "FeedbackController": {"current": set(_SENSORS)},
+    "SkyhookController": {"current": set(_SENSORS)},
+    "StateFeedbackController": {"current": set(_SENSORS)},
     "RoadProfile": {"z": set(), "v": set(), "a": set()},
 }
 

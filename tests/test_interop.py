@@ -13,7 +13,9 @@ from cosim.runtime.libcosim import run_libcosim
 
 CONFIGURATIONS = ["passive", "thesis-ch4-initial", "thesis-ch4-stage1", "thesis-ch4-optimised", "thesis-ch4-stage3",
                   "thesis-ch4-stage4", "thesis-ch4-optimised-hydraulic", "thesis-ch4-optimised-scaled", "thesis-ch5-asymmetric",
-                  "thesis-ch5-cancellation-dip", "thesis-ch5-cancellation-bump", "thesis-ch5-cancellation"]
+                  "thesis-ch5-cancellation-dip", "thesis-ch5-cancellation-bump", "thesis-ch5-cancellation",
+                  "skyhook-comfort", "skyhook-hybrid", "skyhook-semi-active", "lqr-comfort", "lqr-balanced",
+                  "lqr-handling", "hinf-balanced"]
 
 
 def test_every_shipped_configuration_is_tested(system):

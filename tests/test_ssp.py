@@ -39,7 +39,7 @@ def test_ssd_and_ssv_validate_against_the_ssp_1_0_schemas():
     for ssd in ssds:
         assert ssd_schema.validate(etree.parse(ssd)), (ssd, ssd_schema.error_log)
     files = glob.glob(str(REPOSITORY / "ssp" / "parameters" / "*" / "*.ssv"))
-    assert len(files) == 4 * 12  # four instances, twelve configurations
+    assert len(files) == 4 * 19  # four instances, nineteen configurations
     for ssv in files:
         assert ssv_schema.validate(etree.parse(ssv)), (ssv, ssv_schema.error_log)
 

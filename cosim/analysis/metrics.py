@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import cumulative_trapezoid
+from scipy.signal import cont2discrete, lfilter
 
 from cosim.errors import ConfigurationError
 from cosim.runtime.results import Result
@@ -96,14 +97,20 @@ def wk_response(frequency: np.ndarray) -> np.ndarray:
 
 
 def wk_weighted(signal: np.ndarray, time: np.ndarray) -> np.ndarray:
-    """``signal`` filtered by Wk, from rest at ``time[0]`` (the sections in turn, each exact for
-    a signal linear between samples: scipy.signal.lsim's first-order hold)."""
-    from scipy.signal import lsim
+    """``signal`` filtered by Wk, from rest at ``time[0]``: each section discretised exactly for a
+    signal linear between samples (first-order hold, scipy.signal.cont2discrete) and run by lfilter.
 
-    weighted = np.asarray(signal, dtype=float)
+    Raises:
+        ConfigurationError: for samples not evenly spaced in time (a run's results always are).
+    """
     relative = np.asarray(time, dtype=float) - time[0]
+    steps = np.diff(relative)
+    if steps.size == 0 or not np.all(steps > 0) or np.ptp(steps) > 1e-6 * steps[0]:
+        raise ConfigurationError("the Wk filter needs samples evenly spaced in time (at least two)")
+    weighted = np.asarray(signal, dtype=float)
     for numerator, denominator in wk_sections():
-        weighted = lsim((numerator, denominator), weighted, relative, interp=True)[1]
+        b, a, _ = cont2discrete((numerator, denominator), float(steps.mean()), method="foh")
+        weighted = lfilter(np.ravel(b), a, weighted)
     return weighted
 
 

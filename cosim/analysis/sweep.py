@@ -20,47 +20,83 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
-from cosim.analysis.metrics import airborne_time, integral_square, peak, root_mean_square
+from cosim.analysis.metrics import RideMetrics, integral_square, peak, ride_metrics, root_mean_square
 from cosim.analysis.parallel import Engine
 from cosim.errors import ConfigurationError, SuspensionError
 from cosim.files import atomic_output, write_csv
 from cosim.runtime import communication_steps, load_system, resolve_parameters, simulate
+from plant.road_profile import ISO8608_CLASSES
 
-METRICS = ("ise_body_acceleration", "rms_body_acceleration", "peak_suspension_deflection", "peak_tire_force",
-           "rms_tire_force", "airborne_time")
-UNITS = {"ise_body_acceleration": "m2/s3", "rms_body_acceleration": "m/s2", "peak_suspension_deflection": "m",
-         "peak_tire_force": "N", "rms_tire_force": "N", "airborne_time": "s"}
+STEP_METRICS = ("ise_body_acceleration", "peak_suspension_deflection", "peak_tire_force", "rms_tire_force")
+METRICS = (*STEP_METRICS, *RideMetrics.UNITS)
+UNITS = {"ise_body_acceleration": "m2/s3", "peak_suspension_deflection": "m", "peak_tire_force": "N",
+         "rms_tire_force": "N", **RideMetrics.UNITS}
+ROAD_FORMS = ("step:HEIGHT[:TIME]", "sine:AMPLITUDE:FREQUENCY", "iso8608:CLASS:SPEED[:SEED]",
+              "bump:HEIGHT:LENGTH:SPEED", "pothole:DEPTH:LENGTH:SPEED", "csv:FILE[:SPEED]")
 
 
 @dataclass(frozen=True)
 class Road:
-    """A road input of the sweep: a RoadProfile setting."""
+    """A road input of the sweep: a RoadProfile setting (SI units; see plant.road_profile)."""
 
-    profile: str  # step or sine
-    height: float  # m: step height or sine amplitude
+    profile: str  # step, sine, iso8608, bump, pothole or csv
+    height: float = 0.0  # m: step height, sine amplitude, bump height or pothole depth
     frequency: float = 0.0  # rad/s, sine only
-    time: float = 0.1  # s: step time or sine start
+    time: float = 0.1  # s: when the profile starts
+    speed: float = 20.0  # m/s: iso8608, bump, pothole, csv by distance
+    road_class: str = "C"  # iso8608
+    seed: int = 1  # iso8608
+    length: float = 1.0  # m: bump or pothole
+    file: str = ""  # csv
 
     @classmethod
     def parse(cls, text: str) -> "Road":
-        """``step:HEIGHT[:TIME]`` or ``sine:AMPLITUDE:FREQUENCY``, SI units (m, rad/s, s)."""
+        """One of ROAD_FORMS, SI units (m, s, rad/s, m/s); a random road starts at 0 s."""
         parts = text.split(":")
+        kind, count = parts[0], len(parts)
         try:
-            if parts[0] == "step" and len(parts) in (2, 3):
-                return cls("step", float(parts[1]), 0.0, float(parts[2]) if len(parts) == 3 else 0.1)
-            if parts[0] == "sine" and len(parts) == 3:
+            if kind == "step" and count in (2, 3):
+                return cls("step", float(parts[1]), time=float(parts[2]) if count == 3 else 0.1)
+            if kind == "sine" and count == 3:
                 return cls("sine", float(parts[1]), float(parts[2]), 0.0)
+            if kind == "iso8608" and count in (3, 4) and parts[1] in ISO8608_CLASSES:
+                return cls("iso8608", time=0.0, road_class=parts[1], speed=float(parts[2]),
+                           seed=int(parts[3]) if count == 4 else 1)
+            if kind in ("bump", "pothole") and count == 4:
+                return cls(kind, float(parts[1]), length=float(parts[2]), speed=float(parts[3]))
+            if kind == "csv" and count in (2, 3) and parts[1]:
+                return cls("csv", file=parts[1], speed=float(parts[2]) if count == 3 else 20.0, time=0.0)
         except ValueError:
             pass
-        raise ConfigurationError(f"road {text!r}: expected step:HEIGHT[:TIME] or sine:AMPLITUDE:FREQUENCY "
-                                 "(m, s, rad/s), e.g. step:0.1016 or sine:0.0254:8")
+        raise ConfigurationError(f"road {text!r}: expected one of {', '.join(ROAD_FORMS)} (m, s, rad/s, m/s; "
+                                 f"CLASS one of {', '.join(ISO8608_CLASSES)}), e.g. step:0.1016 or iso8608:C:20")
 
     def overrides(self) -> dict[str, Any]:
-        return {"road.profile": self.profile, "road.height": self.height, "road.time": self.time,
-                "road.frequency": self.frequency}
+        values = {"road.profile": self.profile, "road.time": self.time}
+        if self.profile in ("step", "sine", "bump", "pothole"):
+            values["road.height"] = self.height
+        if self.profile == "sine":
+            values["road.frequency"] = self.frequency
+        if self.profile in ("iso8608", "bump", "pothole", "csv"):
+            values["road.speed"] = self.speed
+        if self.profile == "iso8608":
+            values.update({"road.iso8608.class": self.road_class, "road.iso8608.seed": float(self.seed)})
+        if self.profile in ("bump", "pothole"):
+            values["road.length"] = self.length
+        if self.profile == "csv":
+            values["road.file"] = self.file
+        return values
 
     def label(self) -> str:
-        return f"step {self.height:g} m" if self.profile == "step" else f"sine {self.height:g} m {self.frequency:g} rad/s"
+        if self.profile == "step":
+            return f"step {self.height:g} m"
+        if self.profile == "sine":
+            return f"sine {self.height:g} m {self.frequency:g} rad/s"
+        if self.profile == "iso8608":
+            return f"ISO 8608 class {self.road_class} at {self.speed:g} m/s, seed {self.seed}"
+        if self.profile == "csv":
+            return f"csv {self.file}"
+        return f"{self.profile} {self.height:g} m over {self.length:g} m at {self.speed:g} m/s"
 
 
 @dataclass(frozen=True)
@@ -93,35 +129,38 @@ def cases(design: list[dict[str, float]], roads: list[Road]) -> list[Case]:
 
 # -- one case, in whichever process runs it -------------------------------------------------
 
-def run_case(system, case: Case, configuration: str | None, stop_time: float, step_size: float) -> dict[str, Any]:
+def run_case(system, case: Case, configuration: str | None, stop_time: float, step_size: float,
+             metrics_from: float = 0.0) -> dict[str, Any]:
     """Co-simulate one case; its row: metrics, or status ``failed`` and the error. Never raises
     for a failure of the case itself."""
-    row: dict[str, Any] = {"case": case.index, **case.parameters, "road.profile": case.road.profile,
-                           "road.height": case.road.height, "road.frequency": case.road.frequency}
+    row: dict[str, Any] = {"case": case.index, **case.parameters, "road": case.road.label(),
+                           "road.profile": case.road.profile, "road.height": case.road.height,
+                           "road.frequency": case.road.frequency}
     try:
         result = simulate(system, configuration, {**case.road.overrides(), **case.parameters},
                           stop_time=stop_time, step_size=step_size)
-        row.update(status="ok", error="", **case_metrics(result))
+        row.update(status="ok", error="", **case_metrics(result, metrics_from))
     except SuspensionError as error:
         row.update(status="failed", error=str(error).splitlines()[0], **{m: math.nan for m in METRICS})
     return row
 
 
-def case_metrics(result) -> dict[str, float]:
-    """Integral-square and RMS body acceleration, peak deflection, peak and RMS dynamic tire force
-    (from static equilibrium), time with the tire off the road."""
+def case_metrics(result, metrics_from: float = 0.0) -> dict[str, float]:
+    """Integral-square body acceleration, peak deflection, peak and RMS dynamic tire force (from
+    static equilibrium) over the whole run; the ride metrics (cosim.analysis.metrics.ride_metrics)
+    from ``metrics_from`` on."""
     return {"ise_body_acceleration": integral_square(result),
-            "rms_body_acceleration": root_mean_square(result, "plant.body.a"),
             "peak_suspension_deflection": peak(result, "plant.suspension.deflection"),
             "peak_tire_force": peak(result, "plant.tire.force"),
             "rms_tire_force": root_mean_square(result, "plant.tire.force"),
-            "airborne_time": airborne_time(result)}
+            **ride_metrics(result, metrics_from).as_dict()}
 
 
 # -- the sweep ------------------------------------------------------------------------------
 
 def run_sweep(ssp: Path, configuration: str | None, all_cases: list[Case], stop_time: float, step_size: float,
-              workers: int | None = None, scheduler: str | None = None, progress: bool = True) -> list[dict]:
+              workers: int | None = None, scheduler: str | None = None, progress: bool = True,
+              metrics_from: float = 0.0) -> list[dict]:
     """Every case's row, in case order. ``workers=1`` without a scheduler runs in this process;
     otherwise on ``scheduler`` or on a local cluster of ``workers`` processes (default: one per
     core), see cosim.analysis.parallel.
@@ -130,7 +169,8 @@ def run_sweep(ssp: Path, configuration: str | None, all_cases: list[Case], stop_
         ConfigurationError: unknown parameter names or options, found before anything runs.
     """
     _check(ssp, configuration, all_cases, stop_time, step_size)
-    one_case = partial(run_case, configuration=configuration, stop_time=stop_time, step_size=step_size)
+    one_case = partial(run_case, configuration=configuration, stop_time=stop_time, step_size=step_size,
+                       metrics_from=metrics_from)
     with Engine(workers, scheduler) as engine:
         rows = engine.map(one_case, ssp, all_cases, unit="case", description="sweep", progress=progress)
     return sorted(rows, key=lambda row: row["case"])

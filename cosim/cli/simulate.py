@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from cosim.cli.common import assignments, command, configuration_option, run_options, set_option, ssp_option
@@ -32,6 +33,9 @@ def add_parser(commands) -> None:
                              "results up to the last complete step go to FILE.incomplete.csv instead and the "
                              "exit status is 2")
     parser.add_argument("--plot", metavar="FILE.png", help="plot body, suspension and actuator response")
+    parser.add_argument("--metrics-from", type=float, default=0.0, metavar="SECONDS",
+                        help="take the ride metrics (ISO 2631-1 a_w and VDV, tire load, travel, force, power) from "
+                             "this time on, e.g. 3 to leave out a random road's warm-up (default: %(default)s)")
     parser.set_defaults(handler=run)
 
 
@@ -58,6 +62,13 @@ def run(arguments) -> int:
         if name in result.columns:
             column = result[name]
             print(f"{name:30s} min {column.min(): .6g}  max {column.max(): .6g}")
+    from cosim.analysis.metrics import RideMetrics, ride_metrics
+
+    metrics = ride_metrics(result, arguments.metrics_from)
+    print(f"ride metrics from t = {arguments.metrics_from:g} s:")
+    for name, value in metrics.as_dict().items():
+        if not math.isnan(value):  # the hydraulic power is NaN for another actuator
+            print(f"  {name:32s} {value: .6g} {RideMetrics.UNITS[name]}")
     return 0
 
 

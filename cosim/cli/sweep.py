@@ -22,9 +22,14 @@ def add_parser(commands) -> None:
     parser.add_argument("--samples", type=int, default=10, help="random samples (default: %(default)s)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
     parser.add_argument("--road", action="append", default=None, metavar="ROAD",
-                        help="road input: step:HEIGHT[:TIME] or sine:AMPLITUDE:FREQUENCY (m, s, rad/s), repeatable "
+                        help="road input, repeatable: step:HEIGHT[:TIME], sine:AMPLITUDE:FREQUENCY, "
+                             "iso8608:CLASS:SPEED[:SEED], bump:HEIGHT:LENGTH:SPEED, pothole:DEPTH:LENGTH:SPEED or "
+                             "csv:FILE[:SPEED] (m, s, rad/s, m/s; see plant/README.md) "
                              f"(default: {' and '.join(DEFAULT_ROADS)})")
     run_options(parser, 3.0)
+    parser.add_argument("--metrics-from", type=float, default=0.0, metavar="SECONDS",
+                        help="take the ride metrics (a_w, VDV, tire load, travel, force, power) from this time on, "
+                             "e.g. 3 to leave out a random road's warm-up (default: %(default)s)")
     parser.add_argument("--workers", type=int, default=None,
                         help="worker processes of the local Dask cluster (default: one per core; 1: no Dask)")
     parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
@@ -48,7 +53,7 @@ def run(arguments) -> int:
              else "local cluster" if arguments.workers != 1 else "this process")
     print(f"{len(all_cases)} cases ({len(design)} design points x {len(roads)} roads), {where}")
     rows = run_sweep(Path(arguments.ssp), arguments.configuration, all_cases, arguments.stop_time,
-                     arguments.step_size, arguments.workers, arguments.scheduler)
+                     arguments.step_size, arguments.workers, arguments.scheduler, metrics_from=arguments.metrics_from)
     for path in write_table(rows, Path(arguments.out_dir)):
         print(f"wrote {path}")
     print(format_summary(rows))

@@ -21,6 +21,9 @@ def add_parser(commands) -> None:
     parser.add_argument("--speed", type=float, default=TRADEOFF_SPEED, help="vehicle speed in m/s "
                         "(default: %(default)s)")
     parser.add_argument("--seed", type=int, default=1, help="seed of the road's phases (default: %(default)s)")
+    parser.add_argument("--period", type=float, default=500.0, metavar="METRES",
+                        help="the road's repeat length L, run once after a 3 s warm-up: its spatial-frequency "
+                             "spacing is 1/L (default: %(default)s; at least 100)")
     parser.add_argument("--workers", type=int, default=None,
                         help="worker processes of the local Dask cluster (default: one per core; 1: no Dask)")
     parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
@@ -35,16 +38,17 @@ def run(arguments) -> int:
     from cosim.analysis.parallel import Engine
     from cosim.analysis.random_road import RandomRoad
     from cosim.analysis.tradeoff import run_tradeoff, write_table
-    from cosim.report.beyond import analytic_check, comparison_table, front_summary, plot_tradeoff, save
+    from cosim.report.beyond import analytic_check, comparison_table, front_summary, plot_tradeoff
+    from cosim.report.plots import save_figure
 
-    road = RandomRoad(arguments.road_class, arguments.speed, arguments.seed)
+    road = RandomRoad(arguments.road_class, arguments.speed, arguments.seed, arguments.period)
     out = Path(arguments.out_dir)
     with Engine(arguments.workers, arguments.scheduler) as engine:
         rows = run_tradeoff(Path(arguments.ssp), road, arguments.families, engine,
                             None if arguments.no_cache else out / "cache")
     for path in write_table(rows, out):
         print(f"wrote {path}")
-    print(f"wrote {save(plot_tradeoff(rows, road.label()), out / 'tradeoff.png')}")
+    print(f"wrote {save_figure(plot_tradeoff(rows, road.label()), out / 'tradeoff.png')}")
     failed = [r for r in rows if r["status"] != "ok"]
     print(f"{len(rows)} cases on {road.label()}: {len(rows) - len(failed)} ok, {len(failed)} failed")
     for row in failed:

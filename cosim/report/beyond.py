@@ -9,7 +9,11 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from cosim.analysis.tradeoff import FAMILIES, pareto
+from cosim.analysis.defaults import TRADEOFF_CLASS, TRADEOFF_SPEED
+from cosim.analysis.parallel import Engine
+from cosim.analysis.random_road import RandomRoad
+from cosim.analysis.tradeoff import FAMILIES, pareto, run_tradeoff, write_table
+from cosim.report.plots import save_figure
 
 COLOURS = {"passive": "tab:gray", "skyhook": "tab:blue", "lqr": "tab:green", "hinf": "tab:purple"}
 MARKERS = {"passive": "s", "thesis-ch4-initial": "^", "thesis-ch4-optimised": "v", "thesis-ch4-stage4": "D"}
@@ -154,7 +158,14 @@ def beyond_section(rows: list[dict], road_label: str, figure: str, table_files: 
     return lines
 
 
-def save(figure: Figure, path: Path) -> Path:
-    from cosim.report.plots import save_figure
-
-    return save_figure(figure, path)
+def write_beyond(ssp: Path, out_dir: Path, workers: int | None = None) -> list[str]:
+    """Run (or read back from ``out_dir/cache``) the trade-off study on the default road, write its
+    table and plot into ``out_dir``, and return the report section."""
+    road = RandomRoad(TRADEOFF_CLASS, TRADEOFF_SPEED)
+    with Engine(workers) as engine:
+        rows = run_tradeoff(ssp, road, engine=engine, cache=out_dir / "cache")
+    tables = write_table(rows, out_dir)
+    figure = save_figure(plot_tradeoff(rows, road.label()), out_dir / "tradeoff.png")
+    for path in (*tables, figure):
+        print(f"wrote {path}")
+    return ["", *beyond_section(rows, road.label(), figure.name, (tables[0].name, tables[1].name))]

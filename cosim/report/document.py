@@ -27,6 +27,7 @@ from cosim.analysis.parallel import Engine
 from cosim.analysis.step_response import format_table
 from cosim.errors import ConfigurationError
 from cosim.files import atomic_output
+from cosim.report.beyond import write_beyond
 from cosim.report.chapter5 import NONLINEAR_FIGURES, nonlinear_section
 from cosim.report.hydraulic import hydraulic_section
 from cosim.report.plots import plot_frequency_responses, plot_tracking, save_figure
@@ -80,14 +81,16 @@ def write_report(ssp: Path, out_dir: Path, workers: int | None = None) -> Path:
     hydraulic = hydraulic_section(ssp, out_dir)
     print("report: large steps with tire lift-off (ch. V)")
     nonlinear = nonlinear_section(ssp, out_dir, out_dir / "cache", workers)
+    print("report: beyond the thesis, the trade-off study on an ISO 8608 road")
+    beyond = write_beyond(ssp, out_dir, workers)
     sections = (_header(format_table(steps)), _passive_section(designs["passive"]), readings_section(designs),
                 _stage_section(designs),
                 _invariant_section(invariant, designs["passive"]), _accuracy_section(designs), hydraulic,
-                _differences_section(designs), nonlinear)
+                _differences_section(designs), nonlinear, beyond)
     path = out_dir / "report.md"
     with atomic_output(path) as partial:
         partial.write_text("\n".join(line for section in sections for line in section))
-    print(f"wrote {path} and {len(figures) + 2 + NONLINEAR_FIGURES} figures")
+    print(f"wrote {path} and {len(figures) + 2 + NONLINEAR_FIGURES + 1} figures")
     return path
 
 
