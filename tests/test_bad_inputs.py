@@ -68,9 +68,11 @@ def test_every_bad_parameter_is_named_with_its_range(system, instance, configura
 
 def test_the_catalogue_covers_every_parameter_of_every_fmu(system):
     tried = {(c.values[2], c.values[0]) for c in CASES}
+    free_text = {("file", "road")}  # any text is a file name; a missing one: tests/test_beyond.py
     for component in ("plant", "road", "controller"):
         real = [n for n in system.components[component].names("parameter")
-                if system.components[component].variables[n].type in ("Real", "String")]
+                if system.components[component].variables[n].type in ("Real", "String")
+                and (n, component) not in free_text]
         assert {(n, component) for n in real} <= tried
     assert len(CASES) > 100
 
