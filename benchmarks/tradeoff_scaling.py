@@ -4,7 +4,9 @@ Each case is one co-simulation of the FMUs over the ISO 8608 road (3 s warm-up a
 length, 28 s at the default 500 m and 20 m/s, at 1 ms) plus its ride metrics and, for a linear
 loop, the RMS values from the PSD. Cases per second serially and on the workers, measured in one
 run with the cluster started and its workers warmed up (each has loaded the SSP), so that the
-figures are the study's own, not the cluster's start-up. Run:
+figures are the study's own, not the cluster's start-up. Dask's workers run NumPy's BLAS on one
+thread (its nanny's default environment); so does this process here, so that the serial figure is
+one core's too (with two BLAS threads the serial run borrows the second core part of the time). Run:
 
     .venv/bin/python benchmarks/tradeoff_scaling.py [--cases 16] [--workers 2] [--period 500]
 """
@@ -12,9 +14,13 @@ figures are the study's own, not the cluster's start-up. Run:
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from functools import partial
 from pathlib import Path
+
+for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # before NumPy loads
+    os.environ.setdefault(_name, "1")
 
 REPOSITORY = Path(__file__).resolve().parent.parent
 SSP = REPOSITORY / "fmus" / "ActiveSuspension.ssp"
