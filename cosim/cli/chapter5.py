@@ -6,7 +6,8 @@ import math
 from pathlib import Path
 
 from cosim.analysis.defaults import ASYMMETRIC, CANCELLATION, CH5_BASE, CH5_STEP, MAP_C3, MAP_C6
-from cosim.cli.common import command, configuration_option, ssp_option, write_option, written_folder
+from cosim.cli.common import (command, configuration_option, engine_options, ssp_option, write_option,
+                              written_folder)
 
 STUDY_CONFIGURATIONS = [CH5_BASE, ASYMMETRIC, "passive", CANCELLATION]
 STUDY_HEIGHTS = [3.0, -3.0, 4.0, -4.0]  # inches
@@ -51,10 +52,7 @@ def add_parser(commands) -> None:
     mapped.add_argument("--limits", nargs="+", choices=("none", "analog"), default=["none", "analog"],
                         help="without limits, and/or with the thesis's analog limits |F| <= 2000 lb, "
                              "|F'| <= 41,500 lb/s (default: both)")
-    mapped.add_argument("--workers", type=int, default=None,
-                        help="worker processes of the local Dask cluster (default: one per core; 1: no Dask)")
-    mapped.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                        help="run on the existing dask.distributed cluster at this address instead")
+    engine_options(mapped)
     mapped.add_argument("--out-dir", default="out", help="folder for asymmetric_map.csv/.png (default: %(default)s)")
     mapped.set_defaults(handler=run_asymmetric_map)
 

@@ -38,6 +38,14 @@ def run_options(parser: argparse.ArgumentParser, stop_time: float) -> None:
     parser.add_argument("--step-size", type=float, default=1e-3, help="communication step in s (default: %(default)s)")
 
 
+def engine_options(parser: argparse.ArgumentParser) -> None:
+    """``--workers`` and ``--scheduler``: where the runs go (cosim.analysis.parallel.Engine)."""
+    parser.add_argument("--workers", type=int, default=None,
+                        help="worker processes of the local Dask cluster (default: one per core; 1: no Dask)")
+    parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                        help="run on the existing dask.distributed cluster at this address instead")
+
+
 def set_option(parser: argparse.ArgumentParser, help: str) -> None:
     """``--set NAME=VALUE``, repeatable."""
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help=help)

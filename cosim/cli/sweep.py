@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cosim.cli.common import command, configuration_option, run_options, ssp_option
+from cosim.cli.common import command, configuration_option, engine_options, run_options, ssp_option
 
 DEFAULT_ROADS = ["step:0.1016", "step:-0.1016"]
 
@@ -30,10 +30,7 @@ def add_parser(commands) -> None:
     parser.add_argument("--metrics-from", type=float, default=0.0, metavar="SECONDS",
                         help="take the ride metrics (a_w, VDV, tire load, travel, force, power) from this time on, "
                              "e.g. 3 to leave out a random road's warm-up (default: %(default)s)")
-    parser.add_argument("--workers", type=int, default=None,
-                        help="worker processes of the local Dask cluster (default: one per core; 1: no Dask)")
-    parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                        help="run on this existing dask.distributed cluster instead")
+    engine_options(parser)
     parser.add_argument("--out-dir", default="out",
                         help="folder for sweep.parquet and sweep.csv (default: %(default)s)")
     parser.set_defaults(handler=run)

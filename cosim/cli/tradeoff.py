@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cosim.analysis.defaults import TRADEOFF_CLASS, TRADEOFF_FAMILIES, TRADEOFF_SPEED
-from cosim.cli.common import command, ssp_option
+from cosim.cli.common import command, engine_options, ssp_option
 
 
 def add_parser(commands) -> None:
@@ -24,10 +24,7 @@ def add_parser(commands) -> None:
     parser.add_argument("--period", type=float, default=500.0, metavar="METRES",
                         help="the road's repeat length L, run once after a 3 s warm-up: its spatial-frequency "
                              "spacing is 1/L (default: %(default)s; at least 100)")
-    parser.add_argument("--workers", type=int, default=None,
-                        help="worker processes of the local Dask cluster (default: one per core; 1: no Dask)")
-    parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                        help="run on this existing dask.distributed cluster instead")
+    engine_options(parser)
     parser.add_argument("--out-dir", default="out", help="folder for tradeoff.parquet, tradeoff.csv and "
                         "tradeoff.png (default: %(default)s); its cache/ keeps a study of the same SSP and road")
     parser.add_argument("--no-cache", action="store_true", help="run every case again")
