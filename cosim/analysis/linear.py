@@ -306,9 +306,9 @@ def _law_gains(values: Mapping[str, Any]) -> tuple[float, ...] | None:
             except ParameterError as error:
                 raise ConfigurationError(str(error)) from None
             if gains is None:
+                settings = ", ".join(f"{k} = {v!r}" for k, v in given.items() if isinstance(v, str))
                 raise ConfigurationError(f"controller: the {core.__name__} with these parameters is not linear "
-                                         f"({', '.join(f'{k} = {v!r}' for k, v in given.items() if isinstance(v, str))})"
-                                         "; the linear analysis needs a linear law")
+                                         f"({settings}); the linear analysis needs a linear law")
             return gains
     raise ConfigurationError(f"controller parameters {', '.join(sorted(given))}: no controller law the linear "
                              "analysis knows has them all")

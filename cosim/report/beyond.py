@@ -23,7 +23,8 @@ COMFORT = ("weighted_rms_body_acceleration", 1.0, "ISO 2631-1 weighted RMS body 
 ANALYTIC_AGREEMENT = 0.03  # the cross-check's tolerance: co-simulated within 3 % of the PSD's value
 # Columns of the comparison table: (row key, header, factor, format)
 TABLE = (("weighted_rms_body_acceleration", "a_w [m/s²]", 1.0, "{:.3f}"), ("vdv", "VDV [m/s^1.75]", 1.0, "{:.3f}"),
-         ("rms_tire_load", "RMS tire load [%]", 100.0, "{:.1f}"), ("peak_tire_load", "peak tire load [%]", 100.0, "{:.0f}"),
+         ("rms_tire_load", "RMS tire load [%]", 100.0, "{:.1f}"),
+         ("peak_tire_load", "peak tire load [%]", 100.0, "{:.0f}"),
          ("rms_travel", "RMS travel [mm]", 1000.0, "{:.1f}"), ("peak_travel", "peak travel [mm]", 1000.0, "{:.1f}"),
          ("peak_force", "peak force [N]", 1.0, "{:.0f}"), ("peak_power", "peak power [W]", 1.0, "{:.0f}"),
          ("mean_power", "mean power [W]", 1.0, "{:.1f}"))
@@ -111,7 +112,8 @@ def front_summary(rows: list[dict]) -> list[str]:
         holding = min(cases, key=lambda r: r["rms_tire_load"])
         line = (f"- **{family}** ({len(cases)} cases): best comfort a_w = {comfort[COMFORT[0]]:.3f} m/s² "
                 f"({comfort['label']}) at {100 * comfort['rms_tire_load']:.1f} % RMS tire load; best road holding "
-                f"{100 * holding['rms_tire_load']:.1f} % ({holding['label']}) at a_w = {holding[COMFORT[0]]:.3f} m/s².")
+                f"{100 * holding['rms_tire_load']:.1f} % ({holding['label']}) at "
+                f"a_w = {holding[COMFORT[0]]:.3f} m/s².")
         if family != "passive" and passive:
             better = dominated_by(passive, cases)
             line += (f" It beats {better} of the {len(passive)} passive settings in both comfort and road holding."
