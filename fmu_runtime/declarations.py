@@ -52,7 +52,6 @@ BASE_UNITS: dict[str, dict[str, int]] = {
     "A/m": {"A": 1, "m": -1},
     "A.s/m": {"A": 1, "s": 1, "m": -1},
     "A/N": {"A": 1, "kg": -1, "m": -1, "s": 2},
-    "W": {"kg": 1, "m": 2, "s": -3},
 }
 
 # One of each of the thesis's units, in SI (SPEC section 2): ``20 * SLUG`` is in kg.
