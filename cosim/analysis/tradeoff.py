@@ -46,12 +46,13 @@ STEP = 1e-3  # s
 _CACHE_VERSION = 1
 
 # The sweeps (SI): scale of B; c_sky, alpha, part of B replaced; LQR/H-infinity tire-load weight
-# factors on the default 1 / (314.6 N)^2, travel weights.
-PASSIVE_SCALES = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0)
+# factors on the default 1 / (314.6 N)^2, travel weights. 49 cases with the marked designs, about
+# two minutes on two workers (benchmarks/tradeoff_scaling.py).
+PASSIVE_SCALES = (0.25, 0.5, 1.0, 2.0, 3.0)
 SKYHOOK_DAMPING = (2000.0, 4000.0, 8000.0)
-SKYHOOK_BLEND = (1.0, 0.9, 0.75)
+SKYHOOK_BLEND = (1.0, 0.75)
 SKYHOOK_REPLACED = (0.25, 0.5, 0.75)
-LQR_TIRE = (0.01, 0.1, 0.3, 1.0, 3.0, 10.0, 100.0)
+LQR_TIRE = (0.01, 0.1, 1.0, 10.0, 100.0)
 LQR_TRAVEL = (1.0 / 0.05 ** 2, 1.0 / 0.02 ** 2)
 HINF_TIRE = (0.01, 0.1, 1.0, 10.0, 100.0)
 

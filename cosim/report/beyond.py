@@ -83,11 +83,17 @@ def comparison_table(rows: list[dict]) -> list[str]:
         if row["status"] != "ok":
             lines.append(f"| `{row['label']}` | failed: {row['error']} |" + " |" * (len(TABLE) + 1))
             continue
-        cells = [fmt.format(row[key] * factor) for key, _, factor, fmt in TABLE]
+        cells = [_cell(fmt, row[key] * factor) for key, _, factor, fmt in TABLE]
         change = ("" if passive is None else
-                  f"{100 * (row[COMFORT[0]] / passive[COMFORT[0]] - 1):+.0f} %")
+                  f"{round(100 * (row[COMFORT[0]] / passive[COMFORT[0]] - 1)):+d} %")
         lines.append(f"| `{row['label']}` | {controller_name(row)} | " + " | ".join(cells) + f" | {change} |")
     return lines
+
+
+def _cell(fmt: str, value: float) -> str:
+    """``value`` in ``fmt``, without the sign of a value that rounds to zero ("-0")."""
+    text = fmt.format(value)
+    return text[1:] if text.startswith("-") and not text.strip("-0.") else text
 
 
 def controller_name(row: dict) -> str:
