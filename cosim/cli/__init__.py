@@ -18,7 +18,7 @@ from cosim.cli import (build, chapter5, describe, design, frequency_response, op
 from cosim.errors import SuspensionError
 
 # The optional analysis stack (pyproject's extra "analysis"): a command that needs a missing part says so.
-ANALYSIS_STACK = ("matplotlib", "control", "dask", "distributed", "pyarrow")
+ANALYSIS_STACK = ("matplotlib", "control", "dask", "distributed", "pyarrow", "slycot")
 # In the order --help lists them.
 COMMANDS = (build, validate, simulate, step_response, describe, frequency_response, optimise, size_actuator, sweep,
             chapter5, design, tradeoff, report)
