@@ -380,3 +380,23 @@ def test_tradeoff_writes_its_table_and_plot_and_marks_the_designs(tmp_path, caps
     assert (tmp_path / "tradeoff.png").stat().st_size > 10_000
     assert "| `lqr-balanced` | StateFeedbackController |" in out
     assert len(list((tmp_path / "cache").glob("tradeoff_*.json"))) == 1  # what a rerun reads back
+
+
+def test_the_sweep_takes_the_new_roads_and_reports_the_ride_metrics():
+    from cosim.analysis.sweep import Road, cases, run_sweep
+
+    assert Road.parse("iso8608:B:15:3").overrides() == {
+        "road.profile": "iso8608", "road.time": 0.0, "road.speed": 15.0, "road.iso8608.class": "B",
+        "road.iso8608.seed": 3.0}
+    assert Road.parse("pothole:0.04:0.8:10").overrides() == {
+        "road.profile": "pothole", "road.time": 0.1, "road.height": 0.04, "road.speed": 10.0, "road.length": 0.8}
+    assert Road.parse("csv:speed-hump.csv:5").overrides()["road.file"] == "speed-hump.csv"
+    for bad in ("iso8608:Z:20", "bump:0.05:2", "csv:"):
+        with pytest.raises(ConfigurationError, match="expected one of step:HEIGHT"):
+            Road.parse(bad)
+    roads = [Road.parse("bump:0.05:2:10"), Road.parse("csv:speed-hump.csv:5")]
+    rows = run_sweep(SSP, "lqr-balanced", cases([{}], roads), 2.0, 1e-3, workers=1, progress=False,
+                     metrics_from=0.5)
+    assert [row["status"] for row in rows] == ["ok", "ok"]
+    for row in rows:
+        assert row["weighted_rms_body_acceleration"] > 0 and row["peak_travel"] > 0 and row["vdv"] > 0

@@ -7,8 +7,9 @@ frequency response H_y(f) = Y/X0 then has the variance
     sigma_y^2 = integral of |H_y(j 2 pi f)|^2 G_z(f) df    over the road's band V n_min .. V n_max,
 
 with Wk's |W_k(f)|^2 in the integrand for the weighted body acceleration. This is the analytic
-cross-check of co-simulated RMS values on a random road (tests/test_beyond.py), and what
-``suspension tradeoff`` uses to pick the designs it marks.
+cross-check of co-simulated RMS values on a random road: ``suspension tradeoff`` puts it beside
+every linear case (the ``analytic_*`` columns), ``suspension design`` prints it for a design, and
+tests/test_beyond.py holds the co-simulation to it.
 """
 
 from __future__ import annotations
