@@ -25,9 +25,10 @@ from cosim.analysis.metrics import GRAVITY, wk_response
 from fmu_runtime.declarations import parameter_declarations
 from plant.road_profile import ISO8608_BAND, RoadProfileParameters, iso8608_psd
 
-# What a random road's run needs besides the road: the evaluation starts after WARMUP, when the
-# start's transient (the road's rate jumps from 0 at its start) has decayed (the slowest pole of
-# the shipped designs is -1.9 /s: e^-5.7 by then), and lasts one repeat length of the road.
+# What a random road's run needs besides the road: the evaluation starts after WARMUP and lasts one
+# repeat length of the road. The start's transient is small (the road starts level, only its rate
+# jumps) and mostly gone by then: the slowest pole of the shipped designs, lqr-handling's -1.09 /s,
+# has fallen to e^-3.3; the co-simulated RMS values agree with the PSD's within 0.71 % (README).
 WARMUP = 3.0  # s
 SPEED = 20.0  # m/s (72 km/h): the trade-off study's default
 ROAD_CLASS = "C"
