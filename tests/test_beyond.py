@@ -400,3 +400,11 @@ def test_the_sweep_takes_the_new_roads_and_reports_the_ride_metrics():
     assert [row["status"] for row in rows] == ["ok", "ok"]
     for row in rows:
         assert row["weighted_rms_body_acceleration"] > 0 and row["peak_travel"] > 0 and row["vdv"] > 0
+
+
+def test_the_lift_off_sentence_follows_the_peak_tire_load():
+    from cosim.report.beyond import lift_off_sentence
+
+    row = {"family": "shipped", "label": "x", "status": "ok", "peak_tire_load": 0.9}
+    assert lift_off_sentence([row])[0].startswith("No compared design")
+    assert "`x` (120 %)" in lift_off_sentence([{**row, "peak_tire_load": 1.2}])[0]

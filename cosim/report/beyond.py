@@ -134,6 +134,17 @@ def dominated_by(reference: list[dict], challengers: list[dict]) -> int:
                for r in reference)
 
 
+def lift_off_sentence(rows: list[dict]) -> list[str]:
+    """Which compared designs ask the tire to pull: a peak dynamic tire load above the static load."""
+    pulling = [r for r in comparison_rows(rows) if r["status"] == "ok" and r["peak_tire_load"] > 1.0]
+    if not pulling:
+        return ["No compared design's dynamic tire load exceeds the static load: the wheel stays on the road."]
+    names = ", ".join(f"`{r['label']}` ({100 * r['peak_tire_load']:.0f} %)" for r in pulling)
+    return [f"The dynamic tire load of {names} exceeds the static load at its peak: with the tire that can "
+            "lift off, the wheel would leave the road there (these runs use the linear tire, as the "
+            "configurations do)."]
+
+
 def analytic_check(rows: list[dict]) -> tuple[list[str], float]:
     """Lines comparing co-simulated RMS values with those from the PSD, and the worst difference."""
     checked = [r for r in ok_rows(rows) if math.isfinite(r.get("analytic_rms_tire_load", math.nan))]
@@ -161,7 +172,7 @@ def beyond_section(rows: list[dict], road_label: str, figure: str, table_files: 
              "StateFeedbackController), swapped in by each configuration's SSD.", "",
              f"![trade-off]({figure})", "", *front_summary(rows), "",
              "The passive car, the thesis's designs and the shipped designs beyond it, on the same road:", "",
-             *comparison_table(rows), "", *analytic_check(rows)[0], "",
+             *comparison_table(rows), "", *lift_off_sentence(rows), "", *analytic_check(rows)[0], "",
              f"The whole table, one row per case: `{table_files[0]}`, `{table_files[1]}`."]
     return lines
 
