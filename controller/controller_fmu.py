@@ -1,13 +1,19 @@
 """The FMU side common to every controller: the shared connectors (controller.sensors) mapped
 to a core once for all.
 
-A controller core has ``current(sensors)``, the current from the six sensor values (in
-``SENSORS`` order), and ``current_derivatives(sensors, rates, second)``, the current's first and
-second time derivatives from the sensors' (a linear law applies itself to them).
+A controller core has ``current(x1, x1', x1'', x2, x2', x2'')``, the current from the six sensor
+values (in ``SENSORS`` order), and ``current_derivatives(sensors, rates, second)``, the current's
+first and second time derivatives from the sensors' (a linear law applies itself to them).
 """
+
+from operator import itemgetter
 
 from controller.sensors import INPUTS, OUTPUTS, SENSOR_RATES, SENSOR_SECOND, SENSORS
 from fmu_runtime.fmi_slave import DeclaredSlave
+
+# the sensor values, their rates and second derivatives out of the inputs, as tuples in one C call:
+# this runs at every communication point
+_SENSOR_VALUES, _RATES, _SECOND = itemgetter(*SENSORS), itemgetter(*SENSOR_RATES), itemgetter(*SENSOR_SECOND)
 
 
 class ControllerFmu(DeclaredSlave):
@@ -20,12 +26,10 @@ class ControllerFmu(DeclaredSlave):
         pass  # a static law: nothing to integrate
 
     def evaluate_outputs(self):
-        v = self.input_values
-        return {"current": self.model.current(tuple(v[name] for name in SENSORS))}
+        return {"current": self.model.current(*_SENSOR_VALUES(self.input_values))}
 
     def evaluate_all(self):
         v = self.input_values
-        sensors = tuple(v[name] for name in SENSORS)
-        first, second = self.model.current_derivatives(sensors, tuple(v[name] for name in SENSOR_RATES),
-                                                       tuple(v[name] for name in SENSOR_SECOND))
-        return {"current": self.model.current(sensors), "der(current)": first, "der(der(current))": second}
+        sensors = _SENSOR_VALUES(v)
+        first, second = self.model.current_derivatives(sensors, _RATES(v), _SECOND(v))
+        return {"current": self.model.current(*sensors), "der(current)": first, "der(der(current))": second}

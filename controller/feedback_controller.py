@@ -56,3 +56,7 @@ class FeedbackController:
         """The commanded current i [A]."""
         k1, k2, k3, k4, k5, k6 = self._gains
         return k1 * wheel_z + k2 * wheel_v + k3 * wheel_a + k4 * body_z + k5 * body_v + k6 * body_a
+
+    def current_derivatives(self, sensors, rates, second) -> tuple[float, float]:
+        """(i', i'') from the sensors' first and second derivatives: the linear law applied to them."""
+        return self.current(*rates), self.current(*second)

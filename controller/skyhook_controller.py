@@ -84,8 +84,8 @@ class SkyhookController:
         """Whether the force is applied: always when active; where F_d Y' <= 0 when semi-active."""
         return not self._semi_active or self.force_demand(sensors) * (sensors[4] - sensors[1]) <= 0.0
 
-    def current(self, sensors: tuple[float, ...]) -> float:
-        """The commanded current i [A]."""
+    def current(self, *sensors: float) -> float:
+        """The commanded current i [A] from the six sensor values, in SENSORS order."""
         if self.on(sensors):
             return linear_current(self._gains, sensors)
         p = self.parameters  # off: only the cancellation remains

@@ -86,8 +86,8 @@ class StateFeedbackController:
         """The law's gains [A per unit] on the sensors, in SENSORS order."""
         return self._gains
 
-    def current(self, sensors: tuple[float, ...]) -> float:
-        """The commanded current i [A]."""
+    def current(self, *sensors: float) -> float:
+        """The commanded current i [A] from the six sensor values, in SENSORS order."""
         return linear_current(self._gains, sensors)
 
     def current_derivatives(self, sensors, rates, second) -> tuple[float, float]:
