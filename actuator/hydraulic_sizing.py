@@ -15,7 +15,7 @@ and with them the flows and powers the design asks of its supply.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 from actuator.hydraulic_actuator import HydraulicActuatorParameters
 from fmu_runtime.declarations import INCH, LBF_PER_FT, LBF_PER_MA
@@ -103,7 +103,3 @@ def _assess(p: HydraulicActuatorParameters, gain: float) -> Sizing:
                   edge * (opened - closed) / p.ram_area, drop * quiescent, drop * peak,
                   p.chamber_volume / p.ram_area)
 
-
-def parameter_values(parameters: HydraulicActuatorParameters) -> dict[str, float]:
-    """FMI name -> value of every parameter, for a parameter set."""
-    return {f.metadata["fmi"].name: getattr(parameters, f.name) for f in fields(parameters)}

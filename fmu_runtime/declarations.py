@@ -273,6 +273,13 @@ def from_fmi_values(parameters_class: type, values: Mapping[str, Any], instance:
         raise_parameter_problems(error.problems, instance)
 
 
+def parameter_set(parameters: Any) -> dict[str, tuple[Any, str]]:
+    """FMI name -> (value, unit) of every parameter of a parameters dataclass, in field order: the
+    inverse of :func:`from_fmi_values`, as an SSP parameter set is written from it."""
+    return {f.metadata["fmi"].name: (getattr(parameters, f.name), f.metadata["fmi"].unit)
+            for f in dataclasses.fields(parameters)}
+
+
 def _qualified(instance: str, name: str) -> str:
     return f"{instance}.{name}" if instance else name
 

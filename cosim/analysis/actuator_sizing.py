@@ -10,10 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from pathlib import Path
 
-from actuator.hydraulic_sizing import Sizing, parameter_values
+from actuator.hydraulic_sizing import Sizing
 from cosim.paths import configurations_folder
 from cosim.runtime.configurations import write_configuration as copy_configuration, write_parameter_set
-from fmu_runtime.declarations import INCH, LBF, LBF_PER_FT, LBF_PER_MA
+from fmu_runtime.declarations import INCH, LBF, LBF_PER_FT, LBF_PER_MA, parameter_set
 
 HYDRAULIC_CONFIGURATION = "thesis-ch4-optimised-hydraulic"
 LITRE_PER_MINUTE = 1e-3 / 60.0  # m3/s
@@ -99,8 +99,6 @@ def write_configuration(sizing: Sizing, parameters_root: Path, base: str = "thes
                    "road: +4 in step at 0.1 s")
 
     copy_configuration(configurations_folder() / base, target, description, {})
-    declarations = {f.metadata["fmi"].name: f.metadata["fmi"].unit
-                    for f in fields(sizing.parameters)}
-    values = {name: (value, declarations[name]) for name, value in parameter_values(sizing.parameters).items()}
-    write_parameter_set(target / "actuator.ssv", HYDRAULIC_CONFIGURATION, description, values)
+    write_parameter_set(target / "actuator.ssv", HYDRAULIC_CONFIGURATION, description,
+                        parameter_set(sizing.parameters))
     return target

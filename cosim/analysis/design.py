@@ -34,12 +34,13 @@ from typing import Any, Mapping
 import numpy as np
 from scipy.linalg import solve_continuous_are
 
-from controller.state_feedback_controller import STATE, StateFeedbackParameters
+from controller.skyhook_controller import SkyhookParameters
+from controller.state_feedback_controller import StateFeedbackParameters
 from cosim.analysis.linear import LinearModel, LinearParameters, decibels
 from cosim.analysis.random_road import RandomRoad, analytic_rms
 from cosim.errors import ConfigurationError
 from cosim.runtime.configurations import choose_components, write_configuration
-from fmu_runtime.declarations import parameter_declarations
+from fmu_runtime.declarations import parameter_set
 
 PERFORMANCE = ("comfort", "tire_load", "travel", "force")
 
@@ -100,8 +101,8 @@ class DesignModel:
         return self.a - np.outer(self.b_u, gains), self.c - np.outer(self.d, gains)
 
     def current_gains(self, gains: np.ndarray) -> np.ndarray:
-        """The StateFeedbackController's K [A per state unit, STATE order] that asks for the force
-        u = -K x through the actuator: i = (u + C1 (x2' - x1')) / G, no gain on F."""
+        """The StateFeedbackController's K [A per state unit, in the order of its STATE] that asks
+        for the force u = -K x through the actuator: i = (u + C1 (x2' - x1')) / G, no gain on F."""
         p = self.parameters
         k1, k2, k3, k4 = np.asarray(gains, dtype=float) / p.gain
         c1 = p.damping / p.gain
@@ -182,25 +183,19 @@ def hinf_norm(model: DesignModel, weights: Weights, gains: np.ndarray) -> float:
 
 def state_feedback_values(model: DesignModel, gains: np.ndarray) -> dict[str, tuple[Any, str]]:
     """The StateFeedbackController's parameter set for the force gains ``gains`` (u = -K x), its
-    estimate on the design's plant."""
+    estimate on the design's plant (checked against the parameters' ranges)."""
     p = model.parameters
-    values = dict(zip(STATE, model.current_gains(gains)))
-    declared = {d.name: d.unit for d in parameter_declarations(StateFeedbackParameters)}
-    named = {"gain.tire_deflection": values["tire.deflection"], "gain.wheel_velocity": values["wheel.velocity"],
-             "gain.travel": values["suspension.travel"], "gain.body_velocity": values["body.velocity"],
-             "gain.force": values["actuator.force"], "model.body.mass": p.body_mass,
-             "model.wheel.mass": p.wheel_mass, "model.spring.stiffness": p.spring, "model.damper.damping": p.damper,
-             "model.tire.stiffness": p.tire}
-    return {name: (float(value), declared[name]) for name, value in named.items()}
+    k1, k2, k3, k4, k5 = (float(k) for k in model.current_gains(gains))
+    return parameter_set(StateFeedbackParameters(k1, k2, k3, k4, k5, body_mass=p.body_mass, wheel_mass=p.wheel_mass,
+                                                 spring=p.spring, damper=p.damper, tire=p.tire))
 
 
 def skyhook_values(sky: float, ground: float, blend: float, mode: str, p: LinearParameters,
                    replaced: float = 0.0) -> dict[str, tuple[Any, str]]:
     """The SkyhookController's parameter set on the actuator of ``p``: G, and the actuator's C1
     cancelled with ``replaced`` (0 to 1) of the shock absorber B."""
-    return {"damping.sky": (float(sky), "N.s/m"), "damping.ground": (float(ground), "N.s/m"),
-            "blend": (float(blend), "1"), "mode": (mode, ""), "actuator_gain": (p.gain, "N/A"),
-            "damping.cancelled": (p.damping + replaced * p.damper, "N.s/m")}
+    return parameter_set(SkyhookParameters(float(sky), float(ground), float(blend), mode, p.gain,
+                                           p.damping + replaced * p.damper))
 
 
 def design_model(values: Mapping[str, Any]) -> DesignModel:

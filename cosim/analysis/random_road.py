@@ -22,7 +22,7 @@ import numpy as np
 
 from cosim.analysis.linear import LinearModel
 from cosim.analysis.metrics import GRAVITY, wk_response
-from fmu_runtime.declarations import parameter_declarations
+from fmu_runtime.declarations import parameter_set
 from plant.road_profile import ISO8608_BAND, RoadProfileParameters, iso8608_psd
 
 # What a random road's run needs besides the road: the evaluation starts after WARMUP and lasts one
@@ -45,8 +45,13 @@ class RandomRoad:
     period: float = RoadProfileParameters.period  # m: the road's repeat length L
 
     def __post_init__(self):
-        RoadProfileParameters(profile="iso8608", road_class=self.road_class, speed=self.speed, seed=float(self.seed),
-                              period=self.period)  # checks the values, naming the parameter
+        self.parameters  # checks the values, naming the parameter
+
+    @property
+    def parameters(self) -> RoadProfileParameters:
+        """The RoadProfile's parameters: this road from t = 0, the other profiles' defaults kept."""
+        return RoadProfileParameters(profile="iso8608", time=0.0, road_class=self.road_class, speed=self.speed,
+                                     seed=float(self.seed), period=self.period)
 
     @property
     def duration(self) -> float:
@@ -65,10 +70,7 @@ class RandomRoad:
 
     def parameter_set(self) -> dict[str, tuple[Any, str]]:
         """The road's complete SSP parameter set (name: (value, unit)), the other profiles' defaults kept."""
-        values = {d.name: d.start for d in parameter_declarations(RoadProfileParameters)}
-        values.update({key[len("road."):]: value for key, value in self.overrides().items()})
-        units = {d.name: d.unit for d in parameter_declarations(RoadProfileParameters)}
-        return {name: (value, units[name]) for name, value in values.items()}
+        return parameter_set(self.parameters)
 
     def label(self) -> str:
         return f"ISO 8608 class {self.road_class} at {self.speed:g} m/s ({self.speed * 3.6:g} km/h), seed {self.seed}"
