@@ -41,6 +41,7 @@ from cosim.analysis.random_road import RandomRoad, analytic_rms
 from cosim.errors import ConfigurationError
 from cosim.runtime.configurations import choose_components, write_configuration
 from fmu_runtime.declarations import parameter_set
+from plant.quarter_car import contact_matrices
 
 PERFORMANCE = ("comfort", "tire_load", "travel", "force")
 
@@ -82,17 +83,16 @@ class DesignModel:
 
     @classmethod
     def from_parameters(cls, p: LinearParameters) -> "DesignModel":
-        m1, m2, k1, k2, b = p.wheel_mass, p.body_mass, p.tire, p.spring, p.damper
-        a = np.array([
-            [0.0, 1.0, 0.0, 0.0],
-            [-k1 / m1, -b / m1, k2 / m1, b / m1],
-            [0.0, -1.0, 0.0, 1.0],
-            [0.0, b / m2, -k2 / m2, -b / m2],
-        ])
-        b_w = np.array([-1.0, 0.0, 0.0, 0.0])
-        b_u = np.array([0.0, -1.0 / m1, 0.0, 1.0 / m2])
-        c = np.array([a[3], [-k1, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], np.zeros(4)])  # x2'', tire load, travel, F
-        d = np.array([1.0 / m2, 0.0, 0.0, 1.0])
+        """The plant's own matrices (plant.quarter_car.contact_matrices, states [x1, x1', x2, x2']) in
+        the design state x = T [x1, x1', x2, x2'] + [-x0, 0, 0, 0]: the road's elevation cancels from
+        the dynamics (a car on a raised road is at rest), its rate is the disturbance."""
+        a_plant, b_plant = contact_matrices(p.wheel_mass, p.body_mass, p.tire, p.spring, p.damper)
+        t = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [-1.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+        a = t @ a_plant @ np.linalg.inv(t)
+        b_u = t @ b_plant[:, 1]
+        b_w = np.array([-1.0, 0.0, 0.0, 0.0])  # d(x1 - x0)/dt = x1' - x0'
+        c = np.array([a[3], [-p.tire, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], np.zeros(4)])  # x2'', tire load, travel, F
+        d = np.array([b_u[3], 0.0, 0.0, 1.0])
         return cls(p, a, b_w, b_u, c, d)
 
     def closed_loop(self, gains: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
