@@ -13,8 +13,8 @@ warm-up, then one repeat length of the road, over which the ride metrics are tak
 * ``thesis``: the thesis's ch. IV designs as they are (marked, not swept);
 * ``shipped``: the configurations beyond the thesis that the project ships (marked).
 
-A row holds the family, a label, the parameters that were swept, the status and every ride
-metric, and for a linear loop the RMS values computed from the PSD (``analytic_*``), the
+A row holds the family, a label, the configuration and its controller FMU, the parameters that
+were swept, the status and every ride metric, and for a linear loop the RMS values computed from the PSD (``analytic_*``), the
 analytic cross-check.
 """
 
@@ -43,7 +43,7 @@ from cosim.runtime import parameter_values, simulate
 MARKED = ("thesis", "shipped")
 ANALYTIC = ("weighted_rms_body_acceleration", "rms_body_acceleration", "rms_tire_load", "rms_travel", "rms_force")
 STEP = 1e-3  # s
-_CACHE_VERSION = 1
+_CACHE_VERSION = 2  # 2: rows name the controller FMU
 
 # The sweeps (SI): scale of B; c_sky, alpha, part of B replaced; LQR/H-infinity tire-load weight
 # factors on the default 1 / (314.6 N)^2, travel weights. 49 cases with the marked designs, about
@@ -114,8 +114,9 @@ def _controller(values: Mapping[str, tuple[Any, str]]) -> dict[str, Any]:
 
 def run_case(system, case: Case, road: RandomRoad, step_size: float = STEP) -> dict[str, Any]:
     """Co-simulate one case; its row (status ``failed`` and the error when it fails, never raising)."""
+    controller = system.for_configuration(case.configuration).components["controller"].model_description
     row: dict[str, Any] = {"case": case.index, "family": case.family, "label": case.label,
-                           "configuration": case.configuration, **case.swept}
+                           "configuration": case.configuration, "controller": controller.modelName, **case.swept}
     overrides = {**road.overrides(), **case.overrides}
     try:
         result = simulate(system, case.configuration, overrides, stop_time=road.stop_time, step_size=step_size)

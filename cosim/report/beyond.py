@@ -35,9 +35,9 @@ def ok_rows(rows: list[dict], family: str | None = None) -> list[dict]:
 
 
 def plot_tradeoff(rows: list[dict], road_label: str) -> Figure:
-    """Comfort against road holding and against travel: each family's cases, its Pareto front (over
-    comfort, tire load and travel, joined in order of comfort), the passive car and the thesis's and
-    the shipped designs marked."""
+    """Comfort against road holding and against travel: each family's cases and, in each panel, its
+    Pareto front in that panel's two measures (joined in order of comfort), the passive car and the
+    thesis's and the shipped designs marked."""
     figure = Figure(figsize=(12, 5.5), constrained_layout=True)
     panels = figure.subplots(1, 2)
     for axis, (key, scale, label) in zip(panels, AXES):
@@ -86,7 +86,7 @@ def comparison_table(rows: list[dict]) -> list[str]:
         cells = [_cell(fmt, row[key] * factor) for key, _, factor, fmt in TABLE]
         change = ("" if passive is None else
                   f"{round(100 * (row[COMFORT[0]] / passive[COMFORT[0]] - 1)):+d} %")
-        lines.append(f"| `{row['label']}` | {controller_name(row)} | " + " | ".join(cells) + f" | {change} |")
+        lines.append(f"| `{row['label']}` | {row['controller']} | " + " | ".join(cells) + f" | {change} |")
     return lines
 
 
@@ -94,15 +94,6 @@ def _cell(fmt: str, value: float) -> str:
     """``value`` in ``fmt``, without the sign of a value that rounds to zero ("-0")."""
     text = fmt.format(value)
     return text[1:] if text.startswith("-") and not text.strip("-0.") else text
-
-
-def controller_name(row: dict) -> str:
-    name = row["configuration"]
-    if name.startswith("skyhook"):
-        return "SkyhookController"
-    if name.startswith(("lqr", "hinf")):
-        return "StateFeedbackController"
-    return "FeedbackController"
 
 
 def front_summary(rows: list[dict]) -> list[str]:
