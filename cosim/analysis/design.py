@@ -198,6 +198,11 @@ def skyhook_values(sky: float, ground: float, blend: float, mode: str, p: Linear
                                            p.damping + replaced * p.damper))
 
 
+def controller_overrides(values: Mapping[str, tuple[Any, str]]) -> dict[str, Any]:
+    """A controller's parameter set as ``controller.*`` values, to run or analyse it."""
+    return {f"controller.{name}": value for name, (value, _) in values.items()}
+
+
 def design_model(values: Mapping[str, Any]) -> DesignModel:
     """The design model of a configuration's plant and actuator (its controller is ignored)."""
     return DesignModel.from_parameters(LinearModel.plant_parameters(values))

@@ -90,7 +90,8 @@ def family_cases(system, road: RandomRoad, families: Iterable[str] = FAMILIES,
                 for replaced in SKYHOOK_REPLACED:
                     values = design.skyhook_values(sky, sky, blend, "active", model.parameters, replaced)
                     cases.append(("skyhook", f"c {sky:g}, alpha {blend:g}, B {replaced:g}", "skyhook-comfort",
-                                  _controller(values), {"c_sky": sky, "blend": blend, "replaced": replaced}))
+                                  design.controller_overrides(values),
+                                  {"c_sky": sky, "blend": blend, "replaced": replaced}))
     for family, tires, travels in (("lqr", LQR_TIRE, LQR_TRAVEL), ("hinf", HINF_TIRE, LQR_TRAVEL[:1])):
         if family not in families:
             continue
@@ -100,16 +101,12 @@ def family_cases(system, road: RandomRoad, families: Iterable[str] = FAMILIES,
                 gains = (design.lqr_gains(model, weights) if family == "lqr"
                          else design.hinf_gains(model, weights).gains)
                 cases.append((family, f"tire x {tire:g}, travel {travel:g}", f"{family}-balanced",
-                              _controller(design.state_feedback_values(model, gains)),
+                              design.controller_overrides(design.state_feedback_values(model, gains)),
                               {"tire_weight": tire, "travel_weight": travel}))
     if marked:
         cases += [("thesis", name, name, {}, {}) for name in THESIS_MARKED]
         cases += [("shipped", name, name, {}, {}) for name in BEYOND]
     return [Case(i, *case) for i, case in enumerate(cases)]
-
-
-def _controller(values: Mapping[str, tuple[Any, str]]) -> dict[str, Any]:
-    return {f"controller.{name}": value for name, (value, _) in values.items()}
 
 
 def run_case(system, case: Case, road: RandomRoad, step_size: float = STEP) -> dict[str, Any]:

@@ -95,7 +95,7 @@ def run(arguments: argparse.Namespace) -> int:
     for name, (value, unit) in controller.items():
         print(f"  controller.{name} = {value!r} {unit}".rstrip())
     closed = {key: value for key, value in values.items() if not key.startswith("controller.")}
-    closed.update({f"controller.{name}": value for name, (value, _) in controller.items()})
+    closed.update(design.controller_overrides(controller))
     if arguments.law != "skyhook" or arguments.mode == "active":  # semi-active skyhook is not linear
         print(design.describe_design(LinearModel.from_values(closed), road))
     write_to = written_folder(arguments.write)
