@@ -47,7 +47,7 @@ import numpy as np
 
 from cosim.errors import ConfigurationError, ParameterError, SimulationError
 from cosim.runtime.instance import FmuFailure, FmuInstance
-from cosim.runtime.parameters import resolve_parameters
+from cosim.runtime.parameters import qualified, resolve_parameters
 from cosim.runtime.pool import pool_of
 from cosim.runtime.results import Result
 from cosim.runtime.schedule import (COUPLINGS, DEFAULT_COUPLING, EXCHANGED_ORDER, GET, GET_DERIVATIVES, SET,
@@ -160,8 +160,8 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
     finally:  # a whole run hands its FMUs back for the next (fmi2Reset); a failed one frees them
         for instance in instances.values():
             pool.release(instance) if completed else instance.free()
-    used = {f"{instance}.{name}": value for instance, values in parameters.items() for name, value in values.items()}
-    return Result(["time", *columns], data, configuration=configuration or "", step_size=step_size, parameters=used)
+    return Result(["time", *columns], data, configuration=configuration or "", step_size=step_size,
+                  parameters=qualified(parameters))
 
 
 class HeldInputsWarning(UserWarning):

@@ -64,6 +64,9 @@ def _type_problem(kind: str, value: Any) -> bool:
 def parameter_values(system: System, configuration: str | None = None,
                      overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The resolved parameters as one mapping ``instance.variable`` -> value."""
-    return {f"{instance}.{name}": value
-            for instance, values in resolve_parameters(system, configuration, overrides).items()
-            for name, value in values.items()}
+    return qualified(resolve_parameters(system, configuration, overrides))
+
+
+def qualified(parameters: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
+    """Parameters per instance (as resolve_parameters gives them) as one mapping ``instance.variable`` -> value."""
+    return {f"{instance}.{name}": value for instance, values in parameters.items() for name, value in values.items()}
