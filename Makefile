@@ -5,9 +5,6 @@ VENV := .venv
 BIN := $(VENV)/bin
 INSTALLED := $(VENV)/.installed
 BUILT := fmus/.built
-FMU_SOURCES := $(wildcard plant/*.py plant/roads/* actuator/*.py controller/*.py fmu_runtime/*.py fmu_runtime/front/*) \
-	$(wildcard cosim/*.py cosim/build/*.py) cosim/runtime/system.py \
-	$(wildcard ssp/*.ssd ssp/*.toml) $(wildcard ssp/parameters/*/*.ssv)
 
 .PHONY: run test build clean
 
@@ -24,9 +21,12 @@ $(INSTALLED): pyproject.toml
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[analysis,test]'
 	touch $@
 
-$(BUILT): $(INSTALLED) $(FMU_SOURCES)
-	$(BIN)/suspension build
+# The build writes $(BUILT).d, the rule of $(BUILT) over every file it read (cosim/build/dependencies.py).
+$(BUILT): $(INSTALLED)
+	$(BIN)/suspension build --dependencies $@
 	touch $@
+
+-include $(BUILT).d
 
 clean:
 	rm -rf fmus out

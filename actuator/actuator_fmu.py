@@ -1,15 +1,21 @@
-"""The FMU side common to both actuators: the same connectors to a core with the same step.
+"""The FMU side common to every actuator: the shared connectors (actuator.connectors) mapped to a
+core with the same step, once for all.
 
-``LinearActuator`` and ``HydraulicActuator`` both take current and stroke velocity with
-their input derivatives (internal ``der()`` variables), and both report ``values()`` (without the derivative outputs)
-and ``outputs(...)`` (with them); this base class maps the connectors once for both.
+An actuator core has ``step(current, stroke_velocity, step_size, current_derivatives,
+stroke_derivatives)``, ``values()`` (the outputs without the derivative outputs) and
+``outputs(current, stroke_velocity, current_derivatives, stroke_derivatives)`` (with them).
 """
 
+from actuator.connectors import INPUTS, OUTPUTS
 from fmu_runtime.fmi_slave import DeclaredSlave
 
 
 class ActuatorFmu(DeclaredSlave):
-    """Base of the actuator FMU wrappers; subclasses name the core and its declarations."""
+    """Base of the actuator FMU wrappers; subclasses name the core and its parameters (and
+    outputs of their own, with connectors.outputs_with)."""
+
+    inputs = INPUTS
+    outputs = OUTPUTS
 
     def advance(self, time, step_size):
         v = self.input_values  # named one by one: this runs at every step

@@ -42,26 +42,18 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fmu_runtime.declarations import (INCH, INPUT, OUTPUT, Variable, parameter, raise_parameter_problems,
-                                      validate_fields, with_derivatives)
+from fmu_runtime.declarations import INCH, OUTPUT, Variable, parameter, validate_fields
+from fmu_runtime.errors import ParameterError
 
-INPUTS = with_derivatives((
-    Variable("current", INPUT, "A", "Valve solenoid current (i)"),
-    Variable("stroke.velocity", INPUT, "m/s", "Ram stroke velocity Y' = x2' - x1'"),
-))
-OUTPUTS = (
-    Variable("force", OUTPUT, "N", "Actuator force F = A (pA - pB), positive pushes the body up and the wheel down"),
-    Variable("pressure", OUTPUT, "Pa", "Load pressure pA - pB across the ram"),
+# What this actuator reports besides the shared connectors (actuator.connectors)
+HYDRAULIC_OUTPUTS = (
+    Variable("pressure", OUTPUT, "Pa", "Load pressure pA - pB across the ram (F = A (pA - pB))"),
     Variable("flow", OUTPUT, "m3/s", "Valve load flow into chamber A, q1 - q2 (eq. 3.5's q), at the spool of "
              "the last step's end"),
     Variable("supply.flow", OUTPUT, "m3/s", "Flow drawn from the supply, q1 + q3, at the spool of the last "
              "step's end"),
     Variable("spool.position", OUTPUT, "m", "Spool displacement x = k0 i within its travel, at the end of the "
              "last step"),
-    Variable("der(force)", OUTPUT, "N/s", "Force rate A (pA' - pB') for the current inputs",
-             depends_on=("current", "stroke.velocity")),
-    Variable("der(der(force))", OUTPUT, "N/s2", "Second derivative of the force",
-             depends_on=("current", "stroke.velocity", "der(current)", "der(stroke.velocity)")),
 )
 
 _GAMMA = 1.0 + 1.0 / math.sqrt(2.0)  # ROS2 (Verwer et al. 1999): L-stable, second order
@@ -106,7 +98,7 @@ class HydraulicActuatorParameters:
     def __post_init__(self):
         validate_fields(self)
         if not self.return_pressure < self.supply_pressure:
-            raise_parameter_problems([("pressure.return", self.return_pressure,
+            raise ParameterError([("pressure.return", self.return_pressure,
                                        f"a pressure below pressure.supply = {self.supply_pressure!r} Pa")])
 
     def linearised(self) -> dict[str, float]:

@@ -1,7 +1,8 @@
 """FMU wrapper of the hydraulic actuator: maps connectors to :mod:`actuator.hydraulic_actuator`."""
 
 from actuator.actuator_fmu import ActuatorFmu
-from actuator.hydraulic_actuator import INPUTS, OUTPUTS, HydraulicActuator, HydraulicActuatorParameters
+from actuator.connectors import outputs_with
+from actuator.hydraulic_actuator import HYDRAULIC_OUTPUTS, HydraulicActuator, HydraulicActuatorParameters
 
 
 class HydraulicActuatorFmu(ActuatorFmu):
@@ -9,8 +10,7 @@ class HydraulicActuatorFmu(ActuatorFmu):
 
     model_name = "HydraulicActuator"
     parameters_class = HydraulicActuatorParameters
-    inputs = INPUTS
-    outputs = OUTPUTS
+    outputs = outputs_with(HYDRAULIC_OUTPUTS)
     description = ("Electrohydraulic actuator: solenoid, underlapped four-way spool valve with orifice flow, "
                    "compressible chambers with leakage, ram force A (pA - pB) (SI units, absolute pressures)")
 

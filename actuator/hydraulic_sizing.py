@@ -68,19 +68,19 @@ def size(time_constant: float, damping: float, gain: float, choices: Choices = C
     """
     for name, value in (("time_constant", time_constant), ("damping", damping), ("gain", gain)):
         if not (math.isfinite(value) and value > 0):
-            raise ParameterError(f"{name} = {value!r}: expected a positive number")
+            raise ParameterError([(name, value, "a positive number")])
     low, high = SOLENOID_GAIN_RANGE
     if not low * (1 - 1e-9) <= choices.solenoid_gain <= high * (1 + 1e-9):
-        raise ParameterError(f"solenoid gain = {choices.solenoid_gain!r} m/A: expected {low:.4g} to {high:.4g} m/A "
-                             "(0.0002 to 0.0008 in/mA, thesis ch. III)")
+        raise ParameterError([("solenoid_gain", choices.solenoid_gain,
+                               f"{low:.4g} to {high:.4g} m/A (0.0002 to 0.0008 in/mA, thesis ch. III)")])
     drop = choices.supply_pressure - choices.return_pressure
     if not drop > 0:
-        raise ParameterError(f"supply pressure {choices.supply_pressure!r} Pa: expected above the return pressure "
-                             f"{choices.return_pressure!r} Pa")
+        raise ParameterError([("supply_pressure", choices.supply_pressure,
+                               f"a pressure above return_pressure = {choices.return_pressure!r} Pa")])
     total = choices.ram_area ** 2 / damping
     cp = total - choices.leakage
     if not cp > 0:
-        raise ParameterError(f"leakage = {choices.leakage!r} m3/(s Pa): expected below A^2 / C1 = {total:.4g}")
+        raise ParameterError([("leakage", choices.leakage, f"below A^2 / C1 = {total:.4g} m3/(s.Pa)")])
     underlap = 2.0 * drop * cp * choices.ram_area * choices.solenoid_gain / (gain * total)
     width = cp * math.sqrt(choices.density * drop) / (choices.discharge_coefficient * underlap)
     volume = 2.0 * choices.bulk_modulus * time_constant * total

@@ -27,22 +27,11 @@ from dataclasses import dataclass
 
 from scipy.optimize import brentq
 
-from fmu_runtime.declarations import (INPUT, LBF_PER_FT, LBF_PER_MA, OUTPUT, Variable, parameter, validate_fields,
-                                      with_derivatives)
+from fmu_runtime.declarations import LBF_PER_FT, LBF_PER_MA, parameter, validate_fields
+from fmu_runtime.taylor import shifted, taylor_value
 
 UNLIMITED_FORCE = 1e9  # N, the default limits: far beyond any force of this system
 
-INPUTS = with_derivatives((
-    Variable("current", INPUT, "A", "Valve solenoid current (i)"),
-    Variable("stroke.velocity", INPUT, "m/s", "Ram stroke velocity Y' = x2' - x1'"),
-))
-OUTPUTS = (
-    Variable("force", OUTPUT, "N", "Actuator force (F), positive pushes the body up and the wheel down"),
-    Variable("der(force)", OUTPUT, "N/s", "Force rate F' = (u - F) / tau, 0 on a limit",
-             depends_on=("current", "stroke.velocity")),
-    Variable("der(der(force))", OUTPUT, "N/s2", "Second derivative of the force, 0 on a limit",
-             depends_on=("current", "stroke.velocity", "der(current)", "der(stroke.velocity)")),
-)
 _SAMPLES = 8  # points of a free piece checked for a limit crossing
 _MAX_PIECES = 64
 
@@ -129,8 +118,8 @@ class LinearActuator:
         begin = 0.0
         for end in (*cuts, step_size):
             if end > begin:
-                ii, yy = _shifted(i, begin), _shifted(y, begin)
-                middle = _value(ii, 0.5 * (end - begin))
+                ii, yy = shifted(*i, begin), shifted(*y, begin)
+                middle = taylor_value(*ii, 0.5 * (end - begin))
                 gain = self.parameters.gain_for(middle)
                 damping = self.parameters.damping
                 self._lag(tuple(gain * a - damping * b for a, b in zip(ii, yy)), end - begin)
@@ -144,7 +133,7 @@ class LinearActuator:
             remaining = duration - elapsed
             if remaining <= 0.0:
                 break
-            u = _shifted(target, elapsed)
+            u = shifted(*target, elapsed)
             limit = _resting_limit(force, u, p.force_min, p.force_max)
             if limit is not None:  # resting on a limit until the target comes back inside
                 leave = [r for r in _roots((u[0] - limit, u[1], u[2]), remaining) if r > 0.0]
@@ -157,7 +146,7 @@ class LinearActuator:
             start = force - particular[0]
 
             def free(s, particular=particular, start=start):
-                return _value(particular, s) + start * math.exp(-s / tau)
+                return taylor_value(*particular, s) + start * math.exp(-s / tau)
 
             bound = abs(particular[0]) + remaining * (abs(particular[1]) + 0.5 * remaining * abs(particular[2]))
             if abs(start) + bound < min(p.force_max, -p.force_min):  # no limit within reach: the closed form
@@ -217,16 +206,6 @@ def _resting_limit(force: float, target: tuple, force_min: float, force_max: flo
     if force <= force_min and (target[0] < force_min or (target[0] == force_min and target[1] <= 0.0)):
         return force_min
     return None
-
-
-def _value(c: tuple, s: float) -> float:
-    """c0 + c1 s + c2 s^2 / 2."""
-    return c[0] + s * (c[1] + 0.5 * s * c[2])
-
-
-def _shifted(c: tuple, s: float) -> tuple[float, float, float]:
-    """The same quadratic's coefficients ``s`` seconds later."""
-    return (_value(c, s), c[1] + s * c[2], c[2])
 
 
 def _roots(c: tuple, length: float) -> list[float]:

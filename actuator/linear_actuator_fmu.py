@@ -1,7 +1,7 @@
 """FMU wrapper of the linear actuator: maps connectors to :mod:`actuator.linear_actuator`."""
 
 from actuator.actuator_fmu import ActuatorFmu
-from actuator.linear_actuator import INPUTS, OUTPUTS, LinearActuator, LinearActuatorParameters
+from actuator.linear_actuator import LinearActuator, LinearActuatorParameters
 
 
 class LinearActuatorFmu(ActuatorFmu):
@@ -9,8 +9,6 @@ class LinearActuatorFmu(ActuatorFmu):
 
     model_name = "LinearActuator"
     parameters_class = LinearActuatorParameters
-    inputs = INPUTS
-    outputs = OUTPUTS
     description = "Linear electrohydraulic actuator tau F' + F = -C1 Y' + G(i) i with force limits (SI units)"
 
     def create_model(self, parameters):

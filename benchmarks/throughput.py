@@ -150,11 +150,11 @@ def monolithic(steps: int) -> float:
     """The closed loop of the same parameters as one discrete linear system, in a NumPy loop."""
     from scipy.linalg import expm
 
-    from cosim import load_system, parameter_values
+    from cosim import load_system
     from cosim.analysis.linear import LinearModel
 
     with load_system(SSP) as system:
-        model = LinearModel.from_values(parameter_values(system, CONFIGURATION))
+        model = LinearModel.of(system, CONFIGURATION)
     n = len(model.b)
     augmented = np.zeros((n + 1, n + 1))
     augmented[:n, :n], augmented[:n, n] = model.a, model.b

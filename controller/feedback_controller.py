@@ -13,7 +13,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from controller.sensors import linear_current
 from fmu_runtime.declarations import LBF_PER_FT, LBF_PER_MA, parameter, validate_fields
+
+THESIS_GAINS = ("c2", "c3", "c4", "c5", "c6")  # eq. 4.20's gains, the names the linear analysis gives them
 
 
 @dataclass(frozen=True)
@@ -37,26 +40,45 @@ class FeedbackParameters:
         validate_fields(self)
 
 
+def sensor_gains(c2: float, c3: float, c4: float, c5: float, c6: float, actuator_gain: float) -> tuple[float, ...]:
+    """Eq. 4.20 as gains [A per unit] on the sensors (controller.sensors.SENSORS order): the one
+    statement of which thesis gain acts on which sensor."""
+    g = actuator_gain
+    return (-c6 / g, c3 / g, c2 / g, c6 / g, c5 / g, c4 / g)
+
+
+def thesis_gains(gains: tuple[float, ...], actuator_gain: float) -> dict[str, float]:
+    """The inverse of :func:`sensor_gains`: C2..C6 (keys THESIS_GAINS) of a linear law with ``gains``
+    [A per unit, SENSORS order] on a controller that assumes ``actuator_gain``.
+
+    Raises:
+        ValueError: for a law whose gains on x1 and x2 are not opposite (it feeds back more than the
+            deflection x1 - x2, which eq. 4.20 cannot say).
+    """
+    k_x1, k_v1, k_a1, k_x2, k_v2, k_a2 = gains
+    if abs(k_x1 + k_x2) > 1e-12 * max(abs(k_x1), abs(k_x2)):
+        raise ValueError(f"gains {k_x1!r} A/m on x1 and {k_x2!r} A/m on x2 are not opposite: not a law of eq. 4.20")
+    g = actuator_gain
+    return {"c2": g * k_a1, "c3": g * k_v1, "c4": g * k_a2, "c5": g * k_v2, "c6": g * k_x2}
+
+
 class FeedbackController:
     """Evaluates the feedback law; it has no state."""
 
     def __init__(self, parameters: FeedbackParameters):
-        self.parameters = parameters
-        p, g = parameters, parameters.actuator_gain
+        self.parameters = p = parameters
         # per unit of G_nom, as plain floats: this runs three times per communication point
-        self._gains = (-p.deflection / g, p.wheel_velocity / g, p.wheel_acceleration / g, p.deflection / g,
-                       p.body_velocity / g, p.body_acceleration / g)
+        self._gains = sensor_gains(p.wheel_acceleration, p.wheel_velocity, p.body_acceleration, p.body_velocity,
+                                   p.deflection, p.actuator_gain)
 
     def sensor_gains(self) -> tuple[float, ...]:
         """The law's gains [A per unit] on the sensors, in SENSORS order."""
         return self._gains
 
-    def current(self, wheel_z: float, wheel_v: float, wheel_a: float,
-                body_z: float, body_v: float, body_a: float) -> float:
-        """The commanded current i [A]."""
-        k1, k2, k3, k4, k5, k6 = self._gains
-        return k1 * wheel_z + k2 * wheel_v + k3 * wheel_a + k4 * body_z + k5 * body_v + k6 * body_a
+    def current(self, *sensors: float) -> float:
+        """The commanded current i [A] from the six sensor values, in SENSORS order."""
+        return linear_current(self._gains, sensors)
 
     def current_derivatives(self, sensors, rates, second) -> tuple[float, float]:
         """(i', i'') from the sensors' first and second derivatives: the linear law applied to them."""
-        return self.current(*rates), self.current(*second)
+        return linear_current(self._gains, rates), linear_current(self._gains, second)

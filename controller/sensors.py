@@ -28,8 +28,13 @@ OUTPUTS = (
 )
 
 
+# Y' = x2' - x1', the suspension's stroke velocity, as a linear law on the sensors (SENSORS order)
+STROKE_VELOCITY = (0.0, -1.0, 0.0, 0.0, 1.0, 0.0)
+
+
 def linear_current(gains: tuple[float, ...], values: tuple[float, ...]) -> float:
-    """The current of a linear law: ``gains`` [A per unit] on the sensors, in SENSORS order."""
+    """The one linear law of the controllers: ``gains`` [per unit] on the sensor values (or on
+    their derivatives), in SENSORS order; with gains in A per unit, the current."""
     k1, k2, k3, k4, k5, k6 = gains
     x1, v1, a1, x2, v2, a2 = values
     return k1 * x1 + k2 * v1 + k3 * a1 + k4 * x2 + k5 * v2 + k6 * a2

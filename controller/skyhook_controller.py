@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from controller.sensors import linear_current
+from controller.sensors import STROKE_VELOCITY, linear_current
 from fmu_runtime.declarations import LBF_PER_FT, LBF_PER_MA, parameter, validate_fields
 
 MODES = ("active", "semi-active")
@@ -82,19 +82,22 @@ class SkyhookController:
 
     def on(self, sensors: tuple[float, ...]) -> bool:
         """Whether the force is applied: always when active; where F_d Y' <= 0 when semi-active."""
-        return not self._semi_active or self.force_demand(sensors) * (sensors[4] - sensors[1]) <= 0.0
+        return not self._semi_active or self.force_demand(sensors) * linear_current(STROKE_VELOCITY, sensors) <= 0.0
 
     def current(self, *sensors: float) -> float:
         """The commanded current i [A] from the six sensor values, in SENSORS order."""
         if self.on(sensors):
             return linear_current(self._gains, sensors)
-        p = self.parameters  # off: only the cancellation remains
-        return p.cancelled_damping * (sensors[4] - sensors[1]) / p.actuator_gain
+        return self._cancellation(sensors)  # off: only the cancellation remains
 
     def current_derivatives(self, sensors, rates, second) -> tuple[float, float]:
         """(i', i'') from the sensors' first and second derivatives."""
         if self.on(sensors):
             return linear_current(self._gains, rates), linear_current(self._gains, second)
+        return self._cancellation(rates), self._cancellation(second)
+
+    def _cancellation(self, values: tuple[float, ...]) -> float:
+        """C_c Y' / G_nom (or its derivative, from the sensors' derivatives): the current of the
+        cancellation alone."""
         p = self.parameters
-        scale = p.cancelled_damping / p.actuator_gain
-        return scale * (rates[4] - rates[1]), scale * (second[4] - second[1])
+        return p.cancelled_damping * linear_current(STROKE_VELOCITY, values) / p.actuator_gain

@@ -34,14 +34,14 @@ class StateFeedbackParameters:
     """Gains K (SI) and the plant model the estimate uses: by default the shipped ``lqr-balanced``
     design on the thesis's quarter car and optimised actuator, so that the FMU opened on its own controls."""
 
-    tire_deflection: float = parameter("gain.tire_deflection", -0.0370940, "A/m", "Gain on x1 - x0 (k1)",
+    tire_deflection: float = parameter("state_gain.tire_deflection", -0.0370940, "A/m", "Gain on x1 - x0 (k1)",
                                        minimum=-1e6, maximum=1e6)
-    wheel_velocity: float = parameter("gain.wheel_velocity", 0.000903351, "A.s/m", "Gain on x1' (k2)",
+    wheel_velocity: float = parameter("state_gain.wheel_velocity", 0.000903351, "A.s/m", "Gain on x1' (k2)",
                                       minimum=-1e6, maximum=1e6)
-    travel: float = parameter("gain.travel", -0.00845274, "A/m", "Gain on x2 - x1 (k3)", minimum=-1e6, maximum=1e6)
-    body_velocity: float = parameter("gain.body_velocity", -0.000602303, "A.s/m", "Gain on x2' (k4)",
+    travel: float = parameter("state_gain.travel", -0.00845274, "A/m", "Gain on x2 - x1 (k3)", minimum=-1e6, maximum=1e6)
+    body_velocity: float = parameter("state_gain.body_velocity", -0.000602303, "A.s/m", "Gain on x2' (k4)",
                                      minimum=-1e6, maximum=1e6)
-    force: float = parameter("gain.force", 0.0, "A/N", "Gain on the actuator force F (k5)", minimum=-1.0, maximum=1.0)
+    force: float = parameter("state_gain.force", 0.0, "A/N", "Gain on the actuator force F (k5)", minimum=-1.0, maximum=1.0)
     body_mass: float = parameter("model.body.mass", 20 * SLUG, "kg", "Body mass the estimate assumes (M2)",
                                  minimum=0.0, exclusive=True, maximum=1e5)
     wheel_mass: float = parameter("model.wheel.mass", 2 * SLUG, "kg", "Wheel mass the estimate assumes (M1)",

@@ -243,16 +243,7 @@ def validate_fields(parameters: Any) -> None:
         if expected is not None:
             problems.append((declaration.name, value, expected))
     if problems:
-        raise_parameter_problems(problems)
-
-
-def raise_parameter_problems(problems: Iterable[tuple[str, Any, str]], instance: str = "") -> None:
-    """Raise one ParameterError naming each ``instance.name``, its value and the allowed range."""
-    problems = tuple(problems)
-    message = "; ".join(
-        f"{_qualified(instance, name)} = {value!r}: expected {expected}" for name, value, expected in problems
-    )
-    raise ParameterError(message, problems)
+        raise ParameterError(problems)
 
 
 def from_fmi_values(parameters_class: type, values: Mapping[str, Any], instance: str = ""):
@@ -264,13 +255,12 @@ def from_fmi_values(parameters_class: type, values: Mapping[str, Any], instance:
     by_fmi_name = {f.metadata["fmi"].name: f.name for f in dataclasses.fields(parameters_class)}
     unknown = sorted(set(values) - set(by_fmi_name))
     if unknown:
-        raise_parameter_problems(
-            [(name, values[name], "a known parameter: " + ", ".join(by_fmi_name)) for name in unknown], instance
-        )
+        raise ParameterError([(name, values[name], "a known parameter: " + ", ".join(by_fmi_name))
+                              for name in unknown]).within(instance)
     try:
         return parameters_class(**{by_fmi_name[k]: v for k, v in values.items()})
     except ParameterError as error:
-        raise_parameter_problems(error.problems, instance)
+        raise error.within(instance) from None
 
 
 def parameter_set(parameters: Any) -> dict[str, tuple[Any, str]]:
@@ -278,8 +268,4 @@ def parameter_set(parameters: Any) -> dict[str, tuple[Any, str]]:
     inverse of :func:`from_fmi_values`, as an SSP parameter set is written from it."""
     return {f.metadata["fmi"].name: (getattr(parameters, f.name), f.metadata["fmi"].unit)
             for f in dataclasses.fields(parameters)}
-
-
-def _qualified(instance: str, name: str) -> str:
-    return f"{instance}.{name}" if instance else name
 

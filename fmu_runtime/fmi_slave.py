@@ -36,7 +36,6 @@ from fmu_runtime.declarations import (
     from_fmi_values,
     parameter_declarations,
     parse_derivative,
-    raise_parameter_problems,
 )
 from fmu_runtime import __version__
 from fmu_runtime.errors import ParameterError
@@ -327,7 +326,7 @@ class DeclaredSlave(Fmi2Slave):
                 try:  # a core may reject what only it can check (a road's CSV file)
                     self.model = self.create_model(parameters)
                 except ParameterError as error:
-                    raise_parameter_problems(error.problems, self.instance_name)
+                    raise error.within(self.instance_name) from None
             except ParameterError as error:  # names instance.variable, value and range
                 self._rejection = str(error)
                 self.log(self._rejection, Fmi2Status.error)

@@ -25,9 +25,9 @@ derivatives: a master feeds them to the derivative inputs of the next component.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
+import functools
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import expm
@@ -35,6 +35,7 @@ from scipy.optimize import brentq
 
 from fmu_runtime.declarations import (INPUT, LBF_PER_FT, OUTPUT, SLUG, Variable, derivative_name, parameter,
                                       validate_fields, with_derivatives)
+from fmu_runtime.taylor import shifted, taylor_value
 
 INPUTS = with_derivatives((
     Variable("road.z", INPUT, "m", "Road elevation under the tire (x0), positive up"),
@@ -140,13 +141,11 @@ def contact_matrices(wheel_mass: float, body_mass: float, tire_stiffness: float,
 class QuarterCar:
     """The quarter car's state and its exact step for polynomial inputs over the step."""
 
-    _CACHE_SIZE = 8
-
     def __init__(self, parameters: QuarterCarParameters):
         self.parameters = parameters
         self.a, self.b = state_space(parameters)
         self._x = (0.0, 0.0, 0.0, 0.0)  # x1, x1', x2, x2' as plain floats
-        self._rows: dict[float, tuple] = {}
+        self._rows = functools.lru_cache(maxsize=1)(self._rows_of)  # the one step size of a run
         self._spring, self._damper, self._tire = (parameters.spring_stiffness, parameters.damper_damping,
                                                   parameters.tire_stiffness)
         self._wheel_mass, self._body_mass = parameters.wheel_mass, parameters.body_mass
@@ -157,7 +156,8 @@ class QuarterCar:
         if self.liftoff:
             contact_b = np.hstack([self.b, np.zeros((4, 1))])  # inputs [x0, F, 1] in both modes
             self._modes = {True: _augmented(self.a, contact_b), False: _augmented(*airborne_state_space(parameters))}
-            self._transitions: dict[tuple[bool, float], np.ndarray] = {}
+            # a few (mode, duration) pairs recur: the step, its sub-steps and the remainder after an event
+            self._cached_transition = functools.lru_cache(maxsize=8)(self._transition_matrix)
 
     def discretisation(self, step_size: float) -> tuple[np.ndarray, np.ndarray]:
         """Ad and Bd = [B0 | B1 | B2] of the exact step over ``step_size`` seconds in contact with
@@ -206,11 +206,7 @@ class QuarterCar:
         if self.liftoff:
             self._step_unilateral((road_z, *road_rates), (force, *force_rates), step_size)
             return
-        rows = self._rows.get(step_size)
-        if rows is None:  # Ad | B0 B1 B2 as rows of plain floats: NumPy costs more than it saves on 4 x 10
-            ad, bd = self.discretisation(step_size)
-            rows = tuple(tuple(float(x) for x in (*ad[i], *bd[i])) for i in range(4))
-            self._rows = {step_size: rows}
+        rows = self._rows(step_size)
         x1, v1, x2, v2 = self._x
         a, b, c, d = rows  # written out: a generator costs more than the arithmetic here
         if road_rates == force_rates == (0.0, 0.0):  # held inputs
@@ -241,20 +237,22 @@ class QuarterCar:
         count = max(1, math.ceil(step_size / MAX_SUBSTEP - 1e-9))
         for _ in range(count):
             x = self._advance_located(x, coefficients, step_size / count)
-            coefficients = _shifted(coefficients, step_size / count)
+            coefficients = np.concatenate(shifted(*np.split(coefficients, 3), step_size / count))
         self._x = tuple(float(v) for v in x)
 
-    def _transition(self, contact: bool, duration: float, cache: bool = True) -> np.ndarray:
+    def _rows_of(self, step_size: float) -> tuple[tuple[float, ...], ...]:
+        """Ad | B0 B1 B2 of the step in contact as rows of plain floats: NumPy costs more than it
+        saves on 4 x 10."""
+        ad, bd = self.discretisation(step_size)
+        return tuple(tuple(float(x) for x in (*ad[i], *bd[i])) for i in range(4))
+
+    def _transition_matrix(self, contact: bool, duration: float) -> np.ndarray:
         """[Ad | B0 B1 B2] of one mode over ``duration`` seconds."""
-        key = (contact, duration)
-        matrix = self._transitions.get(key) if cache else None
-        if matrix is None:
-            matrix = expm(self._modes[contact] * duration)[:4, :]
-            if cache:
-                if len(self._transitions) >= self._CACHE_SIZE:
-                    self._transitions.clear()
-                self._transitions[key] = matrix
-        return matrix
+        return expm(self._modes[contact] * duration)[:4, :]
+
+    def _transition(self, contact: bool, duration: float, cache: bool = True) -> np.ndarray:
+        """_transition_matrix, kept for the durations that recur (``cache``), not for located events."""
+        return self._cached_transition(contact, duration) if cache else self._transition_matrix(contact, duration)
 
     def _propagate(self, x: np.ndarray, coefficients: np.ndarray, duration: float, cache: bool = True) -> np.ndarray:
         matrix = self._transition(self.contact, duration, cache)
@@ -263,7 +261,7 @@ class QuarterCar:
     def _margin(self, x: np.ndarray, coefficients: np.ndarray, elapsed: float) -> float:
         """How far the state is inside the current mode [N]: the tire load in contact, its
         negative airborne, with the road at ``elapsed`` seconds into the polynomial."""
-        road = coefficients[0] + elapsed * (coefficients[3] + 0.5 * elapsed * coefficients[6])
+        road = taylor_value(coefficients[0], coefficients[3], coefficients[6], elapsed)
         load = self.tire_load(road, x)
         return load if self.contact else -load
 
@@ -280,7 +278,7 @@ class QuarterCar:
                                                          coefficients, t),
                                   0.0, remaining, xtol=1e-15, rtol=4 * np.finfo(float).eps)
                 x = self._propagate(x, coefficients, crossing, cache=False)
-                coefficients = _shifted(coefficients, crossing)
+                coefficients = np.concatenate(shifted(*np.split(coefficients, 3), crossing))
                 remaining -= crossing
             self.contact = not self.contact  # at or on the boundary, leaving the mode
             if remaining <= 0.0:
@@ -335,10 +333,3 @@ def _augmented(a: np.ndarray, b: np.ndarray, order: int = 2) -> np.ndarray:
         begin = states + j * inputs
         augmented[begin:begin + inputs, begin + inputs:begin + 2 * inputs] = np.eye(inputs)
     return augmented
-
-
-def _shifted(coefficients: np.ndarray, elapsed: float) -> np.ndarray:
-    """Coefficients [c0 | c1 | c2] of the same quadratic polynomial re-expanded ``elapsed``
-    seconds later."""
-    c0, c1, c2 = np.split(coefficients, 3)
-    return np.concatenate([c0 + elapsed * (c1 + 0.5 * elapsed * c2), c1 + elapsed * c2, c2])

@@ -48,7 +48,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fmu_runtime.declarations import INCH, OUTPUT, Variable, parameter, raise_parameter_problems, validate_fields
+from fmu_runtime.declarations import INCH, OUTPUT, Variable, parameter, validate_fields
+from fmu_runtime.errors import ParameterError
 
 PROFILES = ("flat", "step", "sine", "iso8608", "bump", "pothole", "csv")
 
@@ -99,7 +100,7 @@ class RoadProfileParameters:
     def __post_init__(self):
         validate_fields(self)
         if self.seed != int(self.seed):
-            raise_parameter_problems([("iso8608.seed", self.seed, "a whole number in [0, 4294967295]")])
+            raise ParameterError([("iso8608.seed", self.seed, "a whole number in [0, 4294967295]")])
 
 
 def iso8608_psd(n: np.ndarray, road_class: str) -> np.ndarray:
@@ -222,7 +223,7 @@ def read_csv_road(name: str, resources: str | None = None) -> tuple[np.ndarray, 
     path = next((c for c in candidates if os.path.isfile(c)), None)
     expected = "a CSV file of (time [s] or distance [m], elevation [m]) with a header line"
     if path is None:
-        raise_parameter_problems([("file", name, f"{expected}; not found at {', '.join(candidates)}")])
+        raise ParameterError([("file", name, f"{expected}; not found at {', '.join(candidates)}")])
     try:
         with open(path, newline="") as stream:
             rows = [row for row in csv.reader(stream) if row and not row[0].lstrip().startswith("#")]
@@ -239,5 +240,5 @@ def read_csv_road(name: str, resources: str | None = None) -> tuple[np.ndarray, 
         if np.max(np.abs(data[:, 1])) > 1.0:
             raise ValueError("an elevation beyond 1 m: expected metres")
     except (OSError, ValueError, IndexError) as error:
-        raise_parameter_problems([("file", name, f"{expected} ({path}: {error})")])
+        raise ParameterError([("file", name, f"{expected} ({path}: {error})")])
     return data[:, 0].copy(), data[:, 1].copy(), header[0] == "distance"

@@ -232,8 +232,8 @@ def skyhook_by_hand(p: dict, x1, v1, a1, x2, v2, a2) -> np.ndarray:
 def state_feedback_by_hand(p: dict, x1, v1, a1, x2, v2, a2) -> np.ndarray:
     tire_deflection = -(p["model.wheel.mass"] * a1 + p["model.body.mass"] * a2) / p["model.tire.stiffness"]
     force = p["model.body.mass"] * a2 - p["model.spring.stiffness"] * (x1 - x2) - p["model.damper.damping"] * (v1 - v2)
-    return -(p["gain.tire_deflection"] * tire_deflection + p["gain.wheel_velocity"] * v1
-             + p["gain.travel"] * (x2 - x1) + p["gain.body_velocity"] * v2 + p["gain.force"] * force)
+    return -(p["state_gain.tire_deflection"] * tire_deflection + p["state_gain.wheel_velocity"] * v1
+             + p["state_gain.travel"] * (x2 - x1) + p["state_gain.body_velocity"] * v2 + p["state_gain.force"] * force)
 
 
 @pytest.mark.parametrize("configuration, law", [("skyhook-hybrid", skyhook_by_hand),
@@ -259,7 +259,7 @@ def test_each_closed_loop_follows_the_linear_model(system, values, configuration
     height = 0.01
     result = simulate(system, configuration, {"road.profile": "step", "road.height": height, "road.time": 0.0},
                       stop_time=2.0, step_size=5e-4)
-    model = LinearModel.from_values(values[configuration])
+    model = LinearModel.of(system, configuration)
     time = result["time"]
     _, outputs, _ = lsim((model.a, model.b[:, None], model.c, model.d[:, None]), np.full(time.size, height), time)
     for name in ("body.z", "body.a", "suspension.deflection"):
@@ -274,9 +274,9 @@ def test_every_shipped_design_keeps_the_invariant_point(system, values, configur
     p = values[configuration]
     omega = math.sqrt(p["plant.tire.stiffness"] / p["plant.wheel.mass"])
     try:
-        decay = LinearModel.from_values(p).slowest_decay_rate()
+        decay = LinearModel.of(system, configuration).slowest_decay_rate()
     except ConfigurationError:  # the semi-active skyhook is not linear: damped at least as the passive car
-        decay = LinearModel.from_values(values["passive"]).slowest_decay_rate()
+        decay = LinearModel.of(system, "passive").slowest_decay_rate()
     body, _ = dwell(system, configuration, {}, omega, 0.0254, 1e-3, decay)
     assert float(decibels(np.array([body]))[0]) == pytest.approx(20 * math.log10(p["plant.wheel.mass"]
                                                                                  / p["plant.body.mass"]), abs=0.1)
@@ -284,7 +284,7 @@ def test_every_shipped_design_keeps_the_invariant_point(system, values, configur
 
 # -- the designs -------------------------------------------------------------------------------
 
-def test_the_lqr_gain_is_optimal_and_the_written_law_closes_the_same_loop(values):
+def test_the_lqr_gain_is_optimal_and_the_written_law_closes_the_same_loop(system, values):
     model = design.design_model(values["lqr-balanced"])
     weights = design.Weights()
     gains = design.lqr_gains(model, weights)
@@ -301,7 +301,7 @@ def test_the_lqr_gain_is_optimal_and_the_written_law_closes_the_same_loop(values
         other = gains * (1 + 0.05 * generator.standard_normal(4))
         if np.max(np.linalg.eigvals(model.closed_loop(other)[0]).real) < 0:
             assert cost(other) >= best * (1 - 1e-9)
-    written = LinearModel.from_values(values["lqr-balanced"])
+    written = LinearModel.of(system, "lqr-balanced")
     # the FMU's law through the actuator: the design's four poles, plus the actuator's own, far above
     designed = np.sort_complex(np.linalg.eigvals(a))
     loop = np.sort_complex(np.linalg.eigvals(written.a))
@@ -334,7 +334,7 @@ def test_design_lqr_writes_a_configuration_that_runs_the_state_feedback(tmp_path
     assert sorted(p.name for p in (folder / "lqr-mine").iterdir()) == ["actuator.ssv", "controller.ssv", "plant.ssv",
                                                                        "road.ssv"]
     assert 'controller = "StateFeedbackController"' in (tmp_path / "components.toml").read_text()
-    assert "gain.tire_deflection" in (folder / "lqr-mine" / "controller.ssv").read_text()
+    assert "state_gain.tire_deflection" in (folder / "lqr-mine" / "controller.ssv").read_text()
 
 
 def test_design_refuses_a_zero_force_weight(capsys):
@@ -342,9 +342,17 @@ def test_design_refuses_a_zero_force_weight(capsys):
     assert "weight force = 0.0: expected a finite number in (0, inf)" in capsys.readouterr().err
 
 
-def test_the_linear_analysis_refuses_the_semi_active_law(values):
+def test_the_linear_analysis_refuses_the_semi_active_law(system):
     with pytest.raises(ConfigurationError, match="SkyhookController with these parameters is not linear"):
-        LinearModel.from_values(values["skyhook-semi-active"])
+        LinearModel.of(system, "skyhook-semi-active")
+
+
+def test_the_linear_analysis_reads_the_law_from_the_fmu_not_from_the_parameter_names(system, values):
+    """The StateFeedbackController's parameters given as a FeedbackController's are refused by
+    name, not taken for another law: the law is the FMU's model name."""
+    with pytest.raises(ConfigurationError, match="missing: .*controller.gain.wheel_acceleration"):
+        LinearModel.from_values(values["lqr-balanced"])  # the thesis's FeedbackController by default
+    assert LinearModel.of(system, "lqr-balanced").parameters.c6 != 0.0
 
 
 # -- the random road through the loop: co-simulated RMS against the PSD's --------------------------
@@ -354,7 +362,7 @@ def test_cosimulated_rms_on_a_random_road_is_the_psds(system, values, configurat
     road = RandomRoad()
     result = simulate(system, configuration, road.overrides(), stop_time=road.stop_time)
     metrics = ride_metrics(result, WARMUP)
-    analytic = analytic_rms(LinearModel.from_values(values[configuration]), road)
+    analytic = analytic_rms(LinearModel.of(system, configuration), road)
     for name in ("weighted_rms_body_acceleration", "rms_body_acceleration", "rms_tire_load", "rms_travel"):
         assert getattr(metrics, name) == pytest.approx(analytic[name], rel=RMS_TOLERANCE), name
 

@@ -32,8 +32,8 @@ def _eq_4_21(tau, c1, c2, c3, c4, c5, c6):
 
 
 @pytest.fixture(scope="module")
-def models(configuration_parameters):
-    return {name: LinearModel.from_values(values) for name, values in configuration_parameters.items()
+def models(system, configuration_parameters):
+    return {name: LinearModel.of(system, name) for name, values in configuration_parameters.items()
             if values.get("controller.mode") != "semi-active"}  # the linear loops (the semi-active skyhook is not)
 
 

@@ -172,3 +172,97 @@ def test_a_reused_instance_still_reports_its_parameters(system):
     with pytest.raises(ParameterError, match=r"plant\.body\.mass = -2\.0"):
         simulate(system, "passive", {"plant.body.mass": -2.0}, stop_time=0.01)
     assert simulate(system, "passive", stop_time=0.01)["time"][-1] == pytest.approx(0.01)
+
+
+# -- every ParameterError reaches the host with its words ------------------------------------------
+#
+# Each `raise ParameterError(` in the packages an FMU carries, by (file, function), and how a host
+# makes it happen: through the built FMUs in the master (its message is what the FMU logged), or
+# for what no FMI call reaches, through the slave in-process (its log queue) or the command line.
+
+def _through_the_fmus(configuration, overrides):
+    def run(system, tmp_path):
+        with pytest.raises(ParameterError) as caught:
+            simulate(system, configuration, overrides, stop_time=0.01)
+        return str(caught.value)
+    return run
+
+
+def _through_the_slave(model, values):
+    def run(system, tmp_path):
+        from cosim.build.components import component_of, slave_class
+
+        slave = slave_class(component_of(model))(instance_name="probe")
+        slave.parameter_values.update(values)
+        slave.exit_initialization_mode()
+        return "\n".join(message.msg for message in slave.log_queue)
+    return run
+
+
+def _through_the_cli(*arguments):
+    def run(system, tmp_path):
+        completed = run_cli(*arguments, cwd=tmp_path)
+        assert completed.returncode == 2 and "Traceback" not in completed.stderr, completed.stderr
+        return completed.stderr
+    return run
+
+
+RAISE_SITES = {
+    ("fmu_runtime/declarations.py", "validate_fields"):
+        (_through_the_fmus("passive", {"plant.body.mass": -1.0}), "plant.body.mass = -1.0: expected a finite number"),
+    ("fmu_runtime/declarations.py", "from_fmi_values"):
+        (_through_the_slave("QuarterCar", {"body.masss": 1.0}), "probe.body.masss = 1.0: expected a known parameter"),
+    ("plant/road_profile.py", "__post_init__"):
+        (_through_the_fmus("passive", {"road.profile": "iso8608", "road.iso8608.seed": 1.5}),
+         "road.iso8608.seed = 1.5: expected a whole number"),
+    ("plant/road_profile.py", "read_csv_road"):
+        (_through_the_fmus("passive", {"road.profile": "csv", "road.file": "no-such-road.csv"}),
+         "road.file = 'no-such-road.csv': expected a CSV file"),
+    ("actuator/hydraulic_actuator.py", "__post_init__"):
+        (_through_the_fmus("thesis-ch4-optimised-hydraulic", {"actuator.pressure.return": 2e7}),
+         "actuator.pressure.return = 20000000.0: expected a pressure below pressure.supply"),
+    ("actuator/hydraulic_sizing.py", "size"):
+        (_through_the_cli("size-actuator", "--solenoid-gain", "0.1"), "solenoid_gain = 0.1: expected"),
+}
+
+
+def _raise_sites() -> set[tuple[str, str]]:
+    """(file, function) of every ``raise ParameterError(...)`` in the packages the FMUs bundle."""
+    import ast
+    from pathlib import Path
+
+    from cosim.build.components import PROJECT_PACKAGES, package_folder
+
+    sites = set()
+    for package in PROJECT_PACKAGES:
+        for path in sorted(package_folder(package).glob("*.py")):
+            tree = ast.parse(path.read_text())
+            for function in ast.walk(tree):
+                if not isinstance(function, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                    continue
+                for node in ast.walk(function):
+                    if isinstance(node, ast.Raise) and node.exc is not None and any(
+                            isinstance(call, ast.Call) and getattr(call.func, "id", "") == "ParameterError"
+                            for call in ast.walk(node.exc)):
+                        sites.add((f"{package}/{Path(path).name}", function.name))
+    return sites
+
+
+def test_the_raise_sites_are_all_listed():
+    assert _raise_sites() == set(RAISE_SITES), "list a new raise site in RAISE_SITES, with how a host reaches it"
+
+
+@pytest.mark.parametrize("site", sorted(RAISE_SITES), ids=lambda site: f"{site[0]}:{site[1]}")
+def test_every_raise_sites_message_reaches_the_host(system, tmp_path, site):
+    trigger, expected = RAISE_SITES[site]
+    assert expected in trigger(system, tmp_path)
+
+
+def test_a_parameter_error_is_built_from_its_problems_only():
+    error = ParameterError([("body.mass", -5.0, "a finite number in (0, inf) kg")])
+    assert str(error) == "body.mass = -5.0: expected a finite number in (0, inf) kg"
+    assert str(error.within("plant")) == "plant.body.mass = -5.0: expected a finite number in (0, inf) kg"
+    assert str(ParameterError(["plant: rejected"]).within("plant")) == "plant: rejected"
+    for bad in ("a bare message", [], [("body.mass", -5.0)], [""]):
+        with pytest.raises(TypeError):
+            ParameterError(bad)

@@ -118,3 +118,20 @@ def test_cli_keeps_the_results_in_a_file_marked_incomplete(faulty_ssp, tmp_path,
     data = np.loadtxt(tmp_path / "result.incomplete.csv", delimiter=",", skiprows=1)
     assert len(data) in (STEPS, STEPS + 1) and np.all(np.isfinite(data))
     assert not list(tmp_path.glob(".*partial"))  # no temporary file left behind
+
+
+def test_a_run_that_fails_after_its_first_step_frees_its_fmus_and_the_next_run_gets_fresh_ones(faulty_ssp, instances):
+    """After fmi2Error or fmi2Fatal an FMU may only be freed (FMI 2.0): the failed run's instances
+    never go back to the pool, however far the run got, and the next run of the same open system
+    instantiates anew."""
+    with load_system(faulty_ssp) as system:
+        for kind in ("discard", "exception"):
+            with pytest.raises(SimulationError):
+                simulate(system, "thesis-ch4-optimised", {"controller.fault.kind": kind,
+                                                          "controller.fault.time": FAULT_TIME}, stop_time=0.2)
+            assert all(not instance._alive for instance in instances), f"{kind}: every FMU of the failed run freed"
+            after = len(instances)
+            simulate(system, "thesis-ch4-optimised", stop_time=0.01)
+            fresh = instances[after:]
+            assert sorted(i.name for i in fresh) == sorted(system.components), f"{kind}: the next run got new FMUs"
+            assert all(instance._alive for instance in fresh), "a whole run keeps its FMUs for the next"

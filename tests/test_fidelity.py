@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cosim.analysis.asymmetric_map import Loop, integral_square, map_cells
+from cosim.analysis.asymmetric_map import Loop, map_cells, road_step_j
 from cosim.analysis.chapter5 import asymmetric_overrides, simulate_step
 from cosim.analysis.defaults import ASYMMETRIC, CANCELLATION, CANCELLATION_DIP, CH5_BASE, READINGS, SHIPPED_READING
 from cosim.analysis.linear import REFERENCE_MODELS, LinearModel
@@ -19,7 +19,7 @@ from cosim.analysis.actuator_sizing import HYDRAULIC_CONFIGURATION
 from cosim.report.characteristics import CURRENT, RAMP, actuator_characteristic, centre_gradients, valve_curves
 from cosim.report.document import agrees_with_thesis, step_overshoot, wheel_hop_rise
 from cosim.report.hydraulic import agreement_lines
-from cosim.runtime.parameters import parameter_values, resolve_parameters
+from cosim.runtime.parameters import resolve_parameters
 from cosim.runtime.results import Result
 from fmu_runtime.declarations import INCH, LBF_PER_MA, from_fmi_values
 
@@ -28,7 +28,7 @@ SCALED = stage_configuration(STAGES[1], "scaled")
 
 @pytest.fixture(scope="module")
 def models(system):
-    return {name: LinearModel.from_values(parameter_values(system, name))
+    return {name: LinearModel.of(system, name)
             for name in ("thesis-ch4-initial", "thesis-ch4-optimised", SCALED)}
 
 
@@ -77,7 +77,7 @@ def test_the_fast_map_path_matches_the_fmus(system, configuration_parameters, ga
     """J of the vectorised hybrid ODE within 0.3 % of the co-simulated FMUs (lift-off on)."""
     values = configuration_parameters[CH5_BASE]
     g_neg, g_pos = (g * LBF_PER_MA for g in gains)
-    fast = integral_square(Loop.from_values(values), values["controller.gain.wheel_velocity"],
+    fast = road_step_j(Loop.from_values(values), values["controller.gain.wheel_velocity"],
                            values["controller.gain.deflection"], g_neg, g_pos, inches * INCH)
     fmus = simulate_step(system, CH5_BASE, inches * INCH, overrides=asymmetric_overrides(g_neg, g_pos))
     assert float(fast) == pytest.approx(fmus.metrics.integral_square_body_acceleration, rel=0.003)
@@ -99,8 +99,8 @@ def test_analog_limits_bound_the_force_and_its_rate(configuration_parameters):
     loop = Loop.from_values(values)
     args = (values["controller.gain.wheel_velocity"], values["controller.gain.deflection"], loop.gain, loop.gain,
             4 * INCH)
-    free = float(integral_square(loop, *args))
-    bounded = float(integral_square(loop, *args, limits={"force": 1e9, "rate": 1e4}))
+    free = float(road_step_j(loop, *args))
+    bounded = float(road_step_j(loop, *args, limits={"force": 1e9, "rate": 1e4}))
     assert np.isfinite(free) and np.isfinite(bounded) and abs(bounded / free - 1) > 0.01
 
 

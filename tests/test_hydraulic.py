@@ -148,7 +148,7 @@ def test_size_actuator_cli(built, tmp_path):
     shipped = SSP.parent.parent / "ssp" / "parameters" / "thesis-ch4-optimised-hydraulic" / "actuator.ssv"
     assert (written / "actuator.ssv").read_text() == shipped.read_text()
     bad = run_cli("size-actuator", "--solenoid-gain", "0.1", cwd=tmp_path)
-    assert bad.returncode == 2 and "solenoid gain = 0.1 m/A" in bad.stderr
+    assert bad.returncode == 2 and "solenoid_gain = 0.1: expected 0.00508 to 0.02032 m/A" in bad.stderr
 
 
 def test_a_broken_variant_ssd_is_reported_by_name(built, tmp_path):

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from actuator.hydraulic_sizing import Sizing
 from cosim.paths import configurations_folder
-from cosim.runtime.configurations import write_configuration as copy_configuration, write_parameter_set
+from cosim.runtime.configurations import write_configuration, write_parameter_set
 from fmu_runtime.declarations import INCH, LBF, LBF_PER_FT, LBF_PER_MA, parameter_set
 
 HYDRAULIC_CONFIGURATION = "thesis-ch4-optimised-hydraulic"
@@ -88,7 +88,7 @@ def format_sizing(sizing: Sizing, targets: dict[str, float], hardware: Hardware 
     return "\n".join(lines)
 
 
-def write_configuration(sizing: Sizing, parameters_root: Path, base: str = "thesis-ch4-optimised") -> Path:
+def write_hydraulic_configuration(sizing: Sizing, parameters_root: Path, base: str = "thesis-ch4-optimised") -> Path:
     """``<root>/thesis-ch4-optimised-hydraulic/``: the road, plant and controller of the repository's
     configuration ``base``, and the sized actuator."""
     target = parameters_root / HYDRAULIC_CONFIGURATION
@@ -98,7 +98,7 @@ def write_configuration(sizing: Sizing, parameters_root: Path, base: str = "thes
                    f"{linear['damping'] / LBF_PER_FT:.4g} lb s/ft, G = {linear['gain'] / LBF_PER_MA:.4g} lb/mA; "
                    "road: +4 in step at 0.1 s")
 
-    copy_configuration(configurations_folder() / base, target, description, {})
+    write_configuration(configurations_folder() / base, target, description, {})
     write_parameter_set(target / "actuator.ssv", HYDRAULIC_CONFIGURATION, description,
                         parameter_set(sizing.parameters))
     return target

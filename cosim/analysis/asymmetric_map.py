@@ -28,8 +28,6 @@ finer grids around the best point of each criterion. A candidate whose loop dive
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -41,9 +39,10 @@ from cosim.analysis.chapter5 import STEP_TIME, STOP_TIME, asymmetric_overrides, 
 from cosim.analysis.defaults import MAP_C3, MAP_C6
 from cosim.analysis.linear import LinearModel, LinearParameters
 from cosim.analysis.parallel import Engine, loaded_system
-from cosim.files import atomic_output
+from cosim.analysis.study_cache import cached
 from cosim.runtime.parameters import parameter_values
 from fmu_runtime.declarations import INCH, LBF, LBF_PER_FT, LBF_PER_MA
+from plant.quarter_car import STANDARD_GRAVITY
 
 HEIGHT = 4 * INCH  # m: the thesis's +-4 in steps
 INTEGRATION_STEP = 5e-4  # s: J within 0.2 % of the co-simulated FMUs' (check_against_fmus; quoted in the report)
@@ -52,7 +51,7 @@ REFINE = 2  # finer 5 x 5 grids around each criterion's best point, each a third
 ANALOG_LIMITS = {"force": 2000 * LBF, "rate": 41500 * LBF}  # N, N/s: the thesis's analog computer scaling
 DIVERGED = 1.0  # m: a displacement beyond this is a loop gone unstable
 C3_GRID, C6_GRID = MAP_C3, MAP_C6  # lb s/ft, lb/ft (cosim.analysis.defaults)
-_CACHE_VERSION = 1
+_CACHE_VERSION = 2  # 2: one key scheme for the cached studies
 
 
 @dataclass(frozen=True)
@@ -66,7 +65,7 @@ class Loop:
     def from_values(cls, values: dict) -> "Loop":
         """From a configuration's ``instance.variable`` values."""
         p = LinearModel.from_values(values).parameters
-        return cls(p, (p.wheel_mass + p.body_mass) * values.get("plant.gravity", 9.80665))
+        return cls(p, (p.wheel_mass + p.body_mass) * values.get("plant.gravity", STANDARD_GRAVITY))
 
     @property
     def gain(self) -> float:
@@ -74,7 +73,7 @@ class Loop:
         return self.parameters.gain
 
 
-def integral_square(loop: Loop, c3, c6, g_neg, g_pos, height: float, limits: dict | None = None,
+def road_step_j(loop: Loop, c3, c6, g_neg, g_pos, height: float, limits: dict | None = None,
                     step: float = INTEGRATION_STEP, duration: float = STOP_TIME - STEP_TIME) -> np.ndarray:
     """J = integral of x2''^2 dt [m2/s3] after a road step of ``height`` at rest, for every lane.
 
@@ -188,7 +187,7 @@ def map_cells(values: dict, cells: Sequence[tuple[float, float]], limits: dict |
     def evaluate(candidates: np.ndarray) -> np.ndarray:
         """J(+4 in) and J(-4 in) (last axis) of each cell's candidate factors (cells x n x 2)."""
         g_neg, g_pos = candidates[..., 0] * loop.gain, candidates[..., 1] * loop.gain
-        return np.stack([integral_square(loop, c3[:, None], c6[:, None], g_neg, g_pos, sign * HEIGHT, limits)
+        return np.stack([road_step_j(loop, c3[:, None], c6[:, None], g_neg, g_pos, sign * HEIGHT, limits)
                          for sign in (1, -1)], axis=-1)
 
     neg, pos = np.meshgrid(factors, factors, indexing="ij")
@@ -247,23 +246,15 @@ def compute_map(ssp: Path, configuration: str, c3_values: Sequence[float] = C3_G
     settings = {"version": _CACHE_VERSION, "values": sorted(values.items()), "c3": list(c3_values),
                 "c6": list(c6_values), "limits": limits, "factors": [float(f) for f in FACTORS], "refine": REFINE,
                 "step": INTEGRATION_STEP, "height": HEIGHT, "stop": STOP_TIME, "start": STEP_TIME}
-    key = hashlib.sha256(json.dumps(settings, default=str).encode()).hexdigest()[:24]
-    path = cache / f"asymmetric_map_{key}.json" if cache else None
-    if path is not None and path.is_file():
-        try:
-            return [Cell(**{k: tuple(v) if isinstance(v, list) else v for k, v in cell.items()})
-                    for cell in json.loads(path.read_text())]
-        except (ValueError, TypeError):  # a damaged cache entry is recomputed
-            pass
     items = [(configuration, float(c3), tuple(float(c) for c in c6_values), limits) for c3 in c3_values]
-    engine = engine or Engine(1)
-    rows = engine.map(_row, ssp, items, unit="row", description="asymmetric-actuator map", progress=progress)
-    cells = [cell for row in rows for cell in row]
-    if path is not None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with atomic_output(path) as partial:
-            partial.write_text(json.dumps([asdict(cell) for cell in cells], allow_nan=True))
-    return cells
+
+    def run() -> list[Cell]:
+        rows = (engine or Engine(1)).map(_row, ssp, items, unit="row", description="asymmetric-actuator map",
+                                         progress=progress)
+        return [cell for row in rows for cell in row]
+    return cached(cache, "asymmetric_map", settings, run, lambda cells: [asdict(cell) for cell in cells],
+                  lambda data: [Cell(**{k: tuple(v) if isinstance(v, list) else v for k, v in cell.items()})
+                                for cell in data])
 
 
 def check_against_fmus(system, configuration: str, cell: Cell) -> float:

@@ -6,7 +6,6 @@ import json
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 
 from cosim.analysis.linear import LinearModel
 from cosim.runtime.parameters import parameter_values
@@ -22,7 +21,7 @@ def describe_configuration(ssp: Path, configuration: str | None, as_json: bool =
             width = max(map(len, system.configurations), default=0)
             return "\n".join(f"{name:{width}s}  {text}" for name, text in system.configurations.items())
         values = parameter_values(system, configuration)
-    model = LinearModel.from_values(values)
+        model = LinearModel.of(system, configuration)
     description = describe_model(model, configuration, values)
     return json.dumps(description, indent=2) if as_json else format_description(description)
 
@@ -64,9 +63,9 @@ def format_description(d: dict[str, Any]) -> str:
     lines.append("  SI:                  " + "  ".join(f"{c:.8g}" for c in d["numerator_si"]))
     lines.append("  thesis:              " + "  ".join(f"{c:.8g}" for c in d["numerator_thesis"]))
     lines.append("poles [1/s]:   natural frequency [rad/s]   damping ratio")
-    for real, imag in d["poles"]:
-        natural = float(np.hypot(real, imag))
-        lines.append(f"  {_complex(real, imag):>24s}   {natural:10.4g}   {-real / natural if natural else 1.0:10.4g}")
+    for mode in d["modes"]:
+        lines.append(f"  {_complex(mode['real'], mode['imag']):>24s}   {mode['natural_frequency']:10.4g}   "
+                     f"{mode['damping_ratio']:10.4g}")
     lines.append("zeros [1/s]:")
     lines += [f"  {_complex(real, imag):>24s}" for real, imag in d["zeros"]] or ["  none"]
     mode = d["low_frequency_mode"]

@@ -36,7 +36,7 @@ from scipy.linalg import solve_continuous_are
 
 from controller.skyhook_controller import SkyhookParameters
 from controller.state_feedback_controller import StateFeedbackParameters
-from cosim.analysis.linear import LinearModel, LinearParameters, decibels
+from cosim.analysis.linear import THESIS_MODELS, LinearModel, LinearParameters, decibels
 from cosim.analysis.random_road import RandomRoad, analytic_rms
 from cosim.errors import ConfigurationError
 from cosim.runtime.configurations import choose_components, write_configuration
@@ -203,9 +203,10 @@ def controller_overrides(values: Mapping[str, tuple[Any, str]]) -> dict[str, Any
     return {f"controller.{name}": value for name, (value, _) in values.items()}
 
 
-def design_model(values: Mapping[str, Any]) -> DesignModel:
-    """The design model of a configuration's plant and actuator (its controller is ignored)."""
-    return DesignModel.from_parameters(LinearModel.plant_parameters(values))
+def design_model(values: Mapping[str, Any], models: Mapping[str, str] = THESIS_MODELS) -> DesignModel:
+    """The design model of a configuration's plant and actuator (its controller is ignored), the
+    FMUs it runs ``models`` (System.models)."""
+    return DesignModel.from_parameters(LinearModel.plant_parameters(values, models))
 
 
 # -- writing a design as a configuration ---------------------------------------------------------

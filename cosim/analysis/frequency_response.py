@@ -15,8 +15,6 @@ by the SSP's content and the run's settings, so an unchanged rerun costs nothing
 from __future__ import annotations
 
 import contextlib
-import hashlib
-import json
 import math
 import os
 from dataclasses import dataclass
@@ -29,16 +27,16 @@ from cosim.analysis.defaults import DWELL_AMPLITUDE, DWELL_STEP, FREQUENCY_RANGE
 from cosim.analysis.linear import LinearModel, decibels, reference_response
 from cosim.analysis.optimise import reading_of
 from cosim.analysis.parallel import Engine
+from cosim.analysis.study_cache import cached, file_digest
 from cosim.errors import ConfigurationError, SimulationError, SuspensionError
-from cosim.files import atomic_output, write_csv
+from cosim.files import write_csv
 from cosim.runtime.master import simulate
-from cosim.runtime.parameters import parameter_values
 from cosim.runtime.schedule import DEFAULT_COUPLING
 from cosim.runtime.system import load_system
 
 SETTLE_E_FOLDS = 10.0  # the slowest transient has fallen to exp(-10) = 5e-5 of its start
 MAX_WINDOW = 1.0  # s: fit window, whole periods when shorter than this
-_CACHE_VERSION = 2  # 2: the coupling scheme is part of the key
+_CACHE_VERSION = 3  # 2: the coupling scheme is part of the key; 3: one key scheme for the cached studies
 
 
 @dataclass
@@ -152,21 +150,19 @@ def measure(ssp: Path, configuration: str | None, overrides: Mapping[str, Any] |
     if omega.size == 0 or not np.all(np.isfinite(omega) & (omega > 0)):
         raise ConfigurationError(f"frequencies {omega!r}: expected positive numbers of rad/s")
     with load_system(ssp) as system:
-        model = LinearModel.from_values(parameter_values(system, configuration, overrides))
+        model = LinearModel.of(system, configuration, overrides)
     decay = model.slowest_decay_rate()
     if not decay > 0:
         raise SimulationError(f"configuration {configuration}: the linear loop is not stable (slowest pole "
                               f"{-decay:.4g} 1/s), so a sine dwell has no steady state to measure")
     name = configuration or "(SSD bindings)"
-    key = _cache_key(ssp, configuration, overrides, omega, step_size, amplitude)
-    cached = _read_cache(cache, key) if cache else None
-    if cached is None:
-        body, wheel = _run_dwells(ssp, configuration, overrides, omega, amplitude, step_size, decay, workers,
-                                  progress, name, engine)
-        if cache:
-            _write_cache(cache, key, body, wheel)
-    else:
-        body, wheel = cached
+    settings = {"version": _CACHE_VERSION, "ssp": file_digest(ssp), "coupling": DEFAULT_COUPLING,
+                "configuration": configuration, "overrides": sorted(overrides.items()),
+                "omega": [float(w) for w in omega], "step": step_size, "amplitude": amplitude,
+                "settle": SETTLE_E_FOLDS, "window": MAX_WINDOW}
+    body, wheel = cached(cache, "frequency_response", settings,
+                         lambda: _run_dwells(ssp, configuration, overrides, omega, amplitude, step_size, decay,
+                                             workers, progress, name, engine), _encode, _decode)
     return FrequencyResponse(name, omega, body, wheel, model.body_response(omega), model.wheel_response(omega),
                              step_size, model)
 
@@ -183,33 +179,14 @@ def _run_dwells(ssp, configuration, overrides, omega, amplitude, step_size, deca
     return np.array([outcome[1] for outcome in outcomes]), np.array([outcome[2] for outcome in outcomes])
 
 
-def _cache_key(ssp: Path, configuration, overrides, omega, step_size, amplitude) -> str:
-    digest = hashlib.sha256()
-    with open(ssp, "rb") as archive:
-        for block in iter(lambda: archive.read(1 << 20), b""):
-            digest.update(block)
-    settings = {"version": _CACHE_VERSION, "coupling": DEFAULT_COUPLING, "configuration": configuration,
-                "overrides": sorted(overrides.items()), "omega": [float(w) for w in omega], "step": step_size,
-                "amplitude": amplitude, "settle": SETTLE_E_FOLDS, "window": MAX_WINDOW}
-    digest.update(json.dumps(settings, default=str).encode())
-    return digest.hexdigest()[:24]
+def _encode(responses: tuple[np.ndarray, np.ndarray]) -> dict[str, list]:
+    """X2/X0 and X1/X0 as JSON: [real, imag] per frequency (floats round-trip exactly)."""
+    return {name: [[float(z.real), float(z.imag)] for z in values] for name, values in zip(("body", "wheel"),
+                                                                                            responses)}
 
 
-def _read_cache(cache: Path, key: str):
-    path = cache / f"frequency_response_{key}.npz"
-    if not path.is_file():
-        return None
-    try:
-        with np.load(path) as data:
-            return data["body"], data["wheel"]
-    except (OSError, ValueError, KeyError):  # a damaged cache entry is recomputed
-        return None
-
-
-def _write_cache(cache: Path, key: str, body: np.ndarray, wheel: np.ndarray) -> None:
-    with atomic_output(cache / f"frequency_response_{key}.npz") as partial:
-        with open(partial, "wb") as handle:
-            np.savez(handle, body=body, wheel=wheel)
+def _decode(data: dict[str, list]) -> tuple[np.ndarray, np.ndarray]:
+    return tuple(np.array([complex(re, im) for re, im in data[name]]) for name in ("body", "wheel"))
 
 
 def format_comparison(responses: list[FrequencyResponse]) -> str:

@@ -13,35 +13,38 @@ the analytic reference of the co-simulation (same parameters, no coupling error)
 asymmetric gains and force limits of the actuator are nonlinear and not part of it. A
 HydraulicActuator enters through its linearisation at the centre (eqs. 4.5-4.7).
 
-Typical use::
+Which law the controller runs, and which actuator, is read from the FMUs' model names
+(``System.models``), never guessed from parameter names. Typical use::
 
-    model = LinearModel.from_values(parameter_values(system, "thesis-ch4-initial"))
+    model = LinearModel.of(system, "thesis-ch4-initial")
     model.body_response(omega)      # X2/X0, complex
     model.description()             # polynomial, poles, zeros, modes (a dict)
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields as dataclass_fields, replace
+from dataclasses import dataclass, replace
 from functools import cached_property
 from typing import Any, Mapping
 
 import numpy as np
 
 from actuator.hydraulic_actuator import HydraulicActuatorParameters
-from controller.feedback_controller import FeedbackParameters
+from controller.feedback_controller import THESIS_GAINS, sensor_gains, thesis_gains
 from controller.skyhook_controller import SkyhookController, SkyhookParameters
 from controller.state_feedback_controller import StateFeedbackController, StateFeedbackParameters
 from cosim.analysis.defaults import SHIPPED_READING
 from cosim.errors import ConfigurationError, ParameterError
-from fmu_runtime.declarations import SLUG, from_fmi_values, parameter_declarations
+from cosim.runtime.parameters import parameter_values
+from fmu_runtime.declarations import SLUG, from_fmi_values
 from plant.quarter_car import contact_matrices
 
 # Closed-loop outputs, in row order of LinearModel.c / .d.
 OUTPUTS = ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a", "suspension.deflection", "actuator.force")
 STATES = ("wheel.z", "wheel.v", "body.z", "body.v", "actuator.force")
-
-
+# The model each instance runs in the thesis's loop (SystemStructure.ssd), where none is given.
+THESIS_MODELS = {"road": "RoadProfile", "plant": "QuarterCar", "actuator": "LinearActuator",
+                 "controller": "FeedbackController"}
 
 @dataclass(frozen=True)
 class ReferenceModel:
@@ -125,44 +128,54 @@ class LinearModel:
     d: np.ndarray
 
     @classmethod
-    def from_values(cls, values: Mapping[str, Any]) -> "LinearModel":
-        """Build the loop from ``instance.variable`` values (as in the SSP's parameter sets).
+    def of(cls, system, configuration: str | None = None, overrides: Mapping[str, Any] | None = None) -> "LinearModel":
+        """The loop of ``configuration`` (with ``overrides``) of the loaded ``system``, its laws read
+        from the FMUs it runs."""
+        return cls.from_values(parameter_values(system, configuration, overrides),
+                               system.for_configuration(configuration).models())
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Any], models: Mapping[str, str] = THESIS_MODELS) -> "LinearModel":
+        """Build the loop from ``instance.variable`` values (as in the SSP's parameter sets) of the
+        FMUs ``models`` ({instance: model name}, as System.models gives them).
 
         Raises:
-            ConfigurationError: when a parameter of the linear loop is missing (another
-                actuator or controller than the linear ones) or not a positive mass,
+            ConfigurationError: for a controller or actuator the linear analysis does not know, a
+                law that is not linear, or a parameter that is missing or not a positive mass,
                 stiffness or time constant.
         """
-        values = _with_hydraulic_linearisation(values)
-        gains = _law_gains(values)
-        if gains is not None:  # another linear law: its equivalent C2..C6 on G_nom = G
-            plant = cls.plant_parameters(values)
-            g = plant.gain
-            return cls.from_parameters(replace(plant, c2=g * gains[2], c3=g * gains[1], c4=g * gains[5],
-                                               c5=g * gains[4], c6=g * gains[3]))
-        missing = [qualified for qualified in NAMES.values() if qualified not in values]
-        if missing:
-            raise ConfigurationError("the linear analysis needs the parameters of QuarterCar, LinearActuator and "
-                                     f"a linear controller law; missing: {', '.join(missing)}")
-        return cls.from_parameters(LinearParameters(**{field: float(values[qualified])
-                                                       for field, qualified in NAMES.items()}))
+        law = models.get("controller", "")
+        if law == "FeedbackController":
+            values = _with_hydraulic_linearisation(values, models)
+            missing = [qualified for qualified in NAMES.values() if qualified not in values]
+            if missing:
+                raise ConfigurationError("the linear analysis needs the parameters of QuarterCar, the actuator and "
+                                         f"FeedbackController; missing: {', '.join(missing)}")
+            return cls.from_parameters(LinearParameters(**{field: float(values[qualified])
+                                                           for field, qualified in NAMES.items()}))
+        plant = cls.plant_parameters(values, models)  # another linear law: its C2..C6 on G_nom = G
+        try:
+            gains = thesis_gains(_law_gains(law, values), plant.gain)
+        except ValueError as error:
+            raise ConfigurationError(f"controller ({law}): {error}") from None
+        return cls.from_parameters(replace(plant, **gains))
 
     @staticmethod
-    def plant_parameters(values: Mapping[str, Any]) -> LinearParameters:
+    def plant_parameters(values: Mapping[str, Any], models: Mapping[str, str] = THESIS_MODELS) -> LinearParameters:
         """The plant's and actuator's parameters of ``values``, with no feedback (C2..C6 = 0,
         G_nom = G): what a design starts from.
 
         Raises:
             ConfigurationError: when a parameter of the plant or the actuator is missing.
         """
-        values = _with_hydraulic_linearisation(values)
+        values = _with_hydraulic_linearisation(values, models)
         names = {field: qualified for field, qualified in NAMES.items() if not qualified.startswith("controller.")}
         missing = [qualified for qualified in names.values() if qualified not in values]
         if missing:
             raise ConfigurationError(f"the linear analysis needs the parameters of QuarterCar and LinearActuator; "
                                      f"missing: {', '.join(missing)}")
         given = {field: float(values[qualified]) for field, qualified in names.items()}
-        return LinearParameters(**given, c2=0.0, c3=0.0, c4=0.0, c5=0.0, c6=0.0, actuator_gain=given["gain"])
+        return LinearParameters(**given, **dict.fromkeys(THESIS_GAINS, 0.0), actuator_gain=given["gain"])
 
     @classmethod
     def from_parameters(cls, p: LinearParameters) -> "LinearModel":
@@ -240,7 +253,8 @@ class LinearModel:
         # Scale to the thesis's form: the leading coefficient is M1 M2 (tau for the active loop).
         p = self.parameters
         leading = p.wheel_mass * p.body_mass * (p.time_constant if denominator.size == 6 else 1.0)
-        poles = _sorted_roots(denominator)
+        modes = _modes(transfer)
+        poles = [complex(mode["real"], mode["imag"]) for mode in modes]
         zeros = _sorted_roots(numerator)
         return {
             "order": int(denominator.size - 1),
@@ -250,7 +264,7 @@ class LinearModel:
             "numerator_thesis": list(leading * numerator / SLUG ** 2),
             "poles": poles,
             "zeros": zeros,
-            "modes": [_mode(pole) for pole in poles if pole.imag >= 0],
+            "modes": modes,
             "static_gain": float(np.real(self.body_response(np.array([0.0]))[0])),
             "wheel_static_gain": float(np.real(self.wheel_response(np.array([0.0]))[0])),
         }
@@ -284,47 +298,53 @@ class LinearModel:
         return float(-np.max(np.linalg.eigvals(self.a).real))
 
 
-# The controller laws other than FeedbackController that the linear loop takes: parameters, core.
-_LAWS = ((SkyhookParameters, SkyhookController), (StateFeedbackParameters, StateFeedbackController))
+# The controller laws other than FeedbackController that the linear loop takes, by model name:
+# their parameters and core (each core gives its gains on the sensors, or None if not linear).
+_LAWS = {"SkyhookController": (SkyhookParameters, SkyhookController),
+         "StateFeedbackController": (StateFeedbackParameters, StateFeedbackController)}
 
 
-def _law_gains(values: Mapping[str, Any]) -> tuple[float, ...] | None:
-    """The sensor gains (A per unit, SENSORS order) of a controller other than FeedbackController
-    in ``values``, None for FeedbackController's parameters (or none).
+def _law_gains(law: str, values: Mapping[str, Any]) -> tuple[float, ...]:
+    """The sensor gains (A per unit, SENSORS order) of the controller ``law`` with the
+    ``controller.*`` parameters of ``values``.
 
     Raises:
-        ConfigurationError: an invalid parameter, or a law that is not linear (semi-active skyhook).
+        ConfigurationError: a law the linear analysis does not know, an invalid parameter, or a law
+            that is not linear (semi-active skyhook).
     """
+    if law not in _LAWS:
+        raise ConfigurationError(f"controller {law or '(none)'}: the linear analysis knows FeedbackController, "
+                                 f"{', '.join(_LAWS)}")
+    parameters_class, core = _LAWS[law]
     given = {key[len("controller."):]: value for key, value in values.items() if key.startswith("controller.")}
-    feedback = {d.name for d in parameter_declarations(FeedbackParameters)}
-    if not given or set(given) <= feedback:
-        return None
-    for parameters_class, core in _LAWS:
-        if set(given) <= {d.name for d in parameter_declarations(parameters_class)}:
-            try:
-                gains = core(from_fmi_values(parameters_class, given, "controller")).sensor_gains()
-            except ParameterError as error:
-                raise ConfigurationError(str(error)) from None
-            if gains is None:
-                settings = ", ".join(f"{k} = {v!r}" for k, v in given.items() if isinstance(v, str))
-                raise ConfigurationError(f"controller: the {core.__name__} with these parameters is not linear "
-                                         f"({settings}); the linear analysis needs a linear law")
-            return gains
-    raise ConfigurationError(f"controller parameters {', '.join(sorted(given))}: no controller law the linear "
-                             "analysis knows has them all")
-
-
-def _with_hydraulic_linearisation(values: Mapping[str, Any]) -> Mapping[str, Any]:
-    """For HydraulicActuator parameters, add the tau, C1 and G of its centre linearisation."""
-    if "actuator.time_constant" in values or "actuator.ram.area" not in values:
-        return values
-    names = {f.metadata["fmi"].name: f.name for f in dataclass_fields(HydraulicActuatorParameters)}
-    given = {names[key[len("actuator."):]]: value for key, value in values.items()
-             if key.startswith("actuator.") and key[len("actuator."):] in names}
     try:
-        linear = HydraulicActuatorParameters(**given).linearised()
+        gains = core(from_fmi_values(parameters_class, given, "controller")).sensor_gains()
     except ParameterError as error:
-        raise ConfigurationError(f"actuator: {error}") from None
+        raise ConfigurationError(str(error)) from None
+    if gains is None:
+        settings = ", ".join(f"{k} = {v!r}" for k, v in given.items() if isinstance(v, str))
+        raise ConfigurationError(f"controller: the {core.__name__} with these parameters is not linear "
+                                 f"({settings}); the linear analysis needs a linear law")
+    return gains
+
+
+def _with_hydraulic_linearisation(values: Mapping[str, Any], models: Mapping[str, str]) -> Mapping[str, Any]:
+    """For a HydraulicActuator, add the tau, C1 and G of its centre linearisation.
+
+    Raises:
+        ConfigurationError: for an actuator the linear analysis does not know, or invalid parameters.
+    """
+    actuator = models.get("actuator", "")
+    if actuator == "LinearActuator":
+        return values
+    if actuator != "HydraulicActuator":
+        raise ConfigurationError(f"actuator {actuator or '(none)'}: the linear analysis knows LinearActuator and "
+                                 "HydraulicActuator")
+    given = {key[len("actuator."):]: value for key, value in values.items() if key.startswith("actuator.")}
+    try:
+        linear = from_fmi_values(HydraulicActuatorParameters, given, "actuator").linearised()
+    except ParameterError as error:
+        raise ConfigurationError(str(error)) from None
     return {**values, "actuator.time_constant": linear["time_constant"], "actuator.damping": linear["damping"],
             "actuator.gain": linear["gain"]}
 
@@ -336,7 +356,7 @@ def _closed_loop(p: LinearParameters) -> tuple[np.ndarray, np.ndarray, np.ndarra
     c_plant = np.vstack([np.eye(4)[:2], a_plant[1], np.eye(4)[2:], a_plant[3]])  # x1 v1 a1 x2 v2 a2
     d_plant = np.vstack([np.zeros((2, 2)), b_plant[1], np.zeros((2, 2)), b_plant[3]])
     # Controller, eq. 4.20, on the plant outputs [x1, v1, a1, x2, v2, a2].
-    k = np.array([-p.c6, p.c3, p.c2, p.c6, p.c5, p.c4]) / p.actuator_gain
+    k = np.array(sensor_gains(p.c2, p.c3, p.c4, p.c5, p.c6, p.actuator_gain))
     # Actuator, eq. 4.4: tau F' = -F - C1 (v2 - v1) + G i, with i = k (c x + d [x0, F]).
     stroke_velocity = np.array([0.0, -1.0, 0.0, 1.0])
     tau = p.time_constant
@@ -373,10 +393,19 @@ def _sorted_roots(coefficients: np.ndarray) -> list[complex]:
     return sorted(roots, key=lambda r: (abs(r), -r.imag))
 
 
-def _mode(pole: complex) -> dict[str, float]:
-    natural = abs(pole)
-    return {"real": pole.real, "imag": pole.imag, "natural_frequency": natural,
-            "damping_ratio": -pole.real / natural if natural > 0 else 1.0}
+def _modes(transfer) -> list[dict[str, float]]:
+    """Each pole of ``transfer`` with its natural frequency and damping ratio (python-control's
+    damp), in the order of _sorted_roots, a pole's imaginary part of rounding residue set to 0."""
+    import control
+
+    natural, damping, poles = control.damp(transfer, doprint=False)
+    modes = []
+    for wn, zeta, pole in zip(natural, damping, poles):
+        pole = complex(pole)
+        imag = 0.0 if abs(pole.imag) < 1e-9 * max(1.0, abs(pole)) else pole.imag
+        modes.append({"real": pole.real, "imag": imag, "natural_frequency": float(wn),
+                      "damping_ratio": float(zeta) if wn > 0 else 1.0})
+    return sorted(modes, key=lambda mode: (mode["natural_frequency"], -mode["imag"]))
 
 
 def decibels(value: np.ndarray) -> np.ndarray:

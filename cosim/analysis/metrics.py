@@ -14,6 +14,7 @@ from scipy.signal import cont2discrete, lfilter
 
 from cosim.errors import ConfigurationError
 from cosim.runtime.results import Result
+from plant.quarter_car import STANDARD_GRAVITY
 
 
 @dataclass(frozen=True)
@@ -67,10 +68,9 @@ def step_metrics(result: Result) -> StepMetrics:
 # ISO 2631-1:1997 Annex A: the principal vertical weighting Wk as the product of a band limit
 # (high pass at f1, low pass at f2, both second-order Butterworth), an acceleration-velocity
 # transition (f3, f4, Q4) and an upward step (f5, Q5, f6, Q6). Table 3 of the standard gives it
-# at the nominal one-third-octave frequencies; tests/test_metrics.py holds the filter to it.
+# at the nominal one-third-octave frequencies; tests/test_beyond.py holds the filter to it.
 WK_CORNERS = {"f1": 0.4, "f2": 100.0, "f3": 12.5, "f4": 12.5, "Q4": 0.63, "f5": 2.37, "Q5": 0.91, "f6": 3.35,
               "Q6": 0.91}
-GRAVITY = 9.80665  # m/s2, where a run's parameters do not set plant.gravity
 
 
 def wk_sections() -> list[tuple[np.ndarray, np.ndarray]]:
@@ -153,7 +153,7 @@ def static_wheel_load(parameters: dict) -> float:
         masses = float(parameters["plant.body.mass"]) + float(parameters["plant.wheel.mass"])
     except KeyError as missing:
         raise ConfigurationError(f"the ride metrics need {missing.args[0]} (the run's parameters do not say)") from None
-    return masses * float(parameters.get("plant.gravity", GRAVITY))
+    return masses * float(parameters.get("plant.gravity", STANDARD_GRAVITY))
 
 
 def ride_metrics(result: Result, start: float = 0.0) -> RideMetrics:

@@ -21,8 +21,9 @@ from typing import Any
 import numpy as np
 
 from cosim.analysis.linear import LinearModel
-from cosim.analysis.metrics import GRAVITY, wk_response
+from cosim.analysis.metrics import wk_response
 from fmu_runtime.declarations import parameter_set
+from plant.quarter_car import STANDARD_GRAVITY
 from plant.road_profile import ISO8608_BAND, RoadProfileParameters, iso8608_psd
 
 # What a random road's run needs besides the road: the evaluation starts after WARMUP and lasts one
@@ -84,7 +85,7 @@ class RandomRoad:
         return ISO8608_BAND[0] * self.speed, ISO8608_BAND[1] * self.speed
 
 
-def analytic_rms(model: LinearModel, road: RandomRoad, gravity: float = GRAVITY) -> dict[str, float]:
+def analytic_rms(model: LinearModel, road: RandomRoad, gravity: float = STANDARD_GRAVITY) -> dict[str, float]:
     """RMS values of the linear loop on ``road`` from the PSD (see the module's docstring), in the
     units of cosim.analysis.metrics.RideMetrics."""
     low, high = road.band()

@@ -20,8 +20,6 @@ analytic cross-check.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 from dataclasses import dataclass, field
 from functools import partial
@@ -36,14 +34,15 @@ from cosim.analysis.linear import LinearModel
 from cosim.analysis.metrics import RideMetrics, ride_metrics
 from cosim.analysis.parallel import Engine, loaded_system
 from cosim.analysis.random_road import WARMUP, RandomRoad, analytic_rms
+from cosim.analysis.study_cache import cached, file_digest
 from cosim.errors import ConfigurationError, SuspensionError
 from cosim.files import atomic_output, write_csv
 from cosim.runtime import parameter_values, simulate
 
-MARKED = ("thesis", "shipped")
+MARKED_FAMILIES = ("thesis", "shipped")  # the families of designs marked, not swept
 ANALYTIC = ("weighted_rms_body_acceleration", "rms_body_acceleration", "rms_tire_load", "rms_travel", "rms_force")
 STEP = 1e-3  # s
-_CACHE_VERSION = 2  # 2: rows name the controller FMU
+_CACHE_VERSION = 3  # 2: rows name the controller FMU; 3: one key scheme for the cached studies
 
 # The sweeps (SI): scale of B; c_sky, alpha, part of B replaced; LQR/H-infinity tire-load weight
 # factors on the default 1 / (314.6 N)^2, travel weights. 49 cases with the marked designs, about
@@ -77,7 +76,7 @@ def family_cases(system, road: RandomRoad, families: Iterable[str] = FAMILIES,
     if unknown:
         raise ConfigurationError(f"families {', '.join(unknown)}: expected some of {', '.join(FAMILIES)}")
     base = parameter_values(system, DESIGN_BASE)
-    model = design.design_model(base)
+    model = design.design_model(base, system.for_configuration(DESIGN_BASE).models())
     b = model.parameters.damper
     cases: list[tuple] = []
     if "passive" in families:
@@ -111,9 +110,9 @@ def family_cases(system, road: RandomRoad, families: Iterable[str] = FAMILIES,
 
 def run_case(system, case: Case, road: RandomRoad, step_size: float = STEP) -> dict[str, Any]:
     """Co-simulate one case; its row (status ``failed`` and the error when it fails, never raising)."""
-    controller = system.for_configuration(case.configuration).components["controller"].model_description
+    controller = system.for_configuration(case.configuration).components["controller"].model
     row: dict[str, Any] = {"case": case.index, "family": case.family, "label": case.label,
-                           "configuration": case.configuration, "controller": controller.modelName, **case.swept}
+                           "configuration": case.configuration, "controller": controller, **case.swept}
     overrides = {**road.overrides(), **case.overrides}
     try:
         result = simulate(system, case.configuration, overrides, stop_time=road.stop_time, step_size=step_size)
@@ -121,8 +120,7 @@ def run_case(system, case: Case, road: RandomRoad, step_size: float = STEP) -> d
     except SuspensionError as error:
         row.update(status="failed", error=str(error).splitlines()[0], **{m: math.nan for m in RideMetrics.UNITS})
     try:
-        values = {**parameter_values(system, case.configuration), **overrides}
-        analytic = analytic_rms(LinearModel.from_values(values), road)
+        analytic = analytic_rms(LinearModel.of(system, case.configuration, overrides), road)
     except ConfigurationError:  # not a linear loop (semi-active skyhook)
         analytic = {name: math.nan for name in ANALYTIC}
     row.update({f"analytic_{name}": value for name, value in analytic.items()})
@@ -135,23 +133,16 @@ def run_tradeoff(ssp: Path, road: RandomRoad, families: Iterable[str] = FAMILIES
     cases is read back instead of run again."""
     system = loaded_system(ssp)
     cases = family_cases(system, road, families)
-    settings = {"version": _CACHE_VERSION, "ssp": hashlib.sha256(Path(ssp).read_bytes()).hexdigest(),
-                "road": road.overrides(), "step": STEP, "warmup": WARMUP,
-                "cases": [(c.family, c.label, c.configuration, sorted(c.overrides.items())) for c in cases]}
-    key = hashlib.sha256(json.dumps(settings, default=str).encode()).hexdigest()[:24]
-    path = cache / f"tradeoff_{key}.json" if cache else None
-    if path is not None and path.is_file():
-        try:
-            return json.loads(path.read_text())
-        except ValueError:  # a damaged cache entry is run again
-            pass
-    one_case = partial(run_case, road=road)
-    rows = (engine or Engine(1)).map(one_case, ssp, cases, unit="case", description="trade-off", progress=progress)
-    rows = sorted(rows, key=lambda row: row["case"])
-    if path is not None:
-        with atomic_output(path) as partial_path:
-            partial_path.write_text(json.dumps(rows, allow_nan=True))
-    return rows
+    settings = {"version": _CACHE_VERSION, "ssp": file_digest(ssp), "road": road.overrides(), "step": STEP,
+                "warmup": WARMUP, "cases": [(c.family, c.label, c.configuration, sorted(c.overrides.items()))
+                                            for c in cases]}
+
+    def run() -> list[dict[str, Any]]:
+        one_case = partial(run_case, road=road)
+        rows = (engine or Engine(1)).map(one_case, ssp, cases, unit="case", description="trade-off",
+                                         progress=progress)
+        return sorted(rows, key=lambda row: row["case"])
+    return cached(cache, "tradeoff", settings, run)
 
 
 def pareto(points: np.ndarray) -> np.ndarray:

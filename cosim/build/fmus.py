@@ -57,8 +57,10 @@ from fmu_runtime.declarations import DERIVATIVE_ORDER, INPUT, derivative_name
 FRONT_SOURCE = package_folder("fmu_runtime") / "front" / "front.c"
 INTERPRETER_QUERY = package_folder("fmu_runtime") / "front" / "interpreter_query.py"
 EXPORT_LIBRARY = "pythonfmu-export.so"
+EXPORT_SOURCE = Path(pythonfmu.__file__).parent / "resources" / "binaries" / "linux64" / "libpythonfmu-export.so"
 # pythonfmu's modules that run inside an FMU.
 PYTHONFMU_RUNTIME = ("_version", "default_experiment", "enums", "fmi2slave", "logmsg", "osutil", "variables")
+FIXED_INPUTS = (FRONT_SOURCE, INTERPRETER_QUERY, EXPORT_SOURCE)  # read by every build, besides the sources
 MODEL_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True, "canInterpolateInputs": True}
 
 
@@ -160,28 +162,32 @@ def _bundled_packages(script: Path) -> list[str]:
     return sorted(needed)
 
 
+def bundled_sources(component: ComponentBuild) -> list[tuple[Path, str]]:
+    """(source file, its name in the FMU's private package) of the Python code the FMU carries:
+    pythonfmu's slave modules, the project's packages the wrapper imports and the wrapper itself."""
+    sources = [(Path(pythonfmu.__file__).parent / f"{name}.py", f"pythonfmu/{name}.py") for name in PYTHONFMU_RUNTIME]
+    for top in _bundled_packages(component.path):
+        sources += [(source, f"{top}/{source.name}") for source in sorted(package_folder(top).glob("*.py"))]
+    if component.module.split(".")[0] not in PROJECT_PACKAGES:  # a script outside the packages (a test's FMU)
+        sources.append((component.path, component.path.name))
+    return sources
+
+
 def bundle(component: ComponentBuild, guid: str, class_name: str) -> dict[str, str]:
     """The FMU's Python files (archive name -> text): the private package and its entry module,
     which imports the wrapper class ``class_name``."""
-    script = component.path
     package = package_name(component.model, guid)
     files = {f"resources/{package}/__init__.py":
              f'"""The Python code of the {component.model} FMU, build {guid}."""\n',
              f"resources/{package}/pythonfmu/__init__.py":
              f'"""pythonfmu {pythonfmu.__version__}: the slave classes, private to this FMU."""\n'}
-    for name in PYTHONFMU_RUNTIME:
-        source = Path(pythonfmu.__file__).parent / f"{name}.py"
-        files[f"resources/{package}/pythonfmu/{name}.py"] = source.read_text()
-    for top in _bundled_packages(script):
-        for source in sorted(package_folder(top).glob("*.py")):
-            files[f"resources/{package}/{top}/{source.name}"] = private_source(source.read_text(), package, str(source))
-    wrapper = component.module
-    if wrapper.split(".")[0] not in PROJECT_PACKAGES:  # a script outside the packages (a test's FMU)
-        files[f"resources/{package}/{script.name}"] = private_source(script.read_text(), package, str(script))
+    for source, name in bundled_sources(component):  # pythonfmu's own imports are relative: left as they are
+        files[f"resources/{package}/{name}"] = private_source(source.read_text(), package, str(source))
     entry = f"{package}_slave"
     files["resources/slavemodule.txt"] = entry
     files[f"resources/{entry}.py"] = ENTRY_MODULE.format(model=component.model, guid=guid, package=package,
-                                                         module=f"{package}.{wrapper}", cls=class_name, entry=entry)
+                                                         module=f"{package}.{component.module}", cls=class_name,
+                                                         entry=entry)
     return files
 
 
@@ -262,8 +268,7 @@ def build_fmu(component: ComponentBuild, destination: Path, front: Path | None =
             with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
                 fmu.writestr("modelDescription.xml", description)
                 fmu.write(front, f"binaries/linux64/{component.model}.so")
-                fmu.write(Path(pythonfmu.__file__).parent / "resources" / "binaries" / "linux64" /
-                          "libpythonfmu-export.so", f"binaries/linux64/{EXPORT_LIBRARY}")
+                fmu.write(EXPORT_SOURCE, f"binaries/linux64/{EXPORT_LIBRARY}")
                 for name, text in bundle(component, guid, wrapper.__name__).items():
                     fmu.writestr(name, text)
                 for path, name in component.data_files():
@@ -329,11 +334,14 @@ def variant_ssds(source: Path) -> dict[str, str]:
     return variants
 
 
-def build_all(destination: Path | None = None, progress=print, python: str | None = None) -> list[Path]:
+def build_all(destination: Path | None = None, progress=print, python: str | None = None,
+              dependencies: str | None = None) -> list[Path]:
     """Build every FMU and the SSP into ``destination`` (default: ``fmus/`` of the project
     folder, see cosim.paths); return the written paths.
 
     ``python``: the interpreter a host without Python loads (default: this one).
+    ``dependencies``: a make target (``fmus/.built``) whose rule over every file the build read
+    is written to ``<dependencies>.d`` (cosim.build.dependencies).
     """
     destination = destination or built_folder()
     source = ssp_sources()  # before anything is built: a missing project folder fails at once
@@ -355,4 +363,8 @@ def build_all(destination: Path | None = None, progress=print, python: str | Non
     progress(f"writing the FMI cross-check files under {destination / 'cross-check'}")
     for fmu in fmus:
         write_cross_check(fmu, destination / "cross-check", __version__)
+    if dependencies:
+        from cosim.build.dependencies import build_inputs, write_rule
+
+        progress(f"writing {write_rule(dependencies, build_inputs(source, FIXED_INPUTS))}")
     return [*fmus, ssp]

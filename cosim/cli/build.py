@@ -16,11 +16,15 @@ def add_parser(commands) -> None:
                         help="the Python interpreter that a host without Python (a C tool) loads to run the FMUs; it "
                              "needs a shared libpython and numpy and scipy (default: the one running this build; a "
                              "user can override it with SUSPENSION_FMU_PYTHON=EXE)")
+    parser.add_argument("--dependencies", metavar="TARGET", default=None,
+                        help="also write TARGET.d, a make rule of TARGET over every file the build read (the "
+                             "Makefile's fmus/.built), so that make rebuilds when any of them changes")
     parser.set_defaults(handler=run)
 
 
 def run(arguments) -> int:
     from cosim.build.fmus import build_all
 
-    build_all(Path(arguments.destination) if arguments.destination else None, python=arguments.python)
+    build_all(Path(arguments.destination) if arguments.destination else None, python=arguments.python,
+              dependencies=arguments.dependencies)
     return 0

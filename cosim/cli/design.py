@@ -67,7 +67,8 @@ def run(arguments: argparse.Namespace) -> int:
     road = RandomRoad(arguments.road_class, arguments.speed, arguments.seed)
     with load_system(Path(arguments.ssp)) as system:
         values = parameter_values(system, arguments.base)
-    model = design.design_model(values)
+        models = system.for_configuration(arguments.base).models()
+    model = design.design_model(values, models)
     if arguments.law == "skyhook":
         if not (0.0 <= arguments.replaced <= 1.0 and math.isfinite(arguments.replaced)):
             raise ConfigurationError(f"--replaced {arguments.replaced!r}: expected a number in [0, 1]")
@@ -91,13 +92,15 @@ def run(arguments: argparse.Namespace) -> int:
         print("force gains K [N per unit of x1 - x0, x1', x2 - x1, x2']: "
               + ", ".join(f"{k:.6g}" for k in gains))
         controller = design.state_feedback_values(model, gains)
+    controller_model = design.CONTROLLER_MODELS[arguments.law]
     print(summary)
     for name, (value, unit) in controller.items():
         print(f"  controller.{name} = {value!r} {unit}".rstrip())
     closed = {key: value for key, value in values.items() if not key.startswith("controller.")}
     closed.update(design.controller_overrides(controller))
     if arguments.law != "skyhook" or arguments.mode == "active":  # semi-active skyhook is not linear
-        print(design.describe_design(LinearModel.from_values(closed), road))
+        print(design.describe_design(LinearModel.from_values(closed, {**models, "controller": controller_model}),
+                                     road))
     write_to = written_folder(arguments.write)
     if write_to is not None:
         description = (f"Beyond the thesis: {summary}; the car and actuator of {arguments.base}; road: "

@@ -45,13 +45,13 @@ def optimise(ssp: Path, base: str, own_stage_one: bool, horizon: float, step_siz
                                          optimise_stages, reference_state_space, si_overrides, stage_configuration,
                                          stage_description, tracking_cost)
     from cosim.paths import configurations_folder
-    from cosim.runtime import load_system, parameter_values
+    from cosim.runtime import load_system
     from cosim.runtime.configurations import write_configuration
 
     if not (math.isfinite(horizon) and 0 < horizon <= 60):
         raise ConfigurationError(f"horizon = {horizon!r} s: expected a number in (0, 60] s")
     with load_system(ssp) as system:
-        start = LinearModel.from_values(parameter_values(system, base))
+        start = LinearModel.of(system, base)
         results = optimise_stages(start, own_stage_one=own_stage_one, horizon=horizon, reading=reading,
                                   progress=print)
         thesis_stage_one = start.with_thesis_values(**THESIS_STAGE_ONE, **{name: 0.0 for name in FEEDBACK})

@@ -29,7 +29,7 @@ def add_parser(commands) -> None:
 
 def run(arguments) -> int:
     from actuator.hydraulic_sizing import size
-    from cosim.analysis.actuator_sizing import format_sizing, write_configuration
+    from cosim.analysis.actuator_sizing import format_sizing, write_hydraulic_configuration
 
     targets = {"time_constant": arguments.time_constant, "damping": arguments.damping, "gain": arguments.gain}
     choices = Choices(ram_area=arguments.ram_area, supply_pressure=arguments.supply_pressure,
@@ -40,5 +40,5 @@ def run(arguments) -> int:
     print(format_sizing(sizing, targets))
     write_to = written_folder(arguments.write)
     if write_to is not None:
-        print(f"wrote {write_configuration(sizing, write_to)}")
+        print(f"wrote {write_hydraulic_configuration(sizing, write_to)}")
     return 0

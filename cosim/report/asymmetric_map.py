@@ -10,7 +10,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from cosim.analysis.asymmetric_map import (ANALOG_LIMITS, HEIGHT, Cell, Loop, check_against_fmus, compute_map,
-                                           integral_square, map_cells)
+                                           map_cells, road_step_j)
 from cosim.analysis.chapter5 import THESIS_GAINS, THESIS_REDUCTIONS
 from cosim.analysis.defaults import ASYMMETRIC, CH5_BASE
 from cosim.analysis.parallel import Engine, loaded_system
@@ -20,7 +20,7 @@ from cosim.runtime.parameters import parameter_values
 from fmu_runtime.declarations import INCH, LBF, LBF_PER_FT
 
 # The designs marked on the map: (C3, C6) of these configurations.
-MARKED = ("thesis-ch4-optimised", "thesis-ch4-optimised-scaled", "thesis-ch4-initial")
+MAP_DESIGNS = ("thesis-ch4-optimised", "thesis-ch4-optimised-scaled", "thesis-ch4-initial")
 NEAR_SYMMETRIC = 0.10  # a gain ratio within 10 % of 1 counts as nearly symmetric
 THESIS_RATIO = THESIS_GAINS["positive"] / THESIS_GAINS["negative"]
 SETTINGS = {"none": None, "analog": ANALOG_LIMITS}
@@ -35,13 +35,13 @@ def map_section(ssp: Path, out_dir: Path, cache: Path | None, workers: int | Non
             maps[name] = compute_map(ssp, CH5_BASE, limits=limits, engine=engine, cache=cache)
     system = loaded_system(ssp)  # the SSP compute_map has loaded in this process
     base = parameter_values(system, CH5_BASE)
-    marked = {name: _design(parameter_values(system, name)) for name in MARKED}
+    marked = {name: _design(parameter_values(system, name)) for name in MAP_DESIGNS}
     designs = {setting: map_cells(base, list(marked.values()), limits) for setting, limits in SETTINGS.items()}
     shipped = designs["none"][0]
     accuracy = check_against_fmus(system, CH5_BASE, shipped)
     searched = parameter_values(system, ASYMMETRIC)
     loop = Loop.from_values(base)
-    nelder_mead = sum(float(integral_square(loop, base["controller.gain.wheel_velocity"],
+    nelder_mead = sum(float(road_step_j(loop, base["controller.gain.wheel_velocity"],
                                             base["controller.gain.deflection"], searched["actuator.gain_negative"],
                                             searched["actuator.gain_positive"], sign * HEIGHT)) for sign in (1, -1))
     save_figure(plot_map(maps, marked), out_dir / "asymmetric_map.png")

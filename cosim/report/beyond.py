@@ -12,7 +12,7 @@ from matplotlib.figure import Figure
 from cosim.analysis.defaults import TRADEOFF_CLASS, TRADEOFF_SPEED
 from cosim.analysis.parallel import Engine
 from cosim.analysis.random_road import RandomRoad
-from cosim.analysis.tradeoff import FAMILIES, pareto, run_tradeoff, write_table
+from cosim.analysis.tradeoff import FAMILIES, MARKED_FAMILIES, pareto, run_tradeoff, write_table
 from cosim.report.plots import save_figure
 
 COLOURS = {"passive": "tab:gray", "skyhook": "tab:blue", "lqr": "tab:green", "hinf": "tab:purple"}
@@ -70,7 +70,7 @@ def plot_tradeoff(rows: list[dict], road_label: str) -> Figure:
 def comparison_rows(rows: list[dict]) -> list[dict]:
     """The passive car, the thesis's designs and the shipped designs beyond it, in that order."""
     marked = ok_rows(rows, "thesis") + ok_rows(rows, "shipped")
-    failed = [r for r in rows if r["family"] in ("thesis", "shipped") and r["status"] != "ok"]
+    failed = [r for r in rows if r["family"] in MARKED_FAMILIES and r["status"] != "ok"]
     return marked + failed
 
 

@@ -32,7 +32,6 @@ from cosim.report.chapter5 import NONLINEAR_FIGURES, nonlinear_section
 from cosim.report.hydraulic import hydraulic_section
 from cosim.report.plots import plot_frequency_responses, plot_tracking, save_figure
 from cosim.report.step_response import write_step_responses
-from cosim.runtime.parameters import parameter_values
 from cosim.runtime.system import load_system
 
 REPORT_POINTS = 25  # frequencies per response over the default range (0.5-500 rad/s)
@@ -105,7 +104,7 @@ def analyse(ssp: Path, workers: int | None, cache: Path | None) -> dict[str, Des
             raise ConfigurationError(f"{ssp} lacks the configurations {', '.join(missing)}; rebuild it with "
                                      "'suspension build'")
         for name in names:
-            model = LinearModel.from_values(parameter_values(system, name))
+            model = LinearModel.of(system, name)
             print(f"report: road step of {name} against the reference model")
             reading = reading_of(name)
             designs[name] = Design(name, model, tracking_cost(model, reference_state_space(reading)),

@@ -133,7 +133,7 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
     run = Run(data, steps, stride, start_time, step_size, progress)
     pool = pool_of(system)
     instances: dict[str, FmuInstance] = {}
-    completed = False
+    whole_run = False  # only the instances of a whole run go back to the pool
     try:
         for name, component in system.components.items():
             instances[name] = pool.acquire(component)
@@ -142,7 +142,7 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
             _run_jacobi(instances, operations, run)
         else:
             _run_propagated(instances, operations, run)
-        completed = True
+        whole_run = True
     except NonFiniteOutput as failure:
         row = failure.row
         bad = [columns[i - 1] for o in operations if o.reads for i in o.slots if not math.isfinite(row[i])]
@@ -152,14 +152,14 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
                               f"{later}); the run stops, and the results up to t = {run.time(failure.completed):.6g} s "
                               "are complete", run.partial(columns, failure.completed, configuration)) from None
     except FmuFailure as failure:
-        completed = getattr(failure, "completed", None)
-        if completed is None:
+        last_whole = getattr(failure, "completed", None)  # the last whole communication point, if any
+        if last_whole is None:
             raise SimulationError(str(failure)) from None
-        raise SimulationError(f"{failure}; the results up to t = {run.time(completed):.6g} s are complete",
-                              run.partial(columns, completed, configuration)) from None
+        raise SimulationError(f"{failure}; the results up to t = {run.time(last_whole):.6g} s are complete",
+                              run.partial(columns, last_whole, configuration)) from None
     finally:  # a whole run hands its FMUs back for the next (fmi2Reset); a failed one frees them
         for instance in instances.values():
-            pool.release(instance) if completed else instance.free()
+            pool.release(instance) if whole_run else instance.free()
     return Result(["time", *columns], data, configuration=configuration or "", step_size=step_size,
                   parameters=qualified(parameters))
 
@@ -221,7 +221,7 @@ def _check_parameters(instances: dict[str, FmuInstance], parameters: dict[str, d
         except FmuFailure as failure:
             problems.append(failure.reason)
     if problems:
-        raise ParameterError("\n".join(problems))
+        raise ParameterError(problems)
 
 
 def _run_propagated(instances: dict[str, FmuInstance], operations: list[Operation], run: Run) -> None:
@@ -235,7 +235,7 @@ def _run_propagated(instances: dict[str, FmuInstance], operations: list[Operatio
         for instance in instances.values():
             instance.exit_initialization()
     except FmuFailure as failure:
-        raise ParameterError(failure.reason) from None
+        raise ParameterError([failure.reason]) from None
     steppers = [instance.stepper() for instance in instances.values()]
     start_time, k = run.start_time, 0
     row = data[0].copy()  # the communication point being propagated; every stride-th is recorded
@@ -284,7 +284,7 @@ def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], 
         for call, slots in gets:
             row[slots] = call()
     except FmuFailure as failure:
-        raise ParameterError(failure.reason) from None
+        raise ParameterError([failure.reason]) from None
     steppers = [instance.stepper() for instance in instances.values()]
     start_time, k = run.start_time, 0
     previous, row = data[0].copy(), data[0].copy()  # the last communication point and the one being read

@@ -14,6 +14,7 @@ keeps its own state (the FMU instances, cosim.runtime.pool) and is told when it 
 
 from __future__ import annotations
 
+import functools
 import io
 import shutil
 import tempfile
@@ -50,6 +51,11 @@ class Component:
         """The names of this FMU's variables of ``causality``, in declaration order."""
         return [name for name, v in self.variables.items() if v.causality == causality]
 
+    @property
+    def model(self) -> str:
+        """The FMU's model name (``modelName``): which component this instance runs."""
+        return self.model_description.modelName
+
 
 @dataclass(frozen=True)
 class Connection:
@@ -76,6 +82,10 @@ class System:
     def for_configuration(self, configuration: str | None) -> "System":
         """The system that runs ``configuration``: its variant, or this one."""
         return self.variants.get(configuration, self) if configuration else self
+
+    def models(self) -> dict[str, str]:
+        """The model each instance runs (``{"controller": "SkyhookController", ...}``)."""
+        return {name: component.model for name, component in self.components.items()}
 
     def parameter_names(self) -> list[str]:
         """Every parameter as ``instance.variable``."""
@@ -193,17 +203,15 @@ def _read_ssd(path: Path, name: str = SSD_NAME):
         raise ConfigurationError(f"{path}: invalid {name}: {error}") from None
 
 
-# (FMU, mtime) -> model description: the variants of one archive share their FMU files.
-_DESCRIPTIONS: dict[tuple[Path, float], Any] = {}
-
-
 def _model_description(fmu: Path):
-    key = (fmu, fmu.stat().st_mtime)
-    if key not in _DESCRIPTIONS:
-        if len(_DESCRIPTIONS) > 64:  # unpacked archives come and go: keep the cache small
-            _DESCRIPTIONS.clear()
-        _DESCRIPTIONS[key] = read_model_description(str(fmu), validate=False)
-    return _DESCRIPTIONS[key]
+    """fmpy's model description of ``fmu``, read once per file and change (the variants of one
+    archive share their FMU files)."""
+    return _read_model_description(fmu, fmu.stat().st_mtime)
+
+
+@functools.lru_cache(maxsize=64)  # unpacked archives come and go: keep the cache small
+def _read_model_description(fmu: Path, mtime: float):
+    return read_model_description(str(fmu), validate=False)
 
 
 def _built_guid(fmu: Path) -> str | None:
