@@ -26,9 +26,9 @@ import numpy as np
 from cosim.analysis.defaults import DWELL_AMPLITUDE, DWELL_STEP, FREQUENCY_RANGE
 from cosim.analysis.linear import LinearModel, decibels, reference_response
 from cosim.analysis.optimise import reading_of
-from cosim.analysis.parallel import Engine
+from cosim.analysis.parallel import CASE_FAILURES, Engine
 from cosim.analysis.study_cache import cached, file_digest
-from cosim.errors import ConfigurationError, SimulationError, SuspensionError
+from cosim.errors import ConfigurationError, SimulationError
 from cosim.files import write_csv
 from cosim.runtime.master import simulate
 from cosim.runtime.schedule import DEFAULT_COUPLING
@@ -117,13 +117,13 @@ def dwell(system, configuration: str | None, overrides: Mapping[str, Any], omega
 
 
 def _dwell_outcome(system, arguments: tuple) -> tuple:
-    """(omega, X2/X0, X1/X0), or (omega, message) when the dwell failed: returned, not raised,
-    since exceptions need not pickle across processes."""
+    """(omega, X2/X0, X1/X0), or (omega, message) when the dwell failed (parallel.CASE_FAILURES),
+    so that the failure is reported with its frequency."""
     omega = arguments[2]
     try:
         return (omega, *dwell(system, *arguments))
-    except Exception as error:  # any failure of one dwell is reported with its frequency
-        return (omega, str(error) if isinstance(error, SuspensionError) else f"{type(error).__name__}: {error}")
+    except CASE_FAILURES as error:
+        return (omega, str(error))
 
 
 def measure(ssp: Path, configuration: str | None, overrides: Mapping[str, Any] | None = None,

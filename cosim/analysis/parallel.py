@@ -25,10 +25,13 @@ from typing import Any, Callable, Sequence
 
 from tqdm import tqdm
 
-from cosim.errors import ConfigurationError, SimulationError
+from cosim.errors import ConfigurationError, SimulationError, SuspensionError
 from cosim.runtime.system import System, load_system
 
 TASKS_PER_WORKER = 8  # few enough to keep the scheduler's share small, enough to balance and show progress
+# What one case of a study may fail with, recorded with the case while the study goes on: the project's
+# own errors (a value a component refuses, an FMU that fails). Anything else is a bug and stops the study.
+CASE_FAILURES = (SuspensionError,)
 
 _SYSTEMS: dict[tuple, System] = {}
 

@@ -21,9 +21,8 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 
 from cosim.analysis.metrics import RideMetrics, integral_square, peak, ride_metrics, root_mean_square
-from cosim.analysis.parallel import Engine
-from cosim.errors import ConfigurationError, SuspensionError
-from cosim.files import atomic_output, write_csv
+from cosim.analysis.parallel import CASE_FAILURES, Engine
+from cosim.errors import ConfigurationError
 from cosim.runtime import communication_steps, load_system, resolve_parameters, simulate
 from plant.road_profile import ISO8608_CLASSES
 
@@ -140,7 +139,7 @@ def run_case(system, case: Case, configuration: str | None, stop_time: float, st
         result = simulate(system, configuration, {**case.road.overrides(), **case.parameters},
                           stop_time=stop_time, step_size=step_size)
         row.update(status="ok", error="", **case_metrics(result, metrics_from))
-    except SuspensionError as error:
+    except CASE_FAILURES as error:
         row.update(status="failed", error=str(error).splitlines()[0], **{m: math.nan for m in METRICS})
     return row
 
@@ -183,20 +182,6 @@ def _check(ssp: Path, configuration: str | None, all_cases: list[Case], stop_tim
     with load_system(ssp) as system:
         names = {name for case in all_cases for name in case.parameters}
         resolve_parameters(system, configuration, {name: 0.0 for name in names})
-
-
-def write_table(rows: list[dict], out_dir: Path) -> tuple[Path, Path]:
-    """``sweep.parquet`` and ``sweep.csv``: one row per case, written whole or not at all."""
-    import pyarrow as pa
-    import pyarrow.parquet
-
-    columns = list(rows[0]) if rows else []
-    paths = out_dir / "sweep.parquet", out_dir / "sweep.csv"
-    table = pa.table({name: [row.get(name) for row in rows] for name in columns})
-    with atomic_output(paths[0]) as partial:
-        pyarrow.parquet.write_table(table, str(partial))
-    write_csv(paths[1], columns, [[row.get(name) for name in columns] for row in rows])
-    return paths
 
 
 def format_summary(rows: list[dict]) -> str:

@@ -32,11 +32,10 @@ from cosim.analysis import design
 from cosim.analysis.defaults import BEYOND, DESIGN_BASE, THESIS_MARKED, TRADEOFF_FAMILIES as FAMILIES
 from cosim.analysis.linear import LinearModel
 from cosim.analysis.metrics import RideMetrics, ride_metrics
-from cosim.analysis.parallel import Engine, loaded_system
+from cosim.analysis.parallel import CASE_FAILURES, Engine, loaded_system
 from cosim.analysis.random_road import WARMUP, RandomRoad, analytic_rms
 from cosim.analysis.study_cache import cached, file_digest
-from cosim.errors import ConfigurationError, SuspensionError
-from cosim.files import atomic_output, write_csv
+from cosim.errors import ConfigurationError
 from cosim.runtime import parameter_values, simulate
 
 MARKED_FAMILIES = ("thesis", "shipped")  # the families of designs marked, not swept
@@ -117,7 +116,7 @@ def run_case(system, case: Case, road: RandomRoad, step_size: float = STEP) -> d
     try:
         result = simulate(system, case.configuration, overrides, stop_time=road.stop_time, step_size=step_size)
         row.update(status="ok", error="", **ride_metrics(result, WARMUP).as_dict())
-    except SuspensionError as error:
+    except CASE_FAILURES as error:
         row.update(status="failed", error=str(error).splitlines()[0], **{m: math.nan for m in RideMetrics.UNITS})
     try:
         analytic = analytic_rms(LinearModel.of(system, case.configuration, overrides), road)
@@ -152,17 +151,3 @@ def pareto(points: np.ndarray) -> np.ndarray:
     keep = [i for i, p in enumerate(points) if np.all(np.isfinite(p)) and not any(
         np.all(q <= p) and np.any(q < p) for j, q in enumerate(points) if j != i and np.all(np.isfinite(q)))]
     return np.array(sorted(keep, key=lambda i: points[i, 0]), dtype=int)
-
-
-def write_table(rows: list[dict], out_dir: Path, stem: str = "tradeoff") -> tuple[Path, Path]:
-    """``<stem>.parquet`` and ``<stem>.csv``: one row per case, written whole or not at all."""
-    import pyarrow as pa
-    import pyarrow.parquet
-
-    columns = list(dict.fromkeys(name for row in rows for name in row))
-    paths = out_dir / f"{stem}.parquet", out_dir / f"{stem}.csv"
-    table = pa.table({name: [row.get(name) for row in rows] for name in columns})
-    with atomic_output(paths[0]) as partial_path:
-        pyarrow.parquet.write_table(table, str(partial_path))
-    write_csv(paths[1], columns, [[row.get(name, "") for name in columns] for row in rows])
-    return paths

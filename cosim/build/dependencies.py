@@ -48,14 +48,11 @@ def build_modules() -> list[Path]:
     return sorted(set(files))
 
 
-def build_inputs(source: Path, fixed: Iterable[Path] = ()) -> list[Path]:
-    """Every file and folder the build of every component and of the SSP archive at ``source`` reads;
-    ``fixed``: the files it always reads (the front library's source and the like)."""
-    from cosim.build.fmus import bundled_sources
-
-    inputs = set(fixed)
+def build_inputs(source: Path, read: Iterable[Path] = ()) -> list[Path]:
+    """Every file and folder the build reads: ``read`` (what the FMUs carry, said by the build),
+    the components' data files, the SSP sources at ``source`` and the build's own modules."""
+    inputs = set(read)
     for component in COMPONENTS:
-        inputs.update(path for path, _ in bundled_sources(component))
         inputs.update(path for path, _ in component.data_files())
     inputs.update(ssp_inputs(source))
     inputs.update(build_modules())

@@ -46,6 +46,7 @@ import pythonfmu
 
 from cosim.build.components import COMPONENTS, MODELS, ComponentBuild, PROJECT_PACKAGES, package_folder, slave_class
 from cosim.build.cross_check import write as write_cross_check
+from cosim.build.dependencies import build_inputs, write_rule
 from cosim.errors import ConfigurationError
 from cosim.files import atomic_output
 from cosim.paths import SSP_NAME, built_folder, ssp_sources
@@ -364,7 +365,6 @@ def build_all(destination: Path | None = None, progress=print, python: str | Non
     for fmu in fmus:
         write_cross_check(fmu, destination / "cross-check", __version__)
     if dependencies:
-        from cosim.build.dependencies import build_inputs, write_rule
-
-        progress(f"writing {write_rule(dependencies, build_inputs(source, FIXED_INPUTS))}")
+        carried = [path for component in COMPONENTS for path, _ in bundled_sources(component)]
+        progress(f"writing {write_rule(dependencies, build_inputs(source, [*FIXED_INPUTS, *carried]))}")
     return [*fmus, ssp]

@@ -38,7 +38,8 @@ def add_parser(commands) -> None:
 
 def run(arguments) -> int:
     from cosim.analysis.sweep import (Road, cases, format_summary, grid_design, parse_grid, parse_ranges,
-                                      random_design, run_sweep, write_table)
+                                      random_design, run_sweep)
+    from cosim.analysis.tables import write_table
 
     design = grid_design(parse_grid(arguments.grid)) if arguments.grid else [{}]
     if arguments.random:
@@ -51,7 +52,7 @@ def run(arguments) -> int:
     print(f"{len(all_cases)} cases ({len(design)} design points x {len(roads)} roads), {where}")
     rows = run_sweep(Path(arguments.ssp), arguments.configuration, all_cases, arguments.stop_time,
                      arguments.step_size, arguments.workers, arguments.scheduler, metrics_from=arguments.metrics_from)
-    for path in write_table(rows, Path(arguments.out_dir)):
+    for path in write_table(rows, Path(arguments.out_dir), "sweep"):
         print(f"wrote {path}")
     print(format_summary(rows))
     return 0

@@ -34,7 +34,8 @@ def add_parser(commands) -> None:
 def run(arguments) -> int:
     from cosim.analysis.parallel import Engine
     from cosim.analysis.random_road import RandomRoad
-    from cosim.analysis.tradeoff import run_tradeoff, write_table
+    from cosim.analysis.tables import write_table
+    from cosim.analysis.tradeoff import run_tradeoff
     from cosim.report.beyond import analytic_check, comparison_table, front_summary, plot_tradeoff
     from cosim.report.plots import save_figure
 
@@ -43,7 +44,7 @@ def run(arguments) -> int:
     with Engine(arguments.workers, arguments.scheduler) as engine:
         rows = run_tradeoff(Path(arguments.ssp), road, arguments.families, engine,
                             None if arguments.no_cache else out / "cache")
-    for path in write_table(rows, out):
+    for path in write_table(rows, out, "tradeoff"):
         print(f"wrote {path}")
     print(f"wrote {save_figure(plot_tradeoff(rows, road.label()), out / 'tradeoff.png')}")
     failed = [r for r in rows if r["status"] != "ok"]

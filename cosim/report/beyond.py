@@ -12,7 +12,8 @@ from matplotlib.figure import Figure
 from cosim.analysis.defaults import TRADEOFF_CLASS, TRADEOFF_SPEED
 from cosim.analysis.parallel import Engine
 from cosim.analysis.random_road import RandomRoad
-from cosim.analysis.tradeoff import FAMILIES, MARKED_FAMILIES, pareto, run_tradeoff, write_table
+from cosim.analysis.tables import write_table
+from cosim.analysis.tradeoff import FAMILIES, MARKED_FAMILIES, pareto, run_tradeoff
 from cosim.report.plots import save_figure
 
 COLOURS = {"passive": "tab:gray", "skyhook": "tab:blue", "lqr": "tab:green", "hinf": "tab:purple"}
@@ -174,7 +175,7 @@ def write_beyond(ssp: Path, out_dir: Path, workers: int | None = None) -> list[s
     road = RandomRoad(TRADEOFF_CLASS, TRADEOFF_SPEED)
     with Engine(workers) as engine:
         rows = run_tradeoff(ssp, road, engine=engine, cache=out_dir / "cache")
-    tables = write_table(rows, out_dir)
+    tables = write_table(rows, out_dir, "tradeoff")
     figure = save_figure(plot_tradeoff(rows, road.label()), out_dir / "tradeoff.png")
     for path in (*tables, figure):
         print(f"wrote {path}")

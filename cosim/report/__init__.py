@@ -1,0 +1,1 @@
+"""Plots and the thesis report on the analyses (see README.md)."""
