@@ -1,8 +1,9 @@
 """The one generic FMI layer of the project, on top of pythonfmu's ``Fmi2Slave``.
 
 A component's FMU wrapper subclasses :class:`DeclaredSlave`, names its parameters
-dataclass and its connector declarations, and implements three small hooks
-(``create_model``, ``advance``, ``evaluate_outputs``). This class registers the FMI
+dataclass and its connector declarations, and implements small hooks (``create_model``,
+``advance``, ``evaluate_outputs``, and ``evaluate_all`` where the derivative outputs cost
+more than the others). This class registers the FMI
 variables from the declarations, rebuilds the core when parameters change, checks the
 parameters when the FMU leaves initialization mode (an invalid one is logged as
 fmi2Error naming ``instance.variable``, its value and its range, and the FMU then
@@ -106,7 +107,8 @@ class DeclaredSlave(Fmi2Slave):
         raise NotImplementedError
 
     def advance(self, time: float, step_size: float) -> None:
-        """Advance ``self.model`` over one communication step, inputs held."""
+        """Advance ``self.model`` over one communication step, each input taken as the polynomial
+        of its value and derivatives set at the step's start (held where none were set)."""
         raise NotImplementedError
 
     def evaluate_outputs(self) -> Dict[str, float]:

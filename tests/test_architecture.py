@@ -116,13 +116,17 @@ def test_the_check_finds_an_upward_import_a_sideways_one_and_a_cycle(tmp_path):
 
 def test_imports_inside_functions_are_for_optional_dependencies_or_the_cli_handlers():
     """Below the CLI, a function imports only a heavy optional dependency; the CLI's handlers
-    import what they run, so that parsing (--help) imports none of it."""
+    import what they run, so that parsing (--help) imports none of it. A package's module-level
+    ``__getattr__`` (PEP 562) imports the entry points it re-exports on first use."""
     lazy = []
     for path in (REPOSITORY / "cosim").rglob("*.py"):
         if path.parent.name == "cli":
             continue
-        for function in ast.walk(ast.parse(path.read_text())):
-            if isinstance(function, (ast.FunctionDef, ast.AsyncFunctionDef)):
+        tree = ast.parse(path.read_text())
+        re_exports = {id(f) for f in tree.body if path.name == "__init__.py" and isinstance(f, ast.FunctionDef)
+                      and f.name == "__getattr__"}
+        for function in ast.walk(tree):
+            if isinstance(function, (ast.FunctionDef, ast.AsyncFunctionDef)) and id(function) not in re_exports:
                 for node in ast.walk(function):
                     if isinstance(node, (ast.Import, ast.ImportFrom)):
                         names = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module]

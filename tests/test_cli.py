@@ -5,6 +5,8 @@ from __future__ import annotations
 import csv
 import re
 import subprocess
+import sys
+import textwrap
 
 import numpy as np
 import pytest
@@ -94,7 +96,7 @@ def test_validate_checks_parameter_sets_against_the_fmus_bounds(built, tmp_path)
 
 def test_step_study_prints_writes_and_compares(built, tmp_path):
     completed = run_cli("step-study", "--ssp", str(SSP), "--configuration", "thesis-ch4-optimised",
-                        "thesis-ch5-asymmetric", "--heights", "-4", "--stop-time", "1.0", "--step-size", "0.001",
+                        "thesis-ch5-asymmetric", "--heights", "-4in", "--stop-time", "1.0", "--step-size", "0.001",
                         "--out-dir", "study", cwd=tmp_path)
     assert completed.returncode == 0, completed.stderr
     rows = list(csv.DictReader(open(tmp_path / "study" / "step_study.csv")))
@@ -117,12 +119,12 @@ def test_asymmetric_map_cli_writes_its_cells(built, tmp_path):
                for r in rows)
     assert "| -100 lb s/ft |" in completed.stdout
     refused = run_cli("asymmetric-map", "--ssp", str(SSP), "--c3", "0", "-100", "--c6", "100", cwd=tmp_path)
-    assert refused.returncode == 2 and "--c3 0 -100: expected finite values, ascending and evenly spaced" in \
+    assert refused.returncode == 2 and "C3 grid 0 -100: expected finite values, ascending and evenly spaced" in \
         refused.stderr
 
 
 def test_step_study_names_an_unknown_configuration(built, tmp_path):
-    completed = run_cli("step-study", "--ssp", str(SSP), "--configuration", "no-such-design", "--heights", "3",
+    completed = run_cli("step-study", "--ssp", str(SSP), "--configuration", "no-such-design", "--heights", "3in",
                         "--out-dir", "study", cwd=tmp_path)
     assert completed.returncode == 2
     assert "no-such-design" in completed.stderr and "thesis-ch5-asymmetric" in completed.stderr
@@ -192,3 +194,44 @@ def test_the_former_option_name_still_chooses_the_configuration(built, tmp_path)
     old = run_cli("describe", "--ssp", str(SSP), "--parameters", "passive", cwd=tmp_path)
     assert new.returncode == old.returncode == 0 and new.stdout == old.stdout and "configuration passive" in new.stdout
     assert "--parameters" not in run_cli("simulate", "--help", cwd=tmp_path).stdout
+
+
+def test_a_length_option_takes_metres_or_inches_with_their_suffix():
+    """One unit per option name: metres, with the thesis's inches accepted where they are written so."""
+    import argparse
+
+    from cosim.cli.common import length
+
+    assert length("0.1016") == pytest.approx(0.1016, rel=1e-15)
+    assert length("4in") == pytest.approx(0.1016, rel=1e-15) and length("-3in") == pytest.approx(-0.0762, rel=1e-15)
+    with pytest.raises(argparse.ArgumentTypeError, match="expected a length in m, or in inches"):
+        length("4 inches")
+
+
+def test_help_imports_neither_numpy_nor_fmpy_nor_the_runtime():
+    """``suspension --help`` and every ``suspension COMMAND --help``, in a fresh interpreter: parsing
+    imports none of what the commands run (issue 30; a test of modules loaded, not of time)."""
+    code = textwrap.dedent("""
+        import sys
+        from cosim.cli import make_parser, main
+
+        commands = [[]]
+        for action in make_parser()._subparsers._group_actions:
+            for name, sub in action.choices.items():
+                laws = [a for a in sub._actions if a.__class__.__name__ == "_SubParsersAction"]
+                commands += [[name, law] for a in laws for law in a.choices] or [[name]]
+        heavy = ("numpy", "fmpy", "scipy", "cosim.runtime.master", "cosim.runtime.system")
+        for command in commands:
+            try:
+                main([*command, "--help"])
+            except SystemExit:
+                pass
+            loaded = [m for m in heavy if m in sys.modules]
+            if loaded:
+                print("suspension", *command, "--help imported", *loaded, file=sys.stderr)
+                sys.exit(1)
+        print(len(commands), file=sys.stderr)
+        """)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert int(done.stderr.split()[-1]) >= 15, done.stderr  # every sub-command (and design's laws) was asked

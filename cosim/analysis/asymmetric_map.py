@@ -40,6 +40,7 @@ from cosim.analysis.defaults import MAP_C3, MAP_C6
 from cosim.analysis.linear import LinearModel, LinearParameters
 from cosim.analysis.parallel import Engine, loaded_system
 from cosim.analysis.study_cache import cached
+from cosim.errors import ConfigurationError
 from cosim.runtime.parameters import parameter_values
 from fmu_runtime.declarations import INCH, LBF, LBF_PER_FT, LBF_PER_MA
 from plant.quarter_car import STANDARD_GRAVITY
@@ -241,7 +242,15 @@ def compute_map(ssp: Path, configuration: str, c3_values: Sequence[float] = C3_G
 
     The other parameters are those of ``configuration``; with ``cache`` (a folder) a map of the
     same parameters and settings is read back instead of computed.
+
+    Raises:
+        ConfigurationError: unless each grid is finite, ascending and evenly spaced (the plot's cells).
     """
+    for name, grid in (("C3", c3_values), ("C6", c6_values)):
+        steps = {round(b - a, 9) for a, b in zip(grid, grid[1:])}
+        if not grid or len(steps) > 1 or any(step <= 0 for step in steps) or not all(map(math.isfinite, grid)):
+            raise ConfigurationError(f"{name} grid {' '.join(f'{v:g}' for v in grid)}: expected finite values, "
+                                     "ascending and evenly spaced")
     values = parameter_values(loaded_system(ssp), configuration)  # the SSP the in-process engine runs too
     settings = {"version": _CACHE_VERSION, "values": sorted(values.items()), "c3": list(c3_values),
                 "c6": list(c6_values), "limits": limits, "factors": [float(f) for f in FACTORS], "refine": REFINE,

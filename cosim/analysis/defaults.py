@@ -37,6 +37,15 @@ DESIGN_BASE = "thesis-ch4-optimised"
 BEYOND = ("skyhook-comfort", "skyhook-hybrid", "skyhook-semi-active", "lqr-comfort", "lqr-balanced", "lqr-handling",
           "hinf-balanced")
 THESIS_MARKED = ("passive", "thesis-ch4-initial", "thesis-ch4-optimised", "thesis-ch4-stage4")
-TRADEOFF_SPEED = 20.0  # m/s, 72 km/h
-TRADEOFF_CLASS = "C"
 TRADEOFF_FAMILIES = ("passive", "skyhook", "lqr", "hinf")  # cosim.analysis.tradeoff: the swept families
+# cosim.analysis.random_road: the ISO 8608 road of the trade-off study and of the designs' reports
+ROAD_SPEED = 20.0  # m/s, 72 km/h
+ROAD_CLASS = "C"
+ROAD_SEED = 1
+ROAD_PERIOD = 500.0  # m: the road's repeat length, run once after the warm-up
+# cosim.analysis.design: the weights of the LQR and H-infinity designs (SI: 1 m/s2 of body acceleration
+# weighs as 10 % of the thesis car's static wheel load, 314.6 N, as 5 cm of travel and as 2 kN of force),
+# the H-infinity margin on the least gamma, and the skyhook settings of 'suspension design skyhook'
+DESIGN_WEIGHTS = {"comfort": 1.0, "tire_load": 1.0 / 314.6 ** 2, "travel": 1.0 / 0.05 ** 2, "force": 1.0 / 2000.0 ** 2}
+HINF_MARGIN = 1.2
+SKYHOOK_DESIGN = {"sky": 4000.0, "ground": 4000.0, "blend": 1.0, "mode": "active", "replaced": 0.5}

@@ -36,6 +36,7 @@ from scipy.linalg import solve_continuous_are
 
 from controller.skyhook_controller import SkyhookParameters
 from controller.state_feedback_controller import StateFeedbackParameters
+from cosim.analysis.defaults import DESIGN_WEIGHTS, HINF_MARGIN
 from cosim.analysis.linear import THESIS_MODELS, LinearModel, LinearParameters, decibels
 from cosim.analysis.random_road import RandomRoad, analytic_rms
 from cosim.errors import ConfigurationError
@@ -51,13 +52,13 @@ class Weights:
     """Weights of the performance outputs, SI: s4/m2 on x2'', 1/N2 on the tire load, 1/m2 on the
     travel, 1/N2 on the actuator force (that one must be positive: the design needs a cost on effort).
 
-    The defaults weigh 1 m/s2 of body acceleration as 10 % of the thesis car's static wheel load
-    (314.6 N), 5 cm of travel and 2 kN of force."""
+    The defaults (cosim.analysis.defaults.DESIGN_WEIGHTS) weigh 1 m/s2 of body acceleration as 10 %
+    of the thesis car's static wheel load (314.6 N), 5 cm of travel and 2 kN of force."""
 
-    comfort: float = 1.0
-    tire_load: float = 1.0 / 314.6 ** 2
-    travel: float = 1.0 / 0.05 ** 2
-    force: float = 1.0 / 2000.0 ** 2
+    comfort: float = DESIGN_WEIGHTS["comfort"]
+    tire_load: float = DESIGN_WEIGHTS["tire_load"]
+    travel: float = DESIGN_WEIGHTS["travel"]
+    force: float = DESIGN_WEIGHTS["force"]
 
     def __post_init__(self):
         for name in PERFORMANCE:
@@ -129,7 +130,7 @@ class HinfDesign:
     norm: float  # the closed loop's H-infinity norm from x0' to the weighted outputs (slycot AB13DD)
 
 
-def hinf_gains(model: DesignModel, weights: Weights, margin: float = 1.2) -> HinfDesign:
+def hinf_gains(model: DesignModel, weights: Weights, margin: float = HINF_MARGIN) -> HinfDesign:
     """Full-information H-infinity state feedback at ``margin`` times the least achievable gamma."""
     if not margin > 1.0:
         raise ConfigurationError(f"margin = {margin!r}: expected a number above 1 (gamma above its least value)")
@@ -193,7 +194,15 @@ def state_feedback_values(model: DesignModel, gains: np.ndarray) -> dict[str, tu
 def skyhook_values(sky: float, ground: float, blend: float, mode: str, p: LinearParameters,
                    replaced: float = 0.0) -> dict[str, tuple[Any, str]]:
     """The SkyhookController's parameter set on the actuator of ``p``: G, and the actuator's C1
-    cancelled with ``replaced`` (0 to 1) of the shock absorber B."""
+    cancelled with ``replaced`` (0 to 1) of the shock absorber B.
+
+    Raises:
+        ConfigurationError: for ``replaced`` outside [0, 1]; ParameterError for a value the
+            controller refuses.
+    """
+    if not (math.isfinite(replaced) and 0.0 <= replaced <= 1.0):
+        raise ConfigurationError(f"replaced = {replaced!r}: expected the part of the shock absorber B cancelled, "
+                                 "a number in [0, 1]")
     return parameter_set(SkyhookParameters(float(sky), float(ground), float(blend), mode, p.gain,
                                            p.damping + replaced * p.damper))
 

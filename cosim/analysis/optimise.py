@@ -41,6 +41,7 @@ import scipy.signal
 
 from cosim.analysis.defaults import HORIZON, READINGS, SHIPPED_READING, VERIFY_STEP
 from cosim.analysis.linear import LinearModel, NAMES, OUTPUTS, SYMBOL_FIELDS, reference_model
+from cosim.errors import ConfigurationError
 from cosim.runtime.master import simulate
 
 
@@ -56,6 +57,7 @@ BOUNDS = {
 }
 
 THESIS_STAGE_ONE = {"tau": 0.0012, "C1": 84.0}
+MAX_HORIZON = 60.0  # s: far beyond any loop's settling; a longer one only costs time
 SETTLED = 4.0  # every loop pole has Re(p) <= -SETTLED / horizon: settled to e^-4 (2 %) within the horizon
 
 
@@ -170,7 +172,13 @@ def optimise_stages(base: LinearModel, stages=STAGES, own_stage_one: bool = Fals
                     reading: str = SHIPPED_READING,
                     progress: Callable[[str], None] = lambda message: None) -> list[StageResult]:
     """Run the thesis's stages from ``base`` (its plant and actuator gain; feedback zeroed),
-    following ``reading`` of eq. 4.43."""
+    following ``reading`` of eq. 4.43.
+
+    Raises:
+        ConfigurationError: for a horizon outside (0, MAX_HORIZON] s.
+    """
+    if not (math.isfinite(horizon) and 0 < horizon <= MAX_HORIZON):
+        raise ConfigurationError(f"horizon = {horizon!r} s: expected a number in (0, {MAX_HORIZON:g}] s")
     model = base.with_thesis_values(**{name: 0.0 for name in ("C1", *FEEDBACK)})
     target = reference_state_space(reading)
     results = []

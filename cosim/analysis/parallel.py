@@ -1,8 +1,9 @@
 """The one engine for many independent co-simulations of one SSP: in this process, or on Dask.
 
-Sweeps and sine dwells both run here. A task is ``function(system, item)``: ``system`` is
-the SSP loaded once per process (a worker keeps it for all its tasks), and ``function``
-returns the item's outcome without raising for a failure of the item itself (a sweep
+Every study of many runs goes through here: sweeps, sine dwells, the asymmetric-actuator map
+and the trade-off study. A task is ``function(system, item)``: ``system`` is the SSP loaded
+once per process (a worker keeps it for all its tasks), and ``function`` returns the item's
+outcome without raising for a failure of the item itself (one of CASE_FAILURES: a sweep
 records it in its row, a dwell reports it with its frequency). With one worker and no
 scheduler everything runs in this process; otherwise on a local dask.distributed
 cluster of worker processes (spawned, not forked: a forked child would inherit loaded

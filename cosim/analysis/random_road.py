@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from cosim.analysis.defaults import ROAD_CLASS, ROAD_PERIOD, ROAD_SEED, ROAD_SPEED
 from cosim.analysis.linear import LinearModel
 from cosim.analysis.metrics import wk_response
 from fmu_runtime.declarations import parameter_set
@@ -31,8 +32,6 @@ from plant.road_profile import ISO8608_BAND, RoadProfileParameters, iso8608_psd
 # jumps) and mostly gone by then: the slowest pole of the shipped designs, lqr-handling's -1.09 /s,
 # has fallen to e^-3.3; the co-simulated RMS values agree with the PSD's within 0.71 % (README).
 WARMUP = 3.0  # s
-SPEED = 20.0  # m/s (72 km/h): the trade-off study's default
-ROAD_CLASS = "C"
 POINTS = 20000  # log-spaced frequencies of the variance integral: 0.03 % apart, far inside any resonance
 
 
@@ -41,9 +40,9 @@ class RandomRoad:
     """An ISO 8608 road setting of the RoadProfile FMU."""
 
     road_class: str = ROAD_CLASS
-    speed: float = SPEED  # m/s
-    seed: int = 1
-    period: float = RoadProfileParameters.period  # m: the road's repeat length L
+    speed: float = ROAD_SPEED  # m/s
+    seed: int = ROAD_SEED
+    period: float = ROAD_PERIOD  # m: the road's repeat length L
 
     def __post_init__(self):
         self.parameters  # checks the values, naming the parameter

@@ -1,4 +1,5 @@
-"""Road-step responses of configurations side by side (the main job of ``make run``)."""
+"""Road-step responses of configurations side by side (``suspension step-response``, and the first
+table of the report)."""
 
 from __future__ import annotations
 

@@ -32,17 +32,19 @@ from __future__ import annotations
 
 import ast
 import os
+from copy import deepcopy
 import re
 import subprocess
 import sys
 import tempfile
 import zipfile
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from xml.dom.minidom import parseString
 from xml.etree.ElementTree import tostring
 
 import fmpy
 import pythonfmu
+from lxml import etree
 
 from cosim.build.components import COMPONENTS, MODELS, ComponentBuild, PROJECT_PACKAGES, package_folder, slave_class
 from cosim.build.cross_check import write as write_cross_check
@@ -307,7 +309,7 @@ def variant_ssds(source: Path) -> dict[str, str]:
     parameter bindings pointed at ``resources/parameters/<name>/`` and, where
     ``ssp/components.toml`` says so, other FMUs with the same connectors (another controller).
     """
-    template = (source / "SystemStructure.ssd").read_text()
+    template = etree.parse(str(source / "SystemStructure.ssd"))
     choices = component_choices(source)
     folders = sorted(p for p in (source / "parameters").iterdir() if p.is_dir())
     unknown = sorted(set(choices) - {folder.name for folder in folders})
@@ -320,19 +322,30 @@ def variant_ssds(source: Path) -> dict[str, str]:
         if own.is_file():
             variants[folder.name] = own.read_text()
             continue
-        text = re.sub(r'source="resources/parameters/[^/"]+/', f'source="resources/parameters/{folder.name}/',
-                      template)
-        for instance, model in choices.get(folder.name, {}).items():
-            if model not in MODELS:
-                raise ConfigurationError(f"{source / COMPONENT_CHOICES}: [{folder.name}] {instance} = {model!r}: "
-                                         f"expected one of {', '.join(MODELS)}")
-            text, count = re.subn(rf'(<ssd:Component name="{re.escape(instance)}"[^>]*source=")resources/[^"]+\.fmu"',
-                                  rf'\g<1>resources/{model}.fmu"', text)
-            if not count:
-                raise ConfigurationError(f"{source / COMPONENT_CHOICES}: [{folder.name}] names instance {instance!r}, "
-                                         "which SystemStructure.ssd does not have")
-        variants[folder.name] = text
+        variants[folder.name] = _variant(template, folder.name, choices.get(folder.name, {}), source)
     return variants
+
+
+_SSD = "{http://ssp-standard.org/SSP1/SystemStructureDescription}"
+
+
+def _variant(template, configuration: str, models: dict[str, str], source: Path) -> str:
+    """SystemStructure.ssd (parsed: ``template``) with its parameter bindings pointed at
+    ``configuration``'s parameter sets and the instances ``models`` ({instance: model}) running
+    those FMUs, as text."""
+    root = deepcopy(template.getroot())
+    for binding in root.iter(f"{_SSD}ParameterBinding"):
+        binding.set("source", f"resources/parameters/{configuration}/{PurePosixPath(binding.get('source')).name}")
+    components = {element.get("name"): element for element in root.iter(f"{_SSD}Component")}
+    for instance, model in models.items():
+        if model not in MODELS:
+            raise ConfigurationError(f"{source / COMPONENT_CHOICES}: [{configuration}] {instance} = {model!r}: "
+                                     f"expected one of {', '.join(MODELS)}")
+        if instance not in components:
+            raise ConfigurationError(f"{source / COMPONENT_CHOICES}: [{configuration}] names instance {instance!r}, "
+                                     "which SystemStructure.ssd does not have")
+        components[instance].set("source", f"resources/{model}.fmu")
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + etree.tostring(root, encoding="unicode") + "\n"
 
 
 def build_all(destination: Path | None = None, progress=print, python: str | None = None,

@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 from cosim.analysis.defaults import ASYMMETRIC, CANCELLATION, CH5_BASE, CH5_STEP, MAP_C3, MAP_C6
-from cosim.cli.common import (command, configuration_option, engine_options, ssp_option, write_option,
-                              written_folder)
+from cosim.cli.common import (LENGTH_HELP, command, configuration_option, engine_options, length, ssp_option,
+                              write_option, written_folder)
 
 STUDY_CONFIGURATIONS = [CH5_BASE, ASYMMETRIC, "passive", CANCELLATION]
-STUDY_HEIGHTS = [3.0, -3.0, 4.0, -4.0]  # inches
+STUDY_HEIGHTS = ["3in", "-3in", "4in", "-4in"]  # the thesis's road steps
 STEP_HELP = "communication step in s (default: %(default)s, J within 1 %% of the monolithic hybrid solution)"
 
 
@@ -20,8 +19,8 @@ def add_parser(commands) -> None:
     ssp_option(study)
     configuration_option(study, "configurations; the first is the reference of the 'J change' column "
                                 "(default: %(default)s)", STUDY_CONFIGURATIONS, several=True)
-    study.add_argument("--heights", nargs="+", type=float, default=STUDY_HEIGHTS, metavar="INCHES",
-                       help="road step heights in inches (default: %(default)s)")
+    study.add_argument("--heights", nargs="+", type=length, default=[length(h) for h in STUDY_HEIGHTS],
+                       metavar="HEIGHT", help=f"road step heights {LENGTH_HELP} (default: {' '.join(STUDY_HEIGHTS)})")
     study.add_argument("--stop-time", type=float, default=3.0, help="stop time in s; the step is at 0.1 s "
                        "(default: %(default)s)")
     study.add_argument("--step-size", type=float, default=CH5_STEP, help=STEP_HELP)
@@ -61,11 +60,10 @@ def run_step_study(arguments) -> int:
     from cosim.analysis.chapter5 import format_study, step_study, write_study_csv
     from cosim.report.plots import plot_integral_square, save_figure
     from cosim.runtime import load_system
-    from fmu_runtime.declarations import INCH
 
     out_dir = Path(arguments.out_dir)
     with load_system(Path(arguments.ssp)) as system:
-        runs = step_study(system, arguments.configuration, [h * INCH for h in arguments.heights],
+        runs = step_study(system, arguments.configuration, arguments.heights,
                           arguments.step_size, arguments.stop_time, not arguments.linear_tire, progress=True)
     print(format_study(runs, arguments.configuration[0]))
     csv_path = write_study_csv(runs, out_dir / "step_study.csv")
@@ -99,15 +97,9 @@ def run_optimise_ch5(arguments) -> int:
 def run_asymmetric_map(arguments) -> int:
     from cosim.analysis.asymmetric_map import ANALOG_LIMITS, compute_map
     from cosim.analysis.parallel import Engine
-    from cosim.errors import ConfigurationError
     from cosim.report.asymmetric_map import conclusions, map_table, plot_map, summary, write_map_csv
     from cosim.report.plots import save_figure
 
-    for name, values in (("--c3", arguments.c3), ("--c6", arguments.c6)):
-        steps = {round(b - a, 9) for a, b in zip(values, values[1:])}
-        if len(steps) > 1 or any(step <= 0 for step in steps) or not all(math.isfinite(v) for v in values):
-            raise ConfigurationError(f"{name} {' '.join(f'{v:g}' for v in values)}: expected finite values, "
-                                     "ascending and evenly spaced")
     out_dir = Path(arguments.out_dir)
     maps = {}
     with Engine(arguments.workers, arguments.scheduler) as engine:

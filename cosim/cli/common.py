@@ -11,6 +11,9 @@ from pathlib import Path
 
 from cosim.errors import SuspensionError
 from cosim.paths import DEFAULT_SSP, PROJECT_RULE, configurations_folder
+from fmu_runtime.declarations import INCH
+
+LENGTH_HELP = "in m, or in inches with an 'in' suffix (4in)"
 
 
 def command(commands, name: str, summary: str) -> argparse.ArgumentParser:
@@ -65,6 +68,16 @@ def written_folder(value: str | None) -> Path | None:
     if value == "":
         return configurations_folder()
     return Path(value)
+
+
+def length(text: str) -> float:
+    """A length option's value in metres: ``0.1016`` [m], or ``4in`` (the thesis's inches)."""
+    value = text.strip()
+    scale = INCH if value.endswith("in") else 1.0
+    try:
+        return float(value[:-2] if scale != 1.0 else value) * scale
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a length {LENGTH_HELP}") from None
 
 
 def assignments(items: list[str]) -> dict[str, str]:

@@ -3,17 +3,16 @@
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
+from cosim.analysis.defaults import (DESIGN_BASE, DESIGN_WEIGHTS, HINF_MARGIN, ROAD_CLASS, ROAD_SEED, ROAD_SPEED,
+                                     SKYHOOK_DESIGN)
 from cosim.cli.common import command, ssp_option, write_option, written_folder
-from cosim.errors import ConfigurationError
 
-BASE = "thesis-ch4-optimised"  # the car and actuator the designs act on: the thesis's optimised actuator
-WEIGHTS = (("--comfort", "comfort", 1.0, "on body acceleration x2'' [s4/m2]"),
-           ("--tire-load", "tire_load", 1.0 / 314.6 ** 2, "on the dynamic tire load K1 (x0 - x1) [1/N2]"),
-           ("--travel", "travel", 1.0 / 0.05 ** 2, "on suspension travel x2 - x1 [1/m2]"),
-           ("--force", "force", 1.0 / 2000.0 ** 2, "on the actuator force F [1/N2], > 0"))
+WEIGHTS = (("--comfort", "comfort", "on body acceleration x2'' [s4/m2]"),
+           ("--tire-load", "tire_load", "on the dynamic tire load K1 (x0 - x1) [1/N2]"),
+           ("--travel", "travel", "on suspension travel x2 - x1 [1/m2]"),
+           ("--force", "force", "on the actuator force F [1/N2], > 0"))
 
 
 def add_parser(commands) -> None:
@@ -28,30 +27,34 @@ def add_parser(commands) -> None:
                            description="H-infinity state feedback: the least gamma from road velocity to the "
                                        "weighted outputs (bisection on the game Riccati equation), the gain at "
                                        "--margin times it; its norm checked by python-control's linfnorm (slycot).")
-    hinf.add_argument("--margin", type=float, default=1.2, help="gamma over its least value (default: %(default)s)")
+    hinf.add_argument("--margin", type=float, default=HINF_MARGIN,
+                      help="gamma over its least value (default: %(default)s)")
     sky = laws.add_parser("skyhook", help="skyhook / groundhook / hybrid damping for the SkyhookController",
                           description="F = -alpha c_sky x2' + (1 - alpha) c_ground x1', active or semi-active, "
                                       "turned into current through the actuator.")
-    sky.add_argument("--sky", type=float, default=4000.0, help="c_sky in N s/m (default: %(default)s)")
-    sky.add_argument("--ground", type=float, default=4000.0, help="c_ground in N s/m (default: %(default)s)")
-    sky.add_argument("--blend", type=float, default=1.0, help="alpha, 1 skyhook to 0 groundhook (default: %(default)s)")
-    sky.add_argument("--mode", choices=("active", "semi-active"), default="active", help="default: %(default)s")
-    sky.add_argument("--replaced", type=float, default=0.5,
+    sky.add_argument("--sky", type=float, default=SKYHOOK_DESIGN["sky"], help="c_sky in N s/m (default: %(default)s)")
+    sky.add_argument("--ground", type=float, default=SKYHOOK_DESIGN["ground"],
+                     help="c_ground in N s/m (default: %(default)s)")
+    sky.add_argument("--blend", type=float, default=SKYHOOK_DESIGN["blend"],
+                     help="alpha, 1 skyhook to 0 groundhook (default: %(default)s)")
+    sky.add_argument("--mode", choices=("active", "semi-active"), default=SKYHOOK_DESIGN["mode"],
+                     help="default: %(default)s")
+    sky.add_argument("--replaced", type=float, default=SKYHOOK_DESIGN["replaced"],
                      help="part of the shock absorber B the law cancels, 0 to 1, besides the actuator's C1 "
                           "(default: %(default)s)")
     for law, sub in (("lqr", lqr), ("hinf", hinf), ("skyhook", sky)):
         ssp_option(sub)
-        sub.add_argument("--base", default=BASE, metavar="NAME",
+        sub.add_argument("--base", default=DESIGN_BASE, metavar="NAME",
                          help="configuration giving the car and the actuator (default: %(default)s)")
         if law != "skyhook":
-            for option, dest, default, text in WEIGHTS:
-                sub.add_argument(option, dest=dest, type=float, default=default,
+            for option, dest, text in WEIGHTS:
+                sub.add_argument(option, dest=dest, type=float, default=DESIGN_WEIGHTS[dest],
                                  help=f"weight {text} (default: %(default).4g)")
-        sub.add_argument("--road-class", default="C", metavar="A-H",
+        sub.add_argument("--road-class", default=ROAD_CLASS, metavar="A-H",
                          help="ISO 8608 class of the road the report of the design and the configuration use "
                               "(default: %(default)s)")
-        sub.add_argument("--speed", type=float, default=20.0, help="vehicle speed in m/s (default: %(default)s)")
-        sub.add_argument("--seed", type=int, default=1, help="seed of the random road (default: %(default)s)")
+        sub.add_argument("--speed", type=float, default=ROAD_SPEED, help="vehicle speed in m/s (default: %(default)s)")
+        sub.add_argument("--seed", type=int, default=ROAD_SEED, help="seed of the random road (default: %(default)s)")
         sub.add_argument("--name", default=f"{law}-custom", help="configuration name (default: %(default)s)")
         write_option(sub, "the design as a configuration (and its controller in ssp/components.toml)")
         sub.set_defaults(handler=run)
@@ -70,16 +73,14 @@ def run(arguments: argparse.Namespace) -> int:
         models = system.for_configuration(arguments.base).models()
     model = design.design_model(values, models)
     if arguments.law == "skyhook":
-        if not (0.0 <= arguments.replaced <= 1.0 and math.isfinite(arguments.replaced)):
-            raise ConfigurationError(f"--replaced {arguments.replaced!r}: expected a number in [0, 1]")
         controller = design.skyhook_values(arguments.sky, arguments.ground, arguments.blend, arguments.mode,
                                            model.parameters, arguments.replaced)
         summary = (f"{arguments.mode} hybrid skyhook c_sky = {arguments.sky:g} N s/m, c_ground = "
                    f"{arguments.ground:g} N s/m, alpha = {arguments.blend:g}, cancelling C1 and "
                    f"{arguments.replaced:g} of B")
     else:
-        weights = design.Weights(*(getattr(arguments, dest) for _, dest, _, _ in WEIGHTS))
-        listed = ", ".join(f"{dest} {getattr(weights, dest):.4g}" for _, dest, _, _ in WEIGHTS)
+        weights = design.Weights(*(getattr(arguments, dest) for _, dest, _ in WEIGHTS))
+        listed = ", ".join(f"{dest} {getattr(weights, dest):.4g}" for _, dest, _ in WEIGHTS)
         if arguments.law == "lqr":
             gains = design.lqr_gains(model, weights)
             summary = f"LQR, weights (SI) {listed}"

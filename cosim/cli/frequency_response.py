@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cosim.analysis.defaults import DWELL_AMPLITUDE, DWELL_STEP, FREQUENCY_RANGE
-from cosim.cli.common import assignments, command, configuration_option, set_option, ssp_option
+from cosim.cli.common import assignments, command, configuration_option, engine_options, set_option, ssp_option
 
 
 def add_parser(commands) -> None:
@@ -23,8 +23,7 @@ def add_parser(commands) -> None:
                              "response up to 100 rad/s for the shipped design stages)")
     parser.add_argument("--amplitude", type=float, default=DWELL_AMPLITUDE,
                         help="road sine amplitude in m (default: %(default)s = 1 in)")
-    parser.add_argument("--workers", type=int, default=None,
-                        help="worker processes of the local Dask cluster (default: one per core; 1: no Dask)")
+    engine_options(parser)
     parser.add_argument("--out-dir", default="out",
                         help="folder for frequency_response_<NAME>.csv and frequency_response.png "
                              "(default: %(default)s)")
@@ -39,7 +38,7 @@ def run(arguments) -> int:
     omega = frequencies(arguments.min, arguments.max, arguments.points)
     out_dir, overrides = Path(arguments.out_dir), assignments(arguments.set)
     responses = []
-    with Engine(arguments.workers) as engine:
+    with Engine(arguments.workers, arguments.scheduler) as engine:
         for configuration in arguments.configuration:
             response = measure(Path(arguments.ssp), configuration, overrides, omega, arguments.step_size,
                                arguments.amplitude, engine=engine)

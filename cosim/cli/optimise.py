@@ -7,7 +7,6 @@ from pathlib import Path
 
 from cosim.analysis.defaults import HORIZON, READINGS, SHIPPED_READING, VERIFY_STEP
 from cosim.cli.common import command, ssp_option, write_option, written_folder
-from cosim.errors import ConfigurationError
 
 
 def add_parser(commands) -> None:
@@ -48,8 +47,6 @@ def optimise(ssp: Path, base: str, own_stage_one: bool, horizon: float, step_siz
     from cosim.runtime import load_system
     from cosim.runtime.configurations import write_configuration
 
-    if not (math.isfinite(horizon) and 0 < horizon <= 60):
-        raise ConfigurationError(f"horizon = {horizon!r} s: expected a number in (0, 60] s")
     with load_system(ssp) as system:
         start = LinearModel.of(system, base)
         results = optimise_stages(start, own_stage_one=own_stage_one, horizon=horizon, reading=reading,

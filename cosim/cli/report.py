@@ -4,21 +4,19 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cosim.cli.common import command, ssp_option
+from cosim.cli.common import command, engine_options, ssp_option
 
 
 def add_parser(commands) -> None:
     parser = command(commands, "report", "the thesis report: step and frequency responses, design stages")
     ssp_option(parser)
     parser.add_argument("--out-dir", default="out", help="folder for report.md and its plots (default: %(default)s)")
-    parser.add_argument("--workers", type=int, default=None,
-                        help="worker processes of the local Dask cluster for the sine dwells (default: one per core; "
-                             "1: no Dask)")
+    engine_options(parser)
     parser.set_defaults(handler=run)
 
 
 def run(arguments) -> int:
     from cosim.report.document import write_report
 
-    write_report(Path(arguments.ssp), Path(arguments.out_dir), arguments.workers)
+    write_report(Path(arguments.ssp), Path(arguments.out_dir), arguments.workers, arguments.scheduler)
     return 0

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from cosim.cli.common import assignments, command, configuration_option, run_options, set_option, ssp_option
 from cosim.errors import SimulationError
-from cosim.runtime.schedule import COUPLINGS, DEFAULT_COUPLING
+from cosim.runtime.couplings import COUPLINGS, DEFAULT_COUPLING
 
 SUMMARY_COLUMNS = ("plant.body.z", "plant.body.a", "plant.suspension.deflection", "actuator.force")
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cosim.cli.common import command, configuration_option, run_options, ssp_option
+from cosim.cli.common import LENGTH_HELP, command, configuration_option, length, run_options, ssp_option
 
 DEFAULT_CONFIGURATIONS = ["passive", "thesis-ch4-initial"]
 
@@ -14,7 +14,8 @@ def add_parser(commands) -> None:
     ssp_option(parser)
     configuration_option(parser, "configurations to compare (default: %(default)s)", DEFAULT_CONFIGURATIONS,
                          several=True)
-    parser.add_argument("--height", type=float, default=0.1016, help="road step height in m (default: %(default)s)")
+    parser.add_argument("--height", type=length, default=length("4in"),
+                        help=f"road step height {LENGTH_HELP} (default: 4in = %(default)s m)")
     parser.add_argument("--time", type=float, default=0.1, help="road step time in s (default: %(default)s)")
     run_options(parser, 3.0)
     parser.add_argument("--out-dir", default="out", help="folder for step_response.csv/.png (default: %(default)s)")

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cosim.analysis.defaults import TRADEOFF_CLASS, TRADEOFF_FAMILIES, TRADEOFF_SPEED
+from cosim.analysis.defaults import ROAD_CLASS, ROAD_PERIOD, ROAD_SEED, ROAD_SPEED, TRADEOFF_FAMILIES
 from cosim.cli.common import command, engine_options, ssp_option
 
 
@@ -16,12 +16,12 @@ def add_parser(commands) -> None:
     parser.add_argument("--families", nargs="+", choices=TRADEOFF_FAMILIES, default=list(TRADEOFF_FAMILIES),
                         help="families to sweep (default: all); the passive car, the thesis's and the shipped "
                              "designs are always marked")
-    parser.add_argument("--road-class", default=TRADEOFF_CLASS, metavar="A-H",
+    parser.add_argument("--road-class", default=ROAD_CLASS, metavar="A-H",
                         help="ISO 8608 road class (default: %(default)s)")
-    parser.add_argument("--speed", type=float, default=TRADEOFF_SPEED, help="vehicle speed in m/s "
+    parser.add_argument("--speed", type=float, default=ROAD_SPEED, help="vehicle speed in m/s "
                         "(default: %(default)s)")
-    parser.add_argument("--seed", type=int, default=1, help="seed of the road's phases (default: %(default)s)")
-    parser.add_argument("--period", type=float, default=500.0, metavar="METRES",
+    parser.add_argument("--seed", type=int, default=ROAD_SEED, help="seed of the road's phases (default: %(default)s)")
+    parser.add_argument("--period", type=float, default=ROAD_PERIOD, metavar="METRES",
                         help="the road's repeat length L, run once after a 3 s warm-up: its spatial-frequency "
                              "spacing is 1/L (default: %(default)s; at least 100)")
     engine_options(parser)

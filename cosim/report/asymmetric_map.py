@@ -26,13 +26,12 @@ THESIS_RATIO = THESIS_GAINS["positive"] / THESIS_GAINS["negative"]
 SETTINGS = {"none": None, "analog": ANALOG_LIMITS}
 
 
-def map_section(ssp: Path, out_dir: Path, cache: Path | None, workers: int | None = None) -> list[str]:
+def map_section(ssp: Path, out_dir: Path, engine: Engine, cache: Path | None) -> list[str]:
     """Markdown lines of the map section; writes ``asymmetric_map.png`` and ``asymmetric_map.csv``."""
     maps = {}
-    with Engine(workers) as engine:
-        for name, limits in SETTINGS.items():
-            print(f"report: asymmetric-actuator map over (C3, C6), limits: {name}")
-            maps[name] = compute_map(ssp, CH5_BASE, limits=limits, engine=engine, cache=cache)
+    for name, limits in SETTINGS.items():
+        print(f"report: asymmetric-actuator map over (C3, C6), limits: {name}")
+        maps[name] = compute_map(ssp, CH5_BASE, limits=limits, engine=engine, cache=cache)
     system = loaded_system(ssp)  # the SSP compute_map has loaded in this process
     base = parameter_values(system, CH5_BASE)
     marked = {name: _design(parameter_values(system, name)) for name in MAP_DESIGNS}

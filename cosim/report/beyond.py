@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from cosim.analysis.defaults import TRADEOFF_CLASS, TRADEOFF_SPEED
+from cosim.analysis.defaults import ROAD_CLASS, ROAD_SPEED
 from cosim.analysis.parallel import Engine
 from cosim.analysis.random_road import RandomRoad
 from cosim.analysis.tables import write_table
@@ -169,12 +169,11 @@ def beyond_section(rows: list[dict], road_label: str, figure: str, table_files: 
     return lines
 
 
-def write_beyond(ssp: Path, out_dir: Path, workers: int | None = None) -> list[str]:
-    """Run (or read back from ``out_dir/cache``) the trade-off study on the default road, write its
-    table and plot into ``out_dir``, and return the report section."""
-    road = RandomRoad(TRADEOFF_CLASS, TRADEOFF_SPEED)
-    with Engine(workers) as engine:
-        rows = run_tradeoff(ssp, road, engine=engine, cache=out_dir / "cache")
+def write_beyond(ssp: Path, out_dir: Path, engine: Engine) -> list[str]:
+    """Run on ``engine`` (or read back from ``out_dir/cache``) the trade-off study on the default road,
+    write its table and plot into ``out_dir``, and return the report section."""
+    road = RandomRoad(ROAD_CLASS, ROAD_SPEED)
+    rows = run_tradeoff(ssp, road, engine=engine, cache=out_dir / "cache")
     tables = write_table(rows, out_dir, "tradeoff")
     figure = save_figure(plot_tradeoff(rows, road.label()), out_dir / "tradeoff.png")
     for path in (*tables, figure):

@@ -11,6 +11,7 @@ from cosim.analysis.chapter5 import (CANCELLATION_HEIGHT, HEIGHTS, STOP_TIME, TH
                                      asymmetric_overrides, format_study, gain_margin, simulate_step, step_study)
 from cosim.analysis.defaults import ASYMMETRIC, CANCELLATION, CANCELLATION_BUMP, CANCELLATION_DIP, CH5_BASE, CH5_STEP
 from cosim.analysis.metrics import running_integral_square
+from cosim.analysis.parallel import Engine
 from cosim.report.asymmetric_map import map_section
 from cosim.report.characteristics import characteristics_section
 from cosim.report.plots import plot_body_accelerations, plot_body_and_axle, plot_integral_square, save_figure
@@ -33,7 +34,7 @@ WINDOWS = (3.0, 10.0, 40.0)  # s: the thesis's 3 s runs, and longer ones while t
 LITTLE = 0.10  # a relative ISE change within 10 % counts as "little" (better or worse)
 
 
-def nonlinear_section(ssp: Path, out_dir: Path, cache: Path | None = None, workers: int | None = None) -> list[str]:
+def nonlinear_section(ssp: Path, out_dir: Path, engine: Engine, cache: Path | None = None) -> list[str]:
     """Markdown lines of the ch. V section; writes its figures into ``out_dir``."""
     cancellations = ("passive", CANCELLATION_DIP, CANCELLATION_BUMP, CANCELLATION)
     with load_system(ssp) as system:
@@ -70,7 +71,7 @@ def nonlinear_section(ssp: Path, out_dir: Path, cache: Path | None = None, worke
                                    f"{CANCELLATION} over {WINDOWS[-1]:g} s"), out_dir / "ch5_cancellation_long.png")
     return [*_study_lines(study), *characteristics_section(ssp, out_dir),
             *_asymmetric_lines(study, values, with_thesis_gains, margin, halved),
-            *map_section(ssp, out_dir, cache, workers),
+            *map_section(ssp, out_dir, engine, cache),
             *_cancellation_lines(cancelled, values), *window_lines(long_runs),
             *_difference_lines(study, margin, cancelled, values[ASYMMETRIC], long_runs)]
 

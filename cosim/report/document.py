@@ -62,15 +62,22 @@ class Design:
     response: FrequencyResponse | None = None
 
 
-def write_report(ssp: Path, out_dir: Path, workers: int | None = None) -> Path:
-    """Co-simulate everything the report shows and write ``out_dir/report.md``."""
+def write_report(ssp: Path, out_dir: Path, workers: int | None = None, scheduler: str | None = None) -> Path:
+    """Co-simulate everything the report shows and write ``out_dir/report.md``; the studies run on
+    one engine of ``workers`` local processes or the cluster at ``scheduler`` (cosim.analysis.parallel),
+    started only if a study is not cached."""
+    with Engine(workers, scheduler) as engine:
+        return _write_report(ssp, out_dir, engine)
+
+
+def _write_report(ssp: Path, out_dir: Path, engine: Engine) -> Path:
     out_dir.mkdir(parents=True, exist_ok=True)
     steps, written = write_step_responses(ssp, ["passive", "thesis-ch4-initial", "thesis-ch4-optimised"], 0.1016, 0.1,
                                           3.0, 1e-3, out_dir)
     print(format_table(steps))
     for path in written:
         print(f"wrote {path}")
-    designs = analyse(ssp, workers, out_dir / "cache")
+    designs = analyse(ssp, engine, out_dir / "cache")
     invariant = {name: _invariant_point(ssp, name, design.model, out_dir / "cache")
                  for name, design in designs.items()}
     figures = _figures(designs)
@@ -79,9 +86,9 @@ def write_report(ssp: Path, out_dir: Path, workers: int | None = None) -> Path:
     print("report: the hydraulic actuator (ch. III)")
     hydraulic = hydraulic_section(ssp, out_dir)
     print("report: large steps with tire lift-off (ch. V)")
-    nonlinear = nonlinear_section(ssp, out_dir, out_dir / "cache", workers)
+    nonlinear = nonlinear_section(ssp, out_dir, engine, out_dir / "cache")
     print("report: beyond the thesis, the trade-off study on an ISO 8608 road")
-    beyond = write_beyond(ssp, out_dir, workers)
+    beyond = write_beyond(ssp, out_dir, engine)
     sections = (_header(format_table(steps)), _passive_section(designs["passive"]), readings_section(designs),
                 _stage_section(designs),
                 _invariant_section(invariant, designs["passive"]), _accuracy_section(designs), hydraulic,
@@ -93,7 +100,7 @@ def write_report(ssp: Path, out_dir: Path, workers: int | None = None) -> Path:
     return path
 
 
-def analyse(ssp: Path, workers: int | None, cache: Path | None) -> dict[str, Design]:
+def analyse(ssp: Path, engine: Engine, cache: Path | None) -> dict[str, Design]:
     """Every configuration of the report: its linear loop and J, a co-simulated road step, a sine dwell."""
     names = ["passive", "thesis-ch4-initial", *(stage.configuration for stage in STAGES),
              *(stage_configuration(STAGES[1], r) for r in READINGS if r != SHIPPED_READING)]
@@ -110,9 +117,8 @@ def analyse(ssp: Path, workers: int | None, cache: Path | None) -> dict[str, Des
             designs[name] = Design(name, model, tracking_cost(model, reference_state_space(reading)),
                                    cosimulated_tracking(system, name, step_size=VERIFY_STEP, reading=reading))
     omega = frequencies(*FREQUENCY_RANGE[:2], REPORT_POINTS)
-    with Engine(workers) as engine:  # one cluster for every design's dwells, started only if a dwell is not cached
-        for name, design in designs.items():
-            design.response = measure(ssp, name, omega=omega, step_size=DWELL_STEP, cache=cache, engine=engine)
+    for name, design in designs.items():
+        design.response = measure(ssp, name, omega=omega, step_size=DWELL_STEP, cache=cache, engine=engine)
     return designs
 
 

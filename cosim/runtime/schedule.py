@@ -14,13 +14,9 @@ from graphlib import CycleError, TopologicalSorter
 import numpy as np
 
 from cosim.errors import ConfigurationError
+from cosim.runtime.couplings import COUPLINGS, DEFAULT_COUPLING, EXCHANGED_ORDER  # noqa: F401 (their home is here)
 from cosim.runtime.system import System
 from fmu_runtime.declarations import derivative_name, parse_derivative
-
-COUPLINGS = ("taylor2", "taylor1", "gauss-seidel", "jacobi")
-DEFAULT_COUPLING = "taylor2"
-# The highest derivative each scheme exchanges.
-EXCHANGED_ORDER = {"taylor2": 2, "taylor1": 1, "gauss-seidel": 0, "jacobi": 0}
 GET, SET, GET_DERIVATIVES, SET_DERIVATIVES = "get", "set", "get-derivatives", "set-derivatives"
 
 
