@@ -38,10 +38,12 @@ class StateFeedbackParameters:
                                        minimum=-1e6, maximum=1e6)
     wheel_velocity: float = parameter("state_gain.wheel_velocity", 0.000903351, "A.s/m", "Gain on x1' (k2)",
                                       minimum=-1e6, maximum=1e6)
-    travel: float = parameter("state_gain.travel", -0.00845274, "A/m", "Gain on x2 - x1 (k3)", minimum=-1e6, maximum=1e6)
+    travel: float = parameter("state_gain.travel", -0.00845274, "A/m", "Gain on x2 - x1 (k3)",
+                              minimum=-1e6, maximum=1e6)
     body_velocity: float = parameter("state_gain.body_velocity", -0.000602303, "A.s/m", "Gain on x2' (k4)",
                                      minimum=-1e6, maximum=1e6)
-    force: float = parameter("state_gain.force", 0.0, "A/N", "Gain on the actuator force F (k5)", minimum=-1.0, maximum=1.0)
+    force: float = parameter("state_gain.force", 0.0, "A/N", "Gain on the actuator force F (k5)",
+                             minimum=-1.0, maximum=1.0)
     body_mass: float = parameter("model.body.mass", 20 * SLUG, "kg", "Body mass the estimate assumes (M2)",
                                  minimum=0.0, exclusive=True, maximum=1e5)
     wheel_mass: float = parameter("model.wheel.mass", 2 * SLUG, "kg", "Wheel mass the estimate assumes (M1)",

@@ -189,7 +189,7 @@ def test_sine_dwells_are_the_same_on_dask_and_in_process_and_a_cached_response_i
     change of settings misses it."""
     omega = [2.0, 8.0, 60.0]
     serial = measure(SSP, "thesis-ch4-initial", omega=omega, workers=1, cache=tmp_path, progress=False)
-    assert len(list(tmp_path.glob("frequency_response_*.npz"))) == 1
+    assert len(list(tmp_path.glob("frequency_response_*.json"))) == 1
     parallel = measure(SSP, "thesis-ch4-initial", omega=omega, workers=2, progress=False)
     assert np.array_equal(serial.body, parallel.body) and np.array_equal(serial.wheel, parallel.wheel)
 

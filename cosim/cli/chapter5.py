@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from cosim.analysis.defaults import ASYMMETRIC, CANCELLATION, CH5_BASE, CH5_STEP, MAP_C3, MAP_C6
-from cosim.cli.common import (LENGTH_HELP, command, configuration_option, engine_options, length, ssp_option,
-                              write_option, written_folder)
+from cosim.cli.common import (LENGTH_HELP, accept_negative_lengths, command, configuration_option, engine_options,
+                              length, ssp_option, write_option, written_folder)
 
 STUDY_CONFIGURATIONS = [CH5_BASE, ASYMMETRIC, "passive", CANCELLATION]
 STUDY_HEIGHTS = ["3in", "-3in", "4in", "-4in"]  # the thesis's road steps
@@ -17,6 +17,7 @@ def add_parser(commands) -> None:
     study = command(commands, "step-study", "thesis ch. V: +-3 in and +-4 in road steps with tire lift-off; "
                     "J(t) (Fig. 17), peaks and airborne time")
     ssp_option(study)
+    accept_negative_lengths(study)
     configuration_option(study, "configurations; the first is the reference of the 'J change' column "
                                 "(default: %(default)s)", STUDY_CONFIGURATIONS, several=True)
     study.add_argument("--heights", nargs="+", type=length, default=[length(h) for h in STUDY_HEIGHTS],

@@ -7,6 +7,7 @@ what they run.
 from __future__ import annotations
 
 import argparse
+import re
 from pathlib import Path
 
 from cosim.errors import SuspensionError
@@ -68,6 +69,17 @@ def written_folder(value: str | None) -> Path | None:
     if value == "":
         return configurations_folder()
     return Path(value)
+
+
+# argparse takes "-4in" for an option, as it takes any argument that starts with "-" and does not read
+# as a negative number; a parser with a length option reads "-4in" (and "-1e-3") as a value.
+_NEGATIVE_LENGTH = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?(in)?$")
+
+
+def accept_negative_lengths(parser: argparse.ArgumentParser) -> None:
+    """Let ``parser`` read negative lengths (``-4in``) as values (argparse's own matcher, which this
+    replaces, reads only plain negative numbers; the parser has no option that looks like one)."""
+    parser._negative_number_matcher = _NEGATIVE_LENGTH
 
 
 def length(text: str) -> float:

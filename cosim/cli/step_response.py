@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cosim.cli.common import LENGTH_HELP, command, configuration_option, length, run_options, ssp_option
+from cosim.cli.common import LENGTH_HELP, accept_negative_lengths, command, configuration_option, length, run_options, ssp_option
 
 DEFAULT_CONFIGURATIONS = ["passive", "thesis-ch4-initial"]
 
@@ -12,6 +12,7 @@ DEFAULT_CONFIGURATIONS = ["passive", "thesis-ch4-initial"]
 def add_parser(commands) -> None:
     parser = command(commands, "step-response", "road-step response of configurations, side by side")
     ssp_option(parser)
+    accept_negative_lengths(parser)
     configuration_option(parser, "configurations to compare (default: %(default)s)", DEFAULT_CONFIGURATIONS,
                          several=True)
     parser.add_argument("--height", type=length, default=length("4in"),
