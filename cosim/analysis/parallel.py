@@ -10,6 +10,10 @@ cluster of worker processes (spawned, not forked: a forked child would inherit l
 FMU libraries and their Python state), or on an existing cluster given by its
 scheduler address. Results come back in the order of the items, whoever ran them.
 
+On a cluster the study sends the system itself, not its path (cosim.analysis.shipment): the
+SSP's bytes once per study and worker, and any file the items name by a client path
+(``files``); every worker's version of the package is checked before the cases.
+
 Typical use::
 
     with Engine(workers=2) as engine:
@@ -26,6 +30,7 @@ from typing import Any, Callable, Sequence
 
 from tqdm import tqdm
 
+from cosim.analysis.shipment import Parcel, check_workers, dashboard, parcel, received, shipped_system
 from cosim.errors import ConfigurationError, SimulationError, SuspensionError
 from cosim.runtime.system import System, load_system
 
@@ -50,10 +55,12 @@ def loaded_system(ssp: str | Path) -> System:
     return _SYSTEMS[key]
 
 
-def run_chunk(function: Callable, ssp: str, items: Sequence) -> list:
-    """The outcomes of several items: one Dask task, so that scheduling costs little per item."""
-    system = loaded_system(ssp)
-    return [function(system, item) for item in items]
+def run_chunk(function: Callable, archive: tuple, files: Sequence[tuple], items: Sequence) -> list:
+    """The outcomes of several items: one Dask task, so that scheduling costs little per item.
+    ``archive`` and ``files`` are (name, digest, bytes) of the SSP and the files the items name."""
+    system = shipped_system(Parcel(*archive))
+    with received(Parcel(*file) for file in files):
+        return [function(system, item) for item in items]
 
 
 class Engine:
@@ -61,11 +68,14 @@ class Engine:
     or the dask.distributed cluster at ``scheduler``. The cluster starts on the first
     :meth:`map` that needs it and stops when the engine is closed."""
 
-    def __init__(self, workers: int | None = None, scheduler: str | None = None):
+    def __init__(self, workers: int | None = None, scheduler: str | None = None,
+                 report: Callable[[str], None] | None = None):
         if workers is not None and workers < 1:
             raise ConfigurationError(f"workers = {workers!r}: expected a whole number of at least 1")
         self.workers = workers or os.cpu_count() or 1
         self.scheduler = scheduler
+        self.report = report or (lambda message: None)
+        self.sent_bytes = 0  # what the studies on a cluster have sent to its workers, in all
         self._cluster = None
         self._client = None
 
@@ -75,8 +85,10 @@ class Engine:
         return self.scheduler is None and self.workers == 1
 
     def map(self, function: Callable[[System, Any], Any], ssp: str | Path, items: Sequence, unit: str = "task",
-            description: str = "", progress: bool = True) -> list:
-        """``[function(system, item) for item in items]`` with ``system`` the SSP at ``ssp``."""
+            description: str = "", progress: bool = True, files: Sequence[str] = ()) -> list:
+        """``[function(system, item) for item in items]`` with ``system`` the SSP at ``ssp``; ``files``:
+        the client paths of files the items name, which ``function`` finds through
+        ``shipment.local_file`` wherever it runs."""
         items = list(items)
         with tqdm(total=len(items), unit=unit, desc=description, disable=not progress, leave=False) as bar:
             if self.local or len(items) <= 1:
@@ -85,15 +97,20 @@ class Engine:
                     outcomes.append(function(system, item))
                     bar.update()
                 return outcomes
-            return self._map_on_dask(function, str(Path(ssp).resolve()), items, bar)
+            return self._map_on_dask(function, Path(ssp), items, bar, files)
 
-    def _map_on_dask(self, function, ssp: str, items: list, bar) -> list:
+    def _map_on_dask(self, function, ssp: Path, items: list, bar, files: Sequence[str]) -> list:
         from distributed import as_completed
 
         client = self._connect()
+        check_workers(client)
+        parcels = [parcel(ssp, ssp.name), *(parcel(name) for name in dict.fromkeys(files))]
+        # scattered with Dask's content hash as their keys: a rerun of the same files reuses them
+        data = client.scatter([p.data for p in parcels])
+        archive, *sent = [(p.name, p.digest, future) for p, future in zip(parcels, data)]
         size = max(1, math.ceil(len(items) / (TASKS_PER_WORKER * max(1, len(client.scheduler_info()["workers"])))))
         starts = range(0, len(items), size)
-        futures = {client.submit(run_chunk, function, ssp, items[start:start + size], pure=False): start
+        futures = {client.submit(run_chunk, function, archive, sent, items[start:start + size], pure=False): start
                    for start in starts}
         outcomes: list = [None] * len(items)
         try:
@@ -104,7 +121,16 @@ class Engine:
                 bar.update(len(chunk))
         except Exception as error:  # a worker died (KilledWorker) or the cluster went away
             raise SimulationError(f"a worker of the Dask cluster failed: {type(error).__name__}: {error}") from None
+        self._count_sent(client, parcels, data)
         return outcomes
+
+    def _count_sent(self, client, parcels, data) -> None:
+        """Add to ``sent_bytes`` the study's files times the workers that hold them, and say so."""
+        holders = client.who_has(data)
+        sent = sum(len(p.data) * len(holders.get(future.key, ())) for p, future in zip(parcels, data))
+        self.sent_bytes += sent
+        self.report(f"sent {sent / 1e6:.3g} MB to the cluster: {', '.join(p.name for p in parcels)} "
+                    f"({sum(len(p.data) for p in parcels) / 1e6:.3g} MB) to each worker that ran a case")
 
     def _connect(self):
         if self._client is None:
@@ -114,6 +140,9 @@ class Engine:
                 self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                              dashboard_address=None)
             self._client = Client(self._cluster or self.scheduler)
+            link = dashboard(self._client) if self.scheduler else None
+            if link:
+                self.report(f"Dask dashboard: {link}")
         return self._client
 
     def close(self) -> None:

@@ -13,18 +13,21 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
+from dataclasses import dataclass, replace
 from functools import partial
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
 import numpy as np
 
 from cosim.analysis.metrics import RideMetrics, integral_square, peak, ride_metrics, root_mean_square
 from cosim.analysis.parallel import CASE_FAILURES, Engine
+from cosim.analysis.shipment import local_file
 from cosim.errors import ConfigurationError
 from cosim.runtime import communication_steps, load_system, resolve_parameters, simulate
-from plant.road_profile import ISO8608_CLASSES
+from plant import road_profile
+from plant.road_profile import ISO8608_CLASSES, ROADS_FOLDER
 
 STEP_METRICS = ("ise_body_acceleration", "peak_suspension_deflection", "peak_tire_force", "rms_tire_force")
 METRICS = (*STEP_METRICS, *RideMetrics.UNITS)
@@ -135,8 +138,9 @@ def run_case(system, case: Case, configuration: str | None, stop_time: float, st
     row: dict[str, Any] = {"case": case.index, **case.parameters, "road": case.road.label(),
                            "road.profile": case.road.profile, "road.height": case.road.height,
                            "road.frequency": case.road.frequency}
+    road = replace(case.road, file=local_file(case.road.file)) if case.road.profile == "csv" else case.road
     try:
-        result = simulate(system, configuration, {**case.road.overrides(), **case.parameters},
+        result = simulate(system, configuration, {**road.overrides(), **case.parameters},
                           stop_time=stop_time, step_size=step_size)
         row.update(status="ok", error="", **case_metrics(result, metrics_from))
     except CASE_FAILURES as error:
@@ -159,7 +163,7 @@ def case_metrics(result, metrics_from: float = 0.0) -> dict[str, float]:
 
 def run_sweep(ssp: Path, configuration: str | None, all_cases: list[Case], stop_time: float, step_size: float,
               workers: int | None = None, scheduler: str | None = None, progress: bool = True,
-              metrics_from: float = 0.0) -> list[dict]:
+              metrics_from: float = 0.0, report: Callable[[str], None] | None = None) -> list[dict]:
     """Every case's row, in case order. ``workers=1`` without a scheduler runs in this process;
     otherwise on ``scheduler`` or on a local cluster of ``workers`` processes (default: one per
     core), see cosim.analysis.parallel.
@@ -170,9 +174,19 @@ def run_sweep(ssp: Path, configuration: str | None, all_cases: list[Case], stop_
     _check(ssp, configuration, all_cases, stop_time, step_size)
     one_case = partial(run_case, configuration=configuration, stop_time=stop_time, step_size=step_size,
                        metrics_from=metrics_from)
-    with Engine(workers, scheduler) as engine:
-        rows = engine.map(one_case, ssp, all_cases, unit="case", description="sweep", progress=progress)
+    with Engine(workers, scheduler, report) as engine:
+        rows = engine.map(one_case, ssp, all_cases, unit="case", description="sweep", progress=progress,
+                          files=client_files(all_cases))
     return sorted(rows, key=lambda row: row["case"])
+
+
+def client_files(all_cases: list[Case]) -> list[str]:
+    """The CSV roads the cases name by a path of this machine: sent with the study to a cluster's
+    workers. A name the RoadProfile FMU carries in its resources (``speed-hump.csv``) is found
+    there first wherever it runs, and is not sent."""
+    carried = {path.name for path in (Path(road_profile.__file__).parent / ROADS_FOLDER).glob("*.csv")}
+    return sorted({case.road.file for case in all_cases if case.road.profile == "csv" and (
+        os.path.isabs(case.road.file) or case.road.file not in carried) and os.path.isfile(case.road.file)})
 
 
 def _check(ssp: Path, configuration: str | None, all_cases: list[Case], stop_time: float, step_size: float) -> None:

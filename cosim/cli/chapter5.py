@@ -103,7 +103,7 @@ def run_asymmetric_map(arguments) -> int:
 
     out_dir = Path(arguments.out_dir)
     maps = {}
-    with Engine(arguments.workers, arguments.scheduler) as engine:
+    with Engine(arguments.workers, arguments.scheduler, report=print) as engine:
         for name in arguments.limits:
             print(f"asymmetric-actuator map of {arguments.configuration}, limits: {name}")
             maps[name] = compute_map(Path(arguments.ssp), arguments.configuration, arguments.c3, arguments.c6,

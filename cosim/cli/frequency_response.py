@@ -38,7 +38,7 @@ def run(arguments) -> int:
     omega = frequencies(arguments.min, arguments.max, arguments.points)
     out_dir, overrides = Path(arguments.out_dir), assignments(arguments.set)
     responses = []
-    with Engine(arguments.workers, arguments.scheduler) as engine:
+    with Engine(arguments.workers, arguments.scheduler, report=print) as engine:
         for configuration in arguments.configuration:
             response = measure(Path(arguments.ssp), configuration, overrides, omega, arguments.step_size,
                                arguments.amplitude, engine=engine)

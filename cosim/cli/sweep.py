@@ -51,7 +51,8 @@ def run(arguments) -> int:
              else "local cluster" if arguments.workers != 1 else "this process")
     print(f"{len(all_cases)} cases ({len(design)} design points x {len(roads)} roads), {where}")
     rows = run_sweep(Path(arguments.ssp), arguments.configuration, all_cases, arguments.stop_time,
-                     arguments.step_size, arguments.workers, arguments.scheduler, metrics_from=arguments.metrics_from)
+                     arguments.step_size, arguments.workers, arguments.scheduler, metrics_from=arguments.metrics_from,
+                     report=print)
     for path in write_table(rows, Path(arguments.out_dir), "sweep"):
         print(f"wrote {path}")
     print(format_summary(rows))

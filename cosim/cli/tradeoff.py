@@ -41,7 +41,7 @@ def run(arguments) -> int:
 
     road = RandomRoad(arguments.road_class, arguments.speed, arguments.seed, arguments.period)
     out = Path(arguments.out_dir)
-    with Engine(arguments.workers, arguments.scheduler) as engine:
+    with Engine(arguments.workers, arguments.scheduler, report=print) as engine:
         rows = run_tradeoff(Path(arguments.ssp), road, arguments.families, engine,
                             None if arguments.no_cache else out / "cache")
     for path in write_table(rows, out, "tradeoff"):

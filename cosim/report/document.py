@@ -66,7 +66,7 @@ def write_report(ssp: Path, out_dir: Path, workers: int | None = None, scheduler
     """Co-simulate everything the report shows and write ``out_dir/report.md``; the studies run on
     one engine of ``workers`` local processes or the cluster at ``scheduler`` (cosim.analysis.parallel),
     started only if a study is not cached."""
-    with Engine(workers, scheduler) as engine:
+    with Engine(workers, scheduler, report=print) as engine:
         return _write_report(ssp, out_dir, engine)
 
 
