@@ -21,7 +21,7 @@ $(INSTALLED): pyproject.toml
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[analysis,test]'
 	touch $@
 
-# The build writes $(BUILT).d, the rule of $(BUILT) over every file it read (cosim/build/dependencies.py).
+# The build writes $(BUILT).d, the rule of $(BUILT) over every file it read (cosim/export/dependencies.py).
 $(BUILT): $(INSTALLED)
 	$(BIN)/suspension build --dependencies $@
 	touch $@

@@ -61,8 +61,8 @@ class Null{model}(_Real):
 def build_null_ssp(folder: Path) -> Path:
     """A copy of the SSP whose FMUs do nothing but have every variable and the same FMI layer
     (built by the project's build: front library, derivative interface, private package)."""
-    from cosim.build.components import COMPONENTS, ComponentBuild, slave_class
-    from cosim.build.fmus import build_fmu
+    from cosim.export.components import COMPONENTS, ComponentBuild, slave_class
+    from cosim.export.fmus import build_fmu
 
     null_ssp = folder / "Null.ssp"
     null = {}

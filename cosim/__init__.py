@@ -6,7 +6,7 @@ The package is layered; each layer imports only from the ones before it:
     exceptions, result files, where the project's folders are;
 ``cosim.runtime``
     load an SSP, resolve parameters, run the FMUs (fmpy, numpy; nothing of the analysis stack);
-``cosim.build``, ``cosim.analysis``
+``cosim.export``, ``cosim.analysis``
     build and check the FMUs and SSP; linear model, optimisation, chapter studies, sweeps;
 ``cosim.report``
     plots and the thesis report;

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from cosim.build.components import MODELS  # the one registry of components
+from cosim.export.components import MODELS  # the one registry of components
 from cosim.cli import main
 
 REPOSITORY = Path(__file__).resolve().parent.parent

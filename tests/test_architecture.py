@@ -7,7 +7,7 @@ The layers, lowest first (a module may import from its own package and from laye
     cosim.errors, .files, .paths      the host side's foundation (in this order)
     cosim.runtime                     SSP, parameters, instances, master, results
     cosim (its __init__)              re-exports the runtime's entry points
-    cosim.build | cosim.analysis      side by side: neither imports the other
+    cosim.export | cosim.analysis      side by side: neither imports the other
     cosim.report
     cosim.cli
 
@@ -31,7 +31,7 @@ from conftest import REPOSITORY, SSP
 PACKAGES = ("fmu_runtime", "plant", "actuator", "controller", "cosim")
 # (layer, rank): equal ranks are siblings that must not import each other.
 LAYERS = {"fmu_runtime": 0, "plant": 1, "actuator": 1, "controller": 1, "cosim.errors": 2, "cosim.files": 2.1,
-          "cosim.paths": 2.2, "cosim.runtime": 3, "cosim": 4, "cosim.build": 5, "cosim.analysis": 5,
+          "cosim.paths": 2.2, "cosim.runtime": 3, "cosim": 4, "cosim.export": 5, "cosim.analysis": 5,
           "cosim.report": 6, "cosim.cli": 7}
 # The only dependencies imported inside functions, outside the CLI's handlers: heavy and
 # needed by one feature each (LTI models, parallel sweeps, Parquet, libcosim).
@@ -100,17 +100,17 @@ def test_the_check_finds_an_upward_import_a_sideways_one_and_a_cycle(tmp_path):
     for package in PACKAGES:
         (tmp_path / package).mkdir()
         (tmp_path / package / "__init__.py").write_text("")
-    for folder in ("runtime", "analysis", "build"):
+    for folder in ("runtime", "analysis", "export"):
         (tmp_path / "cosim" / folder).mkdir()
         (tmp_path / "cosim" / folder / "__init__.py").write_text("")
     (tmp_path / "cosim" / "runtime" / "master.py").write_text(
         "def simulate():\n    from cosim.analysis.linear import LinearModel\n")
-    (tmp_path / "cosim" / "analysis" / "linear.py").write_text("from cosim.build import registry\n")
+    (tmp_path / "cosim" / "analysis" / "linear.py").write_text("from cosim.export import registry\n")
     (tmp_path / "cosim" / "runtime" / "a.py").write_text("import cosim.runtime.b\n")
     (tmp_path / "cosim" / "runtime" / "b.py").write_text("from cosim.runtime import a\n")
     found = violations(tmp_path)
     assert any(p.startswith("cosim.runtime.master:2 imports cosim.analysis.linear") for p in found), found
-    assert any(p.startswith("cosim.analysis.linear:1 imports cosim.build") for p in found), found
+    assert any(p.startswith("cosim.analysis.linear:1 imports cosim.export") for p in found), found
     assert any(p.startswith("import cycle:") and "cosim.runtime.a" in p for p in found), found
 
 
@@ -200,7 +200,7 @@ def test_plotting_leaves_the_matplotlib_backend_alone(built, tmp_path):
     assert (tmp_path / "overview.png").read_bytes()[:4] == b"\x89PNG"
 
 
-@pytest.mark.parametrize("folder", ["cosim", "cosim/runtime", "cosim/build", "cosim/analysis", "cosim/report",
+@pytest.mark.parametrize("folder", ["cosim", "cosim/runtime", "cosim/export", "cosim/analysis", "cosim/report",
                                     "cosim/cli", "fmu_runtime", "plant", "actuator", "controller", "ssp", "tests"])
 def test_every_folder_says_what_is_in_it(folder):
     readme = REPOSITORY / folder / "README.md"

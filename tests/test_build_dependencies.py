@@ -11,9 +11,9 @@ import subprocess
 import pytest
 
 from conftest import FMUS, REPOSITORY
-from cosim.build.components import COMPONENTS
-from cosim.build.dependencies import ssp_inputs
-from cosim.build.fmus import FIXED_INPUTS, bundled_sources
+from cosim.export.components import COMPONENTS
+from cosim.export.dependencies import ssp_inputs
+from cosim.export.fmus import FIXED_INPUTS, bundled_sources
 
 STAMP = FMUS / ".built"
 RULE = FMUS / ".built.d"

@@ -11,7 +11,7 @@ from fmpy.util import read_csv, read_ref_opt_file
 from conftest import FMUS, MODELS
 
 from cosim import __version__
-from cosim.build.cross_check import folder
+from cosim.export.cross_check import folder
 
 
 @pytest.mark.parametrize("model", MODELS)

@@ -190,7 +190,7 @@ def _through_the_fmus(configuration, overrides):
 
 def _through_the_slave(model, values):
     def run(system, tmp_path):
-        from cosim.build.components import component_of, slave_class
+        from cosim.export.components import component_of, slave_class
 
         slave = slave_class(component_of(model))(instance_name="probe")
         slave.parameter_values.update(values)
@@ -231,7 +231,7 @@ def _raise_sites() -> set[tuple[str, str]]:
     import ast
     from pathlib import Path
 
-    from cosim.build.components import PROJECT_PACKAGES, package_folder
+    from cosim.export.components import PROJECT_PACKAGES, package_folder
 
     sites = set()
     for package in PROJECT_PACKAGES:

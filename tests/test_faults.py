@@ -16,8 +16,8 @@ import pytest
 
 from conftest import SSP, run_cli, with_controller
 from cosim import load_system, simulate
-from cosim.build.components import ComponentBuild
-from cosim.build.fmus import build_fmu
+from cosim.export.components import ComponentBuild
+from cosim.export.fmus import build_fmu
 from cosim.errors import SimulationError
 from cosim.runtime.instance import FmuInstance
 

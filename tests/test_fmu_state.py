@@ -7,10 +7,10 @@ import pytest
 from fmpy import read_model_description
 
 from conftest import FMUS, MODELS
-from cosim.build.cross_check import input_names
+from cosim.export.cross_check import input_names
 from test_fmus import Driven
 
-# Every input of each model (cosim.build.cross_check.input_names), driven by a deterministic signal
+# Every input of each model (cosim.export.cross_check.input_names), driven by a deterministic signal
 # so that every state variable moves.
 SCALE = {"road.z": 0.05, "actuator.force": 2000.0, "current": 0.004, "stroke.velocity": 0.2}
 

@@ -22,7 +22,7 @@ from fmpy.util import read_csv
 
 from conftest import FMUS, MODELS, REPOSITORY, assert_within_peak, configuration_plan
 from cosim import __version__, simulate
-from cosim.build.cross_check import STEP, STOP, folder, input_names
+from cosim.export.cross_check import STEP, STOP, folder, input_names
 
 BARE = {"HOME": os.environ.get("HOME", "/root"), "PATH": "/usr/bin:/bin"}  # env -i HOME=$HOME PATH=/usr/bin:/bin
 TOLERANCE = 1e-9  # of each output's peak
@@ -89,7 +89,7 @@ def test_the_c_host_drives_the_standard_derivative_functions(built, c_host, tmp_
     (fmi2SetRealInputDerivatives, one call for both inputs and orders), its output
     derivatives read by fmi2GetRealOutputDerivatives: the same as the Python slave in-process
     given the same polynomials, and the exact solution's derivatives as the core reports them."""
-    from cosim.build.components import component_of, slave_class
+    from cosim.export.components import component_of, slave_class
 
     fmu = FMUS / "QuarterCar.fmu"
     vr = references(fmu)
@@ -189,7 +189,7 @@ def test_the_override_interpreter_runs_the_fmu(built, c_host, tmp_path):
 
 
 def test_the_build_refuses_an_interpreter_that_cannot_run_the_fmus():
-    from cosim.build.fmus import interpreter_record
+    from cosim.export.fmus import interpreter_record
     from cosim.errors import ConfigurationError
 
     with pytest.raises(ConfigurationError, match="--python /nowhere/python: cannot run it"):
@@ -201,7 +201,7 @@ def test_the_build_refuses_an_interpreter_that_cannot_run_the_fmus():
 def test_an_interpreter_without_shared_libpython_is_refused_or_recorded_with_a_warning(tmp_path):
     """Asked for with --python, it is an error; as the build's own interpreter, a warning (the
     FMUs then run in Python hosts only)."""
-    from cosim.build.fmus import interpreter_record
+    from cosim.export.fmus import interpreter_record
     from cosim.errors import ConfigurationError
 
     static = tmp_path / "python"

@@ -23,7 +23,7 @@ from fmpy.util import read_csv
 
 from conftest import FMUS, MODELS, REPOSITORY, assert_within_peak, configuration_plan
 from cosim import __version__, simulate
-from cosim.build.cross_check import STEP, STOP, folder
+from cosim.export.cross_check import STEP, STOP, folder
 
 SCRIPT = REPOSITORY / "tests" / "hosts" / "fmpy_script.py"
 PROJECT_MODULES = {"cosim", "fmu_runtime", "plant", "actuator", "controller"}
@@ -123,8 +123,8 @@ def other_build(tmp_path_factory) -> Path:
     assert 'parameter("height", 4 * INCH' in text
     road.write_text(text.replace('parameter("height", 4 * INCH', 'parameter("height", 2 * INCH'))
     done = subprocess.run([sys.executable, "-c", "import sys; from pathlib import Path; "
-                           "from cosim.build.components import component_of, package_folder; "
-                           "from cosim.build.fmus import build_fmu; "
+                           "from cosim.export.components import component_of, package_folder; "
+                           "from cosim.export.fmus import build_fmu; "
                            "assert package_folder('plant') == Path(sys.argv[1], 'plant'), package_folder('plant'); "
                            "build_fmu(component_of('RoadProfile'), Path(sys.argv[1]))",
                            str(root)], capture_output=True, text=True, cwd=root, timeout=300,

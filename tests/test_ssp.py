@@ -81,7 +81,7 @@ def test_validate_reports_leaving_the_portable_subset(built, tmp_path):
     """Another prefix for the SSD namespace is valid SSP, but libcosim matches 'ssd:' as text."""
     from conftest import edited_ssp
 
-    from cosim.build.validate import validate
+    from cosim.export.validate import validate
 
     renamed = edited_ssp(tmp_path / "renamed.ssp", {"SystemStructure.ssd": lambda text: text.replace(
         "ssd:", "s:").replace("xmlns:ssd=", "xmlns:s=").replace("</ssd:", "</s:")})

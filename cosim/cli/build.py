@@ -23,7 +23,7 @@ def add_parser(commands) -> None:
 
 
 def run(arguments) -> int:
-    from cosim.build.fmus import build_all
+    from cosim.export.fmus import build_all
 
     build_all(Path(arguments.destination) if arguments.destination else None, python=arguments.python,
               dependencies=arguments.dependencies)

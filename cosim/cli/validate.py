@@ -15,7 +15,7 @@ def add_parser(commands) -> None:
 
 
 def run(arguments) -> int:
-    from cosim.build.validate import validate
+    from cosim.export.validate import validate
 
     problems = validate(Path(arguments.ssp), [Path(p) for p in arguments.fmu])
     for problem in problems:

@@ -4,7 +4,7 @@ A new configuration is written as a copy of an existing one with some values
 changed, so that it keeps every parameter, its unit and the SSV layout; an instance
 that runs another FMU in the new configuration (another controller) gets a parameter
 set of its own, and the choice of FMU is recorded in ``ssp/components.toml``, from which
-the build writes the configuration's SSD (cosim.build.fmus.variant_ssds).
+the build writes the configuration's SSD (cosim.export.fmus.variant_ssds).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Run the SSP in libcosim (the Open Simulation Platform's engine, ``pip install libcosimpy``).
 
 libcosim reads the archive with its own SSP loader: the unpacked archive's
-``<configuration>.ssd`` (one variant SSD per configuration, see cosim.build.fmus) is handed
+``<configuration>.ssd`` (one variant SSD per configuration, see cosim.export.fmus) is handed
 to ``CosimExecution.from_ssp_file`` with a fixed step, and every Real output is read
 after each step. The result has the same columns as :func:`cosim.runtime.master.simulate`, so
 the two engines can be compared directly; the master's ``coupling="jacobi"`` is the

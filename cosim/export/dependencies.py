@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 from typing import Iterable
 
-from cosim.build.components import COMPONENTS, PROJECT_PACKAGES, package_folder
+from cosim.export.components import COMPONENTS, PROJECT_PACKAGES, package_folder
 from cosim.files import atomic_output
 
 # The project's packages whose modules the build runs; the command line, the analyses and the

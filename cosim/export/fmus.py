@@ -46,9 +46,9 @@ import fmpy
 import pythonfmu
 from lxml import etree
 
-from cosim.build.components import COMPONENTS, MODELS, ComponentBuild, PROJECT_PACKAGES, package_folder, slave_class
-from cosim.build.cross_check import write as write_cross_check
-from cosim.build.dependencies import build_inputs, write_rule
+from cosim.export.components import COMPONENTS, MODELS, ComponentBuild, PROJECT_PACKAGES, package_folder, slave_class
+from cosim.export.cross_check import write as write_cross_check
+from cosim.export.dependencies import build_inputs, write_rule
 from cosim.errors import ConfigurationError
 from cosim.files import atomic_output
 from cosim.paths import SSP_NAME, built_folder, ssp_sources
@@ -355,7 +355,7 @@ def build_all(destination: Path | None = None, progress=print, python: str | Non
 
     ``python``: the interpreter a host without Python loads (default: this one).
     ``dependencies``: a make target (``fmus/.built``) whose rule over every file the build read
-    is written to ``<dependencies>.d`` (cosim.build.dependencies).
+    is written to ``<dependencies>.d`` (cosim.export.dependencies).
     """
     destination = destination or built_folder()
     source = ssp_sources()  # before anything is built: a missing project folder fails at once

@@ -22,7 +22,7 @@ from typing import Callable
 
 import numpy as np
 
-from cosim.build.components import component_of, slave_class
+from cosim.export.components import component_of, slave_class
 from cosim.files import atomic_output, write_csv
 
 START, STOP, STEP = 0.0, 2.0, 1e-3
