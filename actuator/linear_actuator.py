@@ -25,9 +25,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from scipy.optimize import brentq
-
 from fmu_runtime.declarations import LBF_PER_FT, LBF_PER_MA, parameter, validate_fields
+from fmu_runtime.roots import brentq
 from fmu_runtime.taylor import shifted, taylor_value
 
 UNLIMITED_FORCE = 1e9  # N, the default limits: far beyond any force of this system

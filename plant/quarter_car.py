@@ -30,12 +30,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
-from scipy.optimize import brentq
 
 from fmu_runtime.declarations import (INPUT, LBF_PER_FT, OUTPUT, SLUG, Variable, derivative_name, parameter,
                                       validate_fields, with_derivatives)
+from fmu_runtime.roots import brentq
 from fmu_runtime.taylor import shifted, taylor_value
+from plant.matrix_exponential import expm
 
 INPUTS = with_derivatives((
     Variable("road.z", INPUT, "m", "Road elevation under the tire (x0), positive up"),

@@ -4,10 +4,15 @@ from __future__ import annotations
 
 import contextlib
 import io
+import json
+import os
+import re
 import shutil
 import subprocess
 import sys
+import venv
 import zipfile
+from importlib import metadata
 from pathlib import Path
 
 import pytest
@@ -70,6 +75,161 @@ def configuration_plan(system, configuration: str) -> dict:
         plan["connections"].append((source, variant.components[source].variables[output].valueReference,
                                     target, variant.components[target].variables[name].valueReference))
     return plan
+
+
+BARE = {"HOME": os.environ.get("HOME", "/root"), "PATH": "/usr/bin:/bin"}  # env -i HOME=$HOME PATH=/usr/bin:/bin
+TOLERANCE = 1e-9  # of each output's peak
+
+
+def fmpy_headers() -> Path:
+    import fmpy
+
+    return Path(fmpy.__file__).parent / "c-code"
+
+
+def compile_c(source: Path, target: Path, *flags: str) -> Path:
+    subprocess.run(["gcc", "-O2", "-Wall", "-Wno-format-truncation", f"-I{fmpy_headers()}", str(source), "-o",
+                    str(target), *flags], check=True, capture_output=True, text=True)
+    return target
+
+
+@pytest.fixture(scope="session")
+def c_host(tmp_path_factory) -> Path:
+    """The C host of tests/hosts/fmi_host.c, compiled once per session."""
+    return compile_c(REPOSITORY / "tests" / "hosts" / "fmi_host.c", tmp_path_factory.mktemp("host") / "fmi_host",
+                     "-ldl", "-lz", "-lm")
+
+
+def run_host(host: Path, plan: list[str], folder: Path, environment: dict | None = None, wrapper: list[str] = ()):
+    """Run the C host on ``plan`` (behind ``wrapper``, a command that runs the rest: a private
+    namespace); (completed process, result table or None)."""
+    import numpy as np
+
+    (folder / "plan.txt").write_text("\n".join(plan) + "\n")
+    result = folder / "result.csv"
+    done = subprocess.run([*wrapper, str(host), str(folder / "plan.txt"), str(result)], capture_output=True,
+                          text=True, env=environment or BARE, timeout=300)
+    return done, (np.loadtxt(result, delimiter=",", skiprows=1, ndmin=2) if done.returncode == 0 else None)
+
+
+def references(fmu: Path) -> dict[str, int]:
+    from fmpy import read_model_description
+
+    return {v.name: v.valueReference for v in read_model_description(str(fmu)).modelVariables}
+
+
+def cross_check_plan(model: str, fmu: Path):
+    """(C host plan, expected table, column names) that re-simulate ``fmu`` (an FMU of ``model``)
+    over its FMI cross-check inputs, against the reference result written at build time."""
+    import numpy as np
+    from fmpy.util import read_csv
+
+    from cosim import __version__
+    from cosim.export.cross_check import STEP, STOP, folder, input_names
+
+    directory = folder(FMUS / "cross-check", model, __version__)
+    vr = references(fmu)
+    reference = read_csv(str(directory / f"{model}_ref.csv"))
+    outputs = list(reference.dtype.names[1:])
+    plan = [f"fmu m {fmu}", f"step {STEP!r}", f"stop {STOP!r}", *(f"output m {vr[n]}" for n in outputs)]
+    if input_names(model):
+        plan += [f"inputs {directory / f'{model}_in.csv'}",
+                 *(f"input m {vr[n]} {column + 1}" for column, n in enumerate(input_names(model)))]
+    return plan, np.column_stack([reference[n] for n in reference.dtype.names]), ["time", *outputs]
+
+
+def jacobi_plan(configured: dict, stop: float, step: float = 1e-3, fmus: dict | None = None):
+    """(C host plan, result columns) co-simulating a configuration_plan by plain Jacobi; ``fmus``
+    ({instance: FMU path}) in place of the plan's own FMUs."""
+    plan = [f"step {step!r}", f"stop {stop!r}"]
+    for name, path in configured["fmus"].items():
+        plan.append(f"fmu {name} {(fmus or {}).get(name, path)}")
+        for kind, reference, value in configured["parameters"][name]:
+            kind = {"Real": "real", "Boolean": "bool", "String": "string"}[kind]
+            text = str(int(value)) if kind == "bool" else repr(value) if kind == "real" else value
+            plan.append(f"{kind} {name} {reference} {text}")
+    plan += [f"output {name} {reference}" for name, reference in configured["outputs"]]
+    plan += ["connect {} {} {} {}".format(*connection) for connection in configured["connections"]]
+    return plan, configured["columns"]
+
+
+def hiding(folders=(), files=()) -> list[str]:
+    """A command prefix that runs the rest in a private mount namespace (``unshare -m``, as root)
+    where ``folders`` are empty and ``files`` are /dev/null: another machine, for what runs in it."""
+    files = dict.fromkeys(Path(file).resolve() for file in files if Path(file).exists())  # before their folders
+    mounts = [f"mount --bind /dev/null '{file}'" for file in files]
+    mounts += [f"mount -t tmpfs none '{folder}'" for folder in folders if Path(folder).is_dir()]
+    return ["unshare", "-m", "sh", "-c", " && ".join([*mounts, 'exec "$@"']), "hiding"]
+
+
+def every_python() -> tuple[list[Path], list[Path]]:
+    """(folders, files) holding every Python of this machine: pyenv's, the project's venv, Debian's
+    (its executables, its library folders and libpython)."""
+    from glob import glob
+
+    folders = [Path.home() / ".pyenv", REPOSITORY / ".venv", *map(Path, glob("/usr/lib/python3*")),
+               *map(Path, glob("/usr/local/lib/python3*"))]
+    files = [*map(Path, glob("/usr/bin/python3*")), *map(Path, glob("/usr/local/bin/python3*")),
+             *map(Path, glob("/usr/lib/x86_64-linux-gnu/libpython3*")), *map(Path, glob("/usr/local/lib/libpython3*"))]
+    return folders, files
+
+
+def needs_namespaces():
+    """Skip unless this process may make private mount namespaces (root with unshare; CI is)."""
+    if os.geteuid() != 0 or shutil.which("unshare") is None:
+        pytest.skip("a private mount namespace needs root and unshare (CI has both)")
+
+
+SCRIPT = REPOSITORY / "tests" / "hosts" / "fmpy_script.py"
+PROJECT_MODULES = {"cosim", "fmu_runtime", "plant", "actuator", "controller"}
+
+
+def _closure(names: list[str]) -> list[metadata.Distribution]:
+    """The distributions ``names`` and everything they require (markers evaluated, no extras)."""
+    from packaging.requirements import Requirement
+
+    found, queue = {}, list(names)
+    while queue:
+        name = re.sub(r"[-_.]+", "-", queue.pop()).lower()
+        if name in found:
+            continue
+        found[name] = distribution = metadata.distribution(name)
+        for text in distribution.requires or ():
+            requirement = Requirement(text)
+            if requirement.marker is None or requirement.marker.evaluate({"extra": ""}):
+                queue.append(requirement.name)
+    return list(found.values())
+
+
+@pytest.fixture(scope="session")
+def clean_python(tmp_path_factory) -> Path:
+    """The interpreter of a new virtual environment holding only fmpy, pythonfmu, numpy, scipy."""
+    root = tmp_path_factory.mktemp("clean") / "venv"
+    venv.create(root, with_pip=False, symlinks=True)
+    python = root / "bin" / "python"
+    site = Path(subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                               capture_output=True, text=True, check=True).stdout.strip())
+    for distribution in _closure(["fmpy", "pythonfmu", "numpy", "scipy"]):
+        source = Path(distribution.locate_file(""))
+        for top in sorted({Path(f).parts[0] for f in distribution.files or () if not str(f).startswith("..")}):
+            if not (site / top).exists() and top not in PROJECT_MODULES:
+                (site / top).symlink_to(source / top)
+    check = subprocess.run([str(python), "-c", "import fmpy, pythonfmu, numpy, scipy, cosim"], capture_output=True,
+                           text=True, cwd=root)
+    assert "No module named 'cosim'" in check.stderr, check.stderr  # the project is not there
+    return python
+
+
+def run_script(python: Path, plan: dict, folder: Path) -> dict:
+    """Run tests/hosts/fmpy_script.py on ``plan`` with ``python``; its results by name."""
+    import numpy as np
+
+    (folder / "plan.json").write_text(json.dumps(plan))
+    done = subprocess.run([str(python), str(SCRIPT), str(folder / "plan.json"), str(folder / "result.npz")],
+                          capture_output=True, text=True, timeout=600, cwd=folder)
+    assert done.returncode == 0, done.stderr[-3000:]
+    with np.load(folder / "result.npz") as results:
+        return dict(results)
 
 
 def assert_within_peak(got, expected, tolerance: float, label: str, names=None) -> None:

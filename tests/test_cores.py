@@ -139,3 +139,43 @@ def test_road_profiles():
 def test_road_rejects_unknown_profile():
     with pytest.raises(ParameterError, match="profile.*'flat', 'step', 'sine'"):
         RoadProfileParameters(profile="bumpy")
+
+
+# -- the numerics the FMUs carry instead of SciPy ------------------------------------------------
+
+def test_the_matrix_exponential_is_scipys_to_1e_12():
+    """plant.matrix_exponential.expm against scipy.linalg.expm: the plant's own augmented matrices
+    over every duration a step or an event can take, and random matrices of moderate norm."""
+    from scipy.linalg import expm as scipy_expm
+
+    from plant.matrix_exponential import expm
+    from plant.quarter_car import QuarterCar, QuarterCarParameters, _augmented
+
+    core = QuarterCar(QuarterCarParameters(tire_liftoff=True))
+    matrices = [_augmented(core.a, core.b), *core._modes.values()]
+    generator = np.random.default_rng(7)
+    cases = [m * h for m in matrices for h in (1e-7, 1e-5, 1e-4, 1e-3, 3.3e-3, 0.01, 0.1)]
+    cases += [generator.standard_normal((n, n)) * scale for n in (1, 2, 5, 10, 13) for scale in (1e-4, 0.1, 1.0, 5.0)]
+    for a in cases:
+        expected = scipy_expm(a)
+        assert np.max(np.abs(expm(a) - expected)) <= 1e-12 * np.max(np.abs(expected)), a.shape
+
+
+def test_brents_method_is_scipys():
+    """fmu_runtime.roots.brentq against scipy.optimize.brentq, at the tolerances the plant and the
+    actuator use, and its refusals."""
+    import math
+
+    from scipy.optimize import brentq as scipy_brentq
+
+    from fmu_runtime.roots import EPSILON, brentq
+
+    functions = [(lambda x: math.cos(x) - x, 0.0, 1.0), (lambda x: x ** 3 - 2 * x - 5, 2.0, 3.0),
+                 (lambda x: math.exp(-x) - 1e-9, 0.0, 50.0), (lambda x: (x - 1e-4) * (1 + x * x), -1.0, 1.0),
+                 (lambda x: math.tanh(200 * (x - 0.3)), 0.0, 1.0)]
+    for f, low, high in functions:
+        for xtol, rtol in ((1e-15, 4 * EPSILON), (1e-15, 8.9e-16), (2e-12, 4 * EPSILON)):
+            ours, theirs = brentq(f, low, high, xtol, rtol), scipy_brentq(f, low, high, xtol=xtol, rtol=rtol)
+            assert abs(ours - theirs) <= 1e-14 * max(1.0, abs(theirs)), (ours, theirs)
+    with pytest.raises(ValueError, match="same sign"):
+        brentq(lambda x: x * x + 1, -1.0, 1.0)

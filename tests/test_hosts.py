@@ -20,60 +20,17 @@ import pytest
 from fmpy import read_model_description
 from fmpy.util import read_csv
 
-from conftest import FMUS, MODELS, REPOSITORY, assert_within_peak, configuration_plan
+from conftest import (BARE, FMUS, MODELS, REPOSITORY, TOLERANCE, assert_within_peak, compile_c, configuration_plan,
+                      cross_check_plan, jacobi_plan, references, run_host)
 from cosim import __version__, simulate
 from cosim.export.cross_check import STEP, STOP, folder, input_names
 
-BARE = {"HOME": os.environ.get("HOME", "/root"), "PATH": "/usr/bin:/bin"}  # env -i HOME=$HOME PATH=/usr/bin:/bin
-TOLERANCE = 1e-9  # of each output's peak
-
-
-def fmpy_headers() -> Path:
-    import fmpy
-
-    return Path(fmpy.__file__).parent / "c-code"
-
-
-def compile_c(source: Path, target: Path, *flags: str) -> Path:
-    subprocess.run(["gcc", "-O2", "-Wall", "-Wno-format-truncation", f"-I{fmpy_headers()}", str(source), "-o",
-                    str(target), *flags], check=True, capture_output=True, text=True)
-    return target
-
-
-@pytest.fixture(scope="session")
-def c_host(tmp_path_factory) -> Path:
-    return compile_c(REPOSITORY / "tests" / "hosts" / "fmi_host.c", tmp_path_factory.mktemp("host") / "fmi_host",
-                     "-ldl", "-lz", "-lm")
-
-
-def run_host(host: Path, plan: list[str], folder: Path, environment: dict | None = None):
-    """Run the C host on ``plan``; (completed process, result table or None)."""
-    (folder / "plan.txt").write_text("\n".join(plan) + "\n")
-    result = folder / "result.csv"
-    done = subprocess.run([str(host), str(folder / "plan.txt"), str(result)], capture_output=True, text=True,
-                          env=environment or BARE, timeout=300)
-    return done, (np.loadtxt(result, delimiter=",", skiprows=1, ndmin=2) if done.returncode == 0 else None)
-
-
-def references(fmu: Path) -> dict[str, int]:
-    return {v.name: v.valueReference for v in read_model_description(str(fmu)).modelVariables}
-
-
 @pytest.mark.parametrize("model", MODELS)
 def test_the_c_host_reproduces_each_cross_check_reference_from_a_bare_environment(built, c_host, tmp_path, model):
-    directory = folder(FMUS / "cross-check", model, __version__)
-    fmu = directory / f"{model}.fmu"
-    vr = references(fmu)
-    reference = read_csv(str(directory / f"{model}_ref.csv"))
-    outputs = list(reference.dtype.names[1:])
-    plan = [f"fmu m {fmu}", f"step {STEP!r}", f"stop {STOP!r}", *(f"output m {vr[n]}" for n in outputs)]
-    if input_names(model):
-        plan += [f"inputs {directory / f'{model}_in.csv'}",
-                 *(f"input m {vr[n]} {column + 1}" for column, n in enumerate(input_names(model)))]
+    plan, expected, columns = cross_check_plan(model, folder(FMUS / "cross-check", model, __version__) / f"{model}.fmu")
     done, result = run_host(c_host, plan, tmp_path)
     assert done.returncode == 0, done.stderr
-    expected = np.column_stack([reference[n] for n in reference.dtype.names])
-    assert_within_peak(result, expected, TOLERANCE, model, ["time", *outputs])
+    assert_within_peak(result, expected, TOLERANCE, model, columns)
     assert np.ptp(expected[:, 1:], axis=0).max() > 0  # the reference exercises the model
 
 
@@ -134,17 +91,8 @@ def test_the_c_host_drives_the_standard_derivative_functions(built, c_host, tmp_
 def test_a_c_host_co_simulates_all_four_fmus_as_the_masters_jacobi(system, c_host, tmp_path, configuration):
     """All four FMUs of a configuration in one C process, plain Jacobi: the master's
     ``--coupling jacobi`` to 1e-9 of each output's peak."""
-    stop, configured = 1.0, configuration_plan(system, configuration)
-    plan = [f"step {1e-3!r}", f"stop {stop!r}"]
-    for name, path in configured["fmus"].items():
-        plan.append(f"fmu {name} {path}")
-        for kind, reference, value in configured["parameters"][name]:
-            kind = {"Real": "real", "Boolean": "bool", "String": "string"}[kind]
-            text = str(int(value)) if kind == "bool" else repr(value) if kind == "real" else value
-            plan.append(f"{kind} {name} {reference} {text}")
-    plan += [f"output {name} {reference}" for name, reference in configured["outputs"]]
-    plan += ["connect {} {} {} {}".format(*connection) for connection in configured["connections"]]
-    columns = configured["columns"]
+    stop = 1.0
+    plan, columns = jacobi_plan(configuration_plan(system, configuration), stop)
     done, result = run_host(c_host, plan, tmp_path)
     assert done.returncode == 0, done.stderr
     master = simulate(system, configuration, stop_time=stop, coupling="jacobi")
@@ -152,27 +100,47 @@ def test_a_c_host_co_simulates_all_four_fmus_as_the_masters_jacobi(system, c_hos
     assert_within_peak(result, expected, TOLERANCE, configuration, ["time", *columns])
 
 
-def test_a_missing_interpreter_is_fmi2fatal_with_the_way_out_and_the_host_lives(built, c_host, tmp_path):
-    fmu = FMUS / "FeedbackController.fmu"
-    plan = [f"fmu ctl {fmu}", "step 0.001", "stop 0.01"]
-    done, _ = run_host(c_host, plan, tmp_path, {**BARE, "SUSPENSION_FMU_PYTHON": "/nowhere/python3"})
-    assert done.returncode == 1, done.stderr  # the host reports the failed call and exits by itself
-    assert "(status 4)" in done.stderr  # fmi2Fatal
-    assert ("SUSPENSION_FMU_PYTHON=/nowhere/python3 is not a usable Python interpreter (no executable file there). "
-            "Point the FMU at an interpreter") in done.stderr
-    assert "'suspension build --python /path/to/python3'" in done.stderr
-
-    # the interpreter recorded at build time gone (an FMU taken to another machine)
-    moved = tmp_path / "moved.fmu"
-    with zipfile.ZipFile(fmu) as original, zipfile.ZipFile(moved, "w") as copy:
+def _edited_fmu(fmu: Path, target: Path, edits: dict) -> Path:
+    """A copy of ``fmu`` at ``target`` with entries edited: {entry name: text -> text}."""
+    with zipfile.ZipFile(fmu) as original, zipfile.ZipFile(target, "w") as copy:
         for entry in original.infolist():
             data = original.read(entry)
-            if entry.filename == "resources/interpreter.txt":
-                data = data.decode().replace("library=", "library=/gone").encode()
+            if entry.filename in edits:
+                data = edits[entry.filename](data.decode()).encode()
             copy.writestr(entry, data)
-    done, _ = run_host(c_host, [f"fmu ctl {moved}", "step 0.001", "stop 0.01"], tmp_path)
-    assert done.returncode == 1 and "(status 4)" in done.stderr
-    assert "recorded at build time" in done.stderr and "/gone" in done.stderr and "SUSPENSION_FMU_PYTHON" in done.stderr
+    return target
+
+
+def _gone(text: str) -> str:
+    """interpreter.txt with the recorded interpreter moved away (an FMU taken to another machine)."""
+    return "".join(f"{line.split('=')[0]}=/gone{line.split('=', 1)[1]}\n" if line.split("=")[0] in
+                   ("executable", "library", "home") else f"{line}\n" for line in text.splitlines())
+
+
+def test_a_bad_override_falls_through_to_the_next_interpreter(built, c_host, tmp_path):
+    """SUSPENSION_FMU_PYTHON naming nothing: the interpreter recorded at build time runs the FMU."""
+    plan = [f"fmu ctl {FMUS / 'FeedbackController.fmu'}", "step 0.001", "stop 0.01"]
+    done, result = run_host(c_host, plan, tmp_path, {**BARE, "SUSPENSION_FMU_PYTHON": "/nowhere/python3"})
+    assert done.returncode == 0 and result.shape[0] == 11, done.stderr
+
+
+def test_with_no_usable_python_fmi2fatal_lists_every_candidate_and_the_host_lives(built, c_host, tmp_path):
+    """Every candidate tried, in order, each with why it failed, then the ways out. The FMU asks
+    for a module that no interpreter of this machine has, and its recorded interpreter is gone."""
+    moved = _edited_fmu(FMUS / "FeedbackController.fmu", tmp_path / "moved.fmu",
+                        {"resources/requirements.txt": lambda text: "no_such_module_for_this_test\n",
+                         "resources/interpreter.txt": _gone})
+    done, _ = run_host(c_host, [f"fmu ctl {moved}", "step 0.001", "stop 0.01"], tmp_path,
+                       {**BARE, "SUSPENSION_FMU_PYTHON": "/nowhere/python3"})
+    assert done.returncode == 1, done.stderr  # the host reports the failed call and exits by itself
+    assert "(status 4)" in done.stderr  # fmi2Fatal
+    message = done.stderr
+    order = [message.index(text) for text in ("SUSPENSION_FMU_PYTHON (/nowhere/python3): not there",
+                                              "recorded at build time (/gone", "python3 on PATH (/usr/bin/python3)",
+                                              "Ways out")]
+    assert order == sorted(order), message
+    assert "cannot import no_such_module_for_this_test" in message
+    assert "SUSPENSION_FMU_PYTHON=/path/to/python3" in message and "fmus/standalone" in message
 
 
 def test_the_override_interpreter_runs_the_fmu(built, c_host, tmp_path):
@@ -189,7 +157,7 @@ def test_the_override_interpreter_runs_the_fmu(built, c_host, tmp_path):
 
 
 def test_the_build_refuses_an_interpreter_that_cannot_run_the_fmus():
-    from cosim.export.fmus import interpreter_record
+    from cosim.export.front import interpreter_record
     from cosim.errors import ConfigurationError
 
     with pytest.raises(ConfigurationError, match="--python /nowhere/python: cannot run it"):
@@ -201,7 +169,7 @@ def test_the_build_refuses_an_interpreter_that_cannot_run_the_fmus():
 def test_an_interpreter_without_shared_libpython_is_refused_or_recorded_with_a_warning(tmp_path):
     """Asked for with --python, it is an error; as the build's own interpreter, a warning (the
     FMUs then run in Python hosts only)."""
-    from cosim.export.fmus import interpreter_record
+    from cosim.export.front import interpreter_record
     from cosim.errors import ConfigurationError
 
     static = tmp_path / "python"

@@ -1,77 +1,26 @@
 """The FMUs in a Python that has never seen this project, in any load order, and two builds
 side by side in one process: each FMU runs the code it carries, under names of its own.
 
-The clean environment is a virtual environment with fmpy, pythonfmu, numpy and scipy (and
-what they require) and nothing of this project: the packages are those of the project's
-environment, linked in by distribution, so the test needs no network.
+The clean environment (conftest's ``clean_python``) is a virtual environment with fmpy,
+pythonfmu, numpy and scipy (and what they require) and nothing of this project: the packages
+are those of the project's environment, linked in by distribution, so the test needs no network.
 """
 
 from __future__ import annotations
 
-import json
-import re
 import shutil
 import subprocess
 import sys
-import venv
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
 import pytest
 from fmpy.util import read_csv
 
-from conftest import FMUS, MODELS, REPOSITORY, assert_within_peak, configuration_plan
+from conftest import FMUS, MODELS, PROJECT_MODULES, REPOSITORY, assert_within_peak, configuration_plan, run_script
 from cosim import __version__, simulate
 from cosim.export.cross_check import STEP, STOP, folder
 
-SCRIPT = REPOSITORY / "tests" / "hosts" / "fmpy_script.py"
-PROJECT_MODULES = {"cosim", "fmu_runtime", "plant", "actuator", "controller"}
-
-
-def _closure(names: list[str]) -> list[metadata.Distribution]:
-    """The distributions ``names`` and everything they require (markers evaluated, no extras)."""
-    from packaging.requirements import Requirement
-
-    found, queue = {}, list(names)
-    while queue:
-        name = re.sub(r"[-_.]+", "-", queue.pop()).lower()
-        if name in found:
-            continue
-        found[name] = distribution = metadata.distribution(name)
-        for text in distribution.requires or ():
-            requirement = Requirement(text)
-            if requirement.marker is None or requirement.marker.evaluate({"extra": ""}):
-                queue.append(requirement.name)
-    return list(found.values())
-
-
-@pytest.fixture(scope="session")
-def clean_python(tmp_path_factory) -> Path:
-    """The interpreter of a new virtual environment holding only fmpy, pythonfmu, numpy, scipy."""
-    root = tmp_path_factory.mktemp("clean") / "venv"
-    venv.create(root, with_pip=False, symlinks=True)
-    python = root / "bin" / "python"
-    site = Path(subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                               capture_output=True, text=True, check=True).stdout.strip())
-    for distribution in _closure(["fmpy", "pythonfmu", "numpy", "scipy"]):
-        source = Path(distribution.locate_file(""))
-        for top in sorted({Path(f).parts[0] for f in distribution.files or () if not str(f).startswith("..")}):
-            if not (site / top).exists() and top not in PROJECT_MODULES:
-                (site / top).symlink_to(source / top)
-    check = subprocess.run([str(python), "-c", "import fmpy, pythonfmu, numpy, scipy, cosim"], capture_output=True,
-                           text=True, cwd=root)
-    assert "No module named 'cosim'" in check.stderr, check.stderr  # the project is not there
-    return python
-
-
-def run_script(python: Path, plan: dict, folder: Path) -> dict[str, np.ndarray]:
-    (folder / "plan.json").write_text(json.dumps(plan))
-    done = subprocess.run([str(python), str(SCRIPT), str(folder / "plan.json"), str(folder / "result.npz")],
-                          capture_output=True, text=True, timeout=600, cwd=folder)
-    assert done.returncode == 0, done.stderr[-3000:]
-    with np.load(folder / "result.npz") as results:
-        return dict(results)
 
 
 def cross_check_runs(order) -> list:

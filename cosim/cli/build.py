@@ -16,6 +16,10 @@ def add_parser(commands) -> None:
                         help="the Python interpreter that a host without Python (a C tool) loads to run the FMUs; it "
                              "needs a shared libpython and numpy and scipy (default: the one running this build; a "
                              "user can override it with SUSPENSION_FMU_PYTHON=EXE)")
+    parser.add_argument("--standalone", action="store_true",
+                        help="build the standalone FMUs into DESTINATION/standalone instead: each carries this "
+                             "interpreter's Python and the packages its model imports, and runs on a machine without "
+                             "Python (linux64)")
     parser.add_argument("--dependencies", metavar="TARGET", default=None,
                         help="also write TARGET.d, a make rule of TARGET over every file the build read (the "
                              "Makefile's fmus/.built), so that make rebuilds when any of them changes")
@@ -26,5 +30,5 @@ def run(arguments) -> int:
     from cosim.export.fmus import build_all
 
     build_all(Path(arguments.destination) if arguments.destination else None, python=arguments.python,
-              dependencies=arguments.dependencies)
+              dependencies=arguments.dependencies, standalone=arguments.standalone)
     return 0

@@ -31,24 +31,26 @@ under names of its own (:func:`bundle`):
 from __future__ import annotations
 
 import ast
-import os
-from copy import deepcopy
 import re
-import subprocess
 import sys
 import tempfile
 import zipfile
+from copy import deepcopy
+from importlib import import_module
 from pathlib import Path, PurePosixPath
 from xml.dom.minidom import parseString
 from xml.etree.ElementTree import tostring
 
-import fmpy
 import pythonfmu
 from lxml import etree
 
 from cosim.export.components import COMPONENTS, MODELS, ComponentBuild, PROJECT_PACKAGES, package_folder, slave_class
 from cosim.export.cross_check import write as write_cross_check
 from cosim.export.dependencies import build_inputs, write_rule
+from cosim.export.front import (EXPORT_LIBRARY, EXPORT_SOURCE, FRONT_SOURCE, INTERPRETER_QUERY, compile_front,
+                                interpreter_record)
+from cosim.export.standalone import (ROOT, Runtime, is_elf, oldest_glibc, python_runtime, runtime_text,
+                                     with_system_libraries)
 from cosim.errors import ConfigurationError
 from cosim.files import atomic_output
 from cosim.paths import SSP_NAME, built_folder, ssp_sources
@@ -57,66 +59,10 @@ from cosim.runtime.system import BUILT_GUID
 from fmu_runtime import __version__
 from fmu_runtime.declarations import DERIVATIVE_ORDER, INPUT, derivative_name
 
-FRONT_SOURCE = package_folder("fmu_runtime") / "front" / "front.c"
-INTERPRETER_QUERY = package_folder("fmu_runtime") / "front" / "interpreter_query.py"
-EXPORT_LIBRARY = "pythonfmu-export.so"
-EXPORT_SOURCE = Path(pythonfmu.__file__).parent / "resources" / "binaries" / "linux64" / "libpythonfmu-export.so"
 # pythonfmu's modules that run inside an FMU.
 PYTHONFMU_RUNTIME = ("_version", "default_experiment", "enums", "fmi2slave", "logmsg", "osutil", "variables")
 FIXED_INPUTS = (FRONT_SOURCE, INTERPRETER_QUERY, EXPORT_SOURCE)  # read by every build, besides the sources
 MODEL_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True, "canInterpolateInputs": True}
-
-
-# -- the Python interpreter the FMUs are built for ---------------------------------------------
-
-def interpreter_record(python: str | os.PathLike = sys.executable, requirements: tuple[str, ...] = (),
-                       warn=None) -> str:
-    """``resources/interpreter.txt`` for ``python``: what the front library loads in a host
-    without Python (libpython, home, site-packages), asked of that interpreter itself.
-
-    ``warn``: if given, an interpreter without a shared libpython is recorded as it is (the
-    FMUs then run in Python hosts only, and a C host gets fmi2Fatal with the reason) and
-    ``warn`` is called with the reason; otherwise that is an error.
-
-    Raises:
-        ConfigurationError: if ``python`` does not run, has no shared libpython (without
-            ``warn``), or cannot import ``requirements``.
-    """
-    try:
-        answer = subprocess.run([str(python), "-I", str(INTERPRETER_QUERY), *requirements], capture_output=True,
-                                text=True, timeout=120)
-    except OSError as error:
-        raise ConfigurationError(f"--python {python}: cannot run it: {error}") from None
-    fields = dict(line.split("=", 1) for line in answer.stdout.splitlines() if "=" in line)
-    if answer.returncode or "version" not in fields:
-        raise ConfigurationError(f"--python {python}: not a Python interpreter that answers "
-                                 f"{INTERPRETER_QUERY.name}: {answer.stderr.strip() or answer.stdout.strip()}")
-    if not fields.get("library"):
-        reason = (f"--python {python}: Python {fields['version']} without a shared libpython (built without "
-                  "--enable-shared): a host without Python could not load it")
-        if warn is None:
-            raise ConfigurationError(reason)
-        warn(f"warning: {reason}; the FMUs run in Python hosts only (build with --python for another interpreter)")
-    if fields.get("missing"):
-        raise ConfigurationError(f"--python {python}: cannot import {fields['missing']}, which the FMUs need "
-                                 f"(install them: {python} -m pip install {fields['missing']})")
-    return "".join(f"{key}={fields[key]}\n" for key in ("executable", "library", "home", "path", "version"))
-
-
-def compile_front(destination: Path) -> Path:
-    """The front library, compiled with the system's C compiler against fmpy's FMI 2.0 headers."""
-    compiler = os.environ.get("CC", "gcc")
-    target = destination / "front.so"
-    command = [compiler, "-O2", "-Wall", "-Wno-format-truncation", "-shared", "-fPIC",
-               f"-I{Path(fmpy.__file__).parent / 'c-code'}", str(FRONT_SOURCE), "-o", str(target), "-ldl", "-lpthread"]
-    try:
-        subprocess.run(command, check=True, capture_output=True, text=True)
-    except FileNotFoundError:
-        raise ConfigurationError(f"no C compiler {compiler!r} to build the FMUs' front library (set CC, or install "
-                                 "gcc)") from None
-    except subprocess.CalledProcessError as error:
-        raise ConfigurationError(f"compiling {FRONT_SOURCE} failed:\n{error.stderr}") from None
-    return target
 
 
 # -- one FMU -------------------------------------------------------------------------------------
@@ -242,29 +188,38 @@ def derivative_table(slave) -> str:
     return "\n".join(lines) + "\n"
 
 
-def model_description(slave) -> str:
+def model_description(slave, standalone: str = "") -> str:
     """modelDescription.xml of the wrapper instance ``slave``, with the capabilities of the
-    front library (input interpolation, output derivatives up to DERIVATIVE_ORDER)."""
-    root = slave.to_xml(dict(MODEL_OPTIONS))  # pythonfmu writes these options on CoSimulation
+    front library (input interpolation, output derivatives up to DERIVATIVE_ORDER). A standalone
+    FMU (``standalone``: what it carries, appended to its description) needs no execution tool."""
+    options = {**MODEL_OPTIONS, "needsExecutionTool": not standalone}
+    root = slave.to_xml(options)  # pythonfmu writes these options on CoSimulation
     root.find("CoSimulation").set("maxOutputDerivativeOrder", str(DERIVATIVE_ORDER))
+    if standalone:
+        root.set("description", f"{root.get('description')}. {standalone}")
     return parseString(tostring(root, "UTF-8")).toprettyxml(encoding="UTF-8").decode()
 
 
 def build_fmu(component: ComponentBuild, destination: Path, front: Path | None = None,
-              interpreter: str | None = None, progress=print) -> Path:
+              interpreter: str | None = None, progress=print, runtime: Runtime | None = None) -> Path:
     """Build one FMU into ``destination`` and return its path.
 
     ``front`` is the compiled front library (compiled here if None); ``interpreter`` the
     text of ``resources/interpreter.txt`` (if None, this interpreter's, as build_all records
-    it: without a shared libpython, a warning through ``progress``).
+    it: without a shared libpython, a warning through ``progress``). With ``runtime`` (cosim.export.
+    standalone) the FMU is standalone: it carries that Python and the packages it needs.
     """
     with tempfile.TemporaryDirectory(prefix="suspension_build_") as staging:
         staging = Path(staging)
         front = front or compile_front(staging)
+        carried, texts, standalone = {}, {}, ""
+        if runtime is not None:
+            carried, texts, standalone = _carried_runtime(component, runtime, front)
+            interpreter = STANDALONE_INTERPRETER
         interpreter = interpreter or interpreter_record(sys.executable, component.requirements, warn=progress)
         wrapper = slave_class(component)
         slave = wrapper(instance_name="build", resources=str(staging))
-        description = model_description(slave)
+        description = model_description(slave, standalone)
         guid = re.search(r'guid="([^"]+)"', description)[1]
         target = destination / f"{component.model}.fmu"
         with atomic_output(target) as partial:
@@ -281,8 +236,34 @@ def build_fmu(component: ComponentBuild, destination: Path, front: Path | None =
                 fmu.write(INTERPRETER_QUERY, f"resources/{INTERPRETER_QUERY.name}")
                 fmu.writestr("resources/requirements.txt", "".join(f"{name}\n" for name in component.requirements))
                 fmu.writestr(BUILT_GUID, guid)
+                for name, path in carried.items():
+                    fmu.write(path, name)
+                for name, text in texts.items():
+                    fmu.writestr(name, text)
     return target
 
+
+# A standalone FMU's interpreter.txt: no interpreter of the build machine, the runtime it carries
+STANDALONE_INTERPRETER = "bundled=resources/python\n"
+
+
+def _carried_runtime(component: ComponentBuild, runtime: Runtime, front: Path) -> tuple[dict, dict, str]:
+    """(files, texts, the description's note) of the Python runtime a standalone FMU carries: the
+    runtime with the packages the component needs and the libraries all of it needs."""
+    packages = {}
+    for name in component.requirements:
+        folder = Path(import_module(name).__file__).parent
+        packages[name] = folder
+        if (folder.parent / f"{name}.libs").is_dir():  # the wheel's own shared libraries (auditwheel)
+            packages[f"{name}.libs"] = folder.parent / f"{name}.libs"
+    packed = with_system_libraries(runtime.with_packages(packages))
+    texts = {**packed.texts, f"{ROOT}/runtime.txt": runtime_text(packed)}
+    elf = [path for path in packed.files.values() if path.suffix != ".py" and is_elf(path)]
+    glibc = oldest_glibc([front, EXPORT_SOURCE, *elf])
+    carries = " and ".join([f"CPython {runtime.release}", *component.requirements])
+    note = (f"Standalone: carries {carries} in resources/python, needs no Python on the target; "
+            f"linux64, glibc {glibc} or newer")
+    return packed.files, texts, note
 
 def pack_ssp(fmu_paths: list[Path], destination: Path, source: Path | None = None) -> Path:
     """Zip the SSDs, the configurations (.ssv files) and the FMUs into ``destination/ActiveSuspension.ssp``
@@ -349,16 +330,20 @@ def _variant(template, configuration: str, models: dict[str, str], source: Path)
 
 
 def build_all(destination: Path | None = None, progress=print, python: str | None = None,
-              dependencies: str | None = None) -> list[Path]:
+              dependencies: str | None = None, standalone: bool = False) -> list[Path]:
     """Build every FMU and the SSP into ``destination`` (default: ``fmus/`` of the project
     folder, see cosim.paths); return the written paths.
 
     ``python``: the interpreter a host without Python loads (default: this one).
     ``dependencies``: a make target (``fmus/.built``) whose rule over every file the build read
     is written to ``<dependencies>.d`` (cosim.export.dependencies).
+    ``standalone``: build the standalone flavour into ``destination/standalone`` instead, FMUs
+    that carry this interpreter's Python (cosim.export.standalone).
     """
     destination = destination or built_folder()
     source = ssp_sources()  # before anything is built: a missing project folder fails at once
+    if standalone:
+        return _build_standalone(destination / STANDALONE_FOLDER, source, progress, dependencies)
     destination.mkdir(parents=True, exist_ok=True)
     requirements = tuple(sorted({name for c in COMPONENTS for name in c.requirements}))
     # this build's own interpreter may lack a shared libpython (a warning); one asked for must have it
@@ -377,7 +362,33 @@ def build_all(destination: Path | None = None, progress=print, python: str | Non
     progress(f"writing the FMI cross-check files under {destination / 'cross-check'}")
     for fmu in fmus:
         write_cross_check(fmu, destination / "cross-check", __version__)
-    if dependencies:
-        carried = [path for component in COMPONENTS for path, _ in bundled_sources(component)]
-        progress(f"writing {write_rule(dependencies, build_inputs(source, [*FIXED_INPUTS, *carried]))}")
+    _write_dependencies(dependencies, source, progress)
     return [*fmus, ssp]
+
+
+STANDALONE_FOLDER = "standalone"
+
+
+def _build_standalone(destination: Path, source: Path, progress, dependencies: str | None) -> list[Path]:
+    """Every FMU in its standalone flavour, and the SSP of them, into ``destination``."""
+    destination.mkdir(parents=True, exist_ok=True)
+    fmus = []
+    with tempfile.TemporaryDirectory(prefix="suspension_standalone_") as staging:
+        staging = Path(staging)
+        front = compile_front(staging)
+        runtime = python_runtime(staging)
+        progress(f"standalone FMUs carry CPython {runtime.release} ({sys.executable})")
+        for component in COMPONENTS:
+            progress(f"building {destination / component.model}.fmu")
+            fmus.append(build_fmu(component, destination, front, progress=progress, runtime=runtime))
+            progress(f"  {fmus[-1].stat().st_size / 1e6:.1f} MB")
+    progress(f"packing {destination / SSP_NAME}")
+    ssp = pack_ssp(fmus, destination, source)
+    _write_dependencies(dependencies, source, progress)
+    return [*fmus, ssp]
+
+
+def _write_dependencies(target: str | None, source: Path, progress) -> None:
+    if target:
+        carried = [path for component in COMPONENTS for path, _ in bundled_sources(component)]
+        progress(f"writing {write_rule(target, build_inputs(source, [*FIXED_INPUTS, *carried]))}")

@@ -6,14 +6,19 @@
  * process. This front library makes the FMU load in any FMI 2.0 host:
  *
  * - In a host that has Python (fmpy, libcosimpy, ecospy) it loads nothing of Python.
- * - In a host without Python (a C tool that dlopens the FMU with RTLD_LOCAL) it loads the
- *   interpreter recorded at build time (resources/interpreter.txt: libpython, its home and the
- *   module path), or the one named by the environment variable SUSPENSION_FMU_PYTHON (an
- *   interpreter's executable, asked for the same facts by resources/interpreter_query.py).
+ * - In a host without Python (a C tool that dlopens the FMU with RTLD_LOCAL) it loads, in this
+ *   order: the Python a standalone FMU carries (resources/python: its libpython, standard library
+ *   and packages, and the libraries they need beyond glibc); else the first interpreter of the
+ *   machine that passes resources/interpreter_query.py (a shared libpython, its standard library,
+ *   and every module of resources/requirements.txt importable), of: the one named by the
+ *   environment variable SUSPENSION_FMU_PYTHON, the one recorded at build time
+ *   (resources/interpreter.txt), python3 and python3.N (N from 9 to 14) on the host's PATH,
+ *   /usr/bin/python3 and /usr/local/bin/python3. Another minor version than the build's is
+ *   fine: the FMU's code is pure Python. The search runs once per process.
  *   libpython is loaded with RTLD_GLOBAL, so that the export library and the C extension
  *   modules (math, numpy) see its symbols, and initialised without signal handlers.
- *   A missing or unusable interpreter makes fmi2Instantiate log the reason with status
- *   fmi2Fatal and return NULL: the host is never brought down.
+ *   No usable interpreter makes fmi2Instantiate log every candidate tried, why each failed and
+ *   the ways out, with status fmi2Fatal, and return NULL: the host is never brought down.
  * - Every FMI call is forwarded to the export library, except the two functions of the
  *   standard derivative interface, which pythonfmu does not implement:
  *   fmi2SetRealInputDerivatives and fmi2GetRealOutputDerivatives (orders 1 and 2) are
@@ -310,59 +315,187 @@ static int run(char *const argv[], char *output, size_t size) {
 }
 
 static const char *advice(void) {
-    return "Point the FMU at an interpreter that can import the packages of resources/requirements.txt "
-           "with the environment variable " OVERRIDE_VARIABLE "=/path/to/python3, or rebuild the FMUs for it with "
-           "'suspension build --python /path/to/python3'.";
+    return "Ways out: install the packages of resources/requirements.txt for one of these interpreters; name "
+           "another with the environment variable " OVERRIDE_VARIABLE "=/path/to/python3 (it needs a shared "
+           "libpython); rebuild the FMUs for it with 'suspension build --python /path/to/python3'; or take the "
+           "standalone FMUs (fmus/standalone/, 'suspension build --standalone'), which carry their own Python.";
 }
 
-/* The interpreter to load: the override's answers, or the one recorded at build time. */
-static int find_interpreter(Interpreter *python, char *error, size_t size) {
-    const char *override = getenv(OVERRIDE_VARIABLE);
-    if (override && *override) {
-        char query[PATH_MAX + 32], requirements[PATH_MAX + 32], output[MESSAGE_SIZE];
-        snprintf(query, sizeof query, "%s/interpreter_query.py", resources);
-        snprintf(requirements, sizeof requirements, "@%s/requirements.txt", resources);
-        char *argv[] = {(char *)override, "-I", query, requirements, NULL};
-        int status = access(override, X_OK) ? -1 : run(argv, output, sizeof output);
-        if (status != 0 || parse_interpreter(output, python)) {
-            snprintf(error, size, "%s=%s is not a usable Python interpreter (%s%s). %s", OVERRIDE_VARIABLE, override,
-                     access(override, X_OK) ? "no executable file there" : "it did not answer the query: ",
-                     access(override, X_OK) ? "" : output, advice());
-            return -1;
-        }
-        if (python->missing[0]) {
-            snprintf(error, size, "%s=%s cannot import %s, which the FMU needs. %s", OVERRIDE_VARIABLE, override,
-                     python->missing, advice());
-            return -1;
-        }
-        return 0;
+/* The interpreters to try, in order: the override, the one recorded at build time, python3 and
+   python3.N (N from 9 to 14) on the host's PATH, then /usr/bin/python3 and /usr/local/bin/python3. */
+#define MAX_CANDIDATES 24
+typedef struct {
+    char label[64];
+    char executable[PATH_MAX];
+} Candidate;
+
+static int add_candidate(Candidate *list, int count, const char *label, const char *executable) {
+    if (count >= MAX_CANDIDATES || !executable || !*executable) return count;
+    char resolved[PATH_MAX];
+    const char *key = realpath(executable, resolved) ? resolved : executable;
+    for (int i = 0; i < count; i++) {  /* the same interpreter under another name is tried once */
+        char other[PATH_MAX];
+        if (!strcmp(list[i].executable, executable) ||
+            (realpath(list[i].executable, other) && !strcmp(other, key))) return count;
     }
+    copy(list[count].label, sizeof list[count].label, label);
+    copy(list[count].executable, sizeof list[count].executable, executable);
+    return count + 1;
+}
+
+/* The first executable ``name`` in the directories of PATH, or "". */
+static void on_path(const char *name, char *found, size_t size) {
+    found[0] = '\0';
+    const char *path = getenv("PATH");
+    while (path && *path) {
+        const char *end = strchr(path, ':');
+        size_t length = end ? (size_t)(end - path) : strlen(path);
+        if (length) {
+            snprintf(found, size, "%.*s/%s", (int)length, path, name);
+            if (!access(found, X_OK)) return;
+        }
+        path = end ? end + 1 : NULL;
+    }
+    found[0] = '\0';
+}
+
+static int candidates(Candidate *list) {
+    int count = 0;
+    count = add_candidate(list, count, OVERRIDE_VARIABLE, getenv(OVERRIDE_VARIABLE));
     char path[PATH_MAX + 32];
     snprintf(path, sizeof path, "%s/interpreter.txt", resources);
     char *text = read_file(path);
-    int status = text ? parse_interpreter(text, python) : -1;
+    Interpreter recorded;
+    if (text) {  /* its executable is asked again: the machine may have changed since the build */
+        parse_interpreter(text, &recorded);
+        count = add_candidate(list, count, "recorded at build time", recorded.executable);
+    }
     free(text);
-    if (status)
-        snprintf(error, size, "no usable interpreter recorded at build time in %s (one with a shared libpython is "
-                 "needed). %s", path, advice());
-    return status;
+    char name[32], found[PATH_MAX];
+    for (int minor = -1; minor <= 14; minor++) {
+        if (minor >= 0 && minor < 9) continue;
+        if (minor < 0) copy(name, sizeof name, "python3");
+        else snprintf(name, sizeof name, "python3.%d", minor);
+        on_path(name, found, sizeof found);
+        char label[64];
+        snprintf(label, sizeof label, "%s on PATH", name);
+        count = add_candidate(list, count, label, found);
+    }
+    count = add_candidate(list, count, "/usr/bin/python3", "/usr/bin/python3");
+    count = add_candidate(list, count, "/usr/local/bin/python3", "/usr/local/bin/python3");
+    return count;
 }
 
-/* Python in the process: the host's, or the interpreter loaded and initialised here. */
+/* Ask ``executable`` the query; 0 and *python filled if it can run the FMU, else why not in reason. */
+static int ask(const char *executable, Interpreter *python, char *reason, size_t size) {
+    if (access(executable, X_OK)) {
+        snprintf(reason, size, "not there");
+        return -1;
+    }
+    char query[PATH_MAX + 32], requirements[PATH_MAX + 32], output[MESSAGE_SIZE];
+    snprintf(query, sizeof query, "%s/interpreter_query.py", resources);
+    snprintf(requirements, sizeof requirements, "@%s/requirements.txt", resources);
+    char *argv[] = {(char *)executable, "-I", query, requirements, NULL};
+    int status = run(argv, output, sizeof output);
+    memset(python, 0, sizeof *python);
+    parse_interpreter(output, python);
+    if (status != 0 || !python->version[0]) {
+        output[strcspn(output, "\n")] = '\0';
+        snprintf(reason, size, "did not answer the query (%s)", output[0] ? output : "no output");
+        return -1;
+    }
+    char stdlib[PATH_MAX + 64];
+    snprintf(stdlib, sizeof stdlib, "%s/lib/python%s/os.py", python->home, python->version);
+    if (!python->library[0] || access(python->library, R_OK))
+        snprintf(reason, size, "Python %s without a shared libpython", python->version);
+    else if (access(stdlib, R_OK))
+        snprintf(reason, size, "Python %s without its standard library at %s", python->version, stdlib);
+    else if (python->missing[0])
+        snprintf(reason, size, "Python %s cannot import %s", python->version, python->missing);
+    else
+        return 0;
+    return -1;
+}
+
+/* The interpreter to load: the first candidate that passes the query, found once per process. */
+static int find_interpreter(Interpreter *python, char *error, size_t size) {
+    static int searched, found;
+    static Interpreter chosen;
+    static char failure[MESSAGE_SIZE];
+    if (!searched) {
+        searched = 1;
+        Candidate list[MAX_CANDIDATES];
+        int count = candidates(list);
+        size_t used = (size_t)snprintf(failure, sizeof failure, "no usable Python found; tried: %s",
+                                       getenv(OVERRIDE_VARIABLE) && *getenv(OVERRIDE_VARIABLE) ? ""
+                                       : OVERRIDE_VARIABLE " (not set); ");
+        for (int i = 0; i < count && !found; i++) {
+            char reason[1024];
+            if (!ask(list[i].executable, &chosen, reason, sizeof reason)) {
+                found = 1;
+                copy(chosen.executable, sizeof chosen.executable, list[i].executable);
+            } else if (used < sizeof failure)
+                used += (size_t)snprintf(failure + used, sizeof failure - used, "%s (%s): %s; ", list[i].label,
+                                         list[i].executable, reason);
+        }
+        if (!found && used < sizeof failure) snprintf(failure + used, sizeof failure - used, "%s", advice());
+    }
+    if (!found) {
+        copy(error, size, failure);
+        return -1;
+    }
+    *python = chosen;
+    return 0;
+}
+
+/* The Python a standalone FMU carries (resources/python/runtime.txt, paths relative to its folder):
+   1 and *python filled if there, with the libraries it needs beyond glibc loaded (libraries.txt,
+   dependencies first: the dynamic loader then finds them by their SONAME); 0 if the FMU carries
+   none; -1 with the reason if it cannot be loaded. */
+static int bundled_runtime(Interpreter *python, char *error, size_t size) {
+    char folder[PATH_MAX], path[PATH_MAX + 32];
+    snprintf(folder, sizeof folder, "%s/python", resources);
+    snprintf(path, sizeof path, "%s/runtime.txt", folder);
+    char *text = read_file(path);
+    if (!text) return 0;
+    Interpreter relative;
+    int status = parse_interpreter(text, &relative);
+    free(text);
+    if (status) {
+        snprintf(error, size, "%s does not name the runtime the FMU carries", path);
+        return -1;
+    }
+    memset(python, 0, sizeof *python);
+    snprintf(python->executable, sizeof python->executable, "the Python this FMU carries (%s)", folder);
+    snprintf(python->library, sizeof python->library, "%s/%s", folder, relative.library);
+    snprintf(python->home, sizeof python->home, "%s", folder);
+    snprintf(python->path, sizeof python->path, "%s/%s", folder, relative.path);
+    copy(python->version, sizeof python->version, relative.version);
+    snprintf(path, sizeof path, "%s/libraries.txt", folder);
+    char *list = read_file(path);
+    for (char *line = list ? strtok(list, "\n") : NULL; line; line = strtok(NULL, "\n")) {
+        char library[PATH_MAX + 256];
+        snprintf(library, sizeof library, "%s/%s", folder, line);
+        if (!dlopen(library, RTLD_NOW | RTLD_LOCAL)) {
+            snprintf(error, size, "cannot load %s, which the Python this FMU carries needs: %s", library, dlerror());
+            free(list);
+            return -1;
+        }
+    }
+    free(list);
+    return 1;
+}
+
+/* Python in the process: the host's, the one a standalone FMU carries, or the first interpreter of
+   the machine that can run the FMU (find_interpreter), loaded and initialised here. */
 static int ensure_python(char *error, size_t size) {
     int (*is_initialized)(void) = (int (*)(void))dlsym(RTLD_DEFAULT, "Py_IsInitialized");
     if (is_initialized && is_initialized()) return 0;  /* the host is Python: nothing to load */
     Interpreter python;
-    if (find_interpreter(&python, error, size)) return -1;
-    const char *source = getenv(OVERRIDE_VARIABLE) && *getenv(OVERRIDE_VARIABLE)
-                         ? "given by " OVERRIDE_VARIABLE : "recorded at build time";
-    char stdlib[PATH_MAX + 64];
-    snprintf(stdlib, sizeof stdlib, "%s/lib/python%s/os.py", python.home, python.version);
-    if (access(python.library, R_OK) || access(stdlib, R_OK)) {
-        snprintf(error, size, "the Python %s %s (%s) is not there: %s is missing. %s", python.version, source,
-                 python.executable, access(python.library, R_OK) ? python.library : stdlib, advice());
-        return -1;
-    }
+    int carried = bundled_runtime(&python, error, size);
+    if (carried < 0 || (!carried && find_interpreter(&python, error, size))) return -1;
+    char source[PATH_MAX + 16];
+    snprintf(source, sizeof source, "of %s", python.executable);
     void *library = dlopen(python.library, RTLD_NOW | RTLD_GLOBAL);
     if (!library) {
         snprintf(error, size, "cannot load %s, the Python %s %s: %s. %s", python.library, python.version, source,
@@ -382,13 +515,17 @@ static int ensure_python(char *error, size_t size) {
            host's environment is restored right after. No signal handlers: they are the host's. */
         char *old_home = getenv("PYTHONHOME") ? strdup(getenv("PYTHONHOME")) : NULL;
         char *old_path = getenv("PYTHONPATH") ? strdup(getenv("PYTHONPATH")) : NULL;
+        char *old_user = getenv("PYTHONNOUSERSITE") ? strdup(getenv("PYTHONNOUSERSITE")) : NULL;
         setenv("PYTHONHOME", python.home, 1);
         if (python.path[0]) setenv("PYTHONPATH", python.path, 1);
+        if (carried) setenv("PYTHONNOUSERSITE", "1", 1);  /* the user's packages must not stand in for the FMU's */
         initialize(0);
         if (old_home) setenv("PYTHONHOME", old_home, 1); else unsetenv("PYTHONHOME");
         if (old_path) setenv("PYTHONPATH", old_path, 1); else unsetenv("PYTHONPATH");
+        if (old_user) setenv("PYTHONNOUSERSITE", old_user, 1); else unsetenv("PYTHONNOUSERSITE");
         free(old_home);
         free(old_path);
+        free(old_user);
         if (!is_initialized()) {
             snprintf(error, size, "the Python %s %s (%s) did not start. %s", python.version, source, python.library,
                      advice());

@@ -7,7 +7,8 @@
  *
  * PLAN, one directive a line ('#' starts a comment):
  *
- *     fmu INSTANCE FILE.fmu            load and instantiate (in this order)
+ *     fmu INSTANCE FILE.fmu|FOLDER     load and instantiate (in this order); a FOLDER is an FMU
+ *                                      unpacked already, used where it is
  *     real|bool|string INSTANCE VR V   a parameter, set in initialization mode
  *     connect FROM VR TO VR            an output feeds an input (plain Jacobi: the outputs
  *                                      of the last communication point, held over the step)
@@ -196,9 +197,14 @@ static int read_table(const char *path) {
     } while (0)
 
 static int load(Fmu *fmu, const char *archive, const char *work) {
-    snprintf(fmu->folder, sizeof fmu->folder, "%s/%s", work, fmu->name);
-    mkdir(fmu->folder, 0755);
-    if (unzip(archive, fmu->folder)) { fprintf(stderr, "%s: cannot unzip %s\n", fmu->name, archive); return -1; }
+    struct stat unpacked;
+    if (!stat(archive, &unpacked) && S_ISDIR(unpacked.st_mode))
+        snprintf(fmu->folder, sizeof fmu->folder, "%s", archive);
+    else {
+        snprintf(fmu->folder, sizeof fmu->folder, "%s/%s", work, fmu->name);
+        mkdir(fmu->folder, 0755);
+        if (unzip(archive, fmu->folder)) { fprintf(stderr, "%s: cannot unzip %s\n", fmu->name, archive); return -1; }
+    }
     char description[8192], identifier[256] = "", guid[256] = "";
     snprintf(description, sizeof description, "%s/modelDescription.xml", fmu->folder);
     FILE *file = fopen(description, "r");

@@ -9,7 +9,8 @@ without inputs instantiated side by side with ``FMU2Slave`` and stepped in locks
 (``"stop"``, ``"step"``), each result named after it; and optionally ``"system"``: FMUs,
 parameters, connections and outputs of one configuration, co-simulated with ``FMU2Slave``
 (all four alive together) by plain fixed-step Jacobi. RESULT holds each run's outputs and
-``modules``, the top-level modules imported.
+``modules``, the top-level modules imported, and ``libpythons``, the Python runtime libraries
+mapped into the process.
 """
 
 import json
@@ -116,6 +117,8 @@ def main():
     if "system" in plan:
         results["system"] = jacobi(plan["system"])
     results["modules"] = np.array(sorted({m.split(".")[0] for m in sys.modules}))
+    with open("/proc/self/maps") as maps:  # every Python runtime library mapped into this process
+        results["libpythons"] = np.array(sorted({line.split()[-1] for line in maps if "libpython" in line}))
     np.savez(sys.argv[2], **results)
 
 

@@ -1,0 +1,182 @@
+"""The Python a standalone FMU carries: a relocatable CPython of the build's interpreter.
+
+``suspension build --standalone`` puts under each FMU's ``resources/python/``:
+
+``lib/libpython3.X.so.1.0``
+    the build interpreter's shared libpython, stripped of its symbols;
+``lib/python3.X/``
+    its standard library without what a model cannot import (tests, tkinter, idlelib,
+    ensurepip, lib2to3, the static library of ``config-*``, ``__pycache__``), and
+    ``lib-dynload`` without the modules of terminals, GUIs and databases (stripped);
+``lib/python3.X/site-packages/``
+    the third-party packages the model imports (numpy and ``numpy.libs`` for the plant and the
+    road, nothing for the actuators and controllers), without their tests and headers;
+``lib/*.so*``
+    the shared libraries those binaries need that glibc does not provide (libz, libffi, libssl,
+    ...), and ``libraries.txt``, the order in which the front library loads them (dependencies
+    first) before libpython, so that the dynamic loader finds them by their SONAME;
+``runtime.txt``
+    the library and version, as paths relative to ``resources/python``.
+
+Nothing of the build machine's paths is written: the front library resolves everything from where
+the FMU was unpacked. :func:`oldest_glibc` reads the newest GLIBC symbol version any of the binaries
+asks for, which the FMU's description states. The C++ runtime (libstdc++, libgcc_s) that pythonfmu's
+export library needs is not carried: every system with a C++ tool has it, and a second copy in a
+process is a hazard.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sysconfig
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from cosim.errors import ConfigurationError
+
+# What the standard library keeps out (folders, anywhere below it) and the lib-dynload modules left out.
+STDLIB_EXCLUDED = {"site-packages", "test", "tests", "idlelib", "tkinter", "turtledemo", "ensurepip", "lib2to3",
+                   "__pycache__", "pydoc_data"}
+DYNLOAD_EXCLUDED = ("_tkinter", "readline", "_curses", "_dbm", "_gdbm", "nis", "_sqlite3", "_test", "xxlimited",
+                    "_xxtestfuzz", "_ctypes_test", "ossaudiodev", "spwd")
+PACKAGE_EXCLUDED = {"tests", "testing", "__pycache__", "include", "f2py", "doc", "_pyinstaller"}
+PACKAGE_SUFFIXES_EXCLUDED = (".pyi", ".h", ".c", ".a", ".pxd", ".txt.in")
+# The libraries of glibc itself, which every Linux provides.
+GLIBC = {"libc.so.6", "libm.so.6", "libpthread.so.0", "libdl.so.2", "librt.so.1", "libutil.so.1", "libresolv.so.2",
+         "libanl.so.1", "ld-linux-x86-64.so.2", "libmvec.so.1", "libBrokenLocale.so.1"}
+CPP_RUNTIME = {"libstdc++.so.6", "libgcc_s.so.1"}  # see the module's description
+ROOT = "resources/python"
+
+
+@dataclass
+class Runtime:
+    """The files of a bundled runtime: name in the FMU -> source file, with its version and glibc."""
+
+    version: str  # "3.11"
+    release: str  # "3.11.7"
+    files: dict[str, Path] = field(default_factory=dict)
+    texts: dict[str, str] = field(default_factory=dict)
+
+    def with_packages(self, packages: dict[str, Path]) -> "Runtime":
+        """This runtime with the package folders ``packages`` (name -> folder) in its site-packages."""
+        files = dict(self.files)
+        site = f"{ROOT}/lib/python{self.version}/site-packages"
+        for name, folder in packages.items():
+            files.update(_package_files(folder, f"{site}/{name}"))
+        return Runtime(self.version, self.release, files, dict(self.texts))
+
+
+def is_elf(path: Path) -> bool:
+    with open(path, "rb") as handle:
+        return handle.read(4) == b"\x7fELF"
+
+
+def _needed(path: Path) -> list[str]:
+    """The NEEDED libraries of an ELF file (readelf)."""
+    output = subprocess.run(["readelf", "-d", "-W", str(path)], capture_output=True, text=True, check=True).stdout
+    return re.findall(r"\(NEEDED\)\s+Shared library: \[([^\]]+)\]", output)
+
+
+def _resolved(path: Path) -> dict[str, Path]:
+    """SONAME -> the file the dynamic loader finds for each library ``path`` needs (ldd)."""
+    output = subprocess.run(["ldd", str(path)], capture_output=True, text=True).stdout
+    return {name: Path(target) for name, target in re.findall(r"^\s*(\S+) => (/\S+)", output, re.MULTILINE)}
+
+
+def _package_files(folder: Path, prefix: str) -> dict[str, Path]:
+    files = {}
+    for path in sorted(folder.rglob("*")):
+        parts = path.relative_to(folder).parts
+        if path.is_file() and not PACKAGE_EXCLUDED.intersection(parts[:-1]) and \
+                not path.name.endswith(PACKAGE_SUFFIXES_EXCLUDED) and not path.name.endswith(".pyc"):
+            files[f"{prefix}/{'/'.join(parts)}"] = path
+    return files
+
+
+def python_runtime(staging: Path) -> Runtime:
+    """The runtime of the interpreter running this build, its binaries stripped into ``staging``.
+
+    Raises:
+        ConfigurationError: for an interpreter without a shared libpython, or without readelf,
+            ldd and strip (binutils) on the build machine.
+    """
+    for tool in ("readelf", "strip", "ldd"):
+        if shutil.which(tool) is None:
+            raise ConfigurationError(f"the standalone build needs {tool} (binutils, libc-bin) on this machine")
+    version = sysconfig.get_python_version()
+    library = Path(sysconfig.get_config_var("LIBDIR") or "") / (sysconfig.get_config_var("INSTSONAME") or "")
+    if not library.is_file() or ".so" not in library.name:
+        raise ConfigurationError(f"the standalone FMUs carry the build interpreter's shared libpython, and this one "
+                                 f"has none ({library}): build with a Python configured with --enable-shared")
+    stdlib = Path(sysconfig.get_paths()["stdlib"])
+    runtime = Runtime(version, sysconfig.get_config_var("py_version") or version)
+    runtime.files[f"{ROOT}/lib/{library.name}"] = _stripped(library, staging)
+    for path in sorted(stdlib.rglob("*")):
+        parts = path.relative_to(stdlib).parts
+        if not path.is_file() or STDLIB_EXCLUDED.intersection(parts) or parts[0].startswith("config-"):
+            continue
+        if parts[0] == "lib-dynload":
+            if path.name.startswith(DYNLOAD_EXCLUDED):
+                continue
+            path = _stripped(path, staging)
+        elif path.suffix == ".pyc":
+            continue
+        runtime.files[f"{ROOT}/lib/python{version}/{'/'.join(parts)}"] = path
+    return runtime
+
+
+def _stripped(path: Path, staging: Path) -> Path:
+    target = staging / "stripped" / path.name
+    target.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(path, target)
+    subprocess.run(["strip", "--strip-unneeded", str(target)], check=True, capture_output=True)
+    return target
+
+
+def with_system_libraries(runtime: Runtime) -> Runtime:
+    """The runtime with the libraries its binaries need beyond glibc, the C++ runtime and what it
+    carries itself, and ``libraries.txt``, their loading order (dependencies first)."""
+    files, carried = dict(runtime.files), {Path(name).name for name in runtime.files}
+    wanted: dict[str, Path] = {}
+    queue = [path for path in files.values() if is_elf(path)]
+    while queue:
+        for soname, target in _resolved(queue.pop()).items():
+            if soname in GLIBC or soname in CPP_RUNTIME or soname in carried or soname in wanted:
+                continue
+            wanted[soname] = target
+            queue.append(target)
+    order, placed = [], set()
+
+    def place(soname: str) -> None:
+        if soname in placed:
+            return
+        placed.add(soname)
+        for dependency in _needed(wanted[soname]):
+            if dependency in wanted:
+                place(dependency)
+        order.append(soname)
+    for soname in sorted(wanted):
+        place(soname)
+    for soname in order:
+        files[f"{ROOT}/lib/{soname}"] = wanted[soname]
+    texts = {**runtime.texts, f"{ROOT}/libraries.txt": "".join(f"lib/{soname}\n" for soname in order)}
+    return Runtime(runtime.version, runtime.release, files, texts)
+
+
+def runtime_text(runtime: Runtime) -> str:
+    """``resources/python/runtime.txt``: what the front library loads, relative to its folder."""
+    library = next(name for name in runtime.files if re.fullmatch(rf"{ROOT}/lib/libpython[^/]*\.so[.\d]*", name))
+    return (f"library={library[len(ROOT) + 1:]}\nhome=.\npath=lib/python{runtime.version}/site-packages\n"
+            f"version={runtime.version}\nrelease={runtime.release}\n")
+
+
+def oldest_glibc(binaries: list[Path]) -> str:
+    """The newest GLIBC_2.N symbol version any of ``binaries`` needs: the oldest glibc that runs them."""
+    newest = (2, 0)
+    for path in binaries:
+        output = subprocess.run(["readelf", "-V", "-W", str(path)], capture_output=True, text=True).stdout
+        for major, minor in re.findall(r"Name: GLIBC_(\d+)\.(\d+)", output):
+            newest = max(newest, (int(major), int(minor)))
+    return f"{newest[0]}.{newest[1]}"

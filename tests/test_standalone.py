@@ -1,0 +1,143 @@
+"""The standalone FMUs: each carries its own Python and runs on a machine without any (issue 25).
+
+Built once per session (``suspension build --standalone``, cosim.export.standalone) into a
+folder of the session. Another machine is simulated by a private mount namespace in which every
+Python of this one is hidden (pyenv, the project's venv, Debian's executables, library folders
+and libpython): the C host of tests/hosts runs each FMU from a bare environment there, one by
+one against its cross-check reference and four at a time against the master. In a Python host
+the bundled runtime is not loaded at all.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import (BARE, MODELS, PROJECT_MODULES, REPOSITORY, TOLERANCE, assert_within_peak, configuration_plan,
+                      cross_check_plan, every_python, hiding, jacobi_plan, needs_namespaces, run_host, run_script)
+from cosim import simulate
+
+SIZE_LIMIT = 40e6  # bytes: the aim for an FMU that needs only numpy
+
+
+@pytest.fixture(scope="session")
+def standalone(built, tmp_path_factory) -> Path:
+    """The standalone FMUs and their SSP, built once per session."""
+    from cosim.export.fmus import build_all
+
+    destination = tmp_path_factory.mktemp("standalone")
+    build_all(destination, progress=lambda message: None, standalone=True)
+    return destination / "standalone"
+
+
+@pytest.fixture(scope="module")
+def no_python(standalone):
+    """The command prefix of a namespace in which this machine has no Python at all (checked)."""
+    needs_namespaces()
+    folders, files = every_python()
+    wrapper = hiding(folders, files)
+    probe = subprocess.run([*wrapper, "sh", "-c", "for p in python3 python3.11 python3.12 python python3.13; do "
+                            "command -v $p && $p -c pass && echo RAN; done; find /usr/lib/python3* -mindepth 1 | head -1"],
+                           capture_output=True, text=True, env=BARE)
+    assert probe.returncode in (0, 1, 2) and "RAN" not in probe.stdout, probe.stdout + probe.stderr
+    assert "mount" not in probe.stderr and not probe.stdout.strip(), probe.stdout + probe.stderr
+    return wrapper
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_each_standalone_fmu_runs_where_there_is_no_python(c_host, no_python, standalone, tmp_path, model):
+    plan, expected, columns = cross_check_plan(model, standalone / f"{model}.fmu")
+    done, result = run_host(c_host, plan, tmp_path, BARE, no_python)
+    assert done.returncode == 0, done.stderr
+    assert_within_peak(result, expected, TOLERANCE, model, columns)
+
+
+@pytest.mark.parametrize("configuration", ["thesis-ch4-initial", "thesis-ch4-optimised-hydraulic"])
+def test_four_standalone_fmus_in_one_c_process_are_the_masters_jacobi(system, c_host, no_python, standalone,
+                                                                     tmp_path, configuration):
+    configured = configuration_plan(system, configuration)
+    fmus = {name: standalone / Path(path).name for name, path in configured["fmus"].items()}
+    plan, columns = jacobi_plan(configured, 1.0, fmus=fmus)
+    done, result = run_host(c_host, plan, tmp_path, BARE, no_python)
+    assert done.returncode == 0, done.stderr
+    master = simulate(system, configuration, stop_time=1.0, coupling="jacobi")
+    assert_within_peak(result, np.column_stack([master["time"], *(master[c] for c in columns)]), TOLERANCE,
+                       configuration, ["time", *columns])
+
+
+def test_a_standalone_fmu_moved_after_unpacking_still_runs(c_host, no_python, standalone, tmp_path):
+    """Unpacked into one folder, then the folder moved: nothing in it names where it was."""
+    unpacked = tmp_path / "unpacked"
+    with zipfile.ZipFile(standalone / "QuarterCar.fmu") as fmu:
+        fmu.extractall(unpacked)
+    for path in unpacked.rglob("*"):
+        if path.is_file() and "binaries" in path.parts or path.suffix == ".so" or ".so." in path.name:
+            path.chmod(0o755)
+    moved = unpacked.rename(tmp_path / "elsewhere")
+    plan, expected, columns = cross_check_plan("QuarterCar", standalone / "QuarterCar.fmu")
+    plan[0] = f"fmu m {moved}"
+    done, result = run_host(c_host, plan, tmp_path, BARE, no_python)
+    assert done.returncode == 0, done.stderr
+    assert_within_peak(result, expected, TOLERANCE, "QuarterCar moved", columns)
+
+
+def test_standalone_fmus_in_a_clean_python_load_no_second_interpreter(built, clean_python, standalone, tmp_path):
+    """fmpy in a Python that has never seen the project: the host's interpreter runs the standalone
+    FMUs (their Python is not loaded) and the results equal the default FMUs' bit for bit."""
+    from conftest import FMUS
+    from cosim import __version__
+    from cosim.export.cross_check import STEP, STOP, folder
+
+    runs = []
+    for model in ("QuarterCar", "LinearActuator", "FeedbackController"):
+        inputs = folder(FMUS / "cross-check", model, __version__) / f"{model}_in.csv"
+        for label, fmu in (("standalone", standalone / f"{model}.fmu"), ("default", FMUS / f"{model}.fmu")):
+            runs.append([f"{model} {label}", str(fmu), str(inputs) if inputs.is_file() else None, STOP, STEP])
+    results = run_script(clean_python, {"simulate": runs}, tmp_path)
+    for model in ("QuarterCar", "LinearActuator", "FeedbackController"):
+        assert np.array_equal(results[f"{model} standalone"], results[f"{model} default"]), model
+    libraries = [str(p) for p in results["libpythons"]]
+    assert len(libraries) <= 1 and not any("resources/python" in p for p in libraries), libraries
+    assert not PROJECT_MODULES & set(results["modules"])
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_fmpy_validates_each_standalone_fmu_and_it_says_what_it_needs(standalone, model):
+    from fmpy.validation import validate_fmu
+
+    fmu = standalone / f"{model}.fmu"
+    assert validate_fmu(str(fmu)) == []
+    with zipfile.ZipFile(fmu) as archive:
+        description = archive.read("modelDescription.xml").decode()
+        texts = {name: archive.read(name).decode() for name in archive.namelist()
+                 if name.endswith(".txt") and name.startswith("resources/") and "/python/lib/" not in name}
+    assert 'needsExecutionTool="false"' in description
+    assert re.search(r"Standalone: carries CPython 3\.\d+\.\d+.*linux64, glibc 2\.\d+ or newer", description)
+    build_paths = [str(REPOSITORY), sys.base_prefix, sys.prefix, str(Path.home())]
+    for name, text in texts.items():  # interpreter.txt, runtime.txt, libraries.txt, requirements ...
+        assert not any(path in text for path in build_paths), (name, text)
+    assert fmu.stat().st_size < SIZE_LIMIT, f"{model}: {fmu.stat().st_size / 1e6:.1f} MB"
+
+
+def test_the_default_fmus_keep_needing_a_python(built):
+    from conftest import FMUS
+
+    with zipfile.ZipFile(FMUS / "QuarterCar.fmu") as archive:
+        assert 'needsExecutionTool="true"' in archive.read("modelDescription.xml").decode()
+        assert not any(name.startswith("resources/python/") for name in archive.namelist())
+
+
+def test_the_standalone_ssp_runs_its_configurations(standalone):
+    """The standalone SSP in this project's master: the same system as the default one."""
+    from cosim import load_system
+
+    with load_system(standalone / "ActiveSuspension.ssp") as system:
+        result = simulate(system, "thesis-ch4-initial", stop_time=0.3)
+    assert shutil.which("true") and result["plant.body.z"][-1] > 0.0
