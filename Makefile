@@ -6,7 +6,9 @@ BIN := $(VENV)/bin
 INSTALLED := $(VENV)/.installed
 BUILT := fmus/.built
 
-.PHONY: run test build clean
+STANDALONE := fmus/standalone/.built
+
+.PHONY: run test build standalone clean
 
 run: $(BUILT)
 	$(BIN)/suspension report --out-dir out
@@ -27,6 +29,15 @@ $(BUILT): $(INSTALLED)
 	touch $@
 
 -include $(BUILT).d
+
+# FMUs that carry their own Python, for machines without one (fmus/standalone/)
+standalone: $(STANDALONE)
+
+$(STANDALONE): $(INSTALLED)
+	$(BIN)/suspension build --standalone --dependencies $@
+	touch $@
+
+-include $(STANDALONE).d
 
 clean:
 	rm -rf fmus out

@@ -40,7 +40,7 @@ from cosim.errors import ConfigurationError
 STDLIB_EXCLUDED = {"site-packages", "test", "tests", "idlelib", "tkinter", "turtledemo", "ensurepip", "lib2to3",
                    "__pycache__", "pydoc_data"}
 DYNLOAD_EXCLUDED = ("_tkinter", "readline", "_curses", "_dbm", "_gdbm", "nis", "_sqlite3", "_test", "xxlimited",
-                    "_xxtestfuzz", "_ctypes_test", "ossaudiodev", "spwd")
+                    "_crypt", "_xxtestfuzz", "_ctypes_test", "ossaudiodev", "spwd")
 PACKAGE_EXCLUDED = {"tests", "testing", "__pycache__", "include", "f2py", "doc", "_pyinstaller"}
 PACKAGE_SUFFIXES_EXCLUDED = (".pyi", ".h", ".c", ".a", ".pxd", ".txt.in")
 # The libraries of glibc itself, which every Linux provides.
