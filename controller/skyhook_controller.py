@@ -94,10 +94,10 @@ class SkyhookController:
         """(i', i'') from the sensors' first and second derivatives."""
         if self.on(sensors):
             return linear_current(self._gains, rates), linear_current(self._gains, second)
-        return self._cancellation(rates), self._cancellation(second)
+        scale = self.parameters.cancelled_damping / self.parameters.actuator_gain
+        return scale * linear_current(STROKE_VELOCITY, rates), scale * linear_current(STROKE_VELOCITY, second)
 
-    def _cancellation(self, values: tuple[float, ...]) -> float:
-        """C_c Y' / G_nom (or its derivative, from the sensors' derivatives): the current of the
-        cancellation alone."""
+    def _cancellation(self, sensors: tuple[float, ...]) -> float:
+        """C_c Y' / G_nom: the current of the cancellation alone."""
         p = self.parameters
-        return p.cancelled_damping * linear_current(STROKE_VELOCITY, values) / p.actuator_gain
+        return p.cancelled_damping * linear_current(STROKE_VELOCITY, sensors) / p.actuator_gain
