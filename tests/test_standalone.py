@@ -123,6 +123,10 @@ def test_fmpy_validates_each_standalone_fmu_and_it_says_what_it_needs(standalone
     build_paths = [str(REPOSITORY), sys.base_prefix, sys.prefix, str(Path.home())]
     for name, text in texts.items():  # interpreter.txt, runtime.txt, libraries.txt, requirements ...
         assert not any(path in text for path in build_paths), (name, text)
+    with zipfile.ZipFile(fmu) as archive:  # nor in any file at all, binaries included
+        named = [name for name in archive.namelist()
+                 if any(path.encode() in archive.read(name) for path in (str(REPOSITORY), sys.base_prefix))]
+    assert named == [], named[:5]
     assert fmu.stat().st_size < SIZE_LIMIT, f"{model}: {fmu.stat().st_size / 1e6:.1f} MB"
 
 

@@ -123,16 +123,41 @@ def python_runtime(staging: Path) -> Runtime:
             path = _stripped(path, staging)
         elif path.suffix == ".pyc":
             continue
+        elif path.name.startswith("_sysconfigdata"):  # the build's paths, data that nothing here reads
+            path = _relocated_text(path, staging)
         runtime.files[f"{ROOT}/lib/python{version}/{'/'.join(parts)}"] = path
     return runtime
 
 
 def _stripped(path: Path, staging: Path) -> Path:
+    """A copy of the binary ``path`` without its symbols and without the build's prefix (see _scrubbed)."""
     target = staging / "stripped" / path.name
     target.parent.mkdir(parents=True, exist_ok=True)
     shutil.copy2(path, target)
     subprocess.run(["strip", "--strip-unneeded", str(target)], check=True, capture_output=True)
+    return _scrubbed(target)
+
+
+def _relocated_text(path: Path, staging: Path) -> Path:
+    """A copy of the text file ``path`` with the build interpreter's prefix written as the FMU's
+    folder of its Python, ``resources/python``."""
+    target = staging / "relocated" / path.name
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_text(path.read_text().replace(sysconfig.get_config_var("prefix"), ROOT))
     return target
+
+
+def _scrubbed(path: Path) -> Path:
+    """``path`` with every occurrence of the build interpreter's prefix overwritten in place by
+    "$ORIGIN" and NULs, the same length: the RUNPATH of the interpreter's own binaries (which pyenv
+    points at its prefix) then names the binary's own folder, and libpython's compiled-in default
+    prefix, which the front library never lets it use (it always sets PYTHONHOME), names nothing of
+    the build machine."""
+    prefix = sysconfig.get_config_var("prefix").encode()
+    data = path.read_bytes()
+    if prefix in data:
+        path.write_bytes(data.replace(prefix, b"$ORIGIN".ljust(len(prefix), b"\0")))
+    return path
 
 
 def with_system_libraries(runtime: Runtime) -> Runtime:
