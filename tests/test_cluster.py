@@ -23,7 +23,8 @@ from pathlib import Path
 
 import pytest
 
-from conftest import FMUS, REPOSITORY, SSP, run_cli
+from conftest import CLI, FMUS, REPOSITORY, SSP, run_cli
+from cosim.analysis.tradeoff import run_tradeoff
 
 DASK = Path(sys.executable).parent / "dask"
 pytestmark = pytest.mark.skipif(os.geteuid() != 0 or shutil.which("unshare") is None,
@@ -127,20 +128,33 @@ def test_a_sweep_on_the_cluster_gives_the_in_process_table(cluster, tmp_path):
 
 
 def test_a_tradeoff_on_the_cluster_gives_the_in_process_table(cluster, tmp_path):
-    arguments = ("tradeoff", "--ssp", str(SSP), "--families", "passive", "--period", "100", "--no-cache")
-    _cli(*arguments, "--workers", "1", "--out-dir", "local", cwd=tmp_path)
-    _cli(*arguments, "--scheduler", cluster, "--out-dir", "remote", cwd=tmp_path)
+    """A small family (the passive car's five dampers, no marked designs) on a 100 m road."""
+    from cosim.analysis.parallel import Engine
+    from cosim.analysis.random_road import RandomRoad
+    from cosim.analysis.tables import write_table
+
+    road = RandomRoad(period=100.0)
+    for name, engine in (("local", Engine(1)), ("remote", Engine(scheduler=cluster))):
+        with engine:
+            rows = run_tradeoff(SSP, road, ["passive"], engine, progress=False, marked=False)
+        write_table(rows, tmp_path / name, "tradeoff")
     local = (tmp_path / "local" / "tradeoff.csv").read_text()
-    assert (tmp_path / "remote" / "tradeoff.csv").read_text() == local and local.count(",ok,") >= 5
+    assert (tmp_path / "remote" / "tradeoff.csv").read_text() == local and local.count(",ok,") == 5
 
 
 def test_an_asymmetric_map_on_the_cluster_gives_the_in_process_table(cluster, tmp_path):
-    arguments = ("asymmetric-map", "--ssp", str(SSP), "--c3", "-200", "-100", "--c6", "400", "700", "--limits",
-                 "none")
-    _cli(*arguments, "--workers", "1", "--out-dir", "local", cwd=tmp_path)
-    _cli(*arguments, "--scheduler", cluster, "--out-dir", "remote", cwd=tmp_path)
-    local = (tmp_path / "local" / "asymmetric_map.csv").read_text()
-    assert (tmp_path / "remote" / "asymmetric_map.csv").read_text() == local and len(local.splitlines()) == 5
+    """A 2 x 2 grid; the in-process map runs meanwhile in a command of its own."""
+    arguments = ["asymmetric-map", "--ssp", str(SSP), "--c3", "-200", "-100", "--c6", "400", "700", "--limits",
+                 "none"]
+    local = subprocess.Popen([str(CLI), *arguments, "--workers", "1", "--out-dir", str(tmp_path / "local")],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _cli(*arguments, "--scheduler", cluster, "--out-dir", "remote", cwd=tmp_path)
+    finally:
+        _, errors = local.communicate(timeout=600)
+    assert local.returncode == 0, errors
+    expected = (tmp_path / "local" / "asymmetric_map.csv").read_text()
+    assert (tmp_path / "remote" / "asymmetric_map.csv").read_text() == expected and len(expected.splitlines()) == 5
 
 
 def test_a_worker_of_another_version_stops_the_study_before_its_cases(built, tmp_path):

@@ -127,11 +127,11 @@ def run_case(system, case: Case, road: RandomRoad, step_size: float = STEP) -> d
 
 
 def run_tradeoff(ssp: Path, road: RandomRoad, families: Iterable[str] = FAMILIES, engine: Engine | None = None,
-                 cache: Path | None = None, progress: bool = True) -> list[dict[str, Any]]:
-    """Every case's row, in case order; with ``cache`` (a folder), a study of the same SSP, road and
-    cases is read back instead of run again."""
+                 cache: Path | None = None, progress: bool = True, marked: bool = True) -> list[dict[str, Any]]:
+    """Every case's row, in case order (``marked``: with the thesis's and the shipped designs);
+    with ``cache`` (a folder), a study of the same SSP, road and cases is read back instead of run again."""
     system = loaded_system(ssp)
-    cases = family_cases(system, road, families)
+    cases = family_cases(system, road, families, marked)
     settings = {"version": _CACHE_VERSION, "ssp": file_digest(ssp), "road": road.overrides(), "step": STEP,
                 "warmup": WARMUP, "cases": [(c.family, c.label, c.configuration, sorted(c.overrides.items()))
                                             for c in cases]}
