@@ -86,7 +86,7 @@ def main() -> None:
     print(f"{len(all_cases)} cases of 3 s at 1 ms")
     print(f"{'engine':34s} {'wall [s]':>9s} {'sent [MB]':>10s}  table")
     for label, (seconds, rows, sent) in runs.items():
-        print(f"{label:34s} {seconds:9.2f} {sent / 1e6:10.3f}  {'equal' if rows == reference else 'DIFFERS'}")
+        print(f"{label:34s} {seconds:9.2f} {sent / 1e6:10.3f}  {'equal' if repr(rows) == repr(reference) else 'DIFFERS'}")
 
 
 if __name__ == "__main__":

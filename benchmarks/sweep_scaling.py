@@ -42,7 +42,7 @@ def main() -> None:
         start = time.perf_counter()
         parallel = run_sweep(SSP, all_cases=all_cases, scheduler=cluster.scheduler_address, **options)
         parallel_time = time.perf_counter() - start
-    same = all(a == b for a, b in zip(serial, parallel))
+    same = repr(serial) == repr(parallel)  # by their text: the NaN cells (no hydraulic power) compare equal
     print(f"{len(all_cases)} cases of {arguments.stop_time:g} s at 1 ms")
     print(f"serial           {serial_time:7.2f} s  ({serial_time / len(all_cases) * 1000:.1f} ms per case)")
     print(f"{arguments.workers} Dask workers   {parallel_time:7.2f} s")
