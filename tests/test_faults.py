@@ -73,32 +73,41 @@ def test_a_failing_fmu_stops_the_master(faulty_ssp, instances, kind, component, 
 @pytest.mark.parametrize("status, label", [(2, "discard"), (3, "error"), (4, "fatal")])
 @pytest.mark.parametrize("call", ["fmi2DoStep", "fmi2GetReal"])
 def test_each_error_status_of_each_call_stops_the_master(built, instances, monkeypatch, status, label, call):
-    """fmi2Error cannot come from a pythonfmu FMU, so the statuses are injected where the
-    master calls the FMU's C functions: the plant's doStep or getReal from t = 0.05 s."""
-    clock = {"time": 0.0}
-    stepper, direct = FmuInstance.stepper, FmuInstance._direct
+    """fmi2Error cannot come from a pythonfmu FMU, so the statuses are injected where the master's
+    step engine calls the FMU's C functions: the plant's doStep or getReal from t = 0.05 s, through
+    C-callable wrappers in place of the library's functions."""
+    import ctypes
+    from ctypes import POINTER, c_double, c_int, c_size_t, c_uint, c_void_p
 
-    def failing(function, instance):
-        def call_it(*args):
-            if instance.name == "plant" and clock["time"] >= FAULT_TIME - 1e-12:
-                return status
-            return function(*args)
-        return call_it
+    do_step_type = ctypes.CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_int)
+    get_real_type = ctypes.CFUNCTYPE(c_int, c_void_p, POINTER(c_uint), c_size_t, POINTER(c_double))
+    clock, wrappers, original = {"time": 0.0}, [], FmuInstance.function_address
 
-    def patched_direct(self, name, typed=True):  # the C functions of the per-step calls
-        function = direct(self, name, typed)
-        return failing(function, self) if name == call else function
+    def failing(self, name):
+        address = original(self, name)
+        if self.name != "plant" or name not in ("fmi2DoStep", "fmi2GetReal"):
+            return address
+        if name == "fmi2DoStep":
+            real_step = do_step_type(address)
 
-    def patched_stepper(self):
-        step = stepper(self)
+            def do_step(component, time, step_size, flag):
+                clock["time"] = time + step_size if call == "fmi2GetReal" else time
+                if call == name and clock["time"] >= FAULT_TIME - 1e-12:
+                    return status
+                return real_step(component, time, step_size, flag)
+            wrapper = do_step_type(do_step)
+        else:
+            real_get = get_real_type(address)
 
-        def do_step(time, step_size):
-            clock["time"] = time + step_size if call == "fmi2GetReal" else time
-            step(time, step_size)
-        return do_step
+            def get_real(component, vr, n, value):
+                if call == name and clock["time"] >= FAULT_TIME - 1e-12:
+                    return status
+                return real_get(component, vr, n, value)
+            wrapper = get_real_type(get_real)
+        wrappers.append(wrapper)  # alive as long as the engine may call it
+        return ctypes.cast(wrapper, c_void_p).value
 
-    monkeypatch.setattr(FmuInstance, "_direct", patched_direct)
-    monkeypatch.setattr(FmuInstance, "stepper", patched_stepper)
+    monkeypatch.setattr(FmuInstance, "function_address", failing)
     with load_system(SSP) as system:
         with pytest.raises(SimulationError) as caught:
             simulate(system, "thesis-ch4-optimised", stop_time=0.2)

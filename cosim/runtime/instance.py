@@ -43,12 +43,22 @@ class FmuFailure(SuspensionError, RuntimeError):
 # that lives as long as the process, and messages are routed by the instance name the FMU
 # reports with each message.
 _LOG_ROUTES: dict[str, list] = {}
+# and the errors each instance logged, counted where the compiled step engine sees them (cosim.runtime.engine)
+_ERROR_COUNTS: dict[str, ctypes.c_long] = {}
+
+
+def _is_reason(status: int, text: str) -> bool:
+    """Whether a logged message fails the call it came with: an error, other than pythonfmu's
+    generic "Fatal py exception" line (the FMU logs the reason itself)."""
+    return status >= 3 and "Fatal py exception" not in text
 
 
 def _route_log_message(environment, instance, status, category, message):
     name = instance.decode("utf-8", "replace") if instance else ""
     text = message.decode("utf-8", "replace") if message else ""
     _LOG_ROUTES.setdefault(name, []).append((status, text))
+    if _is_reason(status, text) and name in _ERROR_COUNTS:
+        _ERROR_COUNTS[name].value += 1
 
 
 def _make_callbacks() -> fmi2CallbackFunctions:
@@ -93,8 +103,10 @@ class FmuInstance:
         self.name = component.name
         self.component = component
         self.messages: list[tuple[int, str]] = []
+        self.errors = ctypes.c_long(0)  # errors logged, for the compiled step engine
         self._references = {n: v.valueReference for n, v in component.variables.items()}
         _LOG_ROUTES[component.name] = self.messages
+        _ERROR_COUNTS[component.name] = self.errors
         self._alive = False
         self._usable = True
         self._fatal = False
@@ -109,6 +121,7 @@ class FmuInstance:
     def reset(self) -> None:
         """Return to the instantiated state (fmi2Reset): default parameters, as new."""
         _LOG_ROUTES[self.name] = self.messages  # another instance of this name may have taken the route
+        _ERROR_COUNTS[self.name] = self.errors
         self.messages.clear()
         self._call("fmi2Reset", self._fmu.reset)
 
@@ -140,7 +153,7 @@ class FmuInstance:
         except Exception as error:  # fmpy raises FMICallException or plain Exception
             status = getattr(error, "status", -1)
             fallback = str(error)
-        reasons = [m for s, m in self.messages[start:] if s >= 3 and "Fatal py exception" not in m]
+        reasons = [m for s, m in self.messages[start:] if _is_reason(s, m)]
         if status is None and not reasons:
             return value
         self._fail(function, status, reasons, fallback if status is not None else "", when)
@@ -185,9 +198,28 @@ class FmuInstance:
     # fails the call exactly as _call does.
 
     def _checked(self, function: str, status: int, start: int, when: str = "") -> None:
-        reasons = [m for s, m in self.messages[start:] if s >= 3 and "Fatal py exception" not in m]
+        reasons = [m for s, m in self.messages[start:] if _is_reason(s, m)]
         if status > 1 or reasons:
             self._fail(function, status if status > 1 else None, reasons, f"status {status}", when)
+
+    def fail_after(self, function: str, status: int | None, start: int, when: str = "") -> None:
+        """Raise the FmuFailure of a call made elsewhere (the compiled step engine) that returned
+        ``status`` (None: fmi2OK, with an error logged since message ``start``)."""
+        reasons = [m for s, m in self.messages[start:] if _is_reason(s, m)]
+        self._fail(function, status, reasons, f"status {status}", when)
+
+    # What the compiled step engine calls directly (cosim.runtime.engine).
+
+    def value_reference(self, name: str) -> int:
+        return self._references[name]
+
+    def function_address(self, name: str) -> int:
+        """The address of the FMU library's FMI function ``name``."""
+        return ctypes.cast(getattr(self._fmu.dll, name), ctypes.c_void_p).value
+
+    def component_address(self) -> int:
+        """The fmi2Component of this instance."""
+        return ctypes.c_void_p(self._fmu.component).value
 
     def stepper(self) -> Callable[[float, float], None]:
         """A fast ``do_step(time, step_size)``."""

@@ -24,7 +24,9 @@ derivatives of the inputs the output depends on directly.
 
 In every scheme an output with direct feed-through is read only after its inputs have
 been set (``jacobi`` excepted), so the plant's accelerations see the actuator force of
-the same instant. An algebraic loop is reported, not run. Time is ``t0 + k h`` from an
+the same instant. The steps run on the compiled engine (cosim.runtime.engine), which makes the
+prepared calls in the same order on the same rows: results equal to the Python loop's bit
+for bit (tests/test_engine.py). An algebraic loop is reported, not run. Time is ``t0 + k h`` from an
 integer counter. Result columns are the outputs, then the exchanged derivatives
 ``instance.der(output)``, ``instance.der(der(output))`` of the scheme.
 
@@ -46,6 +48,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from cosim.errors import ConfigurationError, ParameterError, SimulationError
+from cosim.runtime.engine import NOT_FINITE, Prepared, run_steps
 from cosim.runtime.instance import FmuFailure, FmuInstance
 from cosim.runtime.parameters import qualified, resolve_parameters
 from cosim.runtime.pool import pool_of
@@ -227,7 +230,7 @@ def _check_parameters(instances: dict[str, FmuInstance], parameters: dict[str, d
 def _run_propagated(instances: dict[str, FmuInstance], operations: list[Operation], run: Run) -> None:
     """Initial values and every communication point propagated in dependency order (every
     scheme but Jacobi)."""
-    data, steps, stride, step_size, progress = run.data, run.steps, run.stride, run.step_size, run.progress
+    data = run.data
     calls = [(operation.reads, fast_call(instances[operation.instance], operation), operation.slots)
              for operation in operations]
     try:
@@ -236,28 +239,8 @@ def _run_propagated(instances: dict[str, FmuInstance], operations: list[Operatio
             instance.exit_initialization()
     except FmuFailure as failure:
         raise ParameterError([failure.reason]) from None
-    steppers = [instance.stepper() for instance in instances.values()]
-    start_time, k = run.start_time, 0
-    row = data[0].copy()  # the communication point being propagated; every stride-th is recorded
-    try:
-        for k in range(steps):
-            for do_step in steppers:
-                do_step(start_time + k * step_size, step_size)  # Python floats: faster through ctypes
-            row[0] = start_time + (k + 1) * step_size
-            for is_get, call, slots in calls:  # _propagate, on the fast calls
-                if is_get:
-                    row.put(slots, call())
-                else:
-                    call(row, slots)
-            if not math.isfinite(row.sum()):
-                raise NonFiniteOutput(k, row)
-            if (k + 1) % stride == 0:
-                data[(k + 1) // stride, 1:] = row[1:]
-            if progress is not None:
-                progress(k + 1, steps)
-    except FmuFailure as failure:
-        failure.completed = k  # rows 0..k are whole: the step from t_k or the point t_k+1 failed
-        raise
+    # the communication point being propagated; every stride-th is recorded
+    step_loop(list(instances.values()), operations, run, False, data[0].copy(), None)
 
 
 def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], run: Run) -> None:
@@ -267,7 +250,7 @@ def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], 
     outputs, then get every output". Each step: set every input from the outputs of the
     previous communication point, step every FMU, get every output.
     """
-    data, steps, stride, step_size, progress = run.data, run.steps, run.stride, run.step_size, run.progress
+    data = run.data
     sets = [(fast_call(instances[o.instance], o), o.slots) for o in per_instance(operations, SET)]
     gets = [(fast_call(instances[o.instance], o), o.slots) for o in per_instance(operations, GET)]
     row = data[0]
@@ -285,28 +268,21 @@ def _run_jacobi(instances: dict[str, FmuInstance], operations: list[Operation], 
             row[slots] = call()
     except FmuFailure as failure:
         raise ParameterError([failure.reason]) from None
-    steppers = [instance.stepper() for instance in instances.values()]
-    start_time, k = run.start_time, 0
-    previous, row = data[0].copy(), data[0].copy()  # the last communication point and the one being read
-    try:
-        for k in range(steps):
-            for call, slots in sets:
-                call(previous, slots)
-            for do_step in steppers:
-                do_step(start_time + k * step_size, step_size)
-            row[0] = start_time + (k + 1) * step_size
-            for call, slots in gets:
-                row.put(slots, call())
-            if not math.isfinite(row.sum()):
-                raise NonFiniteOutput(k, row)
-            if (k + 1) % stride == 0:
-                data[(k + 1) // stride, 1:] = row[1:]
-            previous, row = row, previous
-            if progress is not None:
-                progress(k + 1, steps)
-    except FmuFailure as failure:
-        failure.completed = k
-        raise
+    # the last communication point and the one being read
+    step_loop(list(instances.values()), per_instance(operations, SET) + per_instance(operations, GET), run, True,
+              data[0].copy(), data[0].copy())
+
+
+def step_loop(instances: list[FmuInstance], calls: list[Operation], run: Run, jacobi: bool, row: np.ndarray,
+              previous: np.ndarray | None) -> None:
+    """Every communication step of the run on the compiled engine (cosim.runtime.engine): the
+    ``calls`` of each point in order on ``row`` (``jacobi``: its sets from ``previous``, the point
+    before). Raises FmuFailure (its ``completed`` the last whole point) or NonFiniteOutput."""
+    prepared = Prepared(instances, calls, jacobi, len(row))
+    outcome, k = run_steps(prepared, row, previous, run.data, run.steps, run.stride, run.start_time, run.step_size,
+                           run.progress)
+    if outcome == NOT_FINITE:
+        raise NonFiniteOutput(k, row)
 
 
 def fast_call(instance: FmuInstance, operation: Operation):
