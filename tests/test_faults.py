@@ -70,18 +70,26 @@ def test_a_failing_fmu_stops_the_master(faulty_ssp, instances, kind, component, 
     _assert_stopped_cleanly(caught.value, instances, component)
 
 
-@pytest.mark.parametrize("status, label", [(2, "discard"), (3, "error"), (4, "fatal")])
+@pytest.mark.parametrize("status, label", [(2, "discard"), (3, "error"), (4, "fatal"), (0, "error (logged)")])
 @pytest.mark.parametrize("call", ["fmi2DoStep", "fmi2GetReal"])
 def test_each_error_status_of_each_call_stops_the_master(built, instances, monkeypatch, status, label, call):
     """fmi2Error cannot come from a pythonfmu FMU, so the statuses are injected where the master's
     step engine calls the FMU's C functions: the plant's doStep or getReal from t = 0.05 s, through
-    C-callable wrappers in place of the library's functions."""
+    C-callable wrappers in place of the library's functions. Status 0 with an error logged (as the
+    FMUs report a refused value) fails the call as well."""
     import ctypes
     from ctypes import POINTER, c_double, c_int, c_size_t, c_uint, c_void_p
 
     do_step_type = ctypes.CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_int)
     get_real_type = ctypes.CFUNCTYPE(c_int, c_void_p, POINTER(c_uint), c_size_t, POINTER(c_double))
     clock, wrappers, original = {"time": 0.0}, [], FmuInstance.function_address
+
+    def injected(instance, real_status: int) -> int:
+        """The injected status; 0: an error logged as the FMU's logger would, the call itself fine."""
+        if status == 0:
+            instance.messages.append((3, "plant: injected error logged with fmi2OK"))
+            instance.errors.value += 1
+        return status
 
     def failing(self, name):
         address = original(self, name)
@@ -93,7 +101,7 @@ def test_each_error_status_of_each_call_stops_the_master(built, instances, monke
             def do_step(component, time, step_size, flag):
                 clock["time"] = time + step_size if call == "fmi2GetReal" else time
                 if call == name and clock["time"] >= FAULT_TIME - 1e-12:
-                    return status
+                    return injected(self, real_step(component, time, step_size, flag))
                 return real_step(component, time, step_size, flag)
             wrapper = do_step_type(do_step)
         else:
@@ -101,7 +109,7 @@ def test_each_error_status_of_each_call_stops_the_master(built, instances, monke
 
             def get_real(component, vr, n, value):
                 if call == name and clock["time"] >= FAULT_TIME - 1e-12:
-                    return status
+                    return injected(self, real_get(component, vr, n, value))
                 return real_get(component, vr, n, value)
             wrapper = get_real_type(get_real)
         wrappers.append(wrapper)  # alive as long as the engine may call it

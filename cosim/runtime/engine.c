@@ -47,7 +47,7 @@ typedef struct {
     SetReal *set_real;
     GetDerivatives *get_derivatives;
     SetDerivatives *set_derivatives;
-    const volatile long *error_counts;  /* per FMU: errors logged so far */
+    const volatile long *const *error_counts;  /* per FMU: the count of errors it logged so far */
     int calls;
     const Call *call;
     int jacobi;
@@ -86,7 +86,7 @@ static int invoke(const Schedule *s, const Call *c, double *row) {
 /* 0, or the failure of FMU f's last call (status, or -1 for an error logged with fmi2OK). */
 static int failed(const Schedule *s, int f, int status, long before, int *reported) {
     if (status > 1) { *reported = status; return 1; }
-    if (s->error_counts[f] != before) { *reported = -1; return 1; }
+    if (*s->error_counts[f] != before) { *reported = -1; return 1; }
     return 0;
 }
 
@@ -94,7 +94,7 @@ static int call_all(const Schedule *s, int from_kind, double *row, long k, Stop 
     for (int i = 0; i < s->calls; i++) {
         const Call *c = &s->call[i];
         if (from_kind >= 0 && (c->kind == SET || c->kind == SET_DERIVATIVES) != from_kind) continue;
-        long before = s->error_counts[c->fmu];
+        long before = *s->error_counts[c->fmu];
         int status = invoke(s, c, row);
         if (failed(s, c->fmu, status, before, &stop->status)) {
             stop->step = k; stop->fmu = c->fmu; stop->call = i;
@@ -106,7 +106,7 @@ static int call_all(const Schedule *s, int from_kind, double *row, long k, Stop 
 
 static int step_all(const Schedule *s, double time, double h, long k, Stop *stop) {
     for (int f = 0; f < s->fmus; f++) {
-        long before = s->error_counts[f];
+        long before = *s->error_counts[f];
         int status = s->do_step[f](s->components[f], time, h, 1);
         if (failed(s, f, status, before, &stop->status)) {
             stop->step = k; stop->fmu = f; stop->call = -1;
