@@ -32,6 +32,7 @@ from cosim.runtime.instance import FmuFailure
 from cosim.runtime.schedule import GET, GET_DERIVATIVES, SET, SET_DERIVATIVES, Operation, base_name, derivative_order
 
 SOURCE = Path(__file__).with_name("engine.c")
+HEADER = SOURCE.with_suffix(".h")
 CHUNK = 1000  # steps per call into the engine: about 0.1 s, for progress and Ctrl-C
 _KINDS = {GET: 0, SET: 1, GET_DERIVATIVES: 2, SET_DERIVATIVES: 3}
 _FUNCTIONS = {GET: "fmi2GetReal", SET: "fmi2SetReal", GET_DERIVATIVES: "fmi2GetRealOutputDerivatives",
@@ -69,7 +70,7 @@ def library() -> ctypes.PyDLL:
     Raises:
         ConfigurationError: without a C compiler, or if the source does not compile.
     """
-    digest = hashlib.sha256(SOURCE.read_bytes()).hexdigest()[:16]
+    digest = hashlib.sha256(SOURCE.read_bytes() + HEADER.read_bytes()).hexdigest()[:16]
     target = _cache_folder() / f"engine-{digest}.so"
     if not target.is_file():
         target.parent.mkdir(parents=True, exist_ok=True)
