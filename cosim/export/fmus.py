@@ -1,8 +1,9 @@
 """Build the FMUs and pack them with the SSDs and the configurations into the SSP archive.
 
-``suspension build`` writes ``fmus/<Model>.fmu`` for each component and
+``suspension build`` writes ``fmus/<Model>.fmu`` for each component,
 ``fmus/ActiveSuspension.ssp``: SystemStructure.ssd (bound to ``passive``) and one variant
-SSD per configuration at the root, FMUs and .ssv files under ``resources/``. Every file is
+SSD per configuration at the root, FMUs and .ssv files under ``resources/``, and
+``fmus/ActiveSuspensionSystem.fmu``, the whole system as one FMU (cosim.export.system_fmu). Every file is
 written to a temporary name and renamed when complete, so an interrupted build never
 leaves a half-written archive.
 
@@ -51,17 +52,19 @@ from cosim.export.front import (EXPORT_LIBRARY, EXPORT_SOURCE, FRONT_SOURCE, INT
                                 interpreter_record)
 from cosim.export.standalone import (ROOT, Runtime, is_elf, oldest_glibc, python_runtime, runtime_text,
                                      with_system_libraries)
+from cosim.export.system_fmu import MODEL as SYSTEM_MODEL, SOURCE as SYSTEM_SOURCE, build_system_fmu
 from cosim.errors import ConfigurationError
 from cosim.files import atomic_output
 from cosim.paths import SSP_NAME, built_folder, ssp_sources
 from cosim.runtime.configurations import COMPONENT_CHOICES, component_choices
+from cosim.runtime.engine import HEADER, SOURCE as ENGINE_SOURCE
 from cosim.runtime.system import BUILT_GUID
 from fmu_runtime import __version__
 from fmu_runtime.declarations import DERIVATIVE_ORDER, INPUT, derivative_name
 
 # pythonfmu's modules that run inside an FMU.
 PYTHONFMU_RUNTIME = ("_version", "default_experiment", "enums", "fmi2slave", "logmsg", "osutil", "variables")
-FIXED_INPUTS = (FRONT_SOURCE, INTERPRETER_QUERY, EXPORT_SOURCE)  # read by every build, besides the sources
+FIXED_INPUTS = (FRONT_SOURCE, INTERPRETER_QUERY, EXPORT_SOURCE, SYSTEM_SOURCE, ENGINE_SOURCE, HEADER)  # read by every build, besides the sources
 MODEL_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True, "canInterpolateInputs": True}
 
 
@@ -359,11 +362,13 @@ def build_all(destination: Path | None = None, progress=print, python: str | Non
             fmus.append(build_fmu(component, destination, front, interpreter, progress))
     progress(f"packing {destination / SSP_NAME}")
     ssp = pack_ssp(fmus, destination, source)
+    progress(f"building {destination / SYSTEM_MODEL}.fmu, the whole system as one FMU")
+    system = build_system_fmu(ssp, destination)
     progress(f"writing the FMI cross-check files under {destination / 'cross-check'}")
     for fmu in fmus:
         write_cross_check(fmu, destination / "cross-check", __version__)
     _write_dependencies(dependencies, source, progress)
-    return [*fmus, ssp]
+    return [*fmus, ssp, system]
 
 
 STANDALONE_FOLDER = "standalone"

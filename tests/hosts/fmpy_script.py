@@ -3,8 +3,9 @@ this project (the tests run it in a clean environment). Standard library, NumPy 
 
     python fmpy_script.py PLAN.json RESULT.npz
 
-PLAN has ``"simulate"``: a list of [name, fmu, input CSV or null, stop, step] run one
-after the other with ``fmpy.simulate_fmu``; optionally ``"together"``: {name: fmu} of FMUs
+PLAN has ``"simulate"``: a list of [name, fmu, input CSV or null, stop, step, and optionally
+start values {name: value}] run one after the other with ``fmpy.simulate_fmu`` (recording
+``"outputs"``, a list of names, if the plan gives it); optionally ``"together"``: {name: fmu} of FMUs
 without inputs instantiated side by side with ``FMU2Slave`` and stepped in lockstep
 (``"stop"``, ``"step"``), each result named after it; and optionally ``"system"``: FMUs,
 parameters, connections and outputs of one configuration, co-simulated with ``FMU2Slave``
@@ -24,12 +25,14 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.util import read_csv
 
 
-def simulate_each(runs):
+def simulate_each(runs, outputs=None):
     results = {}
-    for name, fmu, inputs, stop, step in runs:
+    for name, fmu, inputs, stop, step, *start in runs:
         result = simulate_fmu(fmu, stop_time=stop, step_size=step, output_interval=step,
-                              input=read_csv(inputs) if inputs else None)
-        results[name] = np.column_stack([result[n] for n in result.dtype.names])
+                              input=read_csv(inputs) if inputs else None, start_values=start[0] if start else {},
+                              output=outputs)
+        names = ["time", *outputs] if outputs else result.dtype.names  # in the order asked for
+        results[name] = np.column_stack([result[n] for n in names])
     return results
 
 
@@ -111,7 +114,7 @@ def jacobi(system):
 
 def main():
     plan = json.load(open(sys.argv[1]))
-    results = simulate_each(plan.get("simulate", []))
+    results = simulate_each(plan.get("simulate", []), plan.get("outputs"))
     if "together" in plan:
         results.update(lockstep(plan["together"], plan["stop"], plan["step"]))
     if "system" in plan:

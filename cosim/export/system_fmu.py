@@ -1,0 +1,133 @@
+"""``fmus/ActiveSuspensionSystem.fmu``: the whole system as one FMI 2.0 co-simulation FMU.
+
+Most FMI tools import FMUs, not SSPs, and couple FMUs with held inputs. This FMU carries the
+coupling of the master inside: its binary is ``system_fmu.c`` with the compiled step engine
+(``cosim/runtime/engine.c``), and its resources hold the component FMUs, unpacked
+(``resources/fmus/<Model>/``), the system's variables (``resources/variables.txt``) and a plan
+for every configuration and coupling (cosim.export.system_plan). Its parameters choose the
+configuration, the coupling, the inner step and the road (internal or external), and override any
+component parameter as ``instance.variable``; its outputs are every component output.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import tempfile
+import uuid
+import zipfile
+from datetime import datetime, timezone
+from pathlib import Path
+from xml.dom.minidom import parseString
+from xml.etree.ElementTree import Element, SubElement, tostring
+
+import fmpy
+
+from cosim.errors import ConfigurationError
+from cosim.export.system_plan import INNER_STEP, SystemVariable, models_of, plans, system_variables
+from cosim.files import atomic_output
+from cosim.runtime.engine import HEADER, SOURCE as ENGINE_SOURCE
+from cosim.runtime.system import load_system
+from fmu_runtime import __version__
+from fmu_runtime.declarations import BASE_UNITS
+
+MODEL = "ActiveSuspensionSystem"
+SOURCE = Path(__file__).with_name("system_fmu.c")
+_KINDS = {"Real": "R", "Boolean": "B", "String": "S"}
+
+
+def compile_system(destination: Path) -> Path:
+    """The system FMU's binary: its front and the step engine, compiled with the system's C compiler."""
+    target = destination / f"{MODEL}.so"
+    command = ["gcc", "-O2", "-Wall", "-Wno-format-truncation", "-shared", "-fPIC",
+               f"-I{Path(fmpy.__file__).parent / 'c-code'}", f"-I{HEADER.parent}", str(SOURCE), str(ENGINE_SOURCE),
+               "-o", str(target), "-ldl", "-lm"]
+    try:
+        subprocess.run(command, check=True, capture_output=True, text=True)
+    except FileNotFoundError:
+        raise ConfigurationError("no C compiler (gcc) to build the system FMU") from None
+    except subprocess.CalledProcessError as error:
+        raise ConfigurationError(f"compiling {SOURCE} failed:\n{error.stderr}") from None
+    return target
+
+
+def _start_text(variable: SystemVariable) -> str:
+    if variable.kind == "Boolean":
+        return "true" if variable.start else "false"
+    if variable.kind == "Real":
+        return repr(float(variable.start))
+    return str(variable.start)
+
+
+def model_description(variables: list[SystemVariable], configurations: list[str]) -> str:
+    """modelDescription.xml of the system FMU."""
+    root = Element("fmiModelDescription", {
+        "fmiVersion": "2.0", "modelName": MODEL, "guid": f"{{{uuid.uuid4()}}}",
+        "description": "The active suspension's road, quarter car, actuator and controller as one FMU, coupled inside "
+                       "as the project's master couples them (default taylor2); the configuration, the coupling, the "
+                       "inner step and the road are parameters, and so is every component parameter as "
+                       "instance.variable. Its component FMUs need a Python on the target, as the default FMUs do "
+                       f"(configurations: {', '.join(configurations)})",
+        "author": "active-suspension", "license": "MIT", "version": __version__,
+        "generationTool": f"active-suspension {__version__}",
+        "generationDateAndTime": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "variableNamingConvention": "flat", "numberOfEventIndicators": "0"})
+    SubElement(root, "CoSimulation", {
+        "modelIdentifier": MODEL, "needsExecutionTool": "true", "canHandleVariableCommunicationStepSize": "true",
+        "canInterpolateInputs": "true", "maxOutputDerivativeOrder": "2", "canRunAsynchronuously": "false",
+        "canBeInstantiatedOnlyOncePerProcess": "false", "canNotUseMemoryManagementFunctions": "true",
+        "canGetAndSetFMUstate": "false", "canSerializeFMUstate": "false"})
+    units = sorted({v.unit for v in variables if v.kind == "Real" and v.unit in BASE_UNITS})
+    definitions = SubElement(root, "UnitDefinitions")
+    for unit in units:
+        SubElement(SubElement(definitions, "Unit", {"name": unit}), "BaseUnit",
+                   {k: str(e) for k, e in BASE_UNITS[unit].items()})
+    SubElement(root, "DefaultExperiment", {"startTime": "0.0", "stopTime": "3.0", "stepSize": repr(INNER_STEP)})
+    model_variables = SubElement(root, "ModelVariables")
+    for reference, variable in enumerate(variables):
+        attributes = {"name": variable.name, "valueReference": str(reference), "causality": variable.causality,
+                      "variability": "fixed" if variable.causality == "parameter" else "continuous"}
+        if variable.description:
+            attributes["description"] = variable.description
+        element = SubElement(model_variables, "ScalarVariable", attributes)
+        typed = {}
+        if variable.kind == "Real" and variable.unit in BASE_UNITS:
+            typed["unit"] = variable.unit
+        if variable.causality != "output":
+            typed["start"] = _start_text(variable)
+        SubElement(element, variable.kind, typed)
+    structure = SubElement(root, "ModelStructure")
+    outputs, initial = SubElement(structure, "Outputs"), SubElement(structure, "InitialUnknowns")
+    for reference, variable in enumerate(variables):
+        if variable.causality == "output":
+            SubElement(outputs, "Unknown", {"index": str(reference + 1)})
+            SubElement(initial, "Unknown", {"index": str(reference + 1)})
+    return parseString(tostring(root, "UTF-8")).toprettyxml(encoding="UTF-8").decode()
+
+
+def variables_text(variables: list[SystemVariable]) -> str:
+    """``resources/variables.txt``: ``VR KIND CAUSALITY NAME START`` a line, for the C side."""
+    return "".join(f"{reference} {_KINDS[v.kind]} {v.causality[0]} {v.name} "
+                   f"{int(v.start) if v.kind == 'Boolean' else _start_text(v)}\n"
+                   for reference, v in enumerate(variables))
+
+
+def build_system_fmu(ssp: Path, destination: Path) -> Path:
+    """Write ``destination/ActiveSuspensionSystem.fmu`` from the built SSP ``ssp`` and its FMUs."""
+    target = destination / f"{MODEL}.fmu"
+    with load_system(ssp) as system, tempfile.TemporaryDirectory(prefix="suspension_system_") as staging:
+        variables = system_variables(system)
+        models = models_of(system)
+        folders = {model: f"fmus/{model}" for model in models}
+        binary = compile_system(Path(staging))
+        with atomic_output(target) as partial, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
+            fmu.writestr("modelDescription.xml", model_description(variables, list(system.configurations)))
+            fmu.write(binary, f"binaries/linux64/{MODEL}.so")
+            fmu.writestr("resources/variables.txt", variables_text(variables))
+            for name, text in plans(system, variables, folders).items():
+                fmu.writestr(name, text)
+            for model, path in models.items():
+                with zipfile.ZipFile(path) as inner:
+                    for entry in inner.infolist():
+                        if not entry.is_dir():
+                            fmu.writestr(f"resources/{folders[model]}/{entry.filename}", inner.read(entry))
+    return target

@@ -1,0 +1,169 @@
+"""What the system FMU runs, prepared by the build from the same schedule as the master.
+
+``ActiveSuspensionSystem.fmu`` (cosim.export.system_fmu) carries the component FMUs and, for
+every configuration of the SSP and every coupling scheme, a plan: a small text file its C code
+reads, so that it never parses XML and runs exactly the master's calls (cosim.runtime.schedule).
+A plan, ``resources/plans/<configuration>/<coupling>.txt``, one record a line::
+
+    fmu INSTANCE FOLDER MODEL_IDENTIFIER GUID      the FMUs, in the master's order
+    param INSTANCE R|B|S VR VALUE                  the configuration's parameter values
+    bind SYSTEM_VR INSTANCE R|B|S VR               a system parameter that sets an FMU's
+    width N                                        the row: time, then the columns
+    column SLOT SYSTEM_VR INSTANCE VR              a system output: its row slot and its FMU variable
+    jacobi 0|1
+    call KIND INSTANCE N VR... ORDER... SLOT...    one call of a communication point (0 get,
+                                                   1 set, 2 get derivatives, 3 set derivatives)
+    road Z DZ DDZ V A                              the road's slots, filled from the system's
+                                                   input when the road is external (-1: none)
+
+The system FMU's variables (:func:`system_variables`) are the same for every configuration: its
+own parameters, the external road's input, every output and every parameter of every component
+FMU any configuration runs, as ``instance.variable``, each with a value reference of its own.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from cosim.runtime.parameters import resolve_parameters
+from cosim.runtime.schedule import (EXCHANGED_ORDER, GET, GET_DERIVATIVES, SET, SET_DERIVATIVES, base_name,
+                                    derivative_order, per_instance, propagation_schedule)
+from cosim.runtime.system import System
+from cosim.runtime.couplings import COUPLINGS
+from fmu_runtime.declarations import derivative_name
+
+DEFAULT_CONFIGURATION = "thesis-ch4-optimised"
+INNER_STEP = 1e-3  # s: the default inner step
+ROAD_SOURCES = ("internal", "external")
+_KIND = {GET: 0, SET: 1, GET_DERIVATIVES: 2, SET_DERIVATIVES: 3}  # as engine.c numbers them
+_TYPE = {"Real": "R", "Boolean": "B", "String": "S"}
+
+
+@dataclass(frozen=True)
+class SystemVariable:
+    """One variable of the system FMU."""
+
+    name: str
+    causality: str  # parameter, input or output
+    kind: str  # Real, Boolean or String
+    start: Any
+    unit: str = ""
+    description: str = ""
+    instance: str = ""  # the component it stands for ("" for the system's own)
+    variable: str = ""  # the component's variable
+
+
+def system_variables(system: System) -> list[SystemVariable]:
+    """The system FMU's variables, value reference = position: its own parameters, the road's
+    input, then every component output and parameter of any configuration (start values those of
+    DEFAULT_CONFIGURATION where it has the variable, else the FMU's own)."""
+    own = [
+        SystemVariable("configuration", "parameter", "String", DEFAULT_CONFIGURATION,
+                       description="Configuration of the SSP to run: " + ", ".join(system.configurations)),
+        SystemVariable("coupling", "parameter", "String", "taylor2",
+                       description="Coupling of the inner FMUs: " + ", ".join(COUPLINGS)),
+        SystemVariable("innerStepSize", "parameter", "Real", INNER_STEP, "s",
+                       "Inner communication step; a communication step must be a whole number of them"),
+        SystemVariable("road.source", "parameter", "String", "internal",
+                       description="internal: the RoadProfile FMU and its road.* parameters; external: the input "
+                                   "road.input, with its derivatives where the host sets them"),
+        SystemVariable("road.input", "input", "Real", 0.0, "m", "Road elevation (x0) when road.source = external, "
+                       "with its first two derivatives through fmi2SetRealInputDerivatives (held where none are set)"),
+    ]
+    defaults = resolve_parameters(system.for_configuration(DEFAULT_CONFIGURATION), DEFAULT_CONFIGURATION)
+    outputs, parameters = {}, {}
+    for variant in [system.for_configuration(None), *system.variants.values()]:
+        for component in variant.components.values():
+            for name, variable in component.variables.items():
+                qualified = f"{component.name}.{name}"
+                if variable.causality == "output" and variable.type == "Real":
+                    outputs.setdefault(qualified, SystemVariable(
+                        qualified, "output", "Real", 0.0, variable.unit or "", variable.description or "",
+                        component.name, name))
+                elif variable.causality == "parameter":
+                    start = defaults.get(component.name, {}).get(name, _start(variable))
+                    parameters.setdefault(qualified, SystemVariable(
+                        qualified, "parameter", variable.type, start, variable.unit or "",
+                        variable.description or "", component.name, name))
+    return [*own, *outputs.values(), *parameters.values()]
+
+
+def _start(variable) -> Any:
+    if variable.type == "Boolean":
+        return str(variable.start).lower() in ("true", "1")
+    if variable.type == "Real":
+        return float(variable.start)
+    return variable.start
+
+
+def plan_text(system: System, configuration: str, coupling: str, variables: list[SystemVariable],
+              folders: dict[str, str]) -> str:
+    """The plan of ``configuration`` under ``coupling`` (see the module's description); ``folders``:
+    the folder of each model's unpacked FMU, relative to the system FMU's resources."""
+    variant = system.for_configuration(configuration)
+    parameters = resolve_parameters(variant, configuration)
+    jacobi = coupling == "jacobi"
+    columns, operations = propagation_schedule(variant, EXCHANGED_ORDER[coupling])
+    if jacobi:
+        operations = per_instance(operations, SET) + per_instance(operations, GET)
+    order = list(variant.components)
+    lines = []
+    for name, component in variant.components.items():
+        description = component.model_description
+        lines.append(f"fmu {name} {folders[component.model]} {description.coSimulation.modelIdentifier} "
+                     f"{description.guid}")
+    for name, values in parameters.items():
+        variables_of = variant.components[name].variables
+        for variable, value in values.items():
+            kind = variables_of[variable].type
+            lines.append(f"param {name} {_TYPE[kind]} {variables_of[variable].valueReference} {_text(kind, value)}")
+    for reference, declared in enumerate(variables):
+        component = variant.components.get(declared.instance)
+        if declared.causality == "parameter" and component and declared.variable in component.variables:
+            variable = component.variables[declared.variable]
+            lines.append(f"bind {reference} {declared.instance} {_TYPE[variable.type]} {variable.valueReference}")
+    lines.append(f"width {len(columns) + 1}")
+    slot = {name: i + 1 for i, name in enumerate(columns)}
+    for reference, declared in enumerate(variables):
+        if declared.causality == "output" and f"{declared.instance}.{declared.variable}" in slot:
+            vr = variant.components[declared.instance].variables[declared.variable].valueReference
+            lines.append(f"column {slot[declared.instance + '.' + declared.variable]} {reference} "
+                         f"{declared.instance} {vr}")
+    lines.append(f"jacobi {int(jacobi)}")
+    for operation in operations:
+        component = variant.components[operation.instance]
+        names = [base_name(n) for n in operation.names]
+        vrs = [str(component.variables[n].valueReference) for n in names]
+        orders = [str(derivative_order(n)) for n in operation.names]
+        slots = [str(int(s)) for s in operation.slots]
+        lines.append(f"call {_KIND[operation.kind]} {order.index(operation.instance)} {len(names)} "
+                     f"{' '.join(vrs)} {' '.join(orders)} {' '.join(slots)}")
+    road = [slot.get(f"road.{name}", -1) for name in ("z", derivative_name("z"), derivative_name("z", 2), "v", "a")]
+    lines.append("road " + " ".join(str(s) for s in road))
+    return "\n".join(lines) + "\n"
+
+
+def _text(kind: str, value: Any) -> str:
+    if kind == "Boolean":
+        return "1" if value else "0"
+    if kind == "Real":
+        return repr(float(value))
+    return str(value)
+
+
+def plans(system: System, variables: list[SystemVariable], folders: dict[str, str]) -> dict[str, str]:
+    """Every plan, by its name in the FMU (``resources/plans/<configuration>/<coupling>.txt``)."""
+    return {f"resources/plans/{configuration}/{coupling}.txt": plan_text(system, configuration, coupling, variables,
+                                                                        folders)
+            for configuration in system.configurations for coupling in COUPLINGS}
+
+
+def models_of(system: System) -> dict[str, Path]:
+    """Every model any configuration runs, with its FMU file."""
+    found = {}
+    for variant in [system.for_configuration(None), *system.variants.values()]:
+        for component in variant.components.values():
+            found.setdefault(component.model, component.fmu_path)
+    return found

@@ -1,0 +1,169 @@
+"""The whole system as one FMU (fmus/ActiveSuspensionSystem.fmu) in the hosts a tool user has.
+
+The system FMU runs the master's own schedule inside (the compiled step engine over the component
+FMUs it carries), so that an importer that couples FMUs with held inputs still gets the master's
+accuracy. In the C host of tests/hosts from a bare environment, in fmpy in a clean Python and in
+libcosim it equals the master's default coupling at 1 ms (within 1e-12 of each output's peak,
+at communication steps of 1 ms and 10 ms of 1 ms inner steps), and stays within 0.5 % of the peak
+body acceleration of the master at 0.1 ms. The external road, the refusals and an inner failure
+are tested in the C host.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+from fmpy.validation import validate_fmu
+
+from conftest import BARE, FMUS, REPOSITORY, SSP, assert_within_peak, run_host, run_script, with_controller
+from cosim import simulate
+
+SYSTEM_FMU = FMUS / "ActiveSuspensionSystem.fmu"
+CONFIGURATIONS = ["thesis-ch4-initial", "thesis-ch4-optimised", "thesis-ch5-asymmetric", "skyhook-comfort"]
+OUTPUTS = ["plant.body.a", "plant.body.z", "plant.wheel.z", "plant.suspension.deflection", "plant.tire.force",
+           "actuator.force", "controller.current", "road.z"]
+STOP = 1.0  # s
+
+
+def references(fmu=SYSTEM_FMU) -> dict[str, int]:
+    return {v.name: v.valueReference for v in read_model_description(str(fmu)).modelVariables}
+
+
+def system_plan(configuration: str, step: float, extra: list[str] = (), fmu=SYSTEM_FMU) -> list[str]:
+    vr = references(fmu)
+    return [f"fmu sys {fmu}", f"string sys {vr['configuration']} {configuration}", f"step {step!r}", f"stop {STOP!r}",
+            *extra, *(f"output sys {vr[name]}" for name in OUTPUTS)]
+
+
+@pytest.fixture(scope="module")
+def masters(system):
+    """The master's default coupling at 1 ms, and at 0.1 ms, of each configuration."""
+    return {(c, h): simulate(system, c, stop_time=STOP, step_size=h) for c in CONFIGURATIONS for h in (1e-3, 1e-4)}
+
+
+def expected(master, every: int) -> np.ndarray:
+    return np.column_stack([master["time"][::every], *(master[name][::every] for name in OUTPUTS)])
+
+
+def test_fmpy_validates_the_system_fmu(built):
+    assert validate_fmu(str(SYSTEM_FMU)) == []
+
+
+@pytest.mark.parametrize("configuration", CONFIGURATIONS)
+@pytest.mark.parametrize("step", [1e-3, 1e-2])
+def test_in_a_c_host_the_system_fmu_is_the_masters_default_coupling(c_host, masters, tmp_path, configuration, step):
+    done, result = run_host(c_host, system_plan(configuration, step), tmp_path)
+    assert done.returncode == 0, done.stderr
+    every = round(step / 1e-3)
+    assert_within_peak(result, expected(masters[configuration, 1e-3], every), 1e-12, configuration,
+                       ["time", *OUTPUTS])
+    fine = masters[configuration, 1e-4]
+    column = 1 + OUTPUTS.index("plant.body.a")
+    error = np.max(np.abs(result[:, column] - fine["plant.body.a"][::10 * every]))
+    assert error <= 0.005 * np.max(np.abs(fine["plant.body.a"])), error
+
+
+def test_in_a_clean_python_fmpy_runs_the_system_fmu_as_the_master(built, clean_python, masters, tmp_path):
+    runs = [[f"{c}", str(SYSTEM_FMU), None, STOP, 1e-2, {"configuration": c}] for c in CONFIGURATIONS[:2]]
+    results = run_script(clean_python, {"simulate": runs, "outputs": OUTPUTS}, tmp_path)
+    for configuration in CONFIGURATIONS[:2]:
+        assert_within_peak(results[configuration], expected(masters[configuration, 1e-3], 10), 1e-12,
+                           configuration, ["time", *OUTPUTS])
+
+
+def test_libcosim_runs_the_system_fmu_as_the_master(built, masters):
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    execution = CosimExecution.from_step_size(step_size=round(1e-2 * 1e9))
+    local = CosimLocalSlave(fmu_path=str(SYSTEM_FMU), instance_name="system")
+    slave = execution.add_local_slave(local_slave=local)
+    vr = references()
+    execution.string_initial_value(slave, vr["configuration"], "thesis-ch4-initial")
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    rows = []
+    for _ in range(round(STOP / 1e-2)):
+        execution.step(1)
+        rows.append(observer.last_real_values(slave, [vr[name] for name in OUTPUTS]))
+    master = masters["thesis-ch4-initial", 1e-3]
+    reference = np.column_stack([master[name][10::10] for name in OUTPUTS])
+    assert_within_peak(np.array(rows), reference, 1e-12, "libcosim", OUTPUTS)
+
+
+def test_an_external_road_with_its_derivatives_is_the_masters_road(c_host, system, tmp_path):
+    """A road of straight pieces 10 ms long given to road.input by a host that sets its slope
+    (the C host's fmi2SetRealInputDerivatives), against the master with the same road as a CSV
+    road of the RoadProfile FMU; and by a host that does not: held over each step, at the cost
+    measured here."""
+    generator = np.random.default_rng(3)
+    knots = np.arange(0.0, STOP + 0.0101, 0.01)
+    heights = np.cumsum(generator.normal(0.0, 0.004, knots.size)) * (knots > 0.1)
+    (tmp_path / "road-knots.csv").write_text("time [s],elevation [m]\n" + "".join(
+        f"{float(t)!r},{float(z)!r}\n" for t, z in zip(knots, heights)))
+    t = np.arange(round(STOP / 1e-3) + 1) * 1e-3
+    segment = np.minimum(np.searchsorted(knots, t + 1e-12, side="right") - 1, knots.size - 2)
+    slopes = (heights[segment + 1] - heights[segment]) / (knots[segment + 1] - knots[segment])
+    values = heights[segment] + slopes * (t - knots[segment])
+    np.savetxt(tmp_path / "road.csv", np.column_stack([t, values, slopes, 0.0 * t]), delimiter=",",
+               header="t,z,dz,ddz", comments="")
+    vr = references()
+    road = {"road.profile": "csv", "road.file": str(tmp_path / "road-knots.csv"), "road.time": 0.0}
+    master = simulate(system, "thesis-ch4-optimised", road, stop_time=STOP)
+    external = [f"string sys {vr['road.source']} external", f"inputs {tmp_path / 'road.csv'}",
+                f"input sys {vr['road.input']} 1"]
+    derivatives = [f"derivative sys {vr['road.input']} 1 2", f"derivative sys {vr['road.input']} 2 3"]
+    done, given = run_host(c_host, system_plan("thesis-ch4-optimised", 1e-3, external + derivatives), tmp_path)
+    assert done.returncode == 0, done.stderr
+    columns = [name for name in OUTPUTS if name != "road.z"]
+    picked = [0, *(1 + OUTPUTS.index(name) for name in columns)]
+    reference = np.column_stack([master["time"], *(master[name] for name in columns)])
+    assert_within_peak(given[:, picked], reference, 1e-9, "external road with its slope", ["time", *columns])
+    done, held = run_host(c_host, system_plan("thesis-ch4-optimised", 1e-3, external), tmp_path)
+    assert done.returncode == 0, done.stderr
+    column = 1 + OUTPUTS.index("plant.body.a")
+    error = np.max(np.abs(held[:, column] - master["plant.body.a"])) / np.max(np.abs(master["plant.body.a"]))
+    assert 1e-6 < error < HELD_ROAD_ERROR, error  # holding costs something, and no more than measured
+
+
+HELD_ROAD_ERROR = 0.06  # of the peak body acceleration: this road held over 1 ms steps (measured: 0.0553)
+
+
+def test_a_step_that_is_not_a_whole_number_of_inner_steps_is_refused(c_host, tmp_path):
+    done, _ = run_host(c_host, system_plan("thesis-ch4-initial", 1.5e-3), tmp_path)
+    assert done.returncode == 1 and "is not a whole number of inner steps of 0.001 s" in done.stderr, done.stderr
+
+
+def test_an_unknown_configuration_is_refused_by_name(c_host, tmp_path):
+    done, _ = run_host(c_host, system_plan("no-such-design", 1e-3), tmp_path)
+    assert done.returncode == 1 and "configuration = 'no-such-design'" in done.stderr, done.stderr
+
+
+def test_a_component_parameter_set_on_the_system_fmu_reaches_its_fmu(c_host, system, tmp_path):
+    vr = references()
+    heavier = [f"real sys {vr['plant.body.mass']} 350.0"]
+    done, result = run_host(c_host, system_plan("thesis-ch4-initial", 1e-2, heavier), tmp_path)
+    assert done.returncode == 0, done.stderr
+    master = simulate(system, "thesis-ch4-initial", {"plant.body.mass": 350.0}, stop_time=STOP)
+    assert_within_peak(result, expected(master, 10), 1e-12, "body mass 350 kg", ["time", *OUTPUTS])
+
+
+def test_an_inner_fmu_that_fails_is_an_error_of_the_system_fmu_and_the_host_lives(built, c_host, tmp_path):
+    """The fault-injection controller of tests/faults inside a system FMU built from its SSP."""
+    from cosim.export.components import ComponentBuild
+    from cosim.export.fmus import build_fmu
+    from cosim.export.system_fmu import build_system_fmu
+
+    faulty = build_fmu(ComponentBuild("FaultyController", "tests/faults/faulty_controller_fmu.py", ()), tmp_path)
+    fmu = build_system_fmu(with_controller(tmp_path / "faulty.ssp", faulty), tmp_path)
+    vr = references(fmu)
+    faults = [f"string sys {vr['controller.fault.kind']} discard", f"real sys {vr['controller.fault.time']} 0.05"]
+    done, _ = run_host(c_host, system_plan("thesis-ch4-optimised", 1e-2, faults, fmu), tmp_path)
+    assert done.returncode == 1, done.stderr  # the failed doStep reported, the host's own exit
+    # the step from t = 0.049 s reaches the fault's time
+    assert "inner component controller: fmi2DoStep failed at t = 0.049 s" in done.stderr, done.stderr
+    assert "controller: injected fault" in done.stderr  # the inner FMU's own message, passed on
