@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import re
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping
@@ -20,6 +21,7 @@ from typing import Any, Iterable, Mapping
 from fmu_runtime.errors import ParameterError
 
 INPUT, OUTPUT, PARAMETER = "input", "output", "parameter"
+FMI_INTEGER_MAX = 2 ** 31 - 1  # fmi2Integer is a 32-bit int
 
 # SI base-unit exponents of every unit used in the project (FMI 2.0 BaseUnit).
 BASE_UNITS: dict[str, dict[str, int]] = {
@@ -92,9 +94,11 @@ class Variable:
     Attributes:
         name: FMI name, the connector contract (``body.a``, ``gain.deflection``).
         causality: ``input``, ``output`` or ``parameter``.
-        unit: SI unit, a key of :data:`BASE_UNITS` (``""`` for String/Boolean).
+        unit: SI unit, a key of :data:`BASE_UNITS` (``""`` for String/Boolean; ``"1"`` for an
+            Integer, whose model description carries no unit).
         description: what the variable is, with the thesis symbol where there is one.
-        start: start value (parameters: the default; inputs: the value until set).
+        start: start value (parameters: the default; inputs: the value until set); its Python
+            type is the FMI type: float Real, int Integer, bool Boolean, str String.
         minimum, maximum: physical bounds of a parameter.
         exclusive: the bounds themselves are not allowed (a mass must be > 0).
         depends_on: for an output, the inputs it depends on directly (feed-through).
@@ -132,9 +136,11 @@ class Variable:
 
     @property
     def kind(self) -> str:
-        """FMI type name: ``Real``, ``Boolean`` or ``String``."""
+        """FMI type name: ``Real``, ``Integer``, ``Boolean`` or ``String``."""
         if isinstance(self.start, bool):
             return "Boolean"
+        if isinstance(self.start, int):
+            return "Integer"
         if isinstance(self.start, str):
             return "String"
         return "Real"
@@ -151,6 +157,8 @@ class Variable:
         """The allowed range or set of values, as written in error messages."""
         if self.choices:
             return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.kind == "Integer":
+            return f"a whole number in [{_fmt(self.minimum, '')}, {_fmt(self.maximum, '')}]"
         if self.kind != "Real":
             return f"a {self.kind}"
         low, high = ("(", ")") if self.exclusive else ("[", "]")
@@ -160,9 +168,11 @@ class Variable:
         """Why ``value`` is not valid for this variable, or None if it is."""
         if self.choices:
             return None if value in self.choices else self.allowed()
-        if self.kind != "Real":
+        if self.kind not in ("Real", "Integer"):
             return None
-        if not isinstance(value, (int, float)) or not math.isfinite(value):
+        if not _is_number(value) or not math.isfinite(value):
+            return self.allowed()
+        if self.kind == "Integer" and value != int(value):
             return self.allowed()
         if self.exclusive:
             inside = self.minimum < value < self.maximum
@@ -225,10 +235,15 @@ def with_derivatives(inputs: Iterable[Variable], order: int = DERIVATIVE_ORDER) 
     return tuple(declared)
 
 
-def _fmt(bound: float) -> str:
+def _is_number(value: Any) -> bool:
+    """A real number, of Python or numpy: not a bool, not text."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def _fmt(bound: float, spec: str = "g") -> str:
     if math.isinf(bound):
         return "inf" if bound > 0 else "-inf"
-    return f"{bound:g}"
+    return format(bound, spec)
 
 
 def parameter(name: str, default: Any, unit: str = "1", description: str = "", **bounds: Any):
@@ -278,7 +293,14 @@ def from_fmi_values(parameters_class: type, values: Mapping[str, Any], instance:
 
 def parameter_set(parameters: Any) -> dict[str, tuple[Any, str]]:
     """FMI name -> (value, unit) of every parameter of a parameters dataclass, in field order: the
-    inverse of :func:`from_fmi_values`, as an SSP parameter set is written from it."""
-    return {f.metadata["fmi"].name: (getattr(parameters, f.name), f.metadata["fmi"].unit)
+    inverse of :func:`from_fmi_values`, as an SSP parameter set is written from it. Each value has
+    the Python type of its FMI type (an Integer an int, a Real a float)."""
+    typed = {"Real": float, "Integer": int}
+    return {f.metadata["fmi"].name: (typed.get(f.metadata["fmi"].kind, _same)(getattr(parameters, f.name)),
+                                     f.metadata["fmi"].unit)
             for f in dataclasses.fields(parameters)}
+
+
+def _same(value: Any) -> Any:
+    return value
 

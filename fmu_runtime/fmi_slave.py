@@ -25,7 +25,7 @@ from xml.etree.ElementTree import Element, SubElement
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
 from pythonfmu.fmi2slave import Fmi2Slave
-from pythonfmu.variables import Boolean, Real, String
+from pythonfmu.variables import Boolean, Integer, Real, String
 
 from fmu_runtime.declarations import (
     BASE_UNITS,
@@ -46,7 +46,7 @@ LICENSE = "MIT"
 
 _CAUSALITY = {INPUT: Fmi2Causality.input, OUTPUT: Fmi2Causality.output, PARAMETER: Fmi2Causality.parameter}
 _VARIABILITY = {INPUT: Fmi2Variability.continuous, OUTPUT: Fmi2Variability.continuous, PARAMETER: Fmi2Variability.fixed}
-_TYPES = {"Real": Real, "Boolean": Boolean, "String": String}
+_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 # The slave made last in each thread, for the FMU's front library, which takes it (take_latest)
 # right after pythonfmu's fmi2Instantiate or fmi2Reset in the same thread, to call the slave's
 # Python directly.
@@ -273,6 +273,12 @@ class DeclaredSlave(Fmi2Slave):
     def get_boolean(self, vrs):
         return self._reported(super().get_boolean, vrs)
 
+    def get_integer(self, vrs):
+        return self._reported(super().get_integer, vrs)
+
+    def set_integer(self, vrs, values):
+        self._reported(super().set_integer, vrs, values)
+
     def set_string(self, vrs, values):
         self._reported(super().set_string, vrs, values)
 
@@ -404,6 +410,9 @@ class DeclaredSlave(Fmi2Slave):
         for element in root.find("ModelVariables"):
             declaration = self.declarations[element.get("name")]
             typed = element.find(declaration.kind)
+            if declaration.kind == "Integer":  # FMI 2.0 gives an Integer bounds, no unit
+                self._annotate_bounds(typed, declaration, int)
+                continue
             if declaration.kind != "Real":
                 continue
             typed.set("unit", declaration.unit)
@@ -411,12 +420,17 @@ class DeclaredSlave(Fmi2Slave):
                 used.append(declaration.unit)
             if declaration.display_unit:
                 typed.set("displayUnit", declaration.display_unit)
-            if declaration.causality == PARAMETER:
-                if math.isfinite(declaration.minimum):
-                    typed.set("min", repr(float(declaration.minimum)))
-                if math.isfinite(declaration.maximum):
-                    typed.set("max", repr(float(declaration.maximum)))
+            self._annotate_bounds(typed, declaration, float)
         return used
+
+    @staticmethod
+    def _annotate_bounds(typed: Element, declaration: Variable, kind: type) -> None:
+        """A parameter's finite bounds as the min and max of its type element."""
+        if declaration.causality == PARAMETER:
+            if math.isfinite(declaration.minimum):
+                typed.set("min", repr(kind(declaration.minimum)))
+            if math.isfinite(declaration.maximum):
+                typed.set("max", repr(kind(declaration.maximum)))
 
     def _model_structure(self, variables: Element) -> Element:
         index = {element.get("name"): position + 1 for position, element in enumerate(variables)}

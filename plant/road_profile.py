@@ -48,7 +48,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fmu_runtime.declarations import INCH, OUTPUT, Variable, parameter, validate_fields
+from fmu_runtime.declarations import FMI_INTEGER_MAX, INCH, OUTPUT, Variable, parameter, validate_fields
 from fmu_runtime.errors import ParameterError
 
 PROFILES = ("flat", "step", "sine", "iso8608", "bump", "pothole", "csv")
@@ -91,8 +91,8 @@ class RoadProfileParameters:
                               minimum=0.0, maximum=1000.0, exclusive=True, display="")
     road_class: str = parameter("iso8608.class", "C", "", "ISO 8608 road class, A (best) to H",
                                 choices=tuple(ISO8608_CLASSES))
-    seed: float = parameter("iso8608.seed", 1.0, "1", "Seed of the random road's phases (a whole number)",
-                            minimum=0.0, maximum=2.0 ** 32 - 1)
+    seed: int = parameter("iso8608.seed", 1, "1", "Seed of the random road's phases (an FMI Integer)",
+                          minimum=0, maximum=FMI_INTEGER_MAX)
     period: float = parameter("iso8608.period", 500.0, "m", "Repeat length L of the random road; its "
                               "spatial-frequency spacing is 1/L", minimum=100.0, maximum=100000.0,
                               display="")
@@ -101,8 +101,6 @@ class RoadProfileParameters:
 
     def __post_init__(self):
         validate_fields(self)
-        if self.seed != int(self.seed):
-            raise ParameterError([("iso8608.seed", self.seed, "a whole number in [0, 4294967295]")])
 
 
 def iso8608_psd(n: np.ndarray, road_class: str) -> np.ndarray:

@@ -51,7 +51,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fmu_runtime.declarations import OUTPUT, Variable, parameter, validate_fields
+from fmu_runtime.declarations import FMI_INTEGER_MAX, OUTPUT, Variable, parameter, validate_fields
 from fmu_runtime.errors import ParameterError
 from plant.road_profile import ISO8608_CLASSES, iso8608_lines, read_csv_road
 
@@ -108,8 +108,8 @@ class TwoTrackRoadParameters:
                              exclusive=True, display="")
     road_class: str = parameter("iso8608.class", "C", "", "ISO 8608 road class, A (best) to H",
                                 choices=tuple(ISO8608_CLASSES))
-    seed: float = parameter("iso8608.seed", 1.0, "1", "Seed of the random tracks' phases (a whole number)",
-                            minimum=0.0, maximum=2.0 ** 32 - 1)
+    seed: int = parameter("iso8608.seed", 1, "1", "Seed of the random tracks' phases (an FMI Integer)",
+                          minimum=0, maximum=FMI_INTEGER_MAX)
     period: float = parameter("iso8608.period", 500.0, "m", "Repeat length L of the random tracks",
                               minimum=100.0, maximum=100000.0, display="")
     left_file: str = parameter("file.left", "", "", "CSV road of the left track: (distance [m] or time [s], "
@@ -119,8 +119,6 @@ class TwoTrackRoadParameters:
 
     def __post_init__(self):
         validate_fields(self)
-        if self.seed != int(self.seed):
-            raise ParameterError([("iso8608.seed", self.seed, "a whole number in [0, 4294967295]")])
         if self.profile == "csv":
             missing = [(name, value, "a CSV file for the csv profile") for name, value in
                        (("file.left", self.left_file), ("file.right", self.right_file)) if not value]

@@ -148,8 +148,8 @@ def jacobi_plan(configured: dict, stop: float, step: float = 1e-3, fmus: dict | 
         for kind, reference, value in configured["parameters"][name]:
             if kind == "String" and value == "":
                 continue  # a plan line cannot hold an empty text; the FMUs' empty Strings are their start values
-            kind = {"Real": "real", "Boolean": "bool", "String": "string"}[kind]
-            text = str(int(value)) if kind == "bool" else repr(value) if kind == "real" else value
+            kind = {"Real": "real", "Integer": "int", "Boolean": "bool", "String": "string"}[kind]
+            text = str(int(value)) if kind in ("int", "bool") else repr(value) if kind == "real" else value
             plan.append(f"{kind} {name} {reference} {text}")
     plan += [f"output {name} {reference}" for name, reference in configured["outputs"]]
     plan += ["connect {} {} {} {}".format(*connection) for connection in configured["connections"]]

@@ -23,7 +23,7 @@ from controller.feedback_controller import FeedbackParameters
 from controller.skyhook_controller import SkyhookParameters
 from controller.state_feedback_controller import StateFeedbackParameters
 from cosim import load_system, simulate
-from fmu_runtime.declarations import parameter_declarations
+from fmu_runtime.declarations import FMI_INTEGER_MAX, parameter_declarations
 from cosim.errors import ConfigurationError, ParameterError
 from plant.full_car import FullCarParameters
 from plant.quarter_car import QuarterCarParameters
@@ -42,9 +42,13 @@ COMPONENTS = [("plant", "passive", QuarterCarParameters), ("road", "passive", Ro
 
 def _bad_values(declaration) -> list:
     """Out of the physical range (just beyond each finite bound, or the bound itself when it
-    is excluded), NaN and both infinities; for a String, a value not among its choices."""
+    is excluded), NaN and both infinities; for an Integer, the whole numbers just beyond its bounds
+    (an FMI Integer holds no NaN); for a String, a value not among its choices."""
     if declaration.kind == "String":
         return ["bumpy"] if declaration.choices else []  # a free text (a file name) is checked where it is used
+    if declaration.kind == "Integer":  # beyond fmi2Integer's range, the master refuses it (test_errors)
+        return [int(b) + outward for b, outward in ((declaration.minimum, -1), (declaration.maximum, 1))
+                if -FMI_INTEGER_MAX <= b + outward <= FMI_INTEGER_MAX]
     if declaration.kind != "Real":
         return []
     values = [math.nan, math.inf, -math.inf]
@@ -66,7 +70,7 @@ def test_every_bad_parameter_is_named_with_its_range(system, instance, configura
         simulate(system, configuration, {f"{instance}.{name}": value}, stop_time=0.01)
     message = str(caught.value)
     assert f"{instance}.{name} = {value!r}: expected " in message, message
-    assert "one of" in message or "finite number in" in message, message
+    assert any(words in message for words in ("one of", "finite number in", "whole number in")), message
 
 
 def test_the_catalogue_covers_every_parameter_of_every_fmu(system):
@@ -76,7 +80,7 @@ def test_the_catalogue_covers_every_parameter_of_every_fmu(system):
     for variant, component in [(system, "plant"), (system, "road"), (system, "controller"),
                                *((system.for_configuration("full-car-passive"), c) for c in ("plant", "road"))]:
         real = [n for n in variant.components[component].names("parameter")
-                if variant.components[component].variables[n].type in ("Real", "String")
+                if variant.components[component].variables[n].type in ("Real", "Integer", "String")
                 and (n, component) not in free_text]
         assert {(n, component) for n in real} <= tried, variant.components[component].model
     assert len(CASES) > 100

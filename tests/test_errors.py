@@ -212,15 +212,12 @@ RAISE_SITES = {
         (_through_the_fmus("passive", {"plant.body.mass": -1.0}), "plant.body.mass = -1.0: expected a finite number"),
     ("fmu_runtime/declarations.py", "from_fmi_values"):
         (_through_the_slave("QuarterCar", {"body.masss": 1.0}), "probe.body.masss = 1.0: expected a known parameter"),
-    ("plant/road_profile.py", "__post_init__"):
-        (_through_the_fmus("passive", {"road.profile": "iso8608", "road.iso8608.seed": 1.5}),
-         "road.iso8608.seed = 1.5: expected a whole number"),
     ("plant/road_profile.py", "read_csv_road"):
         (_through_the_fmus("passive", {"road.profile": "csv", "road.file": "no-such-road.csv"}),
          "road.file = 'no-such-road.csv': expected a CSV file"),
     ("plant/two_track_road.py", "__post_init__"):
-        (_through_the_slave("TwoTrackRoad", {"profile": "iso8608", "iso8608.seed": 1.5}),
-         "probe.iso8608.seed = 1.5: expected a whole number"),
+        (_through_the_slave("TwoTrackRoad", {"profile": "csv", "file.left": "speed-hump.csv"}),
+         "probe.file.right = '': expected a CSV file for the csv profile"),
     ("plant/two_track_road.py", "__init__"):
         (_through_the_slave("TwoTrackRoad", {"profile": "csv", "file.left": "no-such-road.csv",
                                               "file.right": "speed-hump.csv"}),

@@ -77,11 +77,36 @@ def test_road_display_units(built):
             assert by_name[name].unit == "m" and by_name[name].displayUnit is None, (model, name)
 
 
+@pytest.mark.parametrize("model", ["RoadProfile", "TwoTrackRoad"])
+def test_the_roads_seed_is_an_fmi_integer(built, tmp_path, model):
+    """iso8608.seed: an Integer with fmi2Integer's bounds, set by fmi2SetInteger; another seed is
+    another road, the same seed the same."""
+    description = read_model_description(str(built / f"{model}.fmu"))
+    seed = next(v for v in description.modelVariables if v.name == "iso8608.seed")
+    assert (seed.type, seed.start, seed.min, seed.max) == ("Integer", "1", "0", "2147483647")
+    output = "z" if model == "RoadProfile" else "fl.z"
+
+    def road(value: int) -> list[float]:
+        fmu = Driven(model, tmp_path, f"seed{value}_{len(list(tmp_path.iterdir()))}", profile="iso8608",
+                     integers={"iso8608.seed": value})
+        try:
+            assert fmu.fmu.getInteger([fmu.references["iso8608.seed"]]) == [value]
+            values = []
+            for k in range(20):
+                fmu.fmu.doStep(k * 0.05, 0.05)
+                values.append(fmu.fmu.getReal([fmu.references[output]])[0])
+            return values
+        finally:
+            fmu.close()
+    assert road(7) == road(7)
+    assert road(7) != road(8)
+
+
 class Driven:
     """One FMU alone under fmpy, addressed by name."""
 
     def __init__(self, model: str, tmp_path, instance: str, parameters: dict | None = None, profile: str = "",
-                 booleans: dict | None = None, messages: list | None = None):
+                 booleans: dict | None = None, messages: list | None = None, integers: dict | None = None):
         """``messages``, if given, receives the FMU's log as (status, text) pairs."""
         path = FMUS / f"{model}.fmu"
         self.description = read_model_description(str(path))
@@ -105,6 +130,8 @@ class Driven:
             self.fmu.setString([self.references["profile"]], [profile])
         if booleans:
             self.fmu.setBoolean([self.references[k] for k in booleans], list(booleans.values()))
+        if integers:
+            self.fmu.setInteger([self.references[k] for k in integers], list(integers.values()))
         self.fmu.exitInitializationMode()
 
     def set(self, **values):

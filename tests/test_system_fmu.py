@@ -174,6 +174,22 @@ def test_a_component_parameter_set_on_the_system_fmu_reaches_its_fmu(c_host, sys
     assert_within_peak(result, expected(master, 10), 1e-12, "body mass 350 kg", ["time", *OUTPUTS])
 
 
+def test_the_system_fmu_passes_the_roads_integer_seed_on(c_host, system, tmp_path):
+    """road.iso8608.seed is an FMI Integer of the system FMU as of the road's: a C host sets it
+    (fmi2SetInteger) with the random profile, and the run is the master's with the same seed."""
+    variables = {v.name: v for v in read_model_description(str(SYSTEM_FMU)).modelVariables}
+    assert variables["road.iso8608.seed"].type == "Integer"
+    vr = references()
+    road = {"road.profile": "iso8608", "road.iso8608.seed": 7}
+    extra = [f"string sys {vr['road.profile']} iso8608", f"int sys {vr['road.iso8608.seed']} 7"]
+    done, result = run_host(c_host, system_plan("passive", 1e-2, extra), tmp_path)
+    assert done.returncode == 0, done.stderr
+    master = simulate(system, "passive", road, stop_time=STOP)
+    assert_within_peak(result, expected(master, 10), 1e-12, "seed 7", ["time", *OUTPUTS])
+    other = simulate(system, "passive", {**road, "road.iso8608.seed": 8}, stop_time=STOP)
+    assert np.max(np.abs(other["road.z"] - master["road.z"])) > 1e-3  # another seed, another road
+
+
 def test_an_inner_fmu_that_fails_is_an_error_of_the_system_fmu_and_the_host_lives(built, c_host, tmp_path):
     """The fault-injection controller of tests/faults inside a system FMU built from its SSP."""
     from cosim.export.components import ComponentBuild

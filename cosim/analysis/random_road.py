@@ -51,7 +51,7 @@ class RandomRoad:
     def parameters(self) -> RoadProfileParameters:
         """The RoadProfile's parameters: this road from t = 0, the other profiles' defaults kept."""
         return RoadProfileParameters(profile="iso8608", time=0.0, road_class=self.road_class, speed=self.speed,
-                                     seed=float(self.seed), period=self.period)
+                                     seed=int(self.seed), period=self.period)
 
     @property
     def duration(self) -> float:
@@ -66,7 +66,7 @@ class RandomRoad:
     def overrides(self) -> dict[str, Any]:
         """The road's parameters, ``road.*`` in SI (the road starts at t = 0)."""
         return {"road.profile": "iso8608", "road.time": 0.0, "road.iso8608.class": self.road_class,
-                "road.speed": self.speed, "road.iso8608.seed": float(self.seed), "road.iso8608.period": self.period}
+                "road.speed": self.speed, "road.iso8608.seed": int(self.seed), "road.iso8608.period": self.period}
 
     def parameter_set(self) -> dict[str, tuple[Any, str]]:
         """The road's complete SSP parameter set (name: (value, unit)), the other profiles' defaults kept."""

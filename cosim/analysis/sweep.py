@@ -85,7 +85,7 @@ class Road:
         if self.profile in ("iso8608", "bump", "pothole", "hump", "csv"):
             values["road.speed"] = self.speed
         if self.profile == "iso8608":
-            values.update({"road.iso8608.class": self.road_class, "road.iso8608.seed": float(self.seed)})
+            values.update({"road.iso8608.class": self.road_class, "road.iso8608.seed": int(self.seed)})
         if self.profile in ("bump", "pothole", "hump"):
             values["road.length"] = self.length
         if self.profile == "csv":

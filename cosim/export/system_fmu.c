@@ -46,6 +46,7 @@ typedef struct {
     fmi2TerminateTYPE *terminate;
     fmi2GetRealTYPE *getReal;
     fmi2SetRealTYPE *setReal;
+    fmi2SetIntegerTYPE *setInteger;
     fmi2SetBooleanTYPE *setBoolean;
     fmi2SetStringTYPE *setString;
     fmi2GetRealOutputDerivativesTYPE *getRealOutputDerivatives;
@@ -64,9 +65,9 @@ struct System {
     fmi2CallbackFunctions host;
     /* the system's variables, by value reference (resources/variables.txt) */
     int variables;
-    char *kinds, *causality;  /* R B S; p(arameter) i(nput) o(utput) */
-    double *reals, *start_reals;
-    int *booleans, *set;
+    char *kinds, *causality;  /* R I B S; p(arameter) i(nput) o(utput) */
+    double *reals, *start_reals;  /* start_reals: an Integer's or a Boolean's start too */
+    int *integers, *booleans, *set;
     char **strings, **start_strings;
     char **names;
     /* the plan in use */
@@ -170,6 +171,7 @@ static int read_variables(System *s) {
     s->variables = count;
     s->kinds = calloc(count, 1); s->causality = calloc(count, 1);
     s->reals = calloc(count, sizeof *s->reals); s->booleans = calloc(count, sizeof *s->booleans);
+    s->integers = calloc(count, sizeof *s->integers);
     s->set = calloc(count, sizeof *s->set); s->strings = calloc(count, sizeof *s->strings);
     s->names = calloc(count, sizeof *s->names);
     s->start_reals = calloc(count, sizeof *s->start_reals);
@@ -182,6 +184,7 @@ static int read_variables(System *s) {
         const char *start = line + used;
         s->kinds[vr] = kind; s->causality[vr] = causality; s->names[vr] = strdup(name);
         if (kind == 'R') s->reals[vr] = s->start_reals[vr] = strtod(start, NULL);
+        else if (kind == 'I') s->integers[vr] = atoi(start), s->start_reals[vr] = s->integers[vr];
         else if (kind == 'B') s->booleans[vr] = atoi(start), s->start_reals[vr] = s->booleans[vr];
         else s->strings[vr] = strdup(start), s->start_strings[vr] = strdup(start);
     }
@@ -220,7 +223,8 @@ static int load_inner(System *s, Inner *inner) {
     SYMBOL(instantiate, "fmi2Instantiate") SYMBOL(freeInstance, "fmi2FreeInstance")
     SYMBOL(setupExperiment, "fmi2SetupExperiment") SYMBOL(enterInitializationMode, "fmi2EnterInitializationMode")
     SYMBOL(exitInitializationMode, "fmi2ExitInitializationMode") SYMBOL(terminate, "fmi2Terminate")
-    SYMBOL(getReal, "fmi2GetReal") SYMBOL(setReal, "fmi2SetReal") SYMBOL(setBoolean, "fmi2SetBoolean")
+    SYMBOL(getReal, "fmi2GetReal") SYMBOL(setReal, "fmi2SetReal") SYMBOL(setInteger, "fmi2SetInteger")
+    SYMBOL(setBoolean, "fmi2SetBoolean")
     SYMBOL(setString, "fmi2SetString") SYMBOL(doStep, "fmi2DoStep")
     SYMBOL(getRealOutputDerivatives, "fmi2GetRealOutputDerivatives")
     SYMBOL(setRealInputDerivatives, "fmi2SetRealInputDerivatives")
@@ -338,6 +342,7 @@ static int set_parameters(System *s) {
         Inner *inner = &s->inner[i];
         const char *value = line + used;
         if (kind == 'R') { fmi2Real v = strtod(value, NULL); status = inner->setReal(inner->component, &vr, 1, &v) > 1; }
+        else if (kind == 'I') { fmi2Integer v = atoi(value); status = inner->setInteger(inner->component, &vr, 1, &v) > 1; }
         else if (kind == 'B') { fmi2Boolean v = atoi(value); status = inner->setBoolean(inner->component, &vr, 1, &v) > 1; }
         else { fmi2String v = value; status = inner->setString(inner->component, &vr, 1, &v) > 1; }
     }
@@ -348,6 +353,7 @@ static int set_parameters(System *s) {
         Inner *inner = &s->inner[binding->inner];
         unsigned vr = binding->inner_vr;
         if (binding->kind == 'R') status = inner->setReal(inner->component, &vr, 1, &s->reals[binding->vr]) > 1;
+        else if (binding->kind == 'I') status = inner->setInteger(inner->component, &vr, 1, &s->integers[binding->vr]) > 1;
         else if (binding->kind == 'B') {
             fmi2Boolean v = s->booleans[binding->vr];
             status = inner->setBoolean(inner->component, &vr, 1, &v) > 1;
@@ -673,7 +679,7 @@ static const Column *column_of(const System *s, fmi2ValueReference vr) {
 static int known(const System *s, fmi2ValueReference vr, char kind) {
     if ((int)vr >= s->variables || s->kinds[vr] != kind) {
         say(s, fmi2Error, "value reference %u: no %s variable of the system FMU", vr,
-            kind == 'R' ? "Real" : kind == 'B' ? "Boolean" : "String");
+            kind == 'R' ? "Real" : kind == 'I' ? "Integer" : kind == 'B' ? "Boolean" : "String");
         return 0;
     }
     return 1;
@@ -746,15 +752,26 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer value[]) {
-    (void)vr; (void)value;
-    if (n) say(c, fmi2Error, "the system FMU has no Integer variables");
-    return n ? fmi2Error : fmi2OK;
+    System *s = c;
+    for (size_t i = 0; i < n; i++) {
+        if (!known(s, vr[i], 'I')) return fmi2Error;
+        value[i] = s->integers[vr[i]];
+    }
+    return fmi2OK;
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer value[]) {
-    (void)vr; (void)value;
-    if (n) say(c, fmi2Error, "the system FMU has no Integer variables");
-    return n ? fmi2Error : fmi2OK;
+    System *s = c;
+    for (size_t i = 0; i < n; i++) {
+        if (!known(s, vr[i], 'I')) return fmi2Error;
+        if (s->initialized) {
+            say(s, fmi2Error, "%s is a fixed parameter: set it before initialization", s->names[vr[i]]);
+            return fmi2Error;
+        }
+        s->integers[vr[i]] = value[i];
+        s->set[vr[i]] = value[i] != (int)s->start_reals[vr[i]];
+    }
+    return fmi2OK;
 }
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,

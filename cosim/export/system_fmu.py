@@ -33,7 +33,7 @@ from fmu_runtime.declarations import BASE_UNITS
 
 MODEL = SYSTEM_MODEL
 SOURCE = Path(__file__).with_name("system_fmu.c")
-_KINDS = {"Real": "R", "Boolean": "B", "String": "S"}
+_KINDS = {"Real": "R", "Integer": "I", "Boolean": "B", "String": "S"}
 
 
 def compile_system(destination: Path) -> Path:
@@ -56,6 +56,8 @@ def _start_text(variable: SystemVariable) -> str:
         return "true" if variable.start else "false"
     if variable.kind == "Real":
         return repr(float(variable.start))
+    if variable.kind == "Integer":
+        return str(int(variable.start))
     return str(variable.start)
 
 

@@ -38,7 +38,7 @@ DEFAULT_CONFIGURATION = "thesis-ch4-optimised"
 INNER_STEP = 1e-3  # s: the default inner step
 ROAD_SOURCES = ("internal", "external")
 _KIND = {GET: 0, SET: 1, GET_DERIVATIVES: 2, SET_DERIVATIVES: 3}  # as engine.c numbers them
-_TYPE = {"Real": "R", "Boolean": "B", "String": "S"}
+_TYPE = {"Real": "R", "Integer": "I", "Boolean": "B", "String": "S"}
 
 
 @dataclass(frozen=True)
@@ -47,7 +47,7 @@ class SystemVariable:
 
     name: str
     causality: str  # parameter, input or output
-    kind: str  # Real, Boolean or String
+    kind: str  # Real, Integer, Boolean or String
     start: Any
     unit: str = ""
     description: str = ""
@@ -95,6 +95,8 @@ def _start(variable) -> Any:
         return str(variable.start).lower() in ("true", "1")
     if variable.type == "Real":
         return float(variable.start)
+    if variable.type == "Integer":
+        return int(variable.start)
     return variable.start
 
 
@@ -150,6 +152,8 @@ def _text(kind: str, value: Any) -> str:
         return "1" if value else "0"
     if kind == "Real":
         return repr(float(value))
+    if kind == "Integer":
+        return str(int(value))
     return str(value)
 
 

@@ -9,6 +9,7 @@ the build writes the configuration's SSD (cosim.export.fmus.variant_ssds).
 
 from __future__ import annotations
 
+import numbers
 import re
 import shutil
 import tempfile
@@ -32,8 +33,8 @@ def write_configuration(source: Path, target: Path, description: str, values: Ma
                         sets: Mapping[str, Mapping[str, tuple[Any, str]]] | None = None) -> Path:
     """Copy the configuration folder ``source`` to ``target`` with ``values`` changed.
 
-    ``values`` maps ``instance.variable`` to a Real value (SI) or, for a Boolean
-    parameter, a bool. ``sets`` gives instances a parameter set of their own instead of the
+    ``values`` maps ``instance.variable`` to a Real value (SI, a float) or, for an Integer
+    parameter, an int, for a Boolean one a bool. ``sets`` gives instances a parameter set of their own instead of the
     source's (``{instance: {variable: (value, unit)}}``, as :func:`write_parameter_set`). The
     folder is replaced whole, never left half-written.
 
@@ -57,11 +58,12 @@ def write_configuration(source: Path, target: Path, description: str, values: Ma
             qualified = f"{ssv.stem}.{parameter.get('name')}"
             if qualified in remaining:
                 value = remaining.pop(qualified)
-                kind = "Boolean" if isinstance(value, bool) else "Real"
+                kind = ssv_kind(value)
                 typed = parameter.find(f"{{{SSV_NAMESPACE}}}{kind}")
                 if typed is None:
-                    raise ConfigurationError(f"{ssv}: {qualified} is not a {kind} parameter")
-                typed.set("value", ("true" if value else "false") if kind == "Boolean" else repr(float(value)))
+                    raise ConfigurationError(f"{ssv}: {qualified} is not a{'n' * (kind == 'Integer')} {kind} "
+                                             "parameter")
+                typed.set("value", ssv_text(value))
         documents[ssv.name] = document
     if remaining:
         raise ConfigurationError(f"configuration {source.name} does not set {', '.join(sorted(remaining))}")
@@ -82,7 +84,8 @@ def write_configuration(source: Path, target: Path, description: str, values: Ma
 
 def write_parameter_set(path: Path, set_name: str, description: str, values: Mapping[str, tuple[Any, str]]) -> Path:
     """Write one .ssv: ``values`` maps a name to (value, unit), SI; a str value is a String
-    parameter and a bool a Boolean one (their unit is ignored).
+    parameter, a bool a Boolean one and an int an Integer one (their unit is ignored), a float a
+    Real one (as fmu_runtime.declarations.parameter_set types them).
 
     The units are declared with their SI base units (fmu_runtime.declarations.BASE_UNITS).
     """
@@ -92,19 +95,36 @@ def write_parameter_set(path: Path, set_name: str, description: str, values: Map
     parameters = etree.SubElement(root, f"{{{SSV_NAMESPACE}}}Parameters")
     for name, (value, unit) in values.items():
         parameter = etree.SubElement(parameters, f"{{{SSV_NAMESPACE}}}Parameter", name=name)
-        if isinstance(value, bool):
-            etree.SubElement(parameter, f"{{{SSV_NAMESPACE}}}Boolean", value="true" if value else "false")
-        elif isinstance(value, str):
-            etree.SubElement(parameter, f"{{{SSV_NAMESPACE}}}String", value=value)
-        else:
-            etree.SubElement(parameter, f"{{{SSV_NAMESPACE}}}Real", value=repr(float(value)), unit=unit)
+        kind = ssv_kind(value)
+        etree.SubElement(parameter, f"{{{SSV_NAMESPACE}}}{kind}", value=ssv_text(value),
+                         **({"unit": unit} if kind == "Real" else {}))
     units = etree.SubElement(root, f"{{{SSV_NAMESPACE}}}Units")
-    for unit in sorted({unit for value, unit in values.values() if not isinstance(value, (bool, str))}):
+    for unit in sorted({unit for value, unit in values.values() if ssv_kind(value) == "Real"}):
         element = etree.SubElement(units, f"{{{ssc}}}Unit", name=unit)
         etree.SubElement(element, f"{{{ssc}}}BaseUnit", {k: str(v) for k, v in BASE_UNITS[unit].items()})
     with atomic_output(path) as partial:
         etree.ElementTree(root).write(str(partial), xml_declaration=True, encoding="UTF-8", pretty_print=True)
     return path
+
+
+def ssv_kind(value: Any) -> str:
+    """The SSV element of a parameter value: a bool is a Boolean, an int an Integer, a str a
+    String and any other number a Real."""
+    if isinstance(value, bool) or type(value).__name__ in ("bool", "bool_"):  # numpy's too
+        return "Boolean"
+    if isinstance(value, numbers.Integral):
+        return "Integer"
+    return "String" if isinstance(value, str) else "Real"
+
+
+def ssv_text(value: Any) -> str:
+    """A parameter value as an SSV value attribute holds it."""
+    kind = ssv_kind(value)
+    if kind == "Boolean":
+        return "true" if value else "false"
+    if kind == "Integer":
+        return str(int(value))
+    return value if kind == "String" else repr(float(value))
 
 
 def component_choices(sources: Path) -> dict[str, dict[str, str]]:

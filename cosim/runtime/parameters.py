@@ -8,7 +8,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from cosim.errors import ConfigurationError
-from cosim.runtime.system import System, typed_value
+from cosim.runtime.system import System, expected_type, typed_value
+from fmu_runtime.declarations import FMI_INTEGER_MAX
 
 
 def resolve_parameters(system: System, configuration: str | None = None,
@@ -32,7 +33,7 @@ def resolve_parameters(system: System, configuration: str | None = None,
             if variable is None or variable.causality != "parameter":
                 unknown.append(f"{instance}.{name}")
             elif _type_problem(variable.type, value):
-                mistyped.append(f"{instance}.{name} = {value!r}: expected a {variable.type}")
+                mistyped.append(f"{instance}.{name} = {value!r}: expected {expected_type(variable.type)}")
     label = f"configuration {configuration or '(SSD bindings)'}"
     problems = ([f"{label} names unknown parameters {', '.join(unknown)}; known: "
                  f"{', '.join(system.parameter_names())}"] if unknown else []) + [f"{label}: {m}" for m in mistyped]
@@ -45,8 +46,10 @@ def resolve_parameters(system: System, configuration: str | None = None,
         if variable is None or variable.causality != "parameter":
             raise ConfigurationError(f"unknown parameter {qualified!r}; known: {', '.join(system.parameter_names())}")
         value = typed_value(variable.type, value, qualified)
+        if variable.type == "Integer" and isinstance(value, (float, np.floating)) and float(value).is_integer():
+            value = int(value)  # 2.0 for an Integer: the number meant
         if _type_problem(variable.type, value):
-            raise ConfigurationError(f"{qualified} = {value!r}: expected a {variable.type}")
+            raise ConfigurationError(f"{qualified} = {value!r}: expected {expected_type(variable.type)}")
         values[instance][name] = value
     return values
 
@@ -58,7 +61,8 @@ def _type_problem(kind: str, value: Any) -> bool:
     if kind == "String":
         return not isinstance(value, str)
     numeric = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
-    return not numeric or (kind == "Integer" and not isinstance(value, (int, np.integer)))
+    return not numeric or (kind == "Integer" and not (isinstance(value, (int, np.integer))
+                                                      and -FMI_INTEGER_MAX - 1 <= value <= FMI_INTEGER_MAX))
 
 
 def parameter_values(system: System, configuration: str | None = None,

@@ -334,4 +334,9 @@ def typed_value(kind: str, value: Any, name: str) -> Any:
             return {"true": True, "false": False, "1": True, "0": False}[value.strip().lower()]
         return value
     except (KeyError, ValueError):
-        raise ConfigurationError(f"{name} = {value!r}: expected a {kind}") from None
+        raise ConfigurationError(f"{name} = {value!r}: expected {expected_type(kind)}") from None
+
+
+def expected_type(kind: str) -> str:
+    """What a value of FMI type ``kind`` must be, as error messages say it."""
+    return "an Integer (a whole number in [-2147483648, 2147483647])" if kind == "Integer" else f"a {kind}"

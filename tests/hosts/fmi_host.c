@@ -9,7 +9,7 @@
  *
  *     fmu INSTANCE FILE.fmu|FOLDER     load and instantiate (in this order); a FOLDER is an FMU
  *                                      unpacked already, used where it is
- *     real|bool|string INSTANCE VR V   a parameter, set in initialization mode
+ *     real|int|bool|string INSTANCE VR V a parameter, set in initialization mode
  *     connect FROM VR TO VR            an output feeds an input (plain Jacobi: the outputs
  *                                      of the last communication point, held over the step)
  *     inputs FILE.csv                  input signals, a header line then rows of numbers,
@@ -62,6 +62,7 @@ typedef struct {
     fmi2TerminateTYPE *terminate;
     fmi2GetRealTYPE *getReal;
     fmi2SetRealTYPE *setReal;
+    fmi2SetIntegerTYPE *setInteger;
     fmi2SetBooleanTYPE *setBoolean;
     fmi2SetStringTYPE *setString;
     fmi2SetRealInputDerivativesTYPE *setRealInputDerivatives;
@@ -226,7 +227,8 @@ static int load(Fmu *fmu, const char *archive, const char *work) {
     SYMBOL(instantiate, "fmi2Instantiate") SYMBOL(freeInstance, "fmi2FreeInstance")
     SYMBOL(setupExperiment, "fmi2SetupExperiment") SYMBOL(enterInitializationMode, "fmi2EnterInitializationMode")
     SYMBOL(exitInitializationMode, "fmi2ExitInitializationMode") SYMBOL(terminate, "fmi2Terminate")
-    SYMBOL(getReal, "fmi2GetReal") SYMBOL(setReal, "fmi2SetReal") SYMBOL(setBoolean, "fmi2SetBoolean")
+    SYMBOL(getReal, "fmi2GetReal") SYMBOL(setReal, "fmi2SetReal") SYMBOL(setInteger, "fmi2SetInteger")
+    SYMBOL(setBoolean, "fmi2SetBoolean")
     SYMBOL(setString, "fmi2SetString") SYMBOL(doStep, "fmi2DoStep")
     SYMBOL(setRealInputDerivatives, "fmi2SetRealInputDerivatives")
     SYMBOL(getRealOutputDerivatives, "fmi2GetRealOutputDerivatives")
@@ -310,7 +312,7 @@ int main(int argc, char **argv) {
             Fmu *fmu = &fmus[fmu_count++];
             snprintf(fmu->name, sizeof fmu->name, "%s", b);
             if (load(fmu, c, work)) return 1;
-        } else if ((!strcmp(a, "real") || !strcmp(a, "bool") || !strcmp(a, "string")) && fields >= 4) {
+        } else if ((!strcmp(a, "real") || !strcmp(a, "int") || !strcmp(a, "bool") || !strcmp(a, "string")) && fields >= 4) {
             Item *item = &parameters[parameter_count++];
             item->fmu = find(b); item->vr = (fmi2ValueReference)atol(c);
             snprintf(item->kind, sizeof item->kind, "%s", a); snprintf(item->text, sizeof item->text, "%s", d);
@@ -349,6 +351,9 @@ int main(int argc, char **argv) {
         if (!strcmp(parameters[i].kind, "real")) {
             fmi2Real value = atof(parameters[i].text);
             CHECK(fmus[f].setReal(component, &parameters[i].vr, 1, &value), "fmi2SetReal (parameter)");
+        } else if (!strcmp(parameters[i].kind, "int")) {
+            fmi2Integer value = atoi(parameters[i].text);
+            CHECK(fmus[f].setInteger(component, &parameters[i].vr, 1, &value), "fmi2SetInteger");
         } else if (!strcmp(parameters[i].kind, "bool")) {
             fmi2Boolean value = atoi(parameters[i].text);
             CHECK(fmus[f].setBoolean(component, &parameters[i].vr, 1, &value), "fmi2SetBoolean");

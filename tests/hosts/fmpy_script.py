@@ -70,7 +70,8 @@ def lockstep(fmus, stop, step):
 def jacobi(system):
     """The master's plain Jacobi: initialization iterates "set every input from the last
     outputs, get every output" once per FMU; each step sets, steps and gets."""
-    fmus, setters = {}, {"Real": "setReal", "Boolean": "setBoolean", "String": "setString"}
+    fmus, setters = {}, {"Real": "setReal", "Integer": "setInteger", "Boolean": "setBoolean",
+                                 "String": "setString"}
     try:
         for instance, path in system["fmus"].items():
             fmu, _ = instantiate(instance, path)
