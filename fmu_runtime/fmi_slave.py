@@ -226,17 +226,13 @@ class DeclaredSlave(Fmi2Slave):
                 raise
         return read
 
-    def prepared_writer(self, vrs) -> Callable[[Any], None] | None:
-        """A function of the values that sets the inputs ``vrs``, as set_real(vrs, values)
-        does; None when ``vrs`` are not all inputs (set_real serves them)."""
+    def prepared_writer(self, vrs) -> tuple[dict, tuple[str, ...]] | None:
+        """(dictionary, keys) for the front library to set the inputs ``vrs`` with, as
+        set_real(vrs, values) does: it stores the values into the dictionary (the slave's
+        ``input_values``, which stays the same object) under the keys, then sets
+        ``_output_cache`` to None; None when ``vrs`` are not all inputs (set_real serves them)."""
         keys = self._names_of(vrs, INPUT)
-        if keys is None:
-            return None
-
-        def write(values):
-            self.input_values.update(zip(keys, values))
-            self._output_cache = None
-        return write
+        return None if keys is None else (self.input_values, tuple(keys))
 
     def _names_of(self, vrs, causality: str) -> list[str] | None:
         """The names of ``vrs`` if every one is a Real of ``causality`` (OUTPUT or INPUT), else None."""
@@ -301,7 +297,8 @@ class DeclaredSlave(Fmi2Slave):
     def _set_fmu_state(self, state: Dict[str, Any]) -> None:
         self.time = state["time"]
         self.parameter_values = dict(state["parameters"])
-        self.input_values = dict(state["inputs"])
+        self.input_values.clear()  # the same dictionary: the front library's prepared writers hold it
+        self.input_values.update(state["inputs"])
         self._initialized = state["initialized"]
         self._parameters_changed = True
         self._output_cache = None

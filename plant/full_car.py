@@ -115,7 +115,16 @@ GEOMETRY_SOURCE = ("S. Ikenaga, F. L. Lewis, J. Campos, L. Davis, \"Active suspe
                    "based on a full-vehicle model\", Proc. 2000 American Control Conference, its table of "
                    "the vehicle's parameters")
 
-_ONE, _ZERO, _NONE = np.ones(1), np.zeros(1), np.zeros(4)  # the constant input's coefficients; a rate not given
+_NONE = np.zeros(4)  # a rate not given
+# The 24 inputs as one vector, in this order: the roads, the forces, the roads' first and second
+# derivatives, the forces' (a wrapper reads them so, in one call). The step's input coefficients
+# [c0 | c1 | c2] of u = [x0 (4), F (4), 1] are that vector extended by [1, 0], picked by
+# _COEFFICIENTS: c0 = [roads, forces, 1], c1 = [roads', forces', 0], c2 = [roads'', forces'', 0].
+_ROADS = tuple(f"{c}.road.z" for c in CORNERS)
+_FORCES = tuple(f"{c}.actuator.force" for c in CORNERS)
+INPUT_ORDER = (*_ROADS, *_FORCES, *(derivative_name(n, k) for names in (_ROADS, _FORCES) for k in (1, 2)
+                                     for n in names))
+_COEFFICIENTS = np.array([*range(8), 24, *range(8, 12), *range(16, 20), 25, *range(12, 16), *range(20, 24), 25])
 _TIRE_FORCES = [_ORDERED_OUTPUTS.index(f"{c}.tire.force") for c in CORNERS]
 _CONTACTS = [_ORDERED_OUTPUTS.index(f"{c}.tire.contact") for c in CORNERS]
 
@@ -233,6 +242,7 @@ class FullCar:
         self._system = functools.lru_cache(maxsize=16)(functools.partial(matrices, parameters))
         self._located = LocatedSteps(self._system, self.tire_loads, roads=4, max_substep=MAX_SUBSTEP)
         self._output_maps = functools.lru_cache(maxsize=16)(self._maps_of)
+        self._of_state: dict[tuple[bool, ...], np.ndarray] = {}  # per contact mode, for the current x
 
     def get_state(self) -> dict:
         """The complete internal state as plain values."""
@@ -241,6 +251,7 @@ class FullCar:
     def set_state(self, state: dict) -> None:
         self.x = np.array(state["state"], dtype=float)
         self.contact = tuple(bool(c) for c in state.get("contact", (True,) * 4))
+        self._of_state.clear()
 
     def tire_loads(self, x: np.ndarray, road: np.ndarray) -> np.ndarray:
         """The total tire loads W_i + K1 (x0_i - w_i) of the linear springs [N]."""
@@ -256,45 +267,62 @@ class FullCar:
                      for load, touching in zip(loads, self.contact))
 
     @staticmethod
-    def coefficients(road: np.ndarray, force: np.ndarray, road_rates=(None, None), force_rates=(None, None)):
-        """[c0 | c1 | c2] of the inputs [x0 (4), F (4), 1]; rates None are 0 (held inputs)."""
-        parts = [road, force, _ONE]
-        for order in range(ORDER):
-            parts += [_NONE if road_rates[order] is None else road_rates[order],
-                      _NONE if force_rates[order] is None else force_rates[order], _ZERO]
-        return np.concatenate(parts)
+    def input_vector(road, force, road_rates=(None, None), force_rates=(None, None)) -> np.ndarray:
+        """The 24 inputs in INPUT_ORDER; rates None are 0 (held inputs)."""
+        rates = [_NONE if r is None else r for r in (*road_rates, *force_rates)]
+        return np.concatenate([np.asarray(road, dtype=float), np.asarray(force, dtype=float), *rates])
+
+    @staticmethod
+    def coefficients(inputs: np.ndarray) -> np.ndarray:
+        """[c0 | c1 | c2] of u = [x0 (4), F (4), 1] from the 24 inputs in INPUT_ORDER."""
+        return np.concatenate([inputs, (1.0, 0.0)])[_COEFFICIENTS]
 
     def step(self, road, force, step_size: float, road_rates=(None, None), force_rates=(None, None)) -> None:
         """Advance by ``step_size`` for the road elevation and force polynomials of the four
         corners, u + r s + q s^2 / 2 with ``*_rates`` = (r, q) (None: 0)."""
-        road, force = np.asarray(road, dtype=float), np.asarray(force, dtype=float)
-        c = self.coefficients(road, force, road_rates, force_rates)
+        self.step_with(self.input_vector(road, force, road_rates, force_rates), step_size)
+
+    def step_with(self, inputs: np.ndarray, step_size: float) -> None:
+        """:meth:`step` for the 24 inputs in INPUT_ORDER."""
+        c = self.coefficients(inputs)
+        self._of_state.clear()
         if not self.liftoff:  # one exact step in contact, its transition kept by LocatedSteps
             self.x = self._located.propagate(self.contact, self.x, c, step_size)
             return
-        self.contact = self.contact_at(road)  # a road jump at the communication point acts at once
+        self.contact = self.contact_at(inputs[:4])  # a road jump at the communication point acts at once
         self.contact, self.x = self._located.step(self.contact, self.x, c, step_size)
 
     def outputs(self, road, force, road_rates=(None, None), force_rates=(None, None)) -> dict[str, float]:
         """Every output (SI) for the current state and the given inputs and input derivatives."""
-        road = np.asarray(road, dtype=float)
-        contact = self.contact_at(road)
-        of_state, of_inputs = self._output_maps(contact)
-        values = of_state @ self.x + of_inputs @ self.coefficients(road, np.asarray(force, dtype=float), road_rates,
-                                                                   force_rates)
+        return self.outputs_with(self.input_vector(road, force, road_rates, force_rates))
+
+    def outputs_with(self, inputs: np.ndarray) -> dict[str, float]:
+        """:meth:`outputs` for the 24 inputs in INPUT_ORDER. The state's part is computed once per
+        state and contact mode (a master reads the outputs up to three times per step)."""
+        contact = self.contact_at(inputs[:4])
+        of_state, of_inputs, constant = self._output_maps(contact)
+        held = self._of_state.get(contact)
+        if held is None:
+            held = self._of_state[contact] = of_state @ self.x + constant
+        values = held + of_inputs @ inputs
         if self.liftoff:
             values[_TIRE_FORCES] = np.maximum(values[_TIRE_FORCES], -self._loads)
         values[_CONTACTS] = contact
         return dict(zip(_ORDERED_OUTPUTS, values.tolist()))
 
-    def _maps_of(self, contact: tuple[bool, ...]) -> tuple[np.ndarray, np.ndarray]:
+    def _maps_of(self, contact: tuple[bool, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The outputs (``_ORDERED_OUTPUTS``, contact and the lift-off limit of the tire forces
-        aside) as linear maps of the state and of the input coefficients [c0 | c1 | c2], for the
-        tires of ``contact`` on the road: each column is :meth:`_linear_outputs` of a unit vector."""
-        n_inputs = 9 * (ORDER + 1)
-        of_state = np.column_stack([self._linear_outputs(contact, x, np.zeros(n_inputs)) for x in np.eye(STATES)])
-        of_inputs = np.column_stack([self._linear_outputs(contact, np.zeros(STATES), c) for c in np.eye(n_inputs)])
-        return of_state, of_inputs
+        aside) as an affine map of the state and of the 24 inputs in INPUT_ORDER, for the tires of
+        ``contact`` on the road: (of the state, of the inputs, constant), each column
+        :meth:`_linear_outputs` of a unit vector of the state or of the coefficients [c0 | c1 | c2]."""
+        n_coefficients = 9 * (ORDER + 1)
+        of_state = np.column_stack([self._linear_outputs(contact, x, np.zeros(n_coefficients))
+                                    for x in np.eye(STATES)])
+        of_coefficients = np.column_stack([self._linear_outputs(contact, np.zeros(STATES), c)
+                                           for c in np.eye(n_coefficients)])
+        of_inputs = np.zeros((of_coefficients.shape[0], len(INPUT_ORDER) + 2))  # the inputs, 1, 0
+        np.add.at(of_inputs.T, _COEFFICIENTS, of_coefficients.T)
+        return of_state, of_inputs[:, :len(INPUT_ORDER)], of_inputs[:, len(INPUT_ORDER)]
 
     def _linear_outputs(self, contact: tuple[bool, ...], x: np.ndarray, c: np.ndarray) -> np.ndarray:
         """The outputs in ``_ORDERED_OUTPUTS`` order for state ``x`` and input coefficients ``c``:

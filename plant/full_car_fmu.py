@@ -4,15 +4,11 @@ import operator
 
 import numpy as np
 
-from fmu_runtime.declarations import derivative_name
 from fmu_runtime.fmi_slave import DeclaredSlave
-from plant.full_car import CORNERS, INPUTS, OUTPUTS, FullCar, FullCarParameters
+from plant.full_car import INPUT_ORDER, INPUTS, OUTPUTS, FullCar, FullCarParameters
 
-_ROADS = tuple(f"{c}.road.z" for c in CORNERS)
-_FORCES = tuple(f"{c}.actuator.force" for c in CORNERS)
-_RATES = tuple(tuple(derivative_name(n, order) for n in names) for names in (_ROADS, _FORCES) for order in (1, 2))
-# the 24 inputs read at once, in the order _polynomials slices them: roads, forces, then _RATES
-_READ = operator.itemgetter(*_ROADS, *_FORCES, *(n for names in _RATES for n in names))
+# the 24 inputs read at once (one C call per evaluation), in the order FullCar takes them
+_READ = operator.itemgetter(*INPUT_ORDER)
 
 
 class FullCarFmu(DeclaredSlave):
@@ -31,14 +27,11 @@ class FullCarFmu(DeclaredSlave):
     def create_model(self, parameters):
         return FullCar(parameters)
 
-    def _polynomials(self):
-        v = self.input_values
-        road, force, road_rate, road_second, force_rate, force_second = np.array(_READ(v), dtype=float).reshape(6, 4)
-        return road, force, (road_rate, road_second), (force_rate, force_second)
+    def _inputs(self) -> np.ndarray:
+        return np.array(_READ(self.input_values), dtype=float)
 
     def advance(self, time, step_size):
-        road, force, road_rates, force_rates = self._polynomials()
-        self.model.step(road, force, step_size, road_rates, force_rates)
+        self.model.step_with(self._inputs(), step_size)
 
     def evaluate_outputs(self):
-        return self.model.outputs(*self._polynomials())
+        return self.model.outputs_with(self._inputs())

@@ -59,6 +59,7 @@ PROFILES = ("flat", "bump", "pothole", "hump", "step", "sine", "iso8608", "csv")
 SIDES = ("left", "right")
 WHEELS = (("fl", "left", True), ("fr", "right", True), ("rl", "left", False), ("rr", "right", False))
 _ORDERS = 5  # the elevation and four derivatives
+_LEVEL = np.zeros(_ORDERS)  # a track where it is level: never written to
 # of the distances: a wheel this close to the road's start or an event's end (up to the rounding of
 # speed (t - time) - wheelbase, which differs between hosts' clocks) is on the road or still on the event,
 # so that every host sees a step or a bump's end at the same communication point
@@ -170,6 +171,8 @@ class TwoTrackRoad:
 
     def __init__(self, parameters: TwoTrackRoadParameters, resources: str | None = None):
         self.parameters = p = parameters
+        self._scale = np.tile(p.speed ** np.arange(_ORDERS), len(WHEELS))  # d^k/dt^k = speed^k d^k/ds^k
+        self._tolerance = _TOLERANCE * max(1.0, p.wheelbase, p.length)
         if p.profile == "iso8608":
             n, amplitude, left, right = track_lines(p)
             self._wavenumber = 2.0 * math.pi * n  # rad/m
@@ -187,16 +190,14 @@ class TwoTrackRoad:
                 self._csv[side] = (abscissa * (1.0 if by_distance else p.speed), elevation)
 
     def track(self, side: str, s: float) -> np.ndarray:
-        """The track's elevation [m] at distance ``s`` [m] and its first four derivatives in s."""
-        p = self.parameters
-        derivatives = np.zeros(_ORDERS)
-        tolerance = _TOLERANCE * max(1.0, p.wheelbase, p.length)
+        """The track's elevation [m] at distance ``s`` [m] and its first four derivatives in s
+        (an array not to be written to)."""
+        p, tolerance = self.parameters, self._tolerance
         if s < -tolerance or p.profile == "flat":
-            return derivatives
+            return _LEVEL
         s = max(s, 0.0)
         if p.profile == "step":
-            derivatives[0] = p.height
-            return derivatives
+            return np.array([p.height, 0.0, 0.0, 0.0, 0.0])
         if p.profile == "sine":
             k = p.frequency / p.speed  # rad/m
             angle = k * s + (p.sine_phase if side == "right" else 0.0)
@@ -204,7 +205,7 @@ class TwoTrackRoad:
             return p.height * np.array([si, k * c, -k ** 2 * si, -k ** 3 * c, k ** 4 * si])
         if p.profile in ("bump", "pothole", "hump"):
             if s > p.length + tolerance or (p.profile != "hump" and side != p.side):
-                return derivatives
+                return _LEVEL
             s = min(s, p.length)
             half = 0.5 * p.height * (-1.0 if p.profile == "pothole" else 1.0)
             w = 2.0 * math.pi / p.length
@@ -218,6 +219,7 @@ class TwoTrackRoad:
             return np.array([amplitude @ c - self._offsets[side], -(amplitude * k) @ si, -(amplitude * k ** 2) @ c,
                              (amplitude * k ** 3) @ si, (amplitude * k ** 4) @ c])
         abscissa, elevation = self._csv[side]
+        derivatives = np.zeros(_ORDERS)
         if s <= abscissa[0] or s >= abscissa[-1]:
             derivatives[0] = elevation[0] if s <= abscissa[0] else elevation[-1]
             return derivatives
@@ -230,7 +232,6 @@ class TwoTrackRoad:
         """Each wheel's elevation ``z`` [m], ``v`` [m/s], ``a`` [m/s2] and the next two time derivatives."""
         p = self.parameters
         front = p.speed * (time - p.time)
-        scale = p.speed ** np.arange(_ORDERS)  # d^k/dt^k = speed^k d^k/ds^k
         values = np.concatenate([self.track(side, front if is_front else front - p.wheelbase)
-                                 for _, side, is_front in WHEELS]) * np.tile(scale, len(WHEELS))
+                                 for _, side, is_front in WHEELS]) * self._scale
         return dict(zip(_OUTPUT_NAMES, values.tolist()))

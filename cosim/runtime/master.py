@@ -129,8 +129,10 @@ def simulate(system: System, configuration: str | None = None, overrides: Mappin
     parameters = resolve_parameters(system, configuration, overrides)
     steps = communication_steps(start_time, stop_time, step_size)
     stride = 1 if output_interval is None else _output_stride(output_interval, step_size, steps)
-    columns, operations = propagation_schedule(system, EXCHANGED_ORDER[coupling])
-    _say_what_is_held(system, EXCHANGED_ORDER[coupling])
+    order = EXCHANGED_ORDER[coupling]
+    columns, operations = system.remembered(("schedule", order), lambda: propagation_schedule(system, order))
+    columns, operations = list(columns), list(operations)
+    _say_what_is_held(system, order)
     data = np.zeros((steps // stride + 1, len(columns) + 1))
     data[:, 0] = start_time + np.arange(steps // stride + 1) * stride * step_size
     run = Run(data, steps, stride, start_time, step_size, progress)
@@ -175,7 +177,7 @@ def _say_what_is_held(system: System, order: int) -> None:
     """Warn, once per system and FMU, that a scheme exchanging derivatives holds some inputs."""
     if order < 1:
         return
-    for reason in exchanged_links(system, order)[1]:
+    for reason in system.remembered(("held", order), lambda: exchanged_links(system, order)[1]):
         notices = pool_of(system).notices
         if reason not in notices:
             notices.add(reason)

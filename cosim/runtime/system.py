@@ -78,6 +78,9 @@ class System:
     variants: dict[str, "System"] = field(default_factory=dict)  # configuration -> its variant SSD's system
     ssd_name: str = SSD_NAME  # the SSD file of this system in the archive
     closers: list = field(default_factory=list, repr=False)  # called by close(), see on_close
+    # what follows from the unpacked archive alone, computed once (a sweep runs one system thousands
+    # of times): the configurations' parameter sets, the master's schedules (see remembered)
+    memo: dict = field(default_factory=dict, repr=False)
 
     def for_configuration(self, configuration: str | None) -> "System":
         """The system that runs ``configuration``: its variant, or this one."""
@@ -103,11 +106,18 @@ class System:
         if configuration not in self.configurations:
             known = ", ".join(self.configurations) or "none"
             raise ConfigurationError(f"unknown configuration {configuration!r} in {self.path}; known: {known}")
-        values = {}
-        for name in self.components:
-            ssv = self.directory / PARAMETERS_FOLDER / configuration / f"{name}.ssv"
-            values[name] = _read_parameter_set(ssv) if ssv.exists() else {}
-        return values
+        values = self.remembered(("parameters", configuration), lambda: {
+            name: _read_parameter_set(ssv) if (ssv := self.directory / PARAMETERS_FOLDER / configuration /
+                                                f"{name}.ssv").exists() else {}
+            for name in self.components})
+        return {name: dict(set_values) for name, set_values in values.items()}  # the caller's to change
+
+    def remembered(self, key, compute):
+        """``compute()``, once per ``key`` for this system: for what depends on its archive alone,
+        which does not change while it is loaded."""
+        if key not in self.memo:
+            self.memo[key] = compute()
+        return self.memo[key]
 
     def on_close(self, callback) -> None:
         """Call ``callback()`` when this system (or the system it is a variant of) is closed,

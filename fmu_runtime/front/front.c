@@ -28,7 +28,8 @@
  * - The calls of every communication step (fmi2GetReal, fmi2SetReal, the two derivative
  *   functions and fmi2DoStep) go straight to the model's Python through the Python C API, which
  *   spares pythonfmu's per-call work (about 1 us of 2): a get or set to a function the model
- *   prepared for that call site (prepared_reader, prepared_writer), a step to its do_step.
+ *   prepared for that call site (prepared_reader; a set into the dictionary and keys that
+ *   prepared_writer gives, without a Python frame), a step to its do_step.
  *   Whatever is not plain goes the way pythonfmu goes: a get or set that raised is cleared and
  *   repeated through the export library, which reports it as pythonfmu does (fmi2Fatal, its
  *   message logged); a step that raised is fmi2Fatal; do_step returning False is fmi2Discard
@@ -58,14 +59,13 @@
 extern char **environ;
 
 /* One instance: pythonfmu's component and what the front needs to log for it. */
-#define PREPARED 24           /* call sites remembered per instance and direction */
-#define PREPARED_VARIABLES 32  /* the most variables of a remembered call */
+#define PREPARED 24  /* call sites remembered per instance and direction */
 
 /* A call site: its value references and the function the model prepared for them (NULL: the
    model's get_real or set_real serves them). */
 typedef struct {
     size_t n;
-    fmi2ValueReference vr[PREPARED_VARIABLES];
+    fmi2ValueReference *vr;  /* its own copy */
     void *call;
 } Prepared;
 
@@ -150,6 +150,10 @@ static struct {
     PyObject *(*Object_CallFunctionObjArgs)(PyObject *, ...);
     PyObject *(*Object_GetAttrString)(PyObject *, const char *);
     PyObject *(*Import_ImportModule)(const char *);
+    int (*Dict_SetItem)(PyObject *, PyObject *, PyObject *);
+    int (*Object_SetAttr)(PyObject *, PyObject *, PyObject *);
+    PyObject *(*Unicode_InternFromString)(const char *);
+    PyObject *output_cache;  /* the name "_output_cache" */
     PyObject *(*Err_Occurred)(void);
     void (*Err_Clear)(void);
     void (*DecRef)(PyObject *);
@@ -565,13 +569,18 @@ static void load_python_api(void) {
     PY(Object_CallFunctionObjArgs, "PyObject_CallFunctionObjArgs")
     PY(Object_GetAttrString, "PyObject_GetAttrString")
     PY(Import_ImportModule, "PyImport_ImportModule") PY(Err_Occurred, "PyErr_Occurred") PY(Err_Clear, "PyErr_Clear")
+    PY(Dict_SetItem, "PyDict_SetItem") PY(Object_SetAttr, "PyObject_SetAttr")
+    PY(Unicode_InternFromString, "PyUnicode_InternFromString")
     PY(DecRef, "Py_DecRef") PY(None, "_Py_NoneStruct")
     py.ready = 1;
 }
 
 static void forget_prepared(Prepared *prepared, int *count) {
-    for (int i = 0; i < *count; i++)
+    for (int i = 0; i < *count; i++) {
         if (prepared[i].call) py.DecRef(prepared[i].call);
+        free(prepared[i].vr);
+        prepared[i].vr = NULL;
+    }
     *count = 0;
 }
 
@@ -633,7 +642,8 @@ static PyObject *prepared(Instance *self, Prepared *sites, int *count, const cha
                           const fmi2ValueReference vr[], size_t n) {
     for (int i = 0; i < *count; i++)
         if (sites[i].n == n && !memcmp(sites[i].vr, vr, n * sizeof *vr)) return sites[i].call;
-    if (n > PREPARED_VARIABLES || *count == PREPARED) return NULL;
+    fmi2ValueReference *copy = *count < PREPARED ? malloc((n ? n : 1) * sizeof *copy) : NULL;
+    if (!copy) return NULL;
     PyObject *references = reference_list(vr, n);
     PyObject *call = references ? py.Object_CallMethod(self->slave, method, "(O)", references) : NULL;
     if (references) py.DecRef(references);
@@ -641,7 +651,7 @@ static PyObject *prepared(Instance *self, Prepared *sites, int *count, const cha
     if (call == py.None) { py.DecRef(call); call = NULL; }
     Prepared *site = &sites[(*count)++];
     site->n = n;
-    memcpy(site->vr, vr, n * sizeof *vr);
+    site->vr = memcpy(copy, vr, n * sizeof *vr);
     site->call = call;
     return call;
 }
@@ -673,21 +683,33 @@ static int direct_get(Instance *self, const fmi2ValueReference vr[], size_t n, f
     return status;
 }
 
+/* The inputs vr in Python: into the dictionary the model's prepared_writer gave for them, under its
+   keys, the model's output cache then cleared (no Python frame: these are most of a step's calls);
+   without a prepared writer, through the model's set_real. */
 static int direct_set(Instance *self, const fmi2ValueReference vr[], size_t n, const fmi2Real value[], int *logged) {
     int gil = py.GILState_Ensure(), status = -1;
     PyObject *writer = prepared(self, self->writers, &self->writer_count, "prepared_writer", vr, n);
-    PyObject *values = py.List_New((ssize_t)n);
-    for (size_t i = 0; values && i < n; i++) py.List_SetItem(values, (ssize_t)i, py.Float_FromDouble(value[i]));
-    PyObject *result = NULL;
-    if (writer && values) {
-        result = py.Object_CallFunctionObjArgs(writer, values, NULL);
-    } else if (values) {
-        PyObject *references = reference_list(vr, n);
-        result = references ? py.Object_CallFunctionObjArgs(self->set_real, references, values, NULL) : NULL;
+    if (writer && py.Tuple_Size(writer) == 2) {
+        PyObject *inputs = py.Tuple_GetItem(writer, 0), *keys = py.Tuple_GetItem(writer, 1);
+        status = py.Tuple_Size(keys) == (ssize_t)n ? 0 : -1;
+        for (size_t i = 0; !status && i < n; i++) {
+            PyObject *number = py.Float_FromDouble(value[i]);
+            status = number ? py.Dict_SetItem(inputs, py.Tuple_GetItem(keys, (ssize_t)i), number) : -1;
+            if (number) py.DecRef(number);
+        }
+        if (!status) {
+            if (!py.output_cache) py.output_cache = py.Unicode_InternFromString("_output_cache");
+            status = py.output_cache ? py.Object_SetAttr(self->slave, py.output_cache, py.None) : -1;
+        }
+    } else {
+        PyObject *values = py.List_New((ssize_t)n), *references = values ? reference_list(vr, n) : NULL;
+        for (size_t i = 0; references && i < n; i++)
+            py.List_SetItem(values, (ssize_t)i, py.Float_FromDouble(value[i]));
+        PyObject *result = references ? py.Object_CallFunctionObjArgs(self->set_real, references, values, NULL) : NULL;
+        if (result) { status = 0; py.DecRef(result); }
         if (references) py.DecRef(references);
+        if (values) py.DecRef(values);
     }
-    if (result) { status = 0; py.DecRef(result); }
-    if (values) py.DecRef(values);
     if (py.Err_Occurred()) { py.Err_Clear(); status = -1; }
     *logged = py.List_Size(self->log_queue) > 0;
     py.GILState_Release(gil);
