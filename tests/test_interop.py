@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import SSP
+from conftest import SSP, configuration_plan
 
 from cosim import simulate
 from cosim.runtime.libcosim import run_libcosim
@@ -52,17 +52,23 @@ FULL_CAR = [c for c in CONFIGURATIONS if c.startswith("full-car-")]
 
 
 @pytest.mark.parametrize("configuration", FULL_CAR)
-def test_ecos_runs_the_whole_car_as_the_jacobi_mode(system, ecos, tmp_path, configuration):
+def test_ecos_runs_the_whole_car_as_the_jacobi_mode(system, ecos, tmp_path, monkeypatch, configuration):
     """ecos on a full-car variant SSD (as SystemStructure.ssd of a copy of the SSP: ecos opens an
-    SSP's default SSD), 0.5 s at 1 ms: every output without direct feed-through within 1e-9 of its
-    largest magnitude. (ecos reads an output after it has passed the new values to the inputs, so
-    an output with feed-through, a body acceleration, is the next point's; the states agree.)"""
+    SSP's default SSD), 0.5 s at 1 ms, every output within 1e-9 of its largest magnitude: those
+    without direct feed-through against the master's Jacobi mode; all of them against plain
+    Jacobi in fmpy with the outputs read as ecos reads them, once the new inputs are set (so
+    that an output with feed-through, a body acceleration, sees the new actuator forces)."""
     from cosim.analysis.importers import variant_ssp
+    from hosts.fmpy_script import jacobi
 
+    monkeypatch.chdir(tmp_path)  # where the script unpacks the FMUs
+    plan = configuration_plan(system, configuration)
+    ecos_order = jacobi({**plan, "stop": 0.5, "step": 1e-3, "read_after_exchange": True})
     variant = system.for_configuration(configuration)
-    watched = [f"{name}.{o.variable.name}" for name, component in variant.components.items()
-               for o in component.model_description.outputs if not o.dependencies]
+    held = {f"{name}.{o.variable.name}" for name, component in variant.components.items()
+            for o in component.model_description.outputs if not o.dependencies}
     ours = simulate(system, configuration, stop_time=0.5, step_size=1e-3, coupling="jacobi")
+    watched = plan["columns"]
     rows = []
     with ecos.EcosSimulation(step_size=1e-3, ssp_path=str(variant_ssp(SSP, configuration, tmp_path))) as simulation:
         simulation.init(parameter_set=configuration)  # the .ssv files' ParameterSet name
@@ -71,7 +77,9 @@ def test_ecos_runs_the_whole_car_as_the_jacobi_mode(system, ecos, tmp_path, conf
                 simulation.step()
             rows.append([simulation.get_real(name.replace(".", "::", 1)) for name in watched])
     rows = np.array(rows)
-    assert len(watched) > 40
+    assert len(held) > 40 and len(watched) > len(held) + 10
     for column, name in enumerate(watched):
         scale = max(np.max(np.abs(ours[name])), 1e-12)
-        assert np.max(np.abs(rows[:, column] - ours[name])) / scale < 1e-9, name
+        assert np.max(np.abs(rows[:, column] - ecos_order[:, column + 1])) / scale < 1e-9, name
+        if name in held:
+            assert np.max(np.abs(rows[:, column] - ours[name])) / scale < 1e-9, name

@@ -69,7 +69,11 @@ def lockstep(fmus, stop, step):
 
 def jacobi(system):
     """The master's plain Jacobi: initialization iterates "set every input from the last
-    outputs, get every output" once per FMU; each step sets, steps and gets."""
+    outputs, get every output" once per FMU; each step sets, steps and gets. With
+    ``"read_after_exchange"`` in ``system``, ecos's order instead: the outputs recorded at each
+    point are read once the point's new inputs are set (an output with direct feed-through sees
+    them; the others are the same)."""
+    after = system.get("read_after_exchange", False)
     fmus, setters = {}, {"Real": "setReal", "Integer": "setInteger", "Boolean": "setBoolean",
                                  "String": "setString"}
     try:
@@ -97,14 +101,21 @@ def jacobi(system):
             values, _ = read()
         for fmu in fmus.values():
             fmu.exitInitializationMode()
-        values, row = read()
+
+        def point():
+            values, row = read()
+            if after:
+                exchange(values)
+                row = read()[1]
+            return values, row
+        values, row = point()
         step, steps = system["step"], round(system["stop"] / system["step"])
         rows = [[0.0, *row]]
         for k in range(steps):
             exchange(values)
             for fmu in fmus.values():
                 fmu.doStep(k * step, step)
-            values, row = read()
+            values, row = point()
             rows.append([(k + 1) * step, *row])
         return np.array(rows)
     finally:
