@@ -59,7 +59,8 @@ PROFILES = ("flat", "bump", "pothole", "hump", "step", "sine", "iso8608", "csv")
 SIDES = ("left", "right")
 WHEELS = (("fl", "left", True), ("fr", "right", True), ("rl", "left", False), ("rr", "right", False))
 _ORDERS = 5  # the elevation and four derivatives
-_LEVEL = np.zeros(_ORDERS)  # a track where it is level: never written to
+_LEVEL = np.zeros(_ORDERS)  # a track where it is level
+_LEVEL.flags.writeable = False
 # of the distances: a wheel this close to the road's start or an event's end (up to the rounding of
 # speed (t - time) - wheelbase, which differs between hosts' clocks) is on the road or still on the event,
 # so that every host sees a step or a bump's end at the same communication point
