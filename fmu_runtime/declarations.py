@@ -21,7 +21,7 @@ from typing import Any, Iterable, Mapping
 from fmu_runtime.errors import ParameterError
 
 INPUT, OUTPUT, PARAMETER = "input", "output", "parameter"
-FMI_INTEGER_MAX = 2 ** 31 - 1  # fmi2Integer is a 32-bit int
+FMI_INTEGER_MIN, FMI_INTEGER_MAX = -2 ** 31, 2 ** 31 - 1  # fmi2Integer is a 32-bit int
 
 # SI base-unit exponents of every unit used in the project (FMI 2.0 BaseUnit).
 BASE_UNITS: dict[str, dict[str, int]] = {

@@ -8,10 +8,11 @@ from typing import Any
 
 import numpy as np
 
-from cosim.analysis.full_car_linear import FullCarLinearModel, format_modes, is_full_car
+from cosim.analysis.full_car_linear import FullCarLinearModel, format_modes
 from cosim.analysis.linear import LinearModel
 from cosim.runtime.parameters import parameter_values
 from cosim.runtime.system import load_system
+from cosim.runtime.vehicle import is_full_car
 from plant.full_car import GEOMETRY_SOURCE
 
 

@@ -25,17 +25,12 @@ from cosim.analysis.linear import corner_loop
 from cosim.errors import ConfigurationError, ParameterError
 from cosim.runtime.parameters import parameter_values
 from cosim.runtime.system import typed_value
-from cosim.runtime.vehicle import PLANT, corner_instances
+from cosim.runtime.vehicle import PLANT, corner_instances, is_full_car
 from fmu_runtime.declarations import from_fmi_values
 from plant.full_car import CORNERS, FRONT, FullCarParameters, matrices
 
 COORDINATES = ("heave", "pitch", "roll", *(f"{c} wheel" for c in CORNERS))
 _BODY = 3
-
-
-def is_full_car(models: Mapping[str, str]) -> bool:
-    """Whether a configuration's plant (``System.models``) is the whole car."""
-    return models.get(PLANT) == "FullCar"
 
 
 def instance_values(system, values: Mapping[str, Any], instance: str) -> dict[str, Any]:
@@ -164,12 +159,17 @@ def _label(shares: np.ndarray) -> str:
     return "front wheel hop" if front > 2 * rear else "rear wheel hop" if rear > 2 * front else "wheel hop"
 
 
+def energy_shares(mode: dict[str, Any], least: float) -> str:
+    """A mode's kinetic-energy shares of ``least`` and more, largest first: ``heave 51 %, pitch 49 %``."""
+    return ", ".join(f"{name} {100 * s:.0f} %" for name, s in sorted(mode["shares"].items(), key=lambda item: -item[1])
+                     if s >= least)
+
+
 def format_modes(modes: list[dict[str, Any]]) -> list[str]:
     """The modes as text lines: label, frequency, damping ratio, energy shares above 5 %."""
     lines = ["mode               f [Hz]   omega [rad/s]   damping ratio   kinetic energy (shares of 5 % and more)"]
     for m in modes:
-        shares = ", ".join(f"{name} {100 * s:.0f} %" for name, s in
-                           sorted(m["shares"].items(), key=lambda item: -item[1]) if s >= 0.05)
+        shares = energy_shares(m, 0.05)
         lines.append(f"{m['mode']:17s}  {m['frequency_hz']:7.3f}   {m['natural_frequency']:13.4g}   "
                      f"{m['damping_ratio']:13.3f}   {shares}")
     return lines

@@ -37,12 +37,13 @@ def run(arguments) -> int:
     from cosim.analysis.parallel import Engine
     from cosim.report.plots import plot_frequency_responses, plot_full_car_responses, save_figure
     from cosim.runtime.system import load_system
+    from cosim.runtime.vehicle import is_full_car
 
     omega = frequencies(arguments.min, arguments.max, arguments.points)
     out_dir, overrides, ssp = Path(arguments.out_dir), assignments(arguments.set), Path(arguments.ssp)
     with load_system(ssp) as system:
         whole_car = {c for c in arguments.configuration
-                     if c in system.configurations and system.for_configuration(c).models().get("plant") == "FullCar"}
+                     if c in system.configurations and is_full_car(system.for_configuration(c).models())}
     responses, cars = [], []
     with Engine(arguments.workers, arguments.scheduler, report=print) as engine:
         for configuration in arguments.configuration:

@@ -23,7 +23,8 @@ from xml.etree.ElementTree import Element, SubElement, tostring
 import fmpy
 
 from cosim.errors import ConfigurationError
-from cosim.export.system_plan import INNER_STEP, SystemVariable, carried, models_of, plans, system_variables
+from cosim.export.system_plan import (INNER_STEP, TYPE_CODES, SystemVariable, carried, models_of, plans,
+                                      system_variables, value_text)
 from cosim.files import atomic_output
 from cosim.paths import SYSTEM_MODEL
 from cosim.runtime.engine import HEADER, SOURCE as ENGINE_SOURCE
@@ -33,7 +34,6 @@ from fmu_runtime.declarations import BASE_UNITS
 
 MODEL = SYSTEM_MODEL
 SOURCE = Path(__file__).with_name("system_fmu.c")
-_KINDS = {"Real": "R", "Integer": "I", "Boolean": "B", "String": "S"}
 
 
 def compile_system(destination: Path) -> Path:
@@ -52,13 +52,10 @@ def compile_system(destination: Path) -> Path:
 
 
 def _start_text(variable: SystemVariable) -> str:
+    """The start attribute of the model description: a Boolean as true or false."""
     if variable.kind == "Boolean":
         return "true" if variable.start else "false"
-    if variable.kind == "Real":
-        return repr(float(variable.start))
-    if variable.kind == "Integer":
-        return str(int(variable.start))
-    return str(variable.start)
+    return value_text(variable.kind, variable.start)
 
 
 def model_description(variables: list[SystemVariable], configurations: list[str]) -> str:
@@ -109,8 +106,7 @@ def model_description(variables: list[SystemVariable], configurations: list[str]
 
 def variables_text(variables: list[SystemVariable]) -> str:
     """``resources/variables.txt``: ``VR KIND CAUSALITY NAME START`` a line, for the C side."""
-    return "".join(f"{reference} {_KINDS[v.kind]} {v.causality[0]} {v.name} "
-                   f"{int(v.start) if v.kind == 'Boolean' else _start_text(v)}\n"
+    return "".join(f"{reference} {TYPE_CODES[v.kind]} {v.causality[0]} {v.name} {value_text(v.kind, v.start)}\n"
                    for reference, v in enumerate(variables))
 
 

@@ -38,7 +38,7 @@ DEFAULT_CONFIGURATION = "thesis-ch4-optimised"
 INNER_STEP = 1e-3  # s: the default inner step
 ROAD_SOURCES = ("internal", "external")
 _KIND = {GET: 0, SET: 1, GET_DERIVATIVES: 2, SET_DERIVATIVES: 3}  # as engine.c numbers them
-_TYPE = {"Real": "R", "Integer": "I", "Boolean": "B", "String": "S"}
+TYPE_CODES = {"Real": "R", "Integer": "I", "Boolean": "B", "String": "S"}  # as system_fmu.c reads them
 
 
 @dataclass(frozen=True)
@@ -120,12 +120,13 @@ def plan_text(system: System, configuration: str, coupling: str, variables: list
         variables_of = variant.components[name].variables
         for variable, value in values.items():
             kind = variables_of[variable].type
-            lines.append(f"param {name} {_TYPE[kind]} {variables_of[variable].valueReference} {_text(kind, value)}")
+            lines.append(f"param {name} {TYPE_CODES[kind]} {variables_of[variable].valueReference} "
+                         f"{value_text(kind, value)}")
     for reference, declared in enumerate(variables):
         component = variant.components.get(declared.instance)
         if declared.causality == "parameter" and component and declared.variable in component.variables:
             variable = component.variables[declared.variable]
-            lines.append(f"bind {reference} {declared.instance} {_TYPE[variable.type]} {variable.valueReference}")
+            lines.append(f"bind {reference} {declared.instance} {TYPE_CODES[variable.type]} {variable.valueReference}")
     lines.append(f"width {len(columns) + 1}")
     slot = {name: i + 1 for i, name in enumerate(columns)}
     for reference, declared in enumerate(variables):
@@ -147,7 +148,8 @@ def plan_text(system: System, configuration: str, coupling: str, variables: list
     return "\n".join(lines) + "\n"
 
 
-def _text(kind: str, value: Any) -> str:
+def value_text(kind: str, value: Any) -> str:
+    """A value of FMI type ``kind`` as system_fmu.c reads it (a Boolean as 1 or 0)."""
     if kind == "Boolean":
         return "1" if value else "0"
     if kind == "Real":

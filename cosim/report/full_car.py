@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from cosim.analysis.full_car_linear import FullCarLinearModel
+from cosim.analysis.full_car_linear import FullCarLinearModel, energy_shares
 from cosim.export.full_car import FULL_CAR_CONFIGURATIONS
 from cosim.report.plots import save_figure
 from cosim.runtime.master import simulate
@@ -133,8 +133,7 @@ def _modes_table(models: dict[str, FullCarLinearModel]) -> list[str]:
         for mode in model.modes():
             if mode["natural_frequency"] > 2 * np.pi * 30:  # the actuators' lag, well above the ride band
                 continue
-            shares = ", ".join(f"{name} {100 * s:.0f} %" for name, s in
-                               sorted(mode["shares"].items(), key=lambda item: -item[1]) if s >= 0.1)
+            shares = energy_shares(mode, 0.1)
             kind = "" if mode["oscillates"] else " (real pole)"
             lines.append(f"| {configuration} | {mode['mode']}{kind} | {mode['frequency_hz']:.3g} | "
                          f"{mode['damping_ratio']:.3f} | {shares} |")

@@ -9,7 +9,7 @@ import numpy as np
 
 from cosim.errors import ConfigurationError
 from cosim.runtime.system import System, expected_type, typed_value
-from fmu_runtime.declarations import FMI_INTEGER_MAX
+from fmu_runtime.declarations import FMI_INTEGER_MAX, FMI_INTEGER_MIN
 
 
 def resolve_parameters(system: System, configuration: str | None = None,
@@ -62,7 +62,7 @@ def _type_problem(kind: str, value: Any) -> bool:
         return not isinstance(value, str)
     numeric = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
     return not numeric or (kind == "Integer" and not (isinstance(value, (int, np.integer))
-                                                      and -FMI_INTEGER_MAX - 1 <= value <= FMI_INTEGER_MAX))
+                                                      and FMI_INTEGER_MIN <= value <= FMI_INTEGER_MAX))
 
 
 def parameter_values(system: System, configuration: str | None = None,

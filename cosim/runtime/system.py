@@ -29,6 +29,7 @@ from lxml import etree
 
 from cosim.errors import ConfigurationError
 from cosim.runtime.archive import safe_extract
+from fmu_runtime.declarations import FMI_INTEGER_MAX, FMI_INTEGER_MIN
 
 SSD_NAME = "SystemStructure.ssd"
 PARAMETERS_FOLDER = "resources/parameters"
@@ -106,9 +107,9 @@ class System:
         if configuration not in self.configurations:
             known = ", ".join(self.configurations) or "none"
             raise ConfigurationError(f"unknown configuration {configuration!r} in {self.path}; known: {known}")
+        folder = self.directory / PARAMETERS_FOLDER / configuration
         values = self.remembered(("parameters", configuration), lambda: {
-            name: _read_parameter_set(ssv) if (ssv := self.directory / PARAMETERS_FOLDER / configuration /
-                                                f"{name}.ssv").exists() else {}
+            name: _read_parameter_set(folder / f"{name}.ssv") if (folder / f"{name}.ssv").exists() else {}
             for name in self.components})
         return {name: dict(set_values) for name, set_values in values.items()}  # the caller's to change
 
@@ -349,4 +350,6 @@ def typed_value(kind: str, value: Any, name: str) -> Any:
 
 def expected_type(kind: str) -> str:
     """What a value of FMI type ``kind`` must be, as error messages say it."""
-    return "an Integer (a whole number in [-2147483648, 2147483647])" if kind == "Integer" else f"a {kind}"
+    if kind == "Integer":
+        return f"an Integer (a whole number in [{FMI_INTEGER_MIN}, {FMI_INTEGER_MAX}])"
+    return f"a {kind}"

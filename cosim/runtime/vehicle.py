@@ -7,6 +7,11 @@ from __future__ import annotations
 ROAD, PLANT = "road", "plant"
 
 
+def is_full_car(models) -> bool:
+    """Whether a configuration's plant (``System.models``: instance -> model) is the whole car."""
+    return models.get(PLANT) == "FullCar"
+
+
 def corner_instances(corner: str) -> tuple[str, str]:
     """The corner's actuator and controller instance names."""
     return f"actuator_{corner}", f"controller_{corner}"
