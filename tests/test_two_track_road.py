@@ -40,7 +40,7 @@ def test_the_roads_k1_is_scipys():
 
 @pytest.mark.parametrize("road_class", ["A", "C", "E"])
 def test_each_track_has_the_standards_psd_in_every_octave_band(road_class):
-    p = TwoTrackRoadParameters(profile="iso8608", road_class=road_class, seed=11.0)
+    p = TwoTrackRoadParameters(profile="iso8608", road_class=road_class, seed=11)
     left, right = tracks(p, p.period)  # one repeat length: its harmonics are the FFT's bins
     for track in (left, right):
         spectrum = np.fft.rfft(track - track.mean())
@@ -55,7 +55,7 @@ def test_each_track_has_the_standards_psd_in_every_octave_band(road_class):
 
 
 def test_the_tracks_coherence_is_the_isotropic_surfaces():
-    p = TwoTrackRoadParameters(profile="iso8608", seed=5.0, track=1.5)
+    p = TwoTrackRoadParameters(profile="iso8608", seed=5, track=1.5)
     left, right = tracks(p, 2 * p.period)
     segment = round(64.0 / SPACING)  # 64 m segments: several of the road's lines in each bin
     n, measured = scipy.signal.coherence(left, right, fs=1.0 / SPACING, nperseg=segment)
