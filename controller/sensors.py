@@ -10,14 +10,15 @@ from __future__ import annotations
 from fmu_runtime.declarations import INPUT, OUTPUT, Variable, derivative_name, with_derivatives
 
 SENSORS = ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a")
-INPUTS = with_derivatives((
+SENSOR_VARIABLES = (
     Variable("wheel.z", INPUT, "m", "Measured wheel displacement (x1)"),
     Variable("wheel.v", INPUT, "m/s", "Measured wheel velocity (x1')"),
     Variable("wheel.a", INPUT, "m/s2", "Measured wheel acceleration (x1'')"),
     Variable("body.z", INPUT, "m", "Measured body displacement (x2)"),
     Variable("body.v", INPUT, "m/s", "Measured body velocity (x2')"),
     Variable("body.a", INPUT, "m/s2", "Measured body acceleration (x2'')"),
-))
+)
+INPUTS = with_derivatives(SENSOR_VARIABLES)
 SENSOR_RATES = tuple(derivative_name(n) for n in SENSORS)
 SENSOR_SECOND = tuple(derivative_name(n, 2) for n in SENSORS)
 OUTPUTS = (

@@ -63,6 +63,15 @@ def configurations_folder() -> Path:
     return ssp_sources() / "parameters"
 
 
+# ssp/full-car/<configuration>/controller.ssv: the whole car's central controllers' parameter sets
+CENTRAL_FOLDER = "full-car"
+
+
+def central_designs_folder() -> Path:
+    """Where the whole car's central laws are written: ``ssp/full-car`` of the project folder."""
+    return ssp_sources() / CENTRAL_FOLDER
+
+
 def built_folder() -> Path:
     """Where ``suspension build`` writes the FMUs and the SSP: ``fmus/`` of the project folder."""
     return project_root() / "fmus"

@@ -57,6 +57,9 @@ BASE_UNITS: dict[str, dict[str, int]] = {
     "A/m": {"A": 1, "m": -1},
     "A.s/m": {"A": 1, "s": 1, "m": -1},
     "A/N": {"A": 1, "kg": -1, "m": -1, "s": 2},
+    "1/m": {"m": -1},
+    "N.s/rad": {"kg": 1, "m": 1, "s": -1, "rad": -1},
+    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
 }
 
 # One of each of the thesis's units, in SI (SPEC section 2): ``20 * SLUG`` is in kg.

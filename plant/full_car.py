@@ -39,13 +39,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fmu_runtime.declarations import (INPUT, LBF_PER_FT, OUTPUT, SLUG, Variable, derivative_name, parameter,
+from fmu_runtime.declarations import (INPUT, LBF_PER_FT, OUTPUT, Variable, derivative_name, parameter,
                                       validate_fields, with_derivatives)
+from fmu_runtime.vehicle import (BODY_MASS, CORNERS, FRONT, FRONT_DISTANCE, FRONT_TRACK, GEOMETRY_SOURCE, PITCH_INERTIA,
+                                 REAR_DISTANCE, REAR_TRACK, ROLL_INERTIA, WHEEL_MASS, body_point_rows,
+                                 corner_positions)
 from plant.linear_step import ORDER, LocatedSteps
 from plant.quarter_car import MAX_SUBSTEP, OUTPUTS as CORNER_OUTPUTS, STANDARD_GRAVITY
 
-CORNERS = ("fl", "fr", "rl", "rr")
-FRONT, LEFT = (True, True, False, False), (True, False, True, False)
 STATES = 14  # q = [z, theta, phi, w_fl, w_fr, w_rl, w_rr] and q'
 _Q = 7
 _ORDERS = 5  # a coordinate and its first four time derivatives
@@ -110,11 +111,6 @@ _ORDERED_OUTPUTS = ("heave.z", "heave.v", "heave.a", "pitch.angle", "pitch.rate"
         f"der({c}.suspension.velocity)", f"der(der({c}.suspension.velocity))"))
 
 
-# Where the default geometry and inertias come from (plant/README.md quotes the whole set).
-GEOMETRY_SOURCE = ("S. Ikenaga, F. L. Lewis, J. Campos, L. Davis, \"Active suspension control of ground vehicle "
-                   "based on a full-vehicle model\", Proc. 2000 American Control Conference, its table of "
-                   "the vehicle's parameters")
-
 _NONE = np.zeros(4)  # a rate not given
 # The 24 inputs as one vector, in this order: the roads, the forces, the roads' first and second
 # derivatives, the forces' (a wrapper reads them so, in one call). The step's input coefficients
@@ -135,21 +131,21 @@ class FullCarParameters:
     body four of its M2; the geometry (a, b, tracks) and the pitch and roll inertias are the
     passenger car of Ikenaga, Lewis, Campos and Davis (2000), :data:`GEOMETRY_SOURCE`."""
 
-    body_mass: float = parameter("body.mass", 80 * SLUG, "kg", "Body (sprung) mass m: four times the thesis's "
+    body_mass: float = parameter("body.mass", BODY_MASS, "kg", "Body (sprung) mass m: four times the thesis's "
                                  "M2, so that a corner carries M2 on average", minimum=0.0, exclusive=True)
-    pitch_inertia: float = parameter("body.pitch_inertia", 2460.0, "kg.m2", "Body pitch moment of inertia about "
+    pitch_inertia: float = parameter("body.pitch_inertia", PITCH_INERTIA, "kg.m2", "Body pitch moment of inertia about "
                                      "the centre of gravity (Iy)", minimum=0.0, exclusive=True)
-    roll_inertia: float = parameter("body.roll_inertia", 460.0, "kg.m2", "Body roll moment of inertia about the "
+    roll_inertia: float = parameter("body.roll_inertia", ROLL_INERTIA, "kg.m2", "Body roll moment of inertia about the "
                                     "centre of gravity (Ix)", minimum=0.0, exclusive=True)
-    front_distance: float = parameter("cg.front", 1.011, "m", "Centre of gravity to the front axle (a)",
+    front_distance: float = parameter("cg.front", FRONT_DISTANCE, "m", "Centre of gravity to the front axle (a)",
                                       minimum=0.0, exclusive=True)
-    rear_distance: float = parameter("cg.rear", 1.803, "m", "Centre of gravity to the rear axle (b)",
+    rear_distance: float = parameter("cg.rear", REAR_DISTANCE, "m", "Centre of gravity to the rear axle (b)",
                                      minimum=0.0, exclusive=True)
-    front_track: float = parameter("track.front", 1.522, "m", "Front track width", minimum=0.0, exclusive=True)
-    rear_track: float = parameter("track.rear", 1.510, "m", "Rear track width", minimum=0.0, exclusive=True)
-    front_wheel_mass: float = parameter("front.wheel.mass", 2 * SLUG, "kg", "Wheel and axle mass of a front "
+    front_track: float = parameter("track.front", FRONT_TRACK, "m", "Front track width", minimum=0.0, exclusive=True)
+    rear_track: float = parameter("track.rear", REAR_TRACK, "m", "Rear track width", minimum=0.0, exclusive=True)
+    front_wheel_mass: float = parameter("front.wheel.mass", WHEEL_MASS, "kg", "Wheel and axle mass of a front "
                                         "corner (M1)", minimum=0.0, exclusive=True)
-    rear_wheel_mass: float = parameter("rear.wheel.mass", 2 * SLUG, "kg", "Wheel and axle mass of a rear corner "
+    rear_wheel_mass: float = parameter("rear.wheel.mass", WHEEL_MASS, "kg", "Wheel and axle mass of a rear corner "
                                        "(M1)", minimum=0.0, exclusive=True)
     front_spring_stiffness: float = parameter("front.spring.stiffness", 1370 * LBF_PER_FT, "N/m",
                                               "Suspension spring stiffness of a front corner (K2)",
@@ -187,10 +183,12 @@ class FullCarParameters:
 
     def positions(self) -> tuple[np.ndarray, np.ndarray]:
         """x_i and y_i of the corners [m]."""
-        x = self.per_corner(self.front_distance, -self.rear_distance)
-        y = np.array([(1 if left else -1) * 0.5 * (self.front_track if front else self.rear_track)
-                      for front, left in zip(FRONT, LEFT)])
-        return x, y
+        x, y = corner_positions(self.front_distance, self.rear_distance, self.front_track, self.rear_track)
+        return np.array(x), np.array(y)
+
+    def body_points(self) -> np.ndarray:
+        """(4, 3): each corner's body point as gains on [z, theta, phi] (fmu_runtime.vehicle.body_point_rows)."""
+        return np.array(body_point_rows(*self.positions()))
 
     def body_shares(self) -> np.ndarray:
         """The body mass each corner carries at rest [kg]: m b / (2 L) front, m a / (2 L) rear."""
@@ -205,8 +203,7 @@ def matrices(p: FullCarParameters, contact: tuple[bool, ...] = (True,) * 4) -> t
     """A, B of x' = A x + B u, x = [q, q'], q = [z, theta, phi, w_fl, w_fr, w_rl, w_rr],
     u = [x0 (4), F (4), 1], with the tires of ``contact`` on the road and the others airborne
     (no tire force; the static tire load missing from the wheel, the 1 input's column)."""
-    x, y = p.positions()
-    body = np.column_stack([np.ones(4), -x, y])  # p = body @ [z, theta, phi]
+    body = p.body_points()  # p = body @ [z, theta, phi]
     deflection = np.hstack([body, -np.eye(4)])  # Y = D q
     springs = np.diag(p.per_corner(p.front_spring_stiffness, p.rear_spring_stiffness))
     for left, right, k in ((0, 1, p.front_antiroll), (2, 3, p.rear_antiroll)):
@@ -234,8 +231,7 @@ class FullCar:
         self.x = np.zeros(STATES)
         self.contact = (True,) * 4  # each tire's mode; always in contact without lift-off
         self.liftoff = bool(parameters.tire_liftoff)
-        x, y = parameters.positions()
-        self._body = np.column_stack([np.ones(4), -x, y])
+        self._body = parameters.body_points()
         self._tires = parameters.per_corner(parameters.front_tire_stiffness, parameters.rear_tire_stiffness)
         self._loads = parameters.static_loads()
         self._tolerance = 1e-9 * max(float(self._loads.max()), 1.0)  # N of tire load: a contact change needs more

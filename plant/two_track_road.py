@@ -53,6 +53,7 @@ import numpy as np
 
 from fmu_runtime.declarations import FMI_INTEGER_MAX, OUTPUT, Variable, parameter, validate_fields
 from fmu_runtime.errors import ParameterError
+from fmu_runtime.vehicle import FRONT_DISTANCE, FRONT_TRACK, REAR_DISTANCE
 from plant.road_profile import ISO8608_CLASSES, iso8608_lines, read_csv_road
 
 PROFILES = ("flat", "bump", "pothole", "hump", "step", "sine", "iso8608", "csv")
@@ -102,10 +103,10 @@ class TwoTrackRoadParameters:
                                   "(0: in phase; pi: anti-phase)", minimum=-10.0, maximum=10.0)
     speed: float = parameter("speed", 20.0, "m/s", "Vehicle speed", minimum=0.0, maximum=100.0, exclusive=True,
                           display="km/h")
-    wheelbase: float = parameter("wheelbase", 2.814, "m", "Distance from the front wheels to the rear ones: "
+    wheelbase: float = parameter("wheelbase", FRONT_DISTANCE + REAR_DISTANCE, "m", "Distance from the front wheels to the rear ones: "
                                  "the car's (FullCar's cg.front + cg.rear)", minimum=0.0, maximum=20.0,
                                  exclusive=True, display="")
-    track: float = parameter("track", 1.522, "m", "Distance between the tracks (the car's track width: "
+    track: float = parameter("track", FRONT_TRACK, "m", "Distance between the tracks (the car's track width: "
                              "FullCar's track.front), for the random road's coherence", minimum=0.0, maximum=5.0,
                              exclusive=True, display="")
     road_class: str = parameter("iso8608.class", "C", "", "ISO 8608 road class, A (best) to H",

@@ -22,7 +22,7 @@ from cosim.analysis import design
 from cosim.analysis.defaults import BEYOND
 from cosim.analysis.frequency_response import dwell
 from cosim.analysis.linear import LinearModel, decibels
-from cosim.analysis.metrics import ride_metrics, wk_response, wk_weighted
+from cosim.analysis.metrics import ride_metrics, weighted, weighting_response
 from cosim.analysis.random_road import WARMUP, RandomRoad, analytic_rms
 from cosim.analysis.tradeoff import pareto
 from cosim.cli import main
@@ -164,14 +164,14 @@ def test_the_fmu_refuses_a_missing_csv_road_with_the_instance_named(system):
 def test_the_wk_filter_matches_the_standards_table():
     frequency = np.array(list(WK_TABLE))
     table = np.array(list(WK_TABLE.values())) / 1000.0
-    difference = decibels(wk_response(frequency)) - decibels(table)
+    difference = decibels(weighting_response(frequency)) - decibels(table)
     assert np.max(np.abs(difference)) <= WK_TOLERANCE_DB, dict(zip(frequency, np.round(difference, 3)))
 
 
 @pytest.mark.parametrize("frequency", [0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 31.5, 63.0])
 def test_the_time_domain_filter_weights_a_sine_as_the_table(frequency):
     time = np.arange(0.0, 30.0, 1e-3)
-    weighted = wk_weighted(np.sin(2 * np.pi * frequency * time), time)
+    weighted = weighted(np.sin(2 * np.pi * frequency * time), time)
     settled = time >= 15.0
     gain = math.sqrt(2.0) * float(np.sqrt(np.mean(weighted[settled] ** 2)))
     assert 20 * math.log10(gain / (WK_TABLE[frequency] / 1000.0)) == pytest.approx(0.0, abs=WK_TOLERANCE_DB)
@@ -197,7 +197,7 @@ def test_the_metrics_of_signals_known_in_closed_form():
                                        "actuator.force": -damping * 0.01 * w * np.cos(w * time),
                                        "plant.tire.contact": np.ones_like(time)})
     metrics = ride_metrics(result, start=20.0)
-    gain = abs(wk_response(f))
+    gain = abs(weighting_response(f))
     assert metrics.weighted_rms_body_acceleration == pytest.approx(amplitude * gain / math.sqrt(2), rel=2e-3)
     # VDV of a sine: (integral of (A |W| sin)^4 dt)^(1/4) = A |W| (3 T / 8)^(1/4)
     assert metrics.vdv == pytest.approx(amplitude * gain * (3 * 20.0 / 8) ** 0.25, rel=2e-3)

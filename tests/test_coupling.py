@@ -36,9 +36,9 @@ def test_the_cases_cover_every_shipped_configuration(system):
     """Every configuration on a road step; the others are those beyond the thesis, on a random road,
     whose co-simulation tests/test_beyond.py holds to the linear loop, and the whole car's
     (tests/test_full_car.py)."""
-    from cosim.export.full_car import FULL_CAR_CONFIGURATIONS
+    from cosim.runtime.vehicle import full_car_names
 
-    assert set(system.configurations) - {c.configuration for c in CASES} == set(BEYOND) | set(FULL_CAR_CONFIGURATIONS)
+    assert set(system.configurations) - {c.configuration for c in CASES} == set(BEYOND) | set(full_car_names(system))
 
 
 def _errors(system, case: Case, step_size: float, coupling: str = DEFAULT_COUPLING) -> dict[str, float]:

@@ -33,11 +33,11 @@ def _eq_4_21(tau, c1, c2, c3, c4, c5, c6):
 
 @pytest.fixture(scope="module")
 def models(system, configuration_parameters):
-    from cosim.export.full_car import FULL_CAR_CONFIGURATIONS
+    from cosim.runtime.vehicle import full_car_names
 
     # the quarter car's linear loops (the semi-active skyhook is not one; the whole car's is cosim.analysis.full_car_linear)
     return {name: LinearModel.of(system, name) for name, values in configuration_parameters.items()
-            if values.get("controller.mode") != "semi-active" and name not in FULL_CAR_CONFIGURATIONS}
+            if values.get("controller.mode") != "semi-active" and name not in full_car_names(system)}
 
 
 # --- describe -------------------------------------------------------------------------

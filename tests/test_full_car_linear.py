@@ -20,8 +20,9 @@ import pytest
 
 from cosim.analysis.full_car_linear import FullCarLinearModel
 from cosim.analysis.linear import LinearModel, LinearParameters, corner_loop
-from cosim.export.full_car import FULL_CAR_CONFIGURATIONS
+from cosim.export.full_car import full_car_configurations
 from plant.full_car import FullCarParameters
+from conftest import REPOSITORY
 from test_full_car import closed_loop, decoupled_parameters
 
 POLES = 1e-9  # relative
@@ -62,7 +63,7 @@ def test_a_decoupled_cars_poles_hold_those_of_its_front_and_rear_quarter_cars(sy
             assert np.min(np.abs(poles - pole)) <= POLES * scale, (configuration, front, pole)
 
 
-@pytest.mark.parametrize("configuration", list(FULL_CAR_CONFIGURATIONS))
+@pytest.mark.parametrize("configuration", list(full_car_configurations(REPOSITORY / "ssp")))
 def test_every_shipped_full_car_loop_is_stable(system, configuration):
     model = FullCarLinearModel.of(system, configuration)
     assert np.max(model.poles().real) < 0

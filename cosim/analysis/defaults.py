@@ -48,6 +48,16 @@ ROAD_PERIOD = 500.0  # m: the road's repeat length, run once after the warm-up
 # the H-infinity margin on the least gamma, and the skyhook settings of 'suspension design skyhook'
 DESIGN_WEIGHTS = {"comfort": 1.0, "tire_load": 1.0 / 314.6 ** 2, "travel": 1.0 / 0.05 ** 2, "force": 1.0 / 2000.0 ** 2}
 HINF_MARGIN = 1.2
+# cosim.analysis.full_car_design: the whole car's LQR weighs its pitch and roll accelerations [s4/rad2] as the
+# heave acceleration [s4/m2]; its tire-load, travel and force weights are DESIGN_WEIGHTS'
+FULL_CAR_WEIGHTS = {"heave": 1.0, "pitch": 1.0, "roll": 1.0}
+# cosim.analysis.metrics.full_car_metrics: the seat whose whole-body comfort (ISO 2631-1) the whole car's metrics
+# give, (x forward, y to the left) from the centre of gravity [m]: a driver's seat of a left-hand-drive car,
+# assumed a quarter metre ahead of the centre of gravity and 0.37 m to its left
+SEAT_POSITION = (0.25, 0.37)
+FULL_CAR_DESIGN_BASE = "full-car-thesis-ch4-optimised"  # the car and the corners' actuator of the central laws
+# 'suspension design modal-skyhook': the modal form of skyhook-comfort (its c_sky at each corner, 0.75 of B replaced)
+MODAL_SKYHOOK_DESIGN = {"sky": 4000.0, "ground": 4000.0, "blend": 1.0, "replaced": 0.75}
 SKYHOOK_DESIGN = {"sky": 4000.0, "ground": 4000.0, "blend": 1.0, "mode": "active", "replaced": 0.5}
 
 

@@ -25,7 +25,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from cosim.analysis.defaults import DWELL_AMPLITUDE, DWELL_STEP, FREQUENCY_RANGE
-from cosim.analysis.full_car_linear import FullCarLinearModel, instance_values
+from cosim.analysis.full_car_linear import FullCarLinearModel
 from cosim.analysis.linear import LinearModel, decibels, reference_response
 from cosim.analysis.optimise import reading_of
 from cosim.analysis.parallel import CASE_FAILURES, Engine
@@ -33,7 +33,7 @@ from cosim.analysis.study_cache import cached, file_digest
 from cosim.errors import ConfigurationError, SimulationError
 from cosim.files import write_csv
 from cosim.runtime.master import simulate
-from cosim.runtime.parameters import parameter_values
+from cosim.runtime.parameters import instance_values, parameter_values
 from cosim.runtime.schedule import DEFAULT_COUPLING
 from cosim.runtime.system import load_system
 

@@ -4,8 +4,9 @@ The plant is :func:`plant.full_car.matrices` (the FMU's own equations, tires in 
 q = [z, theta, phi, w_fl, w_fr, w_rl, w_rr] and q', inputs the four road elevations and the four
 actuator forces. At each corner c the actuator (eq. 4.4, a HydraulicActuator through its centre
 linearisation) and the controller's law (its gains on the corner's six sensors, as the quarter
-car's loop takes them, :func:`cosim.analysis.linear.corner_loop`) close the loop, so that the
-closed loop has 18 states [x (14), F_fl, F_fr, F_rl, F_rr] and the four road elevations as inputs.
+car's loop takes them, :func:`cosim.analysis.linear.corner_loop`; or a central VehicleController's
+gains of the four currents on all 24 sensors) close the loop, so that the closed loop has 18 states
+[x (14), F_fl, F_fr, F_rl, F_rr] and the four road elevations as inputs.
 
 Its modes are labelled by where their energy is: each eigenvector's kinetic energy per
 coordinate, M_jj |q_j'|^2, shared among heave, pitch, roll and the four wheels. Typical use::
@@ -21,27 +22,16 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from cosim.analysis.linear import corner_loop
+from cosim.analysis.full_car_design import central_law
+from cosim.analysis.linear import actuator_loop, corner_loop
 from cosim.errors import ConfigurationError, ParameterError
-from cosim.runtime.parameters import parameter_values
-from cosim.runtime.system import typed_value
-from cosim.runtime.vehicle import PLANT, corner_instances, is_full_car
+from cosim.runtime.parameters import instance_values, parameter_values
+from cosim.runtime.vehicle import CENTRAL, PLANT, corner_instances, is_central, is_full_car
 from fmu_runtime.declarations import from_fmi_values
 from plant.full_car import CORNERS, FRONT, FullCarParameters, matrices
 
 COORDINATES = ("heave", "pitch", "roll", *(f"{c} wheel" for c in CORNERS))
 _BODY = 3
-
-
-def instance_values(system, values: Mapping[str, Any], instance: str) -> dict[str, Any]:
-    """Every parameter of ``instance`` without its prefix: the configuration's ``values`` where it
-    binds one, its FMU's start value where it does not."""
-    component = system.components[instance]
-    given = {name: typed_value(v.type, v.start, f"{instance}.{name}") for name, v in component.variables.items()
-             if v.causality == "parameter" and v.start is not None}
-    prefix = f"{instance}."
-    given.update({k[len(prefix):]: v for k, v in values.items() if k.startswith(prefix)})
-    return given
 
 
 @dataclass(frozen=True)
@@ -71,25 +61,44 @@ class FullCarLinearModel:
             car = from_fmi_values(FullCarParameters, instance_values(system, values, PLANT), PLANT)
         except ParameterError as error:
             raise ConfigurationError(str(error)) from None
-        corners = []
+        central = is_central(models)
+        actuators, laws = [], []
         for corner in CORNERS:
             actuator, controller = corner_instances(corner)
             given = {f"actuator.{k}": v for k, v in instance_values(system, values, actuator).items()}
-            given.update({f"controller.{k}": v for k, v in instance_values(system, values, controller).items()})
             try:
-                corners.append(corner_loop(given, {"actuator": models[actuator], "controller": models[controller]}))
+                if central:
+                    actuators.append(actuator_loop(given, {"actuator": models[actuator]}))
+                    continue
+                given.update({f"controller.{k}": v for k, v in instance_values(system, values, controller).items()})
+                *loop, law = corner_loop(given, {"actuator": models[actuator], "controller": models[controller]})
             except ConfigurationError as error:
                 raise ConfigurationError(f"corner {corner}: {error}") from None
-        return cls.closed(car, corners)
+            actuators.append(tuple(loop))
+            laws.append(law)
+        if central:
+            try:
+                gains = central_law(instance_values(system, values, CENTRAL)).sensor_gains()
+            except ParameterError as error:
+                raise ConfigurationError(str(error)) from None
+        else:
+            gains = block_gains(laws)
+        return cls.central(car, actuators, gains)
 
     @classmethod
     def closed(cls, car: FullCarParameters, corners) -> "FullCarLinearModel":
-        """The loop of ``car`` with, per corner (CORNERS order), (tau, C1, G, sensor gains)."""
+        """The loop of ``car`` with, per corner (CORNERS order), (tau, C1, G, sensor gains of its own law)."""
+        return cls.central(car, [corner[:3] for corner in corners], block_gains([corner[3] for corner in corners]))
+
+    @classmethod
+    def central(cls, car: FullCarParameters, actuators, gains: np.ndarray) -> "FullCarLinearModel":
+        """The loop of ``car`` with, per corner (CORNERS order), an actuator (tau, C1, G), and the four
+        currents ``gains`` (4 x 24) [A per unit] on the 24 sensors (corner after corner, each in
+        controller.sensors.SENSORS order)."""
         a_plant, b_plant = matrices(car)
         n = a_plant.shape[0]
         q = n // 2
-        x, y = car.positions()
-        points = np.column_stack([np.ones(4), -x, y])  # body point of each corner = points @ [z, theta, phi]
+        points = car.body_points()  # body point of each corner = points @ [z, theta, phi]
         # the accelerations q'' = acc_x x + acc_r x0 + acc_f F
         acc_x, acc_r, acc_f = a_plant[q:], b_plant[q:, :4], b_plant[q:, 4:8]
         size = n + 4
@@ -97,21 +106,24 @@ class FullCarLinearModel:
         b = np.zeros((size, 4))
         a[:n, :n], a[:n, n:] = a_plant, b_plant[:, 4:8]
         b[:n] = b_plant[:, :4]
-        for i, (tau, damping, gain, k) in enumerate(corners):
-            wheel = _BODY + i
-            # sensors [w, w', w'', p, p', p''] = sx X + sr x0, X = [x, F]
-            sx, sr = np.zeros((6, size)), np.zeros((6, 4))
-            sx[0, wheel], sx[1, q + wheel] = 1.0, 1.0
-            sx[2, :n], sx[2, n:], sr[2] = acc_x[wheel], acc_f[wheel], acc_r[wheel]
-            sx[3, :_BODY], sx[4, q:q + _BODY] = points[i], points[i]
-            sx[5, :n], sx[5, n:], sr[5] = points[i] @ acc_x[:_BODY], points[i] @ acc_f[:_BODY], points[i] @ acc_r[:_BODY]
-            stroke_velocity = sx[4] - sx[1]
-            # tau F' = -F - C1 (p' - w') + G k . sensors
-            row = (-damping * stroke_velocity + gain * np.asarray(k) @ sx) / tau
+        # sensors = sx X + sr x0, X = [x, F]: each corner's [w, w', w'', p, p', p'']
+        sx, sr = np.zeros((24, size)), np.zeros((24, 4))
+        for i in range(4):
+            wheel, rows = _BODY + i, slice(6 * i, 6 * i + 6)
+            cx, cr = sx[rows], sr[rows]
+            cx[0, wheel], cx[1, q + wheel] = 1.0, 1.0
+            cx[2, :n], cx[2, n:], cr[2] = acc_x[wheel], acc_f[wheel], acc_r[wheel]
+            cx[3, :_BODY], cx[4, q:q + _BODY] = points[i], points[i]
+            cx[5, :n], cx[5, n:], cr[5] = points[i] @ acc_x[:_BODY], points[i] @ acc_f[:_BODY], points[i] @ acc_r[:_BODY]
+        gains = np.asarray(gains, dtype=float)
+        for i, (tau, damping, gain) in enumerate(actuators):
+            stroke_velocity = sx[6 * i + 4] - sx[6 * i + 1]
+            # tau F' = -F - C1 (p' - w') + G i, i = gains . sensors
+            row = (-damping * stroke_velocity + gain * gains[i] @ sx) / tau
             row[n + i] -= 1.0 / tau
             a[n + i] = row
-            b[n + i] = gain * np.asarray(k) @ sr / tau
-        return cls(car, a, b, tuple(float(tau) for tau, *_ in corners))
+            b[n + i] = gain * gains[i] @ sr / tau
+        return cls(car, a, b, tuple(float(tau) for tau, *_ in actuators))
 
     def poles(self) -> np.ndarray:
         return np.linalg.eigvals(self.a)
@@ -144,6 +156,14 @@ class FullCarLinearModel:
                 "shares": {name: float(s) for name, s in zip(COORDINATES, shares)},
             })
         return sorted(modes, key=lambda m: m["natural_frequency"])
+
+
+def block_gains(laws) -> np.ndarray:
+    """(4 x 24): the corner laws' six sensor gains each, on their own corner's sensors."""
+    gains = np.zeros((4, 24))
+    for i, law in enumerate(laws):
+        gains[i, 6 * i:6 * i + 6] = law
+    return gains
 
 
 def _label(shares: np.ndarray) -> str:

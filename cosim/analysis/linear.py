@@ -307,28 +307,40 @@ _LAWS = {"SkyhookController": (SkyhookParameters, SkyhookController),
          "StateFeedbackController": (StateFeedbackParameters, StateFeedbackController)}
 
 
-def corner_loop(values: Mapping[str, Any], models: Mapping[str, str]) -> tuple[float, float, float, tuple[float, ...]]:
+def actuator_loop(values: Mapping[str, Any], models: Mapping[str, str]) -> tuple[float, float, float]:
     """The actuator's tau [s], C1 [N s/m] and G [N/A] (a HydraulicActuator's centre linearisation)
-    and the controller law's gains on the sensors [A per unit, SENSORS order], from the
-    ``actuator.*`` and ``controller.*`` values of one wheel station: what the whole car's linear
-    loop takes at each corner.
+    from the ``actuator.*`` values of one wheel station.
+
+    Raises:
+        ConfigurationError: an actuator the linear analysis does not know, a missing parameter, tau <= 0.
+    """
+    values = _with_hydraulic_linearisation(values, models)
+    missing = [q for f, q in NAMES.items() if q.startswith("actuator.") and q not in values]
+    if missing:
+        raise ConfigurationError(f"the linear analysis needs the parameters of the actuator; missing: "
+                                 f"{', '.join(missing)}")
+    tau, damping, gain = (float(values[f"actuator.{name}"]) for name in ("time_constant", "damping", "gain"))
+    if not tau > 0:
+        raise ConfigurationError(f"actuator.time_constant = {tau!r}: expected a positive number")
+    return tau, damping, gain
+
+
+def corner_loop(values: Mapping[str, Any], models: Mapping[str, str]) -> tuple[float, float, float, tuple[float, ...]]:
+    """The actuator's tau [s], C1 [N s/m] and G [N/A] (:func:`actuator_loop`) and the controller
+    law's gains on the sensors [A per unit, SENSORS order], from the ``actuator.*`` and
+    ``controller.*`` values of one wheel station: what the whole car's linear loop takes at each
+    corner that has its own controller.
 
     Raises:
         ConfigurationError: as :meth:`LinearModel.from_values`.
     """
-    values = _with_hydraulic_linearisation(values, models)
-    names = [qualified for field, qualified in NAMES.items() if qualified.startswith("actuator.")]
-    missing = [qualified for qualified in names if qualified not in values]
+    tau, damping, gain = actuator_loop(values, models)
     law = models.get("controller", "")
     if law == "FeedbackController":
-        missing += [q for f, q in NAMES.items() if q.startswith("controller.") and q not in values]
-    if missing:
-        raise ConfigurationError(f"the linear analysis needs the parameters of the actuator and the controller; "
-                                 f"missing: {', '.join(missing)}")
-    tau, damping, gain = (float(values[f"actuator.{name}"]) for name in ("time_constant", "damping", "gain"))
-    if not tau > 0:
-        raise ConfigurationError(f"actuator.time_constant = {tau!r}: expected a positive number")
-    if law == "FeedbackController":
+        missing = [q for f, q in NAMES.items() if q.startswith("controller.") and q not in values]
+        if missing:
+            raise ConfigurationError(f"the linear analysis needs the parameters of the controller; missing: "
+                                     f"{', '.join(missing)}")
         nominal = float(values["controller.actuator_gain"])
         if not nominal > 0:
             raise ConfigurationError(f"controller.actuator_gain = {nominal!r}: expected a positive number")

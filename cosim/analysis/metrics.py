@@ -12,6 +12,7 @@ import numpy as np
 from scipy.integrate import cumulative_trapezoid
 from scipy.signal import cont2discrete, lfilter
 
+from cosim.analysis.defaults import SEAT_POSITION
 from cosim.errors import ConfigurationError
 from cosim.runtime.results import Result
 from cosim.runtime.vehicle import PLANT, corner_instances
@@ -68,40 +69,54 @@ def step_metrics(result: Result) -> StepMetrics:
 
 # -- ride comfort, road holding and travel (ISO 2631-1, ISO 8608 roads) ------------------------
 #
-# ISO 2631-1:1997 Annex A: the principal vertical weighting Wk as the product of a band limit
-# (high pass at f1, low pass at f2, both second-order Butterworth), an acceleration-velocity
-# transition (f3, f4, Q4) and an upward step (f5, Q5, f6, Q6). Table 3 of the standard gives it
-# at the nominal one-third-octave frequencies; tests/test_beyond.py holds the filter to it.
-WK_CORNERS = {"f1": 0.4, "f2": 100.0, "f3": 12.5, "f4": 12.5, "Q4": 0.63, "f5": 2.37, "Q5": 0.91, "f6": 3.35,
-              "Q6": 0.91}
+# ISO 2631-1:1997 Annex A: a frequency weighting as the product of a band limit (high pass at f1,
+# low pass at f2, both second-order Butterworth), an acceleration-velocity transition (f3, f4, Q4)
+# and an upward step (f5, Q5, f6, Q6; none where f5 = f6 = inf). Wk is the principal weighting of
+# vertical acceleration on a seat, We that of rotational (pitch and roll) acceleration; their
+# parameters are Annex A's, as ISO 8041 lists them too. Table 3 of the standard gives Wk at the
+# nominal one-third-octave frequencies; tests/test_beyond.py holds the filter to it, and
+# tests/test_vehicle_control.py holds We to Annex A's definition.
+WEIGHTINGS = {
+    "Wk": {"f1": 0.4, "f2": 100.0, "f3": 12.5, "f4": 12.5, "Q4": 0.63, "f5": 2.37, "Q5": 0.91, "f6": 3.35, "Q6": 0.91},
+    "We": {"f1": 0.4, "f2": 100.0, "f3": 1.0, "f4": 1.0, "Q4": 0.63, "f5": math.inf, "Q5": 1.0, "f6": math.inf,
+           "Q6": 1.0},
+}
+# ISO 2631-1 8.2.3 (comfort, seated person): the multiplying factors of the seat surface's axes; the
+# vertical z, and the rotational ones about x (roll, rx) and y (pitch, ry), in m/rad
+SEAT_FACTORS = {"vertical": 1.0, "roll": 0.63, "pitch": 0.40}
 
 
-def wk_sections() -> list[tuple[np.ndarray, np.ndarray]]:
-    """Wk as four second-order sections (numerator, denominator) in s, each of polynomial coefficients."""
-    c = WK_CORNERS
+def weighting_sections(weighting: str = "Wk") -> list[tuple[np.ndarray, np.ndarray]]:
+    """``weighting`` (a key of WEIGHTINGS) as second-order sections (numerator, denominator) in s,
+    each of polynomial coefficients: the band limit's two, the a-v transition, the upward step
+    where it has one."""
+    c = WEIGHTINGS[weighting]
     w = {key: 2.0 * math.pi * value for key, value in c.items() if key.startswith("f")}
     w1, w2, w3, w4, w5, w6 = (w[f"f{k}"] for k in range(1, 7))
-    return [
+    sections = [
         (np.array([1.0, 0.0, 0.0]), np.array([1.0, math.sqrt(2.0) * w1, w1 ** 2])),  # high pass
         (np.array([w2 ** 2]), np.array([1.0, math.sqrt(2.0) * w2, w2 ** 2])),  # low pass
         (np.array([w4 ** 2 / w3, w4 ** 2]), np.array([1.0, w4 / c["Q4"], w4 ** 2])),  # a-v transition
-        # (1 + s/(Q5 w5) + (s/w5)^2) / (1 + s/(Q6 w6) + (s/w6)^2) (w5/w6)^2, in monic form
-        (np.array([1.0, w5 / c["Q5"], w5 ** 2]), np.array([1.0, w6 / c["Q6"], w6 ** 2])),  # upward step
     ]
+    if math.isfinite(w5):
+        # (1 + s/(Q5 w5) + (s/w5)^2) / (1 + s/(Q6 w6) + (s/w6)^2) (w5/w6)^2, in monic form
+        sections.append((np.array([1.0, w5 / c["Q5"], w5 ** 2]), np.array([1.0, w6 / c["Q6"], w6 ** 2])))
+    return sections
 
 
-def wk_response(frequency: np.ndarray) -> np.ndarray:
-    """The complex Wk weighting at ``frequency`` [Hz]."""
+def weighting_response(frequency: np.ndarray, weighting: str = "Wk") -> np.ndarray:
+    """The complex ``weighting`` (Wk or We) at ``frequency`` [Hz]."""
     s = 2j * math.pi * np.asarray(frequency, dtype=float)
     response = np.ones_like(s)
-    for numerator, denominator in wk_sections():
+    for numerator, denominator in weighting_sections(weighting):
         response = response * np.polyval(numerator, s) / np.polyval(denominator, s)
     return response
 
 
-def wk_weighted(signal: np.ndarray, time: np.ndarray) -> np.ndarray:
-    """``signal`` filtered by Wk, from rest at ``time[0]``: each section discretised exactly for a
-    signal linear between samples (first-order hold, scipy.signal.cont2discrete) and run by lfilter.
+def weighted(signal: np.ndarray, time: np.ndarray, weighting: str = "Wk") -> np.ndarray:
+    """``signal`` filtered by ``weighting`` (Wk or We), from rest at ``time[0]``: each section
+    discretised exactly for a signal linear between samples (first-order hold,
+    scipy.signal.cont2discrete) and run by lfilter.
 
     Raises:
         ConfigurationError: for samples not evenly spaced in time (a run's results always are).
@@ -109,12 +124,12 @@ def wk_weighted(signal: np.ndarray, time: np.ndarray) -> np.ndarray:
     relative = np.asarray(time, dtype=float) - time[0]
     steps = np.diff(relative)
     if steps.size == 0 or not np.all(steps > 0) or np.ptp(steps) > 1e-6 * steps[0]:
-        raise ConfigurationError("the Wk filter needs samples evenly spaced in time (at least two)")
-    weighted = np.asarray(signal, dtype=float)
-    for numerator, denominator in wk_sections():
+        raise ConfigurationError(f"the {weighting} filter needs samples evenly spaced in time (at least two)")
+    result = np.asarray(signal, dtype=float)
+    for numerator, denominator in weighting_sections(weighting):
         b, a, _ = cont2discrete((numerator, denominator), float(steps.mean()), method="foh")
-        weighted = lfilter(np.ravel(b), a, weighted)
-    return weighted
+        result = lfilter(np.ravel(b), a, result)
+    return result
 
 
 @dataclass(frozen=True)
@@ -189,7 +204,7 @@ def ride_metrics(result: Result, start: float = 0.0) -> RideMetrics:
     def rms(values: np.ndarray) -> float:
         return math.sqrt(float(np.trapezoid(values ** 2, t)) / duration)
 
-    weighted = wk_weighted(result["plant.body.a"], time)[window]
+    comfort = weighted(result["plant.body.a"], time)[window]
     tire, travel = result["plant.tire.force"][window], result["plant.suspension.deflection"][window]
     force = result["actuator.force"][window]
     power = force * result["plant.suspension.velocity"][window]
@@ -199,8 +214,8 @@ def ride_metrics(result: Result, start: float = 0.0) -> RideMetrics:
     else:
         hydraulic_peak = hydraulic_mean = math.nan
     return RideMetrics(
-        weighted_rms_body_acceleration=rms(weighted),
-        vdv=float(np.trapezoid(weighted ** 4, t)) ** 0.25,
+        weighted_rms_body_acceleration=rms(comfort),
+        vdv=float(np.trapezoid(comfort ** 4, t)) ** 0.25,
         rms_body_acceleration=rms(result["plant.body.a"][window]),
         rms_tire_load=rms(tire) / load,
         peak_tire_load=float(np.max(np.abs(tire))) / load,
@@ -248,22 +263,44 @@ def corner_view(result: Result, corner: str) -> Result:
     return Result(columns, data, result.configuration, result.step_size, parameters)
 
 
-def full_car_metrics(result: Result, start: float = 0.0) -> dict[str, float]:
+def full_car_metrics(result: Result, start: float = 0.0, seat: tuple[float, float] = SEAT_POSITION) -> dict[str, float]:
     """The whole car's ride metrics from ``start`` on: each corner's (:func:`ride_metrics` of its
-    :func:`corner_view`, keys ``fl.weighted_rms_body_acceleration`` ...), the body's RMS heave, pitch
-    and roll accelerations at the centre of gravity, and the worst corner's RMS tire load and peak
-    travel, the four actuators' mean power together."""
+    :func:`corner_view`, keys ``fl.weighted_rms_body_acceleration`` ...: per wheel the RMS and peak
+    dynamic tire load over its static load, per corner the RMS and peak travel); the body's RMS
+    heave, pitch and roll accelerations at the centre of gravity; the worst corner's RMS tire load
+    and peak travel, the four actuators' mean power together; and the whole-body comfort (ISO
+    2631-1) of a seated person at ``seat`` = (x, y) [m] from the centre of gravity (x forward, y
+    to the left): the seat's vertical acceleration z'' - x theta'' + y phi'' Wk-weighted, the pitch
+    and roll accelerations We-weighted, each one's RMS and VDV, and the point vibration total value
+    sqrt(a_wz^2 + (0.63 a_w,roll)^2 + (0.40 a_w,pitch)^2) of the seat surface's axes that the car moves
+    (SEAT_FACTORS, the standard's multiplying factors for comfort)."""
     corners = {corner: ride_metrics(corner_view(result, corner), start) for corner in CORNERS}
     time = result["time"]
     window = metrics_window(time, start)
     t = time[window]
+    duration = t[-1] - t[0]
 
-    def rms(name: str) -> float:
-        return math.sqrt(float(np.trapezoid(result[name][window] ** 2, t)) / (t[-1] - t[0]))
+    def rms(values: np.ndarray) -> float:
+        return math.sqrt(float(np.trapezoid(values ** 2, t)) / duration)
 
-    metrics = {"rms_heave_acceleration": rms("plant.heave.a"), "rms_pitch_acceleration": rms("plant.pitch.acceleration"),
-               "rms_roll_acceleration": rms("plant.roll.acceleration"),
+    def vdv(values: np.ndarray) -> float:
+        return float(np.trapezoid(values ** 4, t)) ** 0.25
+
+    x, y = (float(v) for v in seat)
+    heave, pitch, roll = (result[f"{PLANT}.{name}"] for name in ("heave.a", "pitch.acceleration", "roll.acceleration"))
+    vertical = weighted(heave - x * pitch + y * roll, time, "Wk")[window]
+    pitch_w, roll_w = weighted(pitch, time, "We")[window], weighted(roll, time, "We")[window]
+    total = math.sqrt((SEAT_FACTORS["vertical"] * rms(vertical)) ** 2 + (SEAT_FACTORS["roll"] * rms(roll_w)) ** 2
+                      + (SEAT_FACTORS["pitch"] * rms(pitch_w)) ** 2)
+    metrics = {"vibration_total_value": total,
+               "seat_weighted_rms_acceleration": rms(vertical), "seat_vdv": vdv(vertical),
+               "weighted_rms_pitch_acceleration": rms(pitch_w), "pitch_vdv": vdv(pitch_w),
+               "weighted_rms_roll_acceleration": rms(roll_w), "roll_vdv": vdv(roll_w),
+               "rms_heave_acceleration": rms(heave[window]), "rms_pitch_acceleration": rms(pitch[window]),
+               "rms_roll_acceleration": rms(roll[window]),
                "worst_rms_tire_load": max(m.rms_tire_load for m in corners.values()),
+               "worst_peak_tire_load": max(m.peak_tire_load for m in corners.values()),
+               "worst_rms_travel": max(m.rms_travel for m in corners.values()),
                "worst_peak_travel": max(m.peak_travel for m in corners.values()),
                "total_mean_power": sum(m.mean_power for m in corners.values())}
     for corner, m in corners.items():
@@ -271,9 +308,12 @@ def full_car_metrics(result: Result, start: float = 0.0) -> dict[str, float]:
     return metrics
 
 
-FULL_CAR_UNITS = {"rms_heave_acceleration": "m/s2", "rms_pitch_acceleration": "rad/s2",
-                  "rms_roll_acceleration": "rad/s2", "worst_rms_tire_load": "1", "worst_peak_travel": "m",
-                  "total_mean_power": "W"}
+FULL_CAR_UNITS = {"vibration_total_value": "m/s2", "seat_weighted_rms_acceleration": "m/s2", "seat_vdv": "m/s1.75",
+                  "weighted_rms_pitch_acceleration": "rad/s2", "pitch_vdv": "rad/s1.75",
+                  "weighted_rms_roll_acceleration": "rad/s2", "roll_vdv": "rad/s1.75",
+                  "rms_heave_acceleration": "m/s2", "rms_pitch_acceleration": "rad/s2",
+                  "rms_roll_acceleration": "rad/s2", "worst_rms_tire_load": "1", "worst_peak_tire_load": "1",
+                  "worst_rms_travel": "m", "worst_peak_travel": "m", "total_mean_power": "W"}
 
 
 def full_car_metric_names() -> list[str]:

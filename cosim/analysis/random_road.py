@@ -22,7 +22,7 @@ import numpy as np
 
 from cosim.analysis.defaults import ROAD_CLASS, ROAD_PERIOD, ROAD_SEED, ROAD_SPEED
 from cosim.analysis.linear import LinearModel
-from cosim.analysis.metrics import wk_response
+from cosim.analysis.metrics import weighting_response
 from fmu_runtime.declarations import parameter_set
 from plant.quarter_car import STANDARD_GRAVITY
 from plant.road_profile import ISO8608_BAND, RoadProfileParameters, iso8608_psd
@@ -99,7 +99,7 @@ def analytic_rms(model: LinearModel, road: RandomRoad, gravity: float = STANDARD
     body = model.response("body.a", omega)
     tire = p.tire * (1.0 - model.response("wheel.z", omega))  # K1 (x0 - x1) per unit x0
     load = (p.wheel_mass + p.body_mass) * gravity
-    return {"weighted_rms_body_acceleration": rms(body * wk_response(frequency)),
+    return {"weighted_rms_body_acceleration": rms(body * weighting_response(frequency)),
             "rms_body_acceleration": rms(body), "rms_tire_load": rms(tire) / load,
             "rms_travel": rms(model.response("suspension.deflection", omega)),
             "rms_force": rms(model.response("actuator.force", omega))}

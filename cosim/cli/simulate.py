@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from cosim.analysis.defaults import SEAT_POSITION
 from cosim.cli.common import assignments, command, configuration_option, run_options, set_option, ssp_option
 from cosim.errors import SimulationError
 from cosim.runtime.couplings import COUPLINGS, DEFAULT_COUPLING
@@ -36,6 +37,9 @@ def add_parser(commands) -> None:
     parser.add_argument("--metrics-from", type=float, default=0.0, metavar="SECONDS",
                         help="take the ride metrics (ISO 2631-1 a_w and VDV, tire load, travel, force, power) from "
                              "this time on, e.g. 3 to leave out a random road's warm-up (default: %(default)s)")
+    parser.add_argument("--seat", type=float, nargs=2, default=SEAT_POSITION, metavar=("X", "Y"),
+                        help="the whole car: the seat whose ISO 2631-1 whole-body comfort the metrics give, in m "
+                             "from the centre of gravity, x forward and y to the left (default: %(default)s)")
     parser.set_defaults(handler=run)
 
 
@@ -65,7 +69,7 @@ def run(arguments) -> int:
     from cosim.analysis.metrics import full_car_metrics, metric_unit, ride_metrics
 
     if "plant.heave.a" in result.columns:
-        metrics = full_car_metrics(result, arguments.metrics_from)
+        metrics = full_car_metrics(result, arguments.metrics_from, tuple(arguments.seat))
     else:
         metrics = ride_metrics(result, arguments.metrics_from).as_dict()
     print(f"ride metrics from t = {arguments.metrics_from:g} s:")

@@ -71,6 +71,7 @@ COMPONENTS = (
     ComponentBuild("FeedbackController", "controller/feedback_controller_fmu.py", ()),
     ComponentBuild("SkyhookController", "controller/skyhook_controller_fmu.py", ()),
     ComponentBuild("StateFeedbackController", "controller/state_feedback_controller_fmu.py", ()),
+    ComponentBuild("VehicleController", "controller/vehicle_controller_fmu.py", ("numpy",)),
 )
 MODELS = tuple(component.model for component in COMPONENTS)
 

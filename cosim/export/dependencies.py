@@ -19,6 +19,7 @@ from typing import Iterable
 
 from cosim.export.components import COMPONENTS, PROJECT_PACKAGES, package_folder
 from cosim.files import atomic_output
+from cosim.paths import CENTRAL_FOLDER
 
 # The project's packages whose modules the build runs; the command line, the analyses and the
 # report are loaded beside it but do not shape the FMUs.
@@ -28,9 +29,12 @@ _NOT_THE_BUILD = ("cosim.cli", "cosim.analysis", "cosim.report")
 
 def ssp_inputs(source: Path) -> list[Path]:
     """The SSP sources the archive is packed from, and the folders that list them."""
-    parameters = source / "parameters"
+    parameters, central = source / "parameters", source / CENTRAL_FOLDER
     folders = [source, parameters, *sorted(p for p in parameters.iterdir() if p.is_dir())]
-    files = [*sorted(source.glob("*.ssd")), *sorted(source.glob("*.toml")), *sorted(parameters.glob("*/*.ssv"))]
+    if central.is_dir():
+        folders += [central, *sorted(p for p in central.iterdir() if p.is_dir())]
+    files = [*sorted(source.glob("*.ssd")), *sorted(source.glob("*.toml")), *sorted(parameters.glob("*/*.ssv")),
+             *sorted(central.glob("*/*.ssv"))]
     return folders + files
 
 

@@ -48,7 +48,7 @@ from lxml import etree
 from cosim.export.components import COMPONENTS, MODELS, ComponentBuild, PROJECT_PACKAGES, package_folder, slave_class
 from cosim.export.cross_check import write as write_cross_check
 from cosim.export.dependencies import build_inputs, write_rule
-from cosim.export.full_car import FULL_CAR_CONFIGURATIONS, full_car_parameter_sets, full_car_ssd
+from cosim.export.full_car import full_car_configurations, full_car_parameter_sets, full_car_ssd
 from cosim.export.front import (EXPORT_LIBRARY, EXPORT_SOURCE, FRONT_SOURCE, INTERPRETER_QUERY, compile_front,
                                 interpreter_record)
 from cosim.export.standalone import (ROOT, Runtime, is_elf, oldest_glibc, python_runtime, runtime_text,
@@ -283,7 +283,7 @@ def pack_ssp(fmu_paths: list[Path], destination: Path, source: Path | None = Non
             for ssv in sorted((source / "parameters").glob("*/*.ssv")):
                 archive.write(ssv, f"resources/parameters/{ssv.parent.name}/{ssv.name}")
             with tempfile.TemporaryDirectory(prefix="suspension_full_car_") as staging:
-                for name, (_, actuator, controller) in FULL_CAR_CONFIGURATIONS.items():
+                for name, (_, actuator, controller) in full_car_configurations(source).items():
                     archive.writestr(f"{name}.ssd", full_car_ssd(name, actuator, controller))
                 for name, files in full_car_parameter_sets(source, Path(staging)).items():
                     for ssv in files:

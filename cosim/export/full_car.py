@@ -1,14 +1,23 @@
-"""The whole car's configurations: SSDs of ten FMU instances and their parameter sets, written by the build.
+"""The whole car's configurations: SSDs of its FMU instances and their parameter sets, written by the build.
 
 A full-car configuration runs the TwoTrackRoad (``road``), the FullCar (``plant``) and at each
-corner c of ``fl``, ``fr``, ``rl``, ``rr`` an actuator ``actuator_c`` and a controller
-``controller_c``: four instances of one actuator FMU and four of one controller FMU, each with its
-own parameter set, connected to the car's corner exactly as the quarter car's actuator and
-controller are connected to the QuarterCar (SystemStructure.ssd). The corners' parameter sets are
-those of a quarter-car configuration (:data:`FULL_CAR_CONFIGURATIONS`), so that each corner runs
-that configuration's actuator and law; the car and the road take their FMUs' defaults, the road's
-wheelbase the car's. The SSDs keep to the subset fmpy, libcosim and ecos read alike: SSP 1.0, one
-flat system, component-level bindings to ``.ssv`` files under ``resources/``.
+corner c of ``fl``, ``fr``, ``rl``, ``rr`` an actuator ``actuator_c``, four instances of one
+actuator FMU, each with its own parameter set. Its controllers are either
+
+* corner controllers ``controller_c``, four instances of one controller FMU, connected to the
+  car's corner exactly as the quarter car's actuator and controller are connected to the
+  QuarterCar (SystemStructure.ssd): ten instances; or
+* one central VehicleController ``controller``, which takes the sensors of all four corners
+  (``fl.wheel.z`` ... under the corners' prefixes) and gives the four currents (``fl.current`` ...):
+  seven instances.
+
+The corners' parameter sets are those of a quarter-car configuration (:data:`FULL_CAR_CONFIGURATIONS`),
+so that each corner runs that configuration's actuator (and law); a central controller's set is
+``ssp/full-car/<configuration>/controller.ssv``, as ``suspension design full-lqr`` and ``design
+modal-skyhook`` write it, and every folder there is a configuration (:func:`full_car_configurations`).
+The car and the road take their FMUs' defaults, the road's wheelbase the car's. The SSDs keep to the
+subset fmpy, libcosim and ecos read alike: SSP 1.0, one flat system, component-level bindings to
+``.ssv`` files under ``resources/``.
 """
 
 from __future__ import annotations
@@ -18,8 +27,10 @@ from pathlib import Path
 from lxml import etree
 
 from cosim.export.components import component_of, slave_class
+from cosim.paths import CENTRAL_FOLDER
 from cosim.runtime.configurations import write_parameter_set
-from cosim.runtime.vehicle import PLANT, ROAD, corner_instances
+from controller.sensors import SENSORS
+from cosim.runtime.vehicle import CENTRAL, CENTRAL_MODEL, PLANT, ROAD, corner_instances
 from fmu_runtime.declarations import BASE_UNITS, parameter_set
 from plant.full_car import CORNERS, FullCarParameters
 from plant.two_track_road import TwoTrackRoadParameters
@@ -32,18 +43,29 @@ FULL_CAR_CONFIGURATIONS = {
     "full-car-skyhook-comfort": ("skyhook-comfort", "LinearActuator", "SkyhookController"),
     "full-car-hydraulic": ("thesis-ch4-optimised-hydraulic", "HydraulicActuator", "FeedbackController"),
 }
-SENSORS = ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a")
+CENTRAL_ACTUATORS = ("thesis-ch4-optimised", "LinearActuator")  # the corners' actuator under a central law
 _SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 _SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 
 
-def connections(corner: str) -> list[tuple[str, str, str, str]]:
-    """(from instance, connector, to instance, connector) of one corner: the quarter car's ten."""
+def full_car_configurations(source: Path) -> dict[str, tuple[str, str, str]]:
+    """Every full-car configuration of the SSP sources ``source``: (the quarter-car configuration whose
+    actuator (and controller) sets the corners take, actuator model, controller model), the central
+    controllers' from the folders under ``source/full-car``."""
+    central = sorted(folder.name for folder in (source / CENTRAL_FOLDER).glob("*")
+                     if (folder / f"{CENTRAL}.ssv").is_file())
+    return {**FULL_CAR_CONFIGURATIONS, **{name: (*CENTRAL_ACTUATORS, CENTRAL_MODEL) for name in central}}
+
+
+def connections(corner: str, central: bool = False) -> list[tuple[str, str, str, str]]:
+    """(from instance, connector, to instance, connector) of one corner: the quarter car's ten, to the
+    corner's controller or (``central``) to the central one under the corner's prefix."""
     actuator, controller = corner_instances(corner)
+    controller, prefix = (CENTRAL, f"{corner}.") if central else (controller, "")
     return [(ROAD, f"{corner}.z", PLANT, f"{corner}.road.z"),
             (actuator, "force", PLANT, f"{corner}.actuator.force"),
-            *((PLANT, f"{corner}.{sensor}", controller, sensor) for sensor in SENSORS),
-            (controller, "current", actuator, "current"),
+            *((PLANT, f"{corner}.{sensor}", controller, prefix + sensor) for sensor in SENSORS),
+            (controller, f"{prefix}current", actuator, "current"),
             (PLANT, f"{corner}.suspension.velocity", actuator, "stroke.velocity")]
 
 
@@ -63,10 +85,13 @@ def full_car_ssd(configuration: str, actuator: str, controller: str) -> str:
     system = etree.SubElement(root, f"{{{_SSD}}}System", name="FullCar",
                               description="Four wheel stations of the quarter car's exchangeable parts on one body")
     elements = etree.SubElement(system, f"{{{_SSD}}}Elements")
+    central = controller == CENTRAL_MODEL
     instances = [(ROAD, "TwoTrackRoad"), (PLANT, "FullCar")]
     for corner in CORNERS:
         actuator_instance, controller_instance = corner_instances(corner)
-        instances += [(actuator_instance, actuator), (controller_instance, controller)]
+        instances += [(actuator_instance, actuator)] + ([] if central else [(controller_instance, controller)])
+    if central:
+        instances.append((CENTRAL, controller))
     units = set()
     for name, model in instances:
         component = etree.SubElement(elements, f"{{{_SSD}}}Component", name=name,
@@ -81,7 +106,7 @@ def full_car_ssd(configuration: str, actuator: str, controller: str) -> str:
                          source=f"resources/parameters/{configuration}/{name}.ssv")
     joined = etree.SubElement(system, f"{{{_SSD}}}Connections")
     for corner in CORNERS:
-        for start, start_connector, end, end_connector in connections(corner):
+        for start, start_connector, end, end_connector in connections(corner, central):
             etree.SubElement(joined, f"{{{_SSD}}}Connection", startElement=start, startConnector=start_connector,
                              endElement=end, endConnector=end_connector)
     declared = etree.SubElement(root, f"{{{_SSD}}}Units")
@@ -98,19 +123,27 @@ def full_car_parameter_sets(source: Path, staging: Path) -> dict[str, list[Path]
     written = {}
     car = FullCarParameters()
     road = TwoTrackRoadParameters(wheelbase=car.wheelbase, track=car.front_track)
-    for configuration, (quarter, _, _) in FULL_CAR_CONFIGURATIONS.items():
+    for configuration, (quarter, _, controller) in full_car_configurations(source).items():
         folder = staging / configuration
         folder.mkdir(parents=True, exist_ok=True)
-        description = f"The whole car with {quarter}'s actuator and law at each corner"
+        central = controller == CENTRAL_MODEL
+        description = (f"The whole car with {quarter}'s actuator at each corner and a central {controller}" if central
+                       else f"The whole car with {quarter}'s actuator and law at each corner")
         files = [write_parameter_set(folder / f"{PLANT}.ssv", configuration, description, parameter_set(car)),
                  write_parameter_set(folder / f"{ROAD}.ssv", configuration, description, parameter_set(road))]
-        for corner in CORNERS:
-            for instance, quarter_instance in zip(corner_instances(corner), ("actuator", "controller")):
-                document = etree.parse(str(source / "parameters" / quarter / f"{quarter_instance}.ssv"))
-                document.getroot().set("name", configuration)  # the set's name: ecos chooses a set by it
+        copies = [(source / "parameters" / quarter / "actuator.ssv", corner_instances(corner)[0]) for corner in CORNERS]
+        if central:
+            copies.append((source / CENTRAL_FOLDER / configuration / f"{CENTRAL}.ssv", CENTRAL))
+        else:
+            copies += [(source / "parameters" / quarter / "controller.ssv", corner_instances(corner)[1])
+                       for corner in CORNERS]
+        for ssv, instance in copies:
+            document = etree.parse(str(ssv))
+            document.getroot().set("name", configuration)  # the set's name: ecos chooses a set by it
+            if not central or instance != CENTRAL:
                 document.getroot().set("description", description)
-                target = folder / f"{instance}.ssv"
-                document.write(str(target), xml_declaration=True, encoding="UTF-8", pretty_print=True)
-                files.append(target)
+            target = folder / f"{instance}.ssv"
+            document.write(str(target), xml_declaration=True, encoding="UTF-8", pretty_print=True)
+            files.append(target)
         written[configuration] = files
     return written

@@ -11,11 +11,11 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from cosim.analysis.full_car_linear import FullCarLinearModel, energy_shares
-from cosim.export.full_car import FULL_CAR_CONFIGURATIONS
 from cosim.report.plots import save_figure
 from cosim.runtime.master import simulate
 from cosim.runtime.results import Result
 from cosim.runtime.system import load_system
+from cosim.runtime.vehicle import full_car_names
 from plant.full_car import CORNERS, FullCarParameters
 
 BODY_FIGURE, TIRE_FIGURE = "full_car_body.png", "full_car_tires.png"
@@ -49,7 +49,7 @@ def full_car_section(ssp: Path, out_dir: Path) -> list[str]:
     with load_system(ssp) as system:
         results = {(s.name, c): simulate(system, c, s.road, stop_time=STOP, step_size=STEP)
                    for s in SCENARIOS for c in SHOWN}
-        modes = {c: FullCarLinearModel.of(system, c) for c in FULL_CAR_CONFIGURATIONS}
+        modes = {c: FullCarLinearModel.of(system, c) for c in full_car_names(system)}
     static = FullCarParameters().static_loads()  # the configurations keep the car's defaults
     save_figure(plot_body(results), out_dir / BODY_FIGURE)
     save_figure(plot_tires(results, static), out_dir / TIRE_FIGURE)

@@ -74,3 +74,14 @@ def parameter_values(system: System, configuration: str | None = None,
 def qualified(parameters: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
     """Parameters per instance (as resolve_parameters gives them) as one mapping ``instance.variable`` -> value."""
     return {f"{instance}.{name}": value for instance, values in parameters.items() for name, value in values.items()}
+
+
+def instance_values(system, values: Mapping[str, Any], instance: str) -> dict[str, Any]:
+    """Every parameter of ``instance`` without its prefix: the configuration's ``values`` where it
+    binds one, its FMU's start value where it does not."""
+    component = system.components[instance]
+    given = {name: typed_value(v.type, v.start, f"{instance}.{name}") for name, v in component.variables.items()
+             if v.causality == "parameter" and v.start is not None}
+    prefix = f"{instance}."
+    given.update({k[len(prefix):]: v for k, v in values.items() if k.startswith(prefix)})
+    return given
