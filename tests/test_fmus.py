@@ -26,6 +26,8 @@ EXPECTED_DEPENDENCIES = {
     "FeedbackController": {"current": set(_SENSORS)},
     "SkyhookController": {"current": set(_SENSORS)},
     "StateFeedbackController": {"current": set(_SENSORS)},
+    "VehicleController": {f"{c}.current": {f"{k}.{n}" for k in ("fl", "fr", "rl", "rr") for n in _SENSORS}
+                          for c in ("fl", "rr")},
     "RoadProfile": {"z": set(), "v": set(), "a": set()},
     "TwoTrackRoad": {f"{w}.{q}": set() for w in ("fl", "fr", "rl", "rr") for q in ("z", "v", "a")},
 }
@@ -106,7 +108,8 @@ class Driven:
     """One FMU alone under fmpy, addressed by name."""
 
     def __init__(self, model: str, tmp_path, instance: str, parameters: dict | None = None, profile: str = "",
-                 booleans: dict | None = None, messages: list | None = None, integers: dict | None = None):
+                 booleans: dict | None = None, messages: list | None = None, integers: dict | None = None,
+                 strings: dict | None = None):
         """``messages``, if given, receives the FMU's log as (status, text) pairs."""
         path = FMUS / f"{model}.fmu"
         self.description = read_model_description(str(path))
@@ -128,6 +131,8 @@ class Driven:
             self.fmu.setReal([self.references[k] for k in parameters], list(parameters.values()))
         if profile:
             self.fmu.setString([self.references["profile"]], [profile])
+        if strings:
+            self.fmu.setString([self.references[k] for k in strings], list(strings.values()))
         if booleans:
             self.fmu.setBoolean([self.references[k] for k in booleans], list(booleans.values()))
         if integers:

@@ -17,7 +17,9 @@ CONFIGURATIONS = ["passive", "thesis-ch4-initial", "thesis-ch4-stage1", "thesis-
                   "skyhook-comfort", "skyhook-hybrid", "skyhook-semi-active", "lqr-comfort", "lqr-balanced",
                   "lqr-handling", "hinf-balanced",
                   # the whole car: ten FMUs, four instances each of one actuator FMU and of one controller FMU
-                  "full-car-passive", "full-car-thesis-ch4-optimised", "full-car-skyhook-comfort", "full-car-hydraulic"]
+                  "full-car-passive", "full-car-thesis-ch4-optimised", "full-car-skyhook-comfort", "full-car-hydraulic",
+                  # and with one central VehicleController: seven FMUs
+                  "full-car-lqr", "full-car-modal-skyhook"]
 
 
 def test_every_shipped_configuration_is_tested(system):

@@ -49,8 +49,12 @@ ROAD_PERIOD = 500.0  # m: the road's repeat length, run once after the warm-up
 DESIGN_WEIGHTS = {"comfort": 1.0, "tire_load": 1.0 / 314.6 ** 2, "travel": 1.0 / 0.05 ** 2, "force": 1.0 / 2000.0 ** 2}
 HINF_MARGIN = 1.2
 # cosim.analysis.full_car_design: the whole car's LQR weighs its pitch and roll accelerations [s4/rad2] as the
-# heave acceleration [s4/m2]; its tire-load, travel and force weights are DESIGN_WEIGHTS'
-FULL_CAR_WEIGHTS = {"heave": 1.0, "pitch": 1.0, "roll": 1.0}
+# heave acceleration [s4/m2], and 1 m/s2 of it as 1 kN of dynamic load at a wheel (a quarter of a front wheel's
+# static load). At the quarter car's tire-load weight, ten times this one, the design stiffens the car's warp
+# (four times the springs' own) until the 1 ms co-simulation's coupling error on a road step is 0.3 % of its
+# response; at this weight it is 0.03 % (tests/test_vehicle_control.py). The travel and force weights are
+# DESIGN_WEIGHTS'.
+FULL_CAR_WEIGHTS = {"heave": 1.0, "pitch": 1.0, "roll": 1.0, "tire_load": 1.0 / 1000.0 ** 2}
 # cosim.analysis.metrics.full_car_metrics: the seat whose whole-body comfort (ISO 2631-1) the whole car's metrics
 # give, (x forward, y to the left) from the centre of gravity [m]: a driver's seat of a left-hand-drive car,
 # assumed a quarter metre ahead of the centre of gravity and 0.37 m to its left

@@ -48,13 +48,14 @@ _Q = 7
 class FullCarWeights:
     """Weights of the performance outputs, SI: s4/m2 on the heave acceleration, s4/rad2 on the pitch
     and roll accelerations, 1/N2 on each tire load, 1/m2 on each travel, 1/N2 on each force (> 0).
-    The defaults (cosim.analysis.defaults.FULL_CAR_WEIGHTS) are the quarter car's design weights,
-    1 rad/s2 of pitch or roll weighed as 1 m/s2 of heave."""
+    The defaults (cosim.analysis.defaults.FULL_CAR_WEIGHTS, which says why): 1 rad/s2 of pitch or roll
+    weighed as 1 m/s2 of heave, and as 1 kN of dynamic tire load; the travel and force weights are
+    the quarter car's design weights."""
 
     heave: float = FULL_CAR_WEIGHTS["heave"]
     pitch: float = FULL_CAR_WEIGHTS["pitch"]
     roll: float = FULL_CAR_WEIGHTS["roll"]
-    tire_load: float = DESIGN_WEIGHTS["tire_load"]
+    tire_load: float = FULL_CAR_WEIGHTS["tire_load"]
     travel: float = DESIGN_WEIGHTS["travel"]
     force: float = DESIGN_WEIGHTS["force"]
 
