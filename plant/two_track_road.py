@@ -181,6 +181,7 @@ class TwoTrackRoad:
             self._amplitude = amplitude
             self._phases = {"left": left, "right": right}
             self._offsets = {side: float(np.sum(amplitude * np.cos(phase))) for side, phase in self._phases.items()}
+            self._lines = self._line_matrix()
         elif p.profile == "csv":
             self._csv = {}
             for side, name, label in (("left", p.left_file, "file.left"), ("right", p.right_file, "file.right")):
@@ -215,11 +216,7 @@ class TwoTrackRoad:
             return np.array([half * (1.0 - c), half * w * si, half * w ** 2 * c, -half * w ** 3 * si,
                              -half * w ** 4 * c])
         if p.profile == "iso8608":
-            k, amplitude = self._wavenumber, self._amplitude
-            angle = k * s + self._phases[side]
-            c, si = np.cos(angle), np.sin(angle)
-            return np.array([amplitude @ c - self._offsets[side], -(amplitude * k) @ si, -(amplitude * k ** 2) @ c,
-                             (amplitude * k ** 3) @ si, (amplitude * k ** 4) @ c])
+            return self._random_tracks(s)[SIDES.index(side)]
         abscissa, elevation = self._csv[side]
         derivatives = np.zeros(_ORDERS)
         if s <= abscissa[0] or s >= abscissa[-1]:
@@ -230,10 +227,38 @@ class TwoTrackRoad:
         derivatives[0], derivatives[1] = elevation[segment] + slope * (s - abscissa[segment]), slope
         return derivatives
 
+    def _line_matrix(self) -> np.ndarray:
+        """(10, 2 N): each track's elevation and four derivatives in s (rows left 0-4, right 5-9) as
+        weights on [cos(k s), sin(k s)] of the N lines: with theta = k s + phase,
+        d^m/ds^m A cos(theta) = A k^m cos(theta + m pi / 2), and cos(k s + a) = cos(k s) cos(a) - sin(k s) sin(a)."""
+        k, amplitude = self._wavenumber, self._amplitude
+        rows = []
+        for side in SIDES:
+            for m in range(_ORDERS):
+                turned = self._phases[side] + m * math.pi / 2
+                weight = amplitude * k ** m
+                rows.append(np.concatenate([weight * np.cos(turned), -weight * np.sin(turned)]))
+        return np.array(rows)
+
+    def _random_tracks(self, s: float) -> np.ndarray:
+        """(2, 5): the left and right random tracks' elevation and derivatives in s at distance ``s``."""
+        angle = self._wavenumber * s
+        values = (self._lines @ np.concatenate([np.cos(angle), np.sin(angle)])).reshape(2, _ORDERS)
+        values[0, 0] -= self._offsets["left"]
+        values[1, 0] -= self._offsets["right"]
+        return values
+
     def outputs(self, time: float) -> dict[str, float]:
         """Each wheel's elevation ``z`` [m], ``v`` [m/s], ``a`` [m/s2] and the next two time derivatives."""
         p = self.parameters
         front = p.speed * (time - p.time)
+        if p.profile == "iso8608":  # both tracks at once at each axle's distance
+            axles = {True: front, False: front - p.wheelbase}
+            tracks = {is_front: self._random_tracks(max(s, 0.0)) if s >= -self._tolerance else None
+                      for is_front, s in axles.items()}
+            values = np.concatenate([_LEVEL if tracks[is_front] is None else tracks[is_front][SIDES.index(side)]
+                                     for _, side, is_front in WHEELS]) * self._scale
+            return dict(zip(_OUTPUT_NAMES, values.tolist()))
         values = np.concatenate([self.track(side, front if is_front else front - p.wheelbase)
                                  for _, side, is_front in WHEELS]) * self._scale
         return dict(zip(_OUTPUT_NAMES, values.tolist()))

@@ -18,6 +18,7 @@ CONFIGURATIONS = ["passive", "thesis-ch4-initial", "thesis-ch4-stage1", "thesis-
                   "lqr-handling", "hinf-balanced",
                   # the whole car: ten FMUs, four instances each of one actuator FMU and of one controller FMU
                   "full-car-passive", "full-car-thesis-ch4-optimised", "full-car-skyhook-comfort", "full-car-hydraulic",
+                  "full-car-lqr-balanced",
                   # and with one central VehicleController: seven FMUs
                   "full-car-lqr", "full-car-modal-skyhook"]
 

@@ -38,6 +38,8 @@ BEYOND = ("skyhook-comfort", "skyhook-hybrid", "skyhook-semi-active", "lqr-comfo
           "hinf-balanced")
 THESIS_MARKED = ("passive", "thesis-ch4-initial", "thesis-ch4-optimised", "thesis-ch4-stage4")
 TRADEOFF_FAMILIES = ("passive", "skyhook", "lqr", "hinf")  # cosim.analysis.tradeoff: the swept families
+# cosim.analysis.full_car_tradeoff: the whole car's families, corner controllers against central ones
+FULL_CAR_FAMILIES = ("passive", "corner-thesis", "corner-skyhook", "corner-lqr", "central-modal", "central-lqr")
 # cosim.analysis.random_road: the ISO 8608 road of the trade-off study and of the designs' reports
 ROAD_SPEED = 20.0  # m/s, 72 km/h
 ROAD_CLASS = "C"

@@ -41,6 +41,7 @@ FULL_CAR_CONFIGURATIONS = {
     "full-car-passive": ("passive", "LinearActuator", "FeedbackController"),
     "full-car-thesis-ch4-optimised": ("thesis-ch4-optimised", "LinearActuator", "FeedbackController"),
     "full-car-skyhook-comfort": ("skyhook-comfort", "LinearActuator", "SkyhookController"),
+    "full-car-lqr-balanced": ("lqr-balanced", "LinearActuator", "StateFeedbackController"),
     "full-car-hydraulic": ("thesis-ch4-optimised-hydraulic", "HydraulicActuator", "FeedbackController"),
 }
 CENTRAL_ACTUATORS = ("thesis-ch4-optimised", "LinearActuator")  # the corners' actuator under a central law
