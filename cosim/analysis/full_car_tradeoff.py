@@ -19,7 +19,9 @@ tracks): the warm-up, then one repeat length, over which the whole car's metrics
 
 Every case is linear, so that each row also holds the RMS values from the road's two-track PSD
 matrix and the closed-loop transfer matrix of the linear car (``analytic_*``, :func:`analytic_full_car`):
-the analytic cross-check.
+the analytic cross-check. A case whose linear loop is unstable is not run: its row has the status
+``unstable`` and the pole (the quarter car's LQR at the corners of the whole car can be: its
+estimate assumes the quarter car's body).
 """
 
 from __future__ import annotations
@@ -53,7 +55,7 @@ COMFORT, ROAD_HOLDING, TRAVEL, POWER = "vibration_total_value", "worst_rms_tire_
 ANALYTIC = ("vibration_total_value", "seat_weighted_rms_acceleration", "weighted_rms_pitch_acceleration",
             "weighted_rms_roll_acceleration", *(f"{c}.rms_tire_load" for c in CORNERS),
             *(f"{c}.rms_travel" for c in CORNERS))
-_CACHE_VERSION = 1
+_CACHE_VERSION = 2  # 2: a case of an unstable linear loop is not run
 
 # The sweeps (SI): the corner skyhook's c_sky and part of B replaced; the corner LQR's tire-load weight
 # factors on the quarter car's default; the modal skyhook's per-corner c_sky and blend; the full-car LQR's
@@ -127,19 +129,20 @@ def run_case(system, case: Case, road: RandomRoad, seat: tuple[float, float] = S
     row: dict[str, Any] = {"case": case.index, "family": case.family, "label": case.label,
                            "configuration": case.configuration, "controller": controller, **case.swept}
     overrides = {**road.overrides(), **case.overrides}  # the TwoTrackRoad's parameters have the RoadProfile's names
+    model = FullCarLinearModel.of(system, case.configuration, overrides)
+    unstable = float(np.max(model.poles().real))
+    if unstable >= 0.0:  # the run would only grow: not run, said so
+        row.update(status="unstable", error=f"the linear loop is unstable: a pole at {unstable:+.4g} /s",
+                   **{m: math.nan for m in full_car_metric_names()}, **{f"analytic_{n}": math.nan for n in ANALYTIC})
+        return row
     try:
         result = simulate(system, case.configuration, overrides, stop_time=road.stop_time, step_size=step_size)
         row.update(status="ok", error="", **full_car_metrics(result, WARMUP, seat))
     except CASE_FAILURES as error:
         row.update(status="failed", error=str(error).splitlines()[0],
                    **{m: math.nan for m in full_car_metric_names()})
-    try:
-        model = FullCarLinearModel.of(system, case.configuration, overrides)
-        analytic = analytic_full_car(model, road, float(parameter_values(system, case.configuration)["road.track"]),
-                                     seat)
-    except ConfigurationError:
-        analytic = {name: math.nan for name in ANALYTIC}
-    row.update({f"analytic_{name}": value for name, value in analytic.items()})
+    track = float(parameter_values(system, case.configuration)["road.track"])
+    row.update({f"analytic_{name}": value for name, value in analytic_full_car(model, road, track, seat).items()})
     return row
 
 

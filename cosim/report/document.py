@@ -31,6 +31,7 @@ from cosim.errors import ConfigurationError
 from cosim.files import atomic_output
 from cosim.report.beyond import write_beyond
 from cosim.report.chapter5 import NONLINEAR_FIGURES, nonlinear_section
+from cosim.report.full_car_study import write_study
 from cosim.report.full_car import full_car_section
 from cosim.report.hydraulic import hydraulic_section
 from cosim.report.importers import importers_section
@@ -94,6 +95,8 @@ def _write_report(ssp: Path, out_dir: Path, engine: Engine) -> Path:
     print("report: beyond the thesis, the trade-off study on an ISO 8608 road")
     beyond = write_beyond(ssp, out_dir, engine)
     whole_car = full_car_section(ssp, out_dir)
+    print("report: the whole car, corner controllers against central ones on a two-track road")
+    whole_car += write_study(ssp, out_dir, engine)
     importers = importers_section(ssp, out_dir)
     sections = (_header(format_table(steps)), _passive_section(designs["passive"]), readings_section(designs),
                 _stage_section(designs),
