@@ -171,9 +171,9 @@ def test_the_wk_filter_matches_the_standards_table():
 @pytest.mark.parametrize("frequency", [0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 31.5, 63.0])
 def test_the_time_domain_filter_weights_a_sine_as_the_table(frequency):
     time = np.arange(0.0, 30.0, 1e-3)
-    weighted = weighted(np.sin(2 * np.pi * frequency * time), time)
+    filtered = weighted(np.sin(2 * np.pi * frequency * time), time)
     settled = time >= 15.0
-    gain = math.sqrt(2.0) * float(np.sqrt(np.mean(weighted[settled] ** 2)))
+    gain = math.sqrt(2.0) * float(np.sqrt(np.mean(filtered[settled] ** 2)))
     assert 20 * math.log10(gain / (WK_TABLE[frequency] / 1000.0)) == pytest.approx(0.0, abs=WK_TOLERANCE_DB)
 
 

@@ -193,8 +193,12 @@ def ride_metrics(result: Result, start: float = 0.0) -> RideMetrics:
     The Wk filter runs from the start of the run, so that its own transient is over by ``start``.
 
     Raises:
-        ConfigurationError: a window of fewer than two points, or a run without the plant's masses.
+        ConfigurationError: a window of fewer than two points, a run without the plant's masses, or
+            the whole car's run (its metrics are :func:`full_car_metrics`).
     """
+    if f"{PLANT}.heave.a" in result.columns:
+        raise ConfigurationError("a whole car's run: its ride metrics are full_car_metrics (each corner's, and the "
+                                 "seat's ISO 2631-1 whole-body comfort)")
     time = result["time"]
     window = metrics_window(time, start)
     t = time[window]

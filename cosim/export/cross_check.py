@@ -27,9 +27,10 @@ from cosim.files import atomic_output, write_csv
 from plant.full_car import CORNERS
 
 START, STOP, STEP = 0.0, 2.0, 1e-3
-# s: shorter runs where the reference of every output at every step would pass the 1 MB the
-# cross-check rules allow (the full car's 49 outputs over 2 s take 1.9 MB); past every signal's step
-STOPS = {"FullCar": 0.8}
+# s: shorter runs where the reference of every output (or the inputs) at every step would pass the
+# 1 MB the cross-check rules allow (the full car's 49 outputs over 2 s take 1.9 MB, the VehicleController's
+# 24 inputs 1.04 MB); past every signal's step
+STOPS = {"FullCar": 0.8, "VehicleController": 1.5}
 
 
 def stop_time(model: str) -> float:
