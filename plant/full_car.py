@@ -41,7 +41,7 @@ import numpy as np
 
 from fmu_runtime.declarations import (INPUT, LBF_PER_FT, OUTPUT, Variable, derivative_name, parameter,
                                       validate_fields, with_derivatives)
-from fmu_runtime.vehicle import (BODY_MASS, CORNERS, FRONT, FRONT_DISTANCE, FRONT_TRACK, GEOMETRY_SOURCE, PITCH_INERTIA,
+from fmu_runtime.vehicle import (BODY_MASS, CORNERS, FRONT, FRONT_DISTANCE, FRONT_TRACK, PITCH_INERTIA,
                                  REAR_DISTANCE, REAR_TRACK, ROLL_INERTIA, WHEEL_MASS, body_point_rows,
                                  corner_positions)
 from plant.linear_step import ORDER, LocatedSteps
@@ -129,7 +129,7 @@ _CONTACTS = [_ORDERED_OUTPUTS.index(f"{c}.tire.contact") for c in CORNERS]
 class FullCarParameters:
     """Full-car parameters in SI units: at each corner the thesis's wheel station (ch. II), the
     body four of its M2; the geometry (a, b, tracks) and the pitch and roll inertias are the
-    passenger car of Ikenaga, Lewis, Campos and Davis (2000), :data:`GEOMETRY_SOURCE`."""
+    passenger car of Ikenaga, Lewis, Campos and Davis (2000), :data:`fmu_runtime.vehicle.GEOMETRY_SOURCE`."""
 
     body_mass: float = parameter("body.mass", BODY_MASS, "kg", "Body (sprung) mass m: four times the thesis's "
                                  "M2, so that a corner carries M2 on average", minimum=0.0, exclusive=True)

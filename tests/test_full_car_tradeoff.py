@@ -20,7 +20,6 @@ import math
 import numpy as np
 import pytest
 
-from conftest import SSP
 from cosim.analysis.defaults import FULL_CAR_FAMILIES
 from cosim.analysis.full_car_tradeoff import (ANALYTIC, COMFORT, POWER, ROAD_HOLDING, TRAVEL, family_cases,
                                               road_spectrum, run_case)

@@ -252,3 +252,22 @@ def test_we_is_annex_as_weighting_at_every_third_octave():
     assert THIRD_OCTAVES[np.argmax(got)] == pytest.approx(0.794, rel=0.01)
     assert -1.0 < np.max(got) < 0.0
     assert got[THIRD_OCTAVES.searchsorted(9.9)] == pytest.approx(-20.0, abs=0.5)
+
+
+def test_the_shipped_central_designs_are_the_designs_defaults(system):
+    """full-car-lqr's gains are 'suspension design full-lqr's with its default weights on the shipped
+    car, and full-car-modal-skyhook's dampers the modal ones of 4000 N s/m at each corner."""
+    from cosim.analysis import full_car_design as design
+    from cosim.analysis.defaults import FULL_CAR_DESIGN_BASE, MODAL_SKYHOOK_DESIGN
+
+    car, (_, damping, gain) = design.design_inputs(system, FULL_CAR_DESIGN_BASE)
+    gains = design.full_lqr_gains(design.FullCarDesignModel.of(car), design.FullCarWeights())
+    expected = design.vehicle_controller_values(car, gain, damping, "state-feedback", gains)
+    shipped = parameter_values(system, "full-car-lqr")
+    for name, (value, _) in expected.items():
+        got = shipped[f"controller.{name}"]
+        assert got == value if isinstance(value, str) else got == pytest.approx(value, rel=1e-9, abs=1e-9), name
+    modal = parameter_values(system, "full-car-modal-skyhook")
+    for name, value in design.modal_dampings(car, MODAL_SKYHOOK_DESIGN["sky"]).items():
+        fmi = {"heave_damping": "damping.heave", "pitch_damping": "damping.pitch", "roll_damping": "damping.roll"}[name]
+        assert modal[f"controller.{fmi}"] == pytest.approx(value, rel=1e-12), name

@@ -13,7 +13,7 @@ from cosim.analysis.linear import LinearModel
 from cosim.runtime.parameters import parameter_values
 from cosim.runtime.system import load_system
 from cosim.runtime.vehicle import is_full_car
-from plant.full_car import GEOMETRY_SOURCE
+from fmu_runtime.vehicle import GEOMETRY_SOURCE
 
 
 def describe_configuration(ssp: Path, configuration: str | None, as_json: bool = False) -> str:

@@ -61,14 +61,34 @@ class Weights:
     force: float = DESIGN_WEIGHTS["force"]
 
     def __post_init__(self):
-        for name in PERFORMANCE:
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0) or (name == "force" and value == 0.0):
-                allowed = "(0, inf)" if name == "force" else "[0, inf)"
-                raise ConfigurationError(f"weight {name} = {value!r}: expected a finite number in {allowed}")
+        check_weights(self, PERFORMANCE)
 
     def vector(self) -> np.ndarray:
         return np.array([getattr(self, name) for name in PERFORMANCE])
+
+
+def check_weights(weights, names) -> None:
+    """Every weight ``names`` of ``weights`` finite and >= 0, the one on ``force`` > 0 (a design
+    needs a cost on effort).
+
+    Raises:
+        ConfigurationError: naming the first weight out of its range.
+    """
+    for name in names:
+        value = getattr(weights, name)
+        if not (math.isfinite(value) and value >= 0.0) or (name == "force" and value == 0.0):
+            allowed = "(0, inf)" if name == "force" else "[0, inf)"
+            raise ConfigurationError(f"weight {name} = {value!r}: expected a finite number in {allowed}")
+
+
+def check_name(name: str) -> None:
+    """A configuration's name: letters, digits, '-', '_' and '.', not starting with a sign.
+
+    Raises:
+        ConfigurationError: for another name.
+    """
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
+        raise ConfigurationError(f"configuration name {name!r}: expected letters, digits, '-', '_' and '.'")
 
 
 @dataclass(frozen=True)
@@ -229,8 +249,7 @@ def write_design(folder: Path, name: str, base: Path, model: str, controller: Ma
     """Write the configuration ``folder/name``: the car and actuator of the configuration folder
     ``base``, the controller ``model`` with the parameter set ``controller``, the random ``road``;
     and record in ``folder``'s ``../components.toml`` that it runs ``model`` as its controller."""
-    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
-        raise ConfigurationError(f"configuration name {name!r}: expected letters, digits, '-', '_' and '.'")
+    check_name(name)
     target = write_configuration(base, folder / name, description, {},
                                  {"controller": controller, "road": road.parameter_set()})
     choose_components(folder.parent, name, {"controller": model})

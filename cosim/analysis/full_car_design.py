@@ -23,7 +23,6 @@ their weighted squares. The law u = -K x is the VehicleController's ``state-feed
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -32,6 +31,7 @@ from scipy.linalg import matrix_balance
 
 from controller.vehicle_controller import STATE, VehicleController, VehicleControllerParameters, gain_name
 from cosim.analysis.defaults import DESIGN_WEIGHTS, FULL_CAR_WEIGHTS
+from cosim.analysis.design import check_name, check_weights
 from cosim.analysis.linear import actuator_loop
 from cosim.errors import ConfigurationError, ParameterError
 from cosim.runtime.configurations import write_parameter_set
@@ -60,11 +60,7 @@ class FullCarWeights:
     force: float = DESIGN_WEIGHTS["force"]
 
     def __post_init__(self):
-        for name in PERFORMANCE:
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0) or (name == "force" and value == 0.0):
-                allowed = "(0, inf)" if name == "force" else "[0, inf)"
-                raise ConfigurationError(f"weight {name} = {value!r}: expected a finite number in {allowed}")
+        check_weights(self, PERFORMANCE)
 
     def diagonal(self) -> np.ndarray:
         """The weight of each performance output (3 body accelerations, 4 tire loads, 4 travels, 4 forces)."""
@@ -199,8 +195,7 @@ def modal_dampings(car: FullCarParameters, sky: float) -> dict[str, float]:
 def write_central_design(folder: Path, name: str, values: dict, description: str) -> Path:
     """Write the central controller's parameter set ``folder/name/controller.ssv`` (``folder``: by
     default the project's ssp/full-car); the build makes it the full-car configuration ``name``."""
-    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
-        raise ConfigurationError(f"configuration name {name!r}: expected letters, digits, '-', '_' and '.'")
+    check_name(name)
     target = folder / name / f"{CENTRAL}.ssv"
     target.parent.mkdir(parents=True, exist_ok=True)
     return write_parameter_set(target, name, description, values)
