@@ -48,8 +48,8 @@ def test_the_first_case_of_every_family_is_its_psd_value(system, cases, family):
 
 
 def test_a_case_of_an_unstable_loop_is_not_run_but_said(system, cases):
-    """The quarter car's LQR with ten times its tire-load weight, at the corners of the whole car
-    (its estimate assumes the quarter car's 292 kg body): a pole in the right half plane."""
+    """The quarter car's LQR with ten times its tire-load weight, designed on each corner's station
+    (where its loop is stable), at the corners of the whole car: a pole in the right half plane."""
     case = next(c for c in cases if c.family == "corner-lqr" and c.swept["tire_weight"] == 10.0)
     row = run_case(system, case, ROAD)
     assert row["status"] == "unstable" and "pole at +" in row["error"]

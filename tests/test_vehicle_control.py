@@ -201,10 +201,17 @@ def linear_step(model: FullCarLinearModel, times: np.ndarray, delay: float) -> n
     return states
 
 
-@pytest.mark.parametrize("configuration", ["full-car-lqr", "full-car-modal-skyhook"])
-def test_a_central_designs_step_response_is_the_linear_models(system, configuration):
+# every shipped full-car design but full-car-hydraulic, whose HydraulicActuator the linear loop takes
+# by its centre linearisation (a road step drives its valve far from the centre)
+LINEAR_DESIGNS = ["full-car-passive", "full-car-thesis-ch4-optimised", "full-car-skyhook-comfort",
+                  "full-car-lqr-balanced", "full-car-lqr", "full-car-modal-skyhook"]
+
+
+@pytest.mark.parametrize("configuration", LINEAR_DESIGNS)
+def test_a_full_car_designs_step_response_is_the_linear_models(system, configuration):
     """Heave, pitch, roll, the four wheels and the four actuator forces, co-simulated at 1 ms on a
-    two-track road step, against the linear loop, within 1e-3 of each one's peak."""
+    two-track road step, against the linear loop, within 1e-3 of each one's peak (the passive
+    car's actuators carry no force: their forces are not compared)."""
     overrides = {"road.profile": "step", "road.height": STEP_HEIGHT, "road.time": STEP_AT, "road.speed": SPEED}
     result = simulate(system, configuration, overrides, stop_time=STEP_STOP, step_size=1e-3)
     model = FullCarLinearModel.of(system, configuration)
@@ -214,6 +221,9 @@ def test_a_central_designs_step_response_is_the_linear_models(system, configurat
                **{f"actuator_{c}.force": 14 + i for i, c in enumerate(CORNERS)}}
     for name, column in signals.items():
         peak = np.max(np.abs(expected[:, column]))
+        if configuration == "full-car-passive" and name.startswith("actuator_"):
+            assert np.max(np.abs(result[name])) == 0.0, name
+            continue
         assert peak > 0, name
         difference = np.max(np.abs(result[name] - expected[:, column])) / peak
         assert difference <= STEP_TOLERANCE, (name, difference)
@@ -256,17 +266,25 @@ def test_we_is_annex_as_weighting_at_every_third_octave():
 
 def test_the_shipped_central_designs_are_the_designs_defaults(system):
     """full-car-lqr's gains are 'suspension design full-lqr's with its default weights on the shipped
-    car, and full-car-modal-skyhook's dampers the modal ones of 4000 N s/m at each corner."""
+    car, full-car-lqr-balanced's 'design corner-lqr's, and full-car-modal-skyhook's dampers the modal
+    ones of 4000 N s/m at each corner."""
     from cosim.analysis import full_car_design as design
+    from cosim.analysis.design import Weights
     from cosim.analysis.defaults import FULL_CAR_DESIGN_BASE, MODAL_SKYHOOK_DESIGN
 
-    car, (_, damping, gain) = design.design_inputs(system, FULL_CAR_DESIGN_BASE)
+    car, actuator = design.design_inputs(system, FULL_CAR_DESIGN_BASE)
+    _, damping, gain = actuator
     gains = design.full_lqr_gains(design.FullCarDesignModel.of(car), design.FullCarWeights())
     expected = design.vehicle_controller_values(car, gain, damping, "state-feedback", gains)
     shipped = parameter_values(system, "full-car-lqr")
     for name, (value, _) in expected.items():
         got = shipped[f"controller.{name}"]
         assert got == value if isinstance(value, str) else got == pytest.approx(value, rel=1e-9, abs=1e-9), name
+    stations = design.corner_lqr_values(car, actuator, Weights())
+    balanced = parameter_values(system, "full-car-lqr-balanced")
+    for corner, values in stations.items():
+        for name, (value, _) in values.items():
+            assert balanced[f"controller_{corner}.{name}"] == pytest.approx(value, rel=1e-9, abs=1e-12), (corner, name)
     modal = parameter_values(system, "full-car-modal-skyhook")
     for name, value in design.modal_dampings(car, MODAL_SKYHOOK_DESIGN["sky"]).items():
         fmi = {"heave_damping": "damping.heave", "pitch_damping": "damping.pitch", "roll_damping": "damping.roll"}[name]

@@ -31,8 +31,9 @@ from scipy.linalg import matrix_balance
 
 from controller.vehicle_controller import STATE, VehicleController, VehicleControllerParameters, gain_name
 from cosim.analysis.defaults import DESIGN_WEIGHTS, FULL_CAR_WEIGHTS
-from cosim.analysis.design import check_name, check_weights
-from cosim.analysis.linear import actuator_loop
+from cosim.analysis.design import (DesignModel, Weights, check_name, check_weights, lqr_gains,
+                                   state_feedback_values)
+from cosim.analysis.linear import LinearParameters, actuator_loop
 from cosim.errors import ConfigurationError, ParameterError
 from cosim.runtime.configurations import write_parameter_set
 from cosim.runtime.parameters import instance_values, parameter_values
@@ -199,3 +200,37 @@ def write_central_design(folder: Path, name: str, values: dict, description: str
     target = folder / name / f"{CENTRAL}.ssv"
     target.parent.mkdir(parents=True, exist_ok=True)
     return write_parameter_set(target, name, description, values)
+
+
+def station_parameters(car: FullCarParameters, actuator: tuple[float, float, float], corner: str) -> LinearParameters:
+    """The quarter car of ``corner``'s wheel station: its share of the body at rest, its axle's wheel,
+    spring, damper and tire, the actuator (tau, C1, G); no feedback."""
+    i, front = CORNERS.index(corner), corner.startswith("f")
+    tau, damping, gain = actuator
+    pick = (lambda f, r: f) if front else (lambda f, r: r)
+    return LinearParameters(
+        wheel_mass=pick(car.front_wheel_mass, car.rear_wheel_mass), body_mass=float(car.body_shares()[i]),
+        spring=pick(car.front_spring_stiffness, car.rear_spring_stiffness),
+        damper=pick(car.front_damper_damping, car.rear_damper_damping),
+        tire=pick(car.front_tire_stiffness, car.rear_tire_stiffness), time_constant=tau, damping=damping,
+        gain=gain, c2=0.0, c3=0.0, c4=0.0, c5=0.0, c6=0.0, actuator_gain=gain)
+
+
+def corner_lqr_values(car: FullCarParameters, actuator: tuple[float, float, float],
+                      weights: Weights) -> dict[str, dict]:
+    """Per corner, the StateFeedbackController's set of the quarter car's LQR (cosim.analysis.design)
+    designed on that corner's wheel station (:func:`station_parameters`)."""
+    sets = {}
+    for corner in CORNERS:
+        model = DesignModel.from_parameters(station_parameters(car, actuator, corner))
+        sets[corner] = state_feedback_values(model, lqr_gains(model, weights))
+    return sets
+
+
+def write_corner_designs(folder: Path, name: str, sets: dict[str, dict], description: str) -> list[Path]:
+    """Write each corner's controller set ``folder/name/controller_<corner>.ssv`` (``folder``: by
+    default the project's ssp/full-car); the build makes them the full-car configuration ``name``."""
+    check_name(name)
+    (folder / name).mkdir(parents=True, exist_ok=True)
+    return [write_parameter_set(folder / name / f"{corner_instances(corner)[1]}.ssv", name,
+                                f"{description}; the {corner} corner's", values) for corner, values in sets.items()]

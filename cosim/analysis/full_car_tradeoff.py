@@ -11,8 +11,9 @@ tracks): the warm-up, then one repeat length, over which the whole car's metrics
 * ``passive``: the passive car, for reference (marked);
 * ``corner-thesis``: the thesis's optimised law at each corner (marked);
 * ``corner-skyhook``: the quarter car's skyhook at each corner, c_sky (= c_ground) x the part of B replaced;
-* ``corner-lqr``: the quarter car's LQR (cosim.analysis.design, on the thesis's quarter car) at each
-  corner, its tire-load weight swept;
+* ``corner-lqr``: the quarter car's LQR (cosim.analysis.design) at each corner, designed on that
+  corner's wheel station (its share of the body; ``suspension design corner-lqr``), its tire-load
+  weight swept;
 * ``central-modal``: the VehicleController's modal skyhook, its per-corner c_sky (the modal dampers
   c T'T's diagonal, cosim.analysis.full_car_design.modal_dampings) x the blend with the groundhook;
 * ``central-lqr``: the VehicleController's full-car LQR, its tire-load weight swept.
@@ -20,8 +21,7 @@ tracks): the warm-up, then one repeat length, over which the whole car's metrics
 Every case is linear, so that each row also holds the RMS values from the road's two-track PSD
 matrix and the closed-loop transfer matrix of the linear car (``analytic_*``, :func:`analytic_full_car`):
 the analytic cross-check. A case whose linear loop is unstable is not run: its row has the status
-``unstable`` and the pole (the quarter car's LQR at the corners of the whole car can be: its
-estimate assumes the quarter car's body).
+``unstable`` and the pole.
 """
 
 from __future__ import annotations
@@ -55,7 +55,7 @@ COMFORT, ROAD_HOLDING, TRAVEL, POWER = "vibration_total_value", "worst_rms_tire_
 ANALYTIC = ("vibration_total_value", "seat_weighted_rms_acceleration", "weighted_rms_pitch_acceleration",
             "weighted_rms_roll_acceleration", *(f"{c}.rms_tire_load" for c in CORNERS),
             *(f"{c}.rms_travel" for c in CORNERS))
-_CACHE_VERSION = 2  # 2: a case of an unstable linear loop is not run
+_CACHE_VERSION = 3  # 2: a case of an unstable linear loop is not run; 3: the corner LQR per station
 
 # The sweeps (SI): the corner skyhook's c_sky and part of B replaced; the corner LQR's tire-load weight
 # factors on the quarter car's default; the modal skyhook's per-corner c_sky and blend; the full-car LQR's
@@ -87,7 +87,8 @@ def family_cases(system, families: Iterable[str] = FULL_CAR_FAMILIES) -> list[Ca
     if unknown:
         raise ConfigurationError(f"families {', '.join(unknown)}: expected some of {', '.join(FULL_CAR_FAMILIES)}")
     quarter = design.design_model(parameter_values(system, DESIGN_BASE), system.for_configuration(DESIGN_BASE).models())
-    car, (_, damping, gain) = full_car_design.design_inputs(system, FULL_CAR_DESIGN_BASE)
+    car, actuator = full_car_design.design_inputs(system, FULL_CAR_DESIGN_BASE)
+    _, damping, gain = actuator
     cases: list[tuple] = [("passive", "passive car", CONFIGURATIONS["passive"], {}, {}),
                           ("corner-thesis", "thesis-ch4-optimised x 4", CONFIGURATIONS["corner-thesis"], {}, {})]
     if "corner-skyhook" in families:
@@ -99,8 +100,10 @@ def family_cases(system, families: Iterable[str] = FULL_CAR_FAMILIES) -> list[Ca
     if "corner-lqr" in families:
         for tire in CORNER_LQR_TIRE:
             weights = design.Weights(tire_load=tire * design.Weights().tire_load)
-            values = design.state_feedback_values(quarter, design.lqr_gains(quarter, weights))
-            cases.append(("corner-lqr", f"tire x {tire:g}", CONFIGURATIONS["corner-lqr"], _at_every_corner(values),
+            sets = full_car_design.corner_lqr_values(car, actuator, weights)
+            overrides = {f"{corner_instances(c)[1]}.{name}": value for c, values in sets.items()
+                         for name, (value, _) in values.items()}
+            cases.append(("corner-lqr", f"tire x {tire:g}", CONFIGURATIONS["corner-lqr"], overrides,
                           {"tire_weight": tire}))
     if "central-modal" in families:
         for sky in MODAL_SKY:

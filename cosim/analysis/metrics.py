@@ -187,18 +187,25 @@ def metrics_window(time: np.ndarray, start: float) -> np.ndarray:
     return window
 
 
-def ride_metrics(result: Result, start: float = 0.0) -> RideMetrics:
-    """The ride metrics of ``result`` over ``start`` to its end (a random road's warm-up left out).
+class FullCarMetrics(dict):
+    """The whole car's ride metrics (:func:`full_car_metrics`), with ``as_dict`` as RideMetrics has it."""
+
+    def as_dict(self) -> dict[str, float]:
+        return dict(self)
+
+
+def ride_metrics(result: Result, start: float = 0.0,
+                 seat: tuple[float, float] = SEAT_POSITION) -> "RideMetrics | FullCarMetrics":
+    """The ride metrics of ``result`` over ``start`` to its end (a random road's warm-up left out);
+    for a whole car's run, :func:`full_car_metrics` (with the comfort of the seat at ``seat``).
 
     The Wk filter runs from the start of the run, so that its own transient is over by ``start``.
 
     Raises:
-        ConfigurationError: a window of fewer than two points, a run without the plant's masses, or
-            the whole car's run (its metrics are :func:`full_car_metrics`).
+        ConfigurationError: a window of fewer than two points, or a run without the plant's masses.
     """
     if f"{PLANT}.heave.a" in result.columns:
-        raise ConfigurationError("a whole car's run: its ride metrics are full_car_metrics (each corner's, and the "
-                                 "seat's ISO 2631-1 whole-body comfort)")
+        return FullCarMetrics(full_car_metrics(result, start, seat))
     time = result["time"]
     window = metrics_window(time, start)
     t = time[window]

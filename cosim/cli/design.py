@@ -93,13 +93,22 @@ def add_parser(commands) -> None:
     modal.add_argument("--replaced", type=float, default=MODAL_SKYHOOK_DESIGN["replaced"],
                        help="part of the shock absorber B the law cancels, 0 to 1, besides the actuator's C1 "
                             "(default: %(default)s)")
-    for law, sub in (("full-lqr", full), ("modal-skyhook", modal)):
+    corner = laws.add_parser("corner-lqr", help="the quarter car's LQR designed for each corner's station of the "
+                                                "whole car, a StateFeedbackController at each corner",
+                             description="The quarter car's LQR (as 'design lqr') on each corner's wheel station of "
+                                         "the whole car: its share of the body at rest, its axle's wheel, spring, "
+                                         "damper and tire; written as one set per corner.")
+    for option, dest, text in WEIGHTS:
+        corner.add_argument(option, dest=dest, type=float, default=DESIGN_WEIGHTS[dest],
+                            help=f"weight {text} (default: %(default).4g)")
+    for law, sub in (("full-lqr", full), ("modal-skyhook", modal), ("corner-lqr", corner)):
         ssp_option(sub)
         sub.add_argument("--base", default=FULL_CAR_DESIGN_BASE, metavar="NAME",
                          help="full-car configuration giving the car and the corners' actuator (default: %(default)s)")
         sub.add_argument("--name", default=f"full-car-{law}-custom", help="configuration name (default: %(default)s)")
         sub.add_argument("--write", nargs="?", const="", metavar="DIR",
-                         help=f"write the law as DIR/NAME/controller.ssv (default when given without DIR: "
+                         help=f"write the law as DIR/NAME/controller.ssv (corner-lqr: controller_<corner>.ssv) "
+                              f"(default when given without DIR: "
                               f"ssp/{CENTRAL_FOLDER} of the project folder), the full-car configuration NAME; then "
                               "run 'suspension build'")
         sub.set_defaults(handler=run_central)
@@ -169,6 +178,8 @@ def run_central(arguments: argparse.Namespace) -> int:
     with load_system(Path(arguments.ssp)) as system:
         car, actuator = design.design_inputs(system, arguments.base)
     _, damping, gain = actuator
+    if arguments.law == "corner-lqr":
+        return _corner_lqr(arguments, car, actuator)
     if arguments.law == "full-lqr":
         weights = design.FullCarWeights(*(getattr(arguments, dest) for _, dest, _ in FULL_CAR_WEIGHT_OPTIONS))
         gains = design.full_lqr_gains(design.FullCarDesignModel.of(car), weights)
@@ -204,4 +215,35 @@ def run_central(arguments: argparse.Namespace) -> int:
                        f"'suspension design {arguments.law}'")
         print(f"wrote {design.write_central_design(folder, arguments.name, values, description)}; then run "
               "'suspension build'")
+    return 0
+
+
+def _corner_lqr(arguments: argparse.Namespace, car, actuator) -> int:
+    from cosim.analysis import full_car_design as design
+    from cosim.analysis.design import Weights
+    from controller.state_feedback_controller import StateFeedbackController, StateFeedbackParameters
+    from cosim.analysis.full_car_linear import FullCarLinearModel, block_gains
+    from cosim.paths import central_designs_folder
+    from fmu_runtime.declarations import from_fmi_values
+
+    weights = Weights(*(getattr(arguments, dest) for _, dest, _ in WEIGHTS))
+    sets = design.corner_lqr_values(car, actuator, weights)
+    listed = ", ".join(f"{dest} {getattr(weights, dest):.4g}" for _, dest, _ in WEIGHTS)
+    summary = f"the quarter car's LQR designed for each corner's station, weights (SI) {listed}"
+    print(summary)
+    for corner, values in sets.items():
+        gains = ", ".join(f"{values[n][0]:.6g}" for n in values if n.startswith("state_gain."))
+        print(f"  {corner}: body share {values['model.body.mass'][0]:.1f} kg, K [A per unit] {gains}")
+    laws = [StateFeedbackController(from_fmi_values(StateFeedbackParameters, {k: v for k, (v, _) in values.items()}))
+            .sensor_gains() for values in sets.values()]
+    poles = FullCarLinearModel.central(car, [actuator] * 4, block_gains(laws)).poles()
+    print(f"closed loop (the linear car): the slowest pole {max(poles.real):.3f} /s; "
+          f"{'stable' if max(poles.real) < 0 else 'UNSTABLE'}")
+    if arguments.write is not None:
+        folder = Path(arguments.write) if arguments.write else central_designs_folder()
+        description = (f"Beyond the thesis: {summary}; the car and actuators of {arguments.base}, written by "
+                       "'suspension design corner-lqr'")
+        for path in design.write_corner_designs(folder, arguments.name, sets, description):
+            print(f"wrote {path}")
+        print("then run 'suspension build'")
     return 0

@@ -66,12 +66,9 @@ def run(arguments) -> int:
         if name in result.columns:
             column = result[name]
             print(f"{name:30s} min {column.min(): .6g}  max {column.max(): .6g}")
-    from cosim.analysis.metrics import full_car_metrics, metric_unit, ride_metrics
+    from cosim.analysis.metrics import metric_unit, ride_metrics
 
-    if "plant.heave.a" in result.columns:
-        metrics = full_car_metrics(result, arguments.metrics_from, tuple(arguments.seat))
-    else:
-        metrics = ride_metrics(result, arguments.metrics_from).as_dict()
+    metrics = ride_metrics(result, arguments.metrics_from, tuple(arguments.seat)).as_dict()
     print(f"ride metrics from t = {arguments.metrics_from:g} s:")
     for name, value in metrics.items():
         if not math.isnan(value):  # the hydraulic power is NaN for another actuator

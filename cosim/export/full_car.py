@@ -14,7 +14,8 @@ actuator FMU, each with its own parameter set. Its controllers are either
 The corners' parameter sets are those of a quarter-car configuration (:data:`FULL_CAR_CONFIGURATIONS`),
 so that each corner runs that configuration's actuator (and law); a central controller's set is
 ``ssp/full-car/<configuration>/controller.ssv``, as ``suspension design full-lqr`` and ``design
-modal-skyhook`` write it, and every folder there is a configuration (:func:`full_car_configurations`).
+modal-skyhook`` write it, and a law designed per corner ``controller_<corner>.ssv`` (``design
+corner-lqr``): every folder there is a configuration (:func:`full_car_configurations`).
 The car and the road take their FMUs' defaults, the road's wheelbase the car's. The SSDs keep to the
 subset fmpy, libcosim and ecos read alike: SSP 1.0, one flat system, component-level bindings to
 ``.ssv`` files under ``resources/``.
@@ -41,21 +42,29 @@ FULL_CAR_CONFIGURATIONS = {
     "full-car-passive": ("passive", "LinearActuator", "FeedbackController"),
     "full-car-thesis-ch4-optimised": ("thesis-ch4-optimised", "LinearActuator", "FeedbackController"),
     "full-car-skyhook-comfort": ("skyhook-comfort", "LinearActuator", "SkyhookController"),
-    "full-car-lqr-balanced": ("lqr-balanced", "LinearActuator", "StateFeedbackController"),
     "full-car-hydraulic": ("thesis-ch4-optimised-hydraulic", "HydraulicActuator", "FeedbackController"),
 }
-CENTRAL_ACTUATORS = ("thesis-ch4-optimised", "LinearActuator")  # the corners' actuator under a central law
+# the corners' actuator in a configuration of ssp/full-car/, and the corner controller of one with a set per corner
+DESIGN_ACTUATORS = ("thesis-ch4-optimised", "LinearActuator")
+PER_CORNER_MODEL = "StateFeedbackController"
 _SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 _SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 
 
 def full_car_configurations(source: Path) -> dict[str, tuple[str, str, str]]:
     """Every full-car configuration of the SSP sources ``source``: (the quarter-car configuration whose
-    actuator (and controller) sets the corners take, actuator model, controller model), the central
-    controllers' from the folders under ``source/full-car``."""
-    central = sorted(folder.name for folder in (source / CENTRAL_FOLDER).glob("*")
-                     if (folder / f"{CENTRAL}.ssv").is_file())
-    return {**FULL_CAR_CONFIGURATIONS, **{name: (*CENTRAL_ACTUATORS, CENTRAL_MODEL) for name in central}}
+    actuator (and controller) sets the corners take, actuator model, controller model). Besides
+    :data:`FULL_CAR_CONFIGURATIONS`, each folder of ``source/full-car``: with a ``controller.ssv``, a
+    central VehicleController's configuration; with ``controller_<corner>.ssv`` for every corner, one
+    of a StateFeedbackController designed for each corner's station (``suspension design corner-lqr``)."""
+    folders = sorted(folder for folder in (source / CENTRAL_FOLDER).glob("*") if folder.is_dir())
+    found = {}
+    for folder in folders:
+        if (folder / f"{CENTRAL}.ssv").is_file():
+            found[folder.name] = (*DESIGN_ACTUATORS, CENTRAL_MODEL)
+        elif all((folder / f"{corner_instances(c)[1]}.ssv").is_file() for c in CORNERS):
+            found[folder.name] = (*DESIGN_ACTUATORS, PER_CORNER_MODEL)
+    return {**FULL_CAR_CONFIGURATIONS, **found}
 
 
 def connections(corner: str, central: bool = False) -> list[tuple[str, str, str, str]]:
@@ -128,20 +137,25 @@ def full_car_parameter_sets(source: Path, staging: Path) -> dict[str, list[Path]
         folder = staging / configuration
         folder.mkdir(parents=True, exist_ok=True)
         central = controller == CENTRAL_MODEL
+        own = source / CENTRAL_FOLDER / configuration  # the whole car's own controller sets, if any
+        per_corner = not central and (own / f"{corner_instances(CORNERS[0])[1]}.ssv").is_file()
         description = (f"The whole car with {quarter}'s actuator at each corner and a central {controller}" if central
+                       else f"The whole car with {quarter}'s actuator at each corner and a {controller} designed for "
+                            "each corner's station" if per_corner
                        else f"The whole car with {quarter}'s actuator and law at each corner")
         files = [write_parameter_set(folder / f"{PLANT}.ssv", configuration, description, parameter_set(car)),
                  write_parameter_set(folder / f"{ROAD}.ssv", configuration, description, parameter_set(road))]
         copies = [(source / "parameters" / quarter / "actuator.ssv", corner_instances(corner)[0]) for corner in CORNERS]
         if central:
-            copies.append((source / CENTRAL_FOLDER / configuration / f"{CENTRAL}.ssv", CENTRAL))
+            copies.append((own / f"{CENTRAL}.ssv", CENTRAL))
         else:
-            copies += [(source / "parameters" / quarter / "controller.ssv", corner_instances(corner)[1])
+            copies += [(own / f"{corner_instances(corner)[1]}.ssv" if per_corner
+                        else source / "parameters" / quarter / "controller.ssv", corner_instances(corner)[1])
                        for corner in CORNERS]
         for ssv, instance in copies:
             document = etree.parse(str(ssv))
             document.getroot().set("name", configuration)  # the set's name: ecos chooses a set by it
-            if not central or instance != CENTRAL:
+            if ssv.parent != own:  # a set of the whole car's own keeps its description
                 document.getroot().set("description", description)
             target = folder / f"{instance}.ssv"
             document.write(str(target), xml_declaration=True, encoding="UTF-8", pretty_print=True)
