@@ -15,7 +15,8 @@ tracks): the warm-up, then one repeat length, over which the whole car's metrics
   corner's wheel station (its share of the body; ``suspension design corner-lqr``), its tire-load
   weight swept;
 * ``central-modal``: the VehicleController's modal skyhook, its per-corner c_sky (the modal dampers
-  c T'T's diagonal, cosim.analysis.full_car_design.modal_dampings) x the blend with the groundhook;
+  c T'T's diagonal, cosim.analysis.full_car_design.modal_dampings) x the blend with a groundhook of
+  the same c, cancelling C1 and 0.75 of B as skyhook-comfort does;
 * ``central-lqr``: the VehicleController's full-car LQR, its tire-load weight swept.
 
 Every case is linear, so that each row also holds the RMS values from the road's two-track PSD
@@ -59,7 +60,8 @@ _CACHE_VERSION = 3  # 2: a case of an unstable linear loop is not run; 3: the co
 
 # The sweeps (SI): the corner skyhook's c_sky and part of B replaced; the corner LQR's tire-load weight
 # factors on the quarter car's default; the modal skyhook's per-corner c_sky and blend; the full-car LQR's
-# tire-load weight factors on its default. 22 cases with the marked designs.
+# tire-load weight factors on its default. 21 cases with the marked designs, about a minute and a half on two
+# workers (benchmarks/tradeoff_scaling.py --vehicle full-car).
 CORNER_SKYHOOK_DAMPING = (2000.0, 4000.0, 8000.0)
 CORNER_SKYHOOK_REPLACED = (0.25, 0.75)
 CORNER_LQR_TIRE = (0.1, 1.0, 10.0)
@@ -121,12 +123,13 @@ def family_cases(system, families: Iterable[str] = FULL_CAR_FAMILIES) -> list[Ca
                                                                full_car_design.full_lqr_gains(model, weights))
             cases.append(("central-lqr", f"tire x {tire:g}", CONFIGURATIONS["central-lqr"], _central(values),
                           {"tire_weight": tire}))
-    return [Case(i, *case) for i, case in enumerate(cases) if case[0] in families or case[0] in MARKED_FAMILIES]
+    return [Case(i, *case) for i, case in enumerate(cases)]
 
 
 def run_case(system, case: Case, road: RandomRoad, seat: tuple[float, float] = SEAT_POSITION,
              step_size: float = STEP) -> dict[str, Any]:
-    """Co-simulate one case; its row (status ``failed`` and the error when it fails, never raising)."""
+    """Co-simulate one case; its row (status ``failed`` and the error when it fails, ``unstable`` and
+    the pole, not run, when its linear loop is unstable; never raising)."""
     models = system.for_configuration(case.configuration).models()
     controller = models.get(CENTRAL) or models.get(corner_instances(CORNERS[0])[1])
     row: dict[str, Any] = {"case": case.index, "family": case.family, "label": case.label,
