@@ -56,7 +56,7 @@ COMFORT, ROAD_HOLDING, TRAVEL, POWER = "vibration_total_value", "worst_rms_tire_
 ANALYTIC = ("vibration_total_value", "seat_weighted_rms_acceleration", "weighted_rms_pitch_acceleration",
             "weighted_rms_roll_acceleration", *(f"{c}.rms_tire_load" for c in CORNERS),
             *(f"{c}.rms_travel" for c in CORNERS))
-_CACHE_VERSION = 3  # 2: a case of an unstable linear loop is not run; 3: the corner LQR per station
+_CACHE_VERSION = 4  # 2: a case of an unstable linear loop is not run; 3: the corner LQR per station; 4: its text
 
 # The sweeps (SI): the corner skyhook's c_sky and part of B replaced; the corner LQR's tire-load weight
 # factors on the quarter car's default; the modal skyhook's per-corner c_sky and blend; the full-car LQR's
@@ -138,7 +138,7 @@ def run_case(system, case: Case, road: RandomRoad, seat: tuple[float, float] = S
     model = FullCarLinearModel.of(system, case.configuration, overrides)
     unstable = float(np.max(model.poles().real))
     if unstable >= 0.0:  # the run would only grow: not run, said so
-        row.update(status="unstable", error=f"the linear loop is unstable: a pole at {unstable:+.4g} /s",
+        row.update(status="unstable", error=f"the linear loop has a pole at {unstable:+.4g} /s",
                    **{m: math.nan for m in full_car_metric_names()}, **{f"analytic_{n}": math.nan for n in ANALYTIC})
         return row
     try:
