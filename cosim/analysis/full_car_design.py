@@ -164,6 +164,25 @@ def central_law(values) -> VehicleController:
     return VehicleController(from_fmi_values(VehicleControllerParameters, values, "controller"))
 
 
+def car_of(system, configuration: str | None, overrides=None):
+    """(the system for ``configuration``, its models, its parameter values with ``overrides``, the
+    FullCar's parameters) of a whole car's configuration: what its analyses start from.
+
+    Raises:
+        ConfigurationError: for a configuration that is not the whole car, or an invalid car parameter.
+    """
+    system = system.for_configuration(configuration)
+    models = system.models()
+    if not is_full_car(models):
+        raise ConfigurationError(f"configuration {configuration}: its plant is {models.get(PLANT)}, not the FullCar")
+    values = parameter_values(system, configuration, overrides)
+    try:
+        car = from_fmi_values(FullCarParameters, instance_values(system, values, PLANT), PLANT)
+    except ParameterError as error:
+        raise ConfigurationError(str(error)) from None
+    return system, models, values, car
+
+
 def design_inputs(system, base: str) -> tuple[FullCarParameters, tuple[float, float, float]]:
     """The car of the full-car configuration ``base`` and its front left actuator's tau [s], C1
     [N s/m] and G [N/A] (a HydraulicActuator's centre linearisation): what a central law is designed on.
@@ -171,15 +190,7 @@ def design_inputs(system, base: str) -> tuple[FullCarParameters, tuple[float, fl
     Raises:
         ConfigurationError: for a configuration that is not the whole car, or an invalid parameter.
     """
-    system = system.for_configuration(base)
-    models = system.models()
-    if not is_full_car(models):
-        raise ConfigurationError(f"configuration {base}: its plant is {models.get(PLANT)}, not the FullCar")
-    values = parameter_values(system, base)
-    try:
-        car = from_fmi_values(FullCarParameters, instance_values(system, values, PLANT), PLANT)
-    except ParameterError as error:
-        raise ConfigurationError(str(error)) from None
+    system, models, values, car = car_of(system, base)
     actuator = corner_instances(CORNERS[0])[0]
     given = {f"actuator.{k}": v for k, v in instance_values(system, values, actuator).items()}
     return car, actuator_loop(given, {"actuator": models[actuator]})

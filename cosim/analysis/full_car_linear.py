@@ -22,12 +22,11 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from cosim.analysis.full_car_design import central_law
+from cosim.analysis.full_car_design import car_of, central_law
 from cosim.analysis.linear import actuator_loop, corner_loop
 from cosim.errors import ConfigurationError, ParameterError
-from cosim.runtime.parameters import instance_values, parameter_values
-from cosim.runtime.vehicle import CENTRAL, PLANT, corner_instances, is_central, is_full_car
-from fmu_runtime.declarations import from_fmi_values
+from cosim.runtime.parameters import instance_values
+from cosim.runtime.vehicle import CENTRAL, corner_instances, is_central
 from plant.full_car import CORNERS, FRONT, FullCarParameters, matrices
 
 COORDINATES = ("heave", "pitch", "roll", *(f"{c} wheel" for c in CORNERS))
@@ -52,15 +51,7 @@ class FullCarLinearModel:
             ConfigurationError: for a plant that is not the FullCar, an invalid car parameter, or a
                 corner whose actuator or law the linear analysis does not take (as the quarter car's).
         """
-        system = system.for_configuration(configuration)
-        models = system.models()
-        if not is_full_car(models):
-            raise ConfigurationError(f"configuration {configuration}: its plant is {models.get(PLANT)}, not the FullCar")
-        values = parameter_values(system, configuration, overrides)
-        try:
-            car = from_fmi_values(FullCarParameters, instance_values(system, values, PLANT), PLANT)
-        except ParameterError as error:
-            raise ConfigurationError(str(error)) from None
+        system, models, values, car = car_of(system, configuration, overrides)
         central = is_central(models)
         actuators, laws = [], []
         for corner in CORNERS:
