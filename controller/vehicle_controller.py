@@ -52,7 +52,7 @@ import dataclasses
 
 import numpy as np
 
-from controller.sensors import SENSORS
+from controller.sensors import SENSORS, STROKE_VELOCITY
 from fmu_runtime.declarations import LBF_PER_FT, LBF_PER_MA, parameter, validate_fields
 from fmu_runtime.vehicle import (BODY_MASS, CORNERS, FRONT_DISTANCE, FRONT_TRACK, PITCH_INERTIA, REAR_DISTANCE,
                                  REAR_TRACK, ROLL_INERTIA, WHEEL_MASS, body_point_rows, corner_positions)
@@ -159,12 +159,18 @@ def body_geometry(p) -> tuple[np.ndarray, np.ndarray]:
     return t, np.linalg.solve(t.T @ t, t.T)
 
 
-def stroke_velocities() -> np.ndarray:
-    """(4 x 24): each corner's stroke velocity Y' = p' - w' on the sensors."""
+def corner_blocks(laws) -> np.ndarray:
+    """(4 x 24): per corner (CORNERS order) a law of its own six sensors (SENSORS order), on the 24
+    sensors: corner c's row is its law on its own corner's sensors and 0 on the others'."""
     rows = np.zeros((len(CORNERS), len(VEHICLE_SENSORS)))
-    for i in range(len(CORNERS)):
-        rows[i, _sensor(i, "body.v")], rows[i, _sensor(i, "wheel.v")] = 1.0, -1.0
+    for i, law in enumerate(laws):
+        rows[i, i * len(SENSORS):(i + 1) * len(SENSORS)] = law
     return rows
+
+
+def stroke_velocities() -> np.ndarray:
+    """(4 x 24): each corner's stroke velocity Y' = p' - w' (controller.sensors.STROKE_VELOCITY) on the sensors."""
+    return corner_blocks([STROKE_VELOCITY] * len(CORNERS))
 
 
 def modal_skyhook_gains(p) -> np.ndarray:

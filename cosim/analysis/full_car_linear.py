@@ -22,6 +22,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from controller.sensors import STROKE_VELOCITY
+from controller.vehicle_controller import corner_blocks
 from cosim.analysis.full_car_design import car_of, central_law
 from cosim.analysis.linear import actuator_loop, corner_loop
 from cosim.errors import ConfigurationError, ParameterError
@@ -73,13 +75,13 @@ class FullCarLinearModel:
             except ParameterError as error:
                 raise ConfigurationError(str(error)) from None
         else:
-            gains = block_gains(laws)
+            gains = corner_blocks(laws)
         return cls.central(car, actuators, gains)
 
     @classmethod
     def closed(cls, car: FullCarParameters, corners) -> "FullCarLinearModel":
         """The loop of ``car`` with, per corner (CORNERS order), (tau, C1, G, sensor gains of its own law)."""
-        return cls.central(car, [corner[:3] for corner in corners], block_gains([corner[3] for corner in corners]))
+        return cls.central(car, [corner[:3] for corner in corners], corner_blocks([corner[3] for corner in corners]))
 
     @classmethod
     def central(cls, car: FullCarParameters, actuators, gains: np.ndarray) -> "FullCarLinearModel":
@@ -108,7 +110,7 @@ class FullCarLinearModel:
             cx[5, :n], cx[5, n:], cr[5] = points[i] @ acc_x[:_BODY], points[i] @ acc_f[:_BODY], points[i] @ acc_r[:_BODY]
         gains = np.asarray(gains, dtype=float)
         for i, (tau, damping, gain) in enumerate(actuators):
-            stroke_velocity = sx[6 * i + 4] - sx[6 * i + 1]
+            stroke_velocity = np.asarray(STROKE_VELOCITY) @ sx[6 * i:6 * i + 6]
             # tau F' = -F - C1 (p' - w') + G i, i = gains . sensors
             row = (-damping * stroke_velocity + gain * gains[i] @ sx) / tau
             row[n + i] -= 1.0 / tau
@@ -147,14 +149,6 @@ class FullCarLinearModel:
                 "shares": {name: float(s) for name, s in zip(COORDINATES, shares)},
             })
         return sorted(modes, key=lambda m: m["natural_frequency"])
-
-
-def block_gains(laws) -> np.ndarray:
-    """(4 x 24): the corner laws' six sensor gains each, on their own corner's sensors."""
-    gains = np.zeros((4, 24))
-    for i, law in enumerate(laws):
-        gains[i, 6 * i:6 * i + 6] = law
-    return gains
 
 
 def _label(shares: np.ndarray) -> str:

@@ -37,7 +37,8 @@ import numpy as np
 from cosim.analysis import design, full_car_design
 from cosim.analysis.defaults import DESIGN_BASE, FULL_CAR_DESIGN_BASE, FULL_CAR_FAMILIES, SEAT_POSITION
 from cosim.analysis.full_car_linear import FullCarLinearModel
-from cosim.analysis.metrics import SEAT_FACTORS, full_car_metric_names, full_car_metrics, weighting_response
+from cosim.analysis.metrics import (full_car_metric_names, full_car_metrics, seat_point, vibration_total_value,
+                                    weighting_response)
 from cosim.analysis.parallel import CASE_FAILURES, Engine, loaded_system
 from cosim.analysis.random_road import POINTS, WARMUP, RandomRoad
 from cosim.analysis.study_cache import cached, file_digest
@@ -194,10 +195,9 @@ def transfer_rows(model: FullCarLinearModel, seat: tuple[float, float]) -> tuple
     acceleration, the pitch and roll accelerations, the four tire loads K1 (x0 - w) and travels."""
     car: FullCarParameters = model.car
     a, b = model.a, model.b
-    q = 7
+    q = (a.shape[0] - 4) // 2  # [q, q', F]: the accelerations of [z, theta, phi] are rows q to q + 3 of x'
     accelerations, accelerations_d = a[q:q + 3], b[q:q + 3]
-    x, y = seat
-    seat_row = np.array([1.0, -x, y])
+    seat_row = np.array(seat_point(seat))
     tires = car.per_corner(car.front_tire_stiffness, car.rear_tire_stiffness)
     names, c, d = [], [], []
     names += ["seat", "pitch", "roll"]
@@ -241,9 +241,7 @@ def analytic_full_car(model: FullCarLinearModel, road: RandomRoad, track: float,
               "weighted_rms_roll_acceleration": rms["roll"],
               **{f"{c}.rms_tire_load": rms[f"{c}.tire"] / loads[i] for i, c in enumerate(CORNERS)},
               **{f"{c}.rms_travel": rms[f"{c}.travel"] for c in CORNERS}}
-    result["vibration_total_value"] = math.sqrt((SEAT_FACTORS["vertical"] * rms["seat"]) ** 2
-                                                + (SEAT_FACTORS["roll"] * rms["roll"]) ** 2
-                                                + (SEAT_FACTORS["pitch"] * rms["pitch"]) ** 2)
+    result["vibration_total_value"] = vibration_total_value(rms["seat"], rms["roll"], rms["pitch"])
     return {name: float(result[name]) for name in ANALYTIC}
 
 

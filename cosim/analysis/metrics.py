@@ -17,6 +17,7 @@ from cosim.errors import ConfigurationError
 from cosim.runtime.results import Result
 from cosim.runtime.vehicle import PLANT, corner_instances
 from fmu_runtime.declarations import from_fmi_values
+from fmu_runtime.vehicle import body_point_rows
 from plant.full_car import CORNERS, FullCarParameters
 from plant.quarter_car import STANDARD_GRAVITY
 
@@ -43,8 +44,7 @@ def running_integral_square(result: Result, name: str = "plant.body.a") -> np.nd
 
 def root_mean_square(result: Result, name: str) -> float:
     """The RMS of ``name`` over the run: sqrt(integral of its square / duration)."""
-    time = result["time"]
-    return math.sqrt(integral_square(result, name) / (time[-1] - time[0]))
+    return window_rms(result[name], result["time"])
 
 
 def peak(result: Result, name: str) -> float:
@@ -187,6 +187,29 @@ def metrics_window(time: np.ndarray, start: float) -> np.ndarray:
     return window
 
 
+def window_rms(values: np.ndarray, t: np.ndarray) -> float:
+    """The RMS of ``values`` sampled at ``t``: sqrt(integral of their square / duration), trapezoidal."""
+    return math.sqrt(float(np.trapezoid(values ** 2, t)) / (t[-1] - t[0]))
+
+
+def vibration_dose(values: np.ndarray, t: np.ndarray) -> float:
+    """The vibration dose value (integral of values^4 dt)^(1/4) of weighted ``values`` sampled at ``t``."""
+    return float(np.trapezoid(values ** 4, t)) ** 0.25
+
+
+def seat_point(seat: tuple[float, float]) -> tuple[float, float, float]:
+    """The seat at (x, y) from the centre of gravity as gains on [z, theta, phi] of its vertical
+    motion, z - x theta + y phi (fmu_runtime.vehicle.body_point_rows)."""
+    return body_point_rows((float(seat[0]),), (float(seat[1]),))[0]
+
+
+def vibration_total_value(vertical: float, roll: float, pitch: float) -> float:
+    """ISO 2631-1's point vibration total value of a seat surface's weighted RMS accelerations
+    (vertical, roll, pitch) with the seated person's multiplying factors (SEAT_FACTORS)."""
+    return math.sqrt((SEAT_FACTORS["vertical"] * vertical) ** 2 + (SEAT_FACTORS["roll"] * roll) ** 2
+                     + (SEAT_FACTORS["pitch"] * pitch) ** 2)
+
+
 class FullCarMetrics(dict):
     """The whole car's ride metrics (:func:`full_car_metrics`), with ``as_dict`` as RideMetrics has it."""
 
@@ -213,7 +236,7 @@ def ride_metrics(result: Result, start: float = 0.0,
     load = static_wheel_load(result.parameters)
 
     def rms(values: np.ndarray) -> float:
-        return math.sqrt(float(np.trapezoid(values ** 2, t)) / duration)
+        return window_rms(values, t)
 
     comfort = weighted(result["plant.body.a"], time)[window]
     tire, travel = result["plant.tire.force"][window], result["plant.suspension.deflection"][window]
@@ -226,7 +249,7 @@ def ride_metrics(result: Result, start: float = 0.0,
         hydraulic_peak = hydraulic_mean = math.nan
     return RideMetrics(
         weighted_rms_body_acceleration=rms(comfort),
-        vdv=float(np.trapezoid(comfort ** 4, t)) ** 0.25,
+        vdv=vibration_dose(comfort, t),
         rms_body_acceleration=rms(result["plant.body.a"][window]),
         rms_tire_load=rms(tire) / load,
         peak_tire_load=float(np.max(np.abs(tire))) / load,
@@ -289,21 +312,18 @@ def full_car_metrics(result: Result, start: float = 0.0, seat: tuple[float, floa
     time = result["time"]
     window = metrics_window(time, start)
     t = time[window]
-    duration = t[-1] - t[0]
 
     def rms(values: np.ndarray) -> float:
-        return math.sqrt(float(np.trapezoid(values ** 2, t)) / duration)
+        return window_rms(values, t)
 
     def vdv(values: np.ndarray) -> float:
-        return float(np.trapezoid(values ** 4, t)) ** 0.25
+        return vibration_dose(values, t)
 
-    x, y = (float(v) for v in seat)
     heave, pitch, roll = (result[f"{PLANT}.{name}"] for name in ("heave.a", "pitch.acceleration", "roll.acceleration"))
-    vertical = weighted(heave - x * pitch + y * roll, time, "Wk")[window]
+    point = seat_point(seat)
+    vertical = weighted(point[0] * heave + point[1] * pitch + point[2] * roll, time, "Wk")[window]
     pitch_w, roll_w = weighted(pitch, time, "We")[window], weighted(roll, time, "We")[window]
-    total = math.sqrt((SEAT_FACTORS["vertical"] * rms(vertical)) ** 2 + (SEAT_FACTORS["roll"] * rms(roll_w)) ** 2
-                      + (SEAT_FACTORS["pitch"] * rms(pitch_w)) ** 2)
-    metrics = {"vibration_total_value": total,
+    metrics = {"vibration_total_value": vibration_total_value(rms(vertical), rms(roll_w), rms(pitch_w)),
                "seat_weighted_rms_acceleration": rms(vertical), "seat_vdv": vdv(vertical),
                "weighted_rms_pitch_acceleration": rms(pitch_w), "pitch_vdv": vdv(pitch_w),
                "weighted_rms_roll_acceleration": rms(roll_w), "roll_vdv": vdv(roll_w),

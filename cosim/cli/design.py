@@ -222,7 +222,8 @@ def _corner_lqr(arguments: argparse.Namespace, car, actuator) -> int:
     from cosim.analysis import full_car_design as design
     from cosim.analysis.design import Weights
     from controller.state_feedback_controller import StateFeedbackController, StateFeedbackParameters
-    from cosim.analysis.full_car_linear import FullCarLinearModel, block_gains
+    from controller.vehicle_controller import corner_blocks
+    from cosim.analysis.full_car_linear import FullCarLinearModel
     from cosim.paths import central_designs_folder
     from fmu_runtime.declarations import from_fmi_values
 
@@ -236,7 +237,7 @@ def _corner_lqr(arguments: argparse.Namespace, car, actuator) -> int:
         print(f"  {corner}: body share {values['model.body.mass'][0]:.1f} kg, K [A per unit] {gains}")
     laws = [StateFeedbackController(from_fmi_values(StateFeedbackParameters, {k: v for k, (v, _) in values.items()}))
             .sensor_gains() for values in sets.values()]
-    poles = FullCarLinearModel.central(car, [actuator] * 4, block_gains(laws)).poles()
+    poles = FullCarLinearModel.central(car, [actuator] * 4, corner_blocks(laws)).poles()
     print(f"closed loop (the linear car): the slowest pole {max(poles.real):.3f} /s; "
           f"{'stable' if max(poles.real) < 0 else 'UNSTABLE'}")
     if arguments.write is not None:
