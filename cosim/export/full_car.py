@@ -138,7 +138,7 @@ def full_car_parameter_sets(source: Path, staging: Path) -> dict[str, list[Path]
         folder.mkdir(parents=True, exist_ok=True)
         central = controller == CENTRAL_MODEL
         own = source / CENTRAL_FOLDER / configuration  # the whole car's own controller sets, if any
-        per_corner = not central and (own / f"{corner_instances(CORNERS[0])[1]}.ssv").is_file()
+        per_corner = controller == PER_CORNER_MODEL and configuration not in FULL_CAR_CONFIGURATIONS  # its own sets
         description = (f"The whole car with {quarter}'s actuator at each corner and a central {controller}" if central
                        else f"The whole car with {quarter}'s actuator at each corner and a {controller} designed for "
                             "each corner's station" if per_corner
