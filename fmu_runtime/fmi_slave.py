@@ -17,6 +17,7 @@ standard library and the other modules of ``fmu_runtime``.
 from __future__ import annotations
 
 import math
+import sys
 import threading
 from operator import itemgetter
 from typing import Any, Callable, Dict
@@ -51,6 +52,15 @@ _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String
 # right after pythonfmu's fmi2Instantiate or fmi2Reset in the same thread, to call the slave's
 # Python directly.
 _LATEST = threading.local()
+
+
+def _forget_repeated_path(resources) -> None:
+    """pythonfmu puts the FMU's resources folder first on sys.path at every fmi2Instantiate and
+    fmi2Reset: one entry is enough, so that a process that instantiates an FMU again and again
+    keeps one (and its imports do not slow down)."""
+    if resources and sys.path.count(resources) > 1:
+        first = sys.path.index(resources)
+        sys.path[first + 1:] = [entry for entry in sys.path[first + 1:] if entry != resources]
 
 
 def take_latest():
@@ -98,6 +108,7 @@ class DeclaredSlave(Fmi2Slave):
         self._input_declarations = {d.name for d in self.inputs}
         for declaration in (*self.outputs, *self.inputs, *parameter_declarations(self.parameters_class)):
             self._register(declaration)
+        _forget_repeated_path(kwargs.get("resources"))
         _LATEST.slave = self
 
     # -- hooks for subclasses -------------------------------------------------------------

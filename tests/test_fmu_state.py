@@ -94,9 +94,9 @@ def test_reset_returns_to_the_initial_state(built, tmp_path, model):
         driven.fmu.exitInitializationMode()
         changed = _run(driven, model, 0, 60)
         driven.fmu.reset()
-        assert driven.get(parameter) == default
         driven.fmu.setupExperiment(startTime=0.0)
         driven.fmu.enterInitializationMode()
+        assert driven.get(parameter) == default  # read in initialization mode: FMI 2.0 allows no get before it
         driven.fmu.exitInitializationMode()
         assert np.array_equal(first, _run(driven, model, 0, 60))
         assert not np.array_equal(first, changed)

@@ -259,29 +259,39 @@ def test_actuator_and_controller_fmus_agree_with_their_cores(built, tmp_path):
 
 def test_a_derivative_the_fmu_does_not_provide_is_an_error_naming_it(built, tmp_path):
     """fmi2GetRealOutputDerivatives of an output without derivatives, or of order 3, and
-    fmi2SetRealInputDerivatives of an output: fmi2Error with the culprit logged, and the FMU
-    still answers the next call."""
+    fmi2SetRealInputDerivatives of an output: fmi2Error with the culprit logged. The instance is
+    then in FMI 2.0's error state: its values still answer, a step is refused, fmi2Reset brings
+    it back."""
     from fmpy.fmi1 import FMICallException
 
-    messages = []
-    fmu = Driven("QuarterCar", tmp_path, "car", messages=messages)
-    try:
-        for call in (lambda: fmu.get_derivatives(("tire.force", 1)), lambda: fmu.get_derivatives(("wheel.z", 3)),
-                     lambda: fmu.set_derivatives({("wheel.z", 1): 1.0})):
+    for number, (call, culprit) in enumerate((
+            (lambda fmu: fmu.get_derivatives(("tire.force", 1)), "fmi2GetRealOutputDerivatives: value reference {} "
+             "is not an output with a derivative of order 1"),
+            (lambda fmu: fmu.get_derivatives(("wheel.z", 3)), "fmi2GetRealOutputDerivatives: value reference {} is "
+             "not an output with a derivative of order 3"),
+            (lambda fmu: fmu.set_derivatives({("wheel.z", 1): 1.0}), "fmi2SetRealInputDerivatives: value reference "
+             "{} is not an input with a derivative of order 1"))):
+        messages = []
+        fmu = Driven("QuarterCar", tmp_path, f"car{number}", messages=messages)
+        try:
             with pytest.raises(FMICallException) as caught:
-                call()
+                call(fmu)
             assert caught.value.status == 3  # fmi2Error
-        references = fmu.references
-        assert [t for s, t in messages if s == 3] == [
-            f"car: fmi2GetRealOutputDerivatives: value reference {references['tire.force']} is not an output with "
-            "a derivative of order 1 (orders 1 to 2 of the variables listed in resources/derivatives.txt)",
-            f"car: fmi2GetRealOutputDerivatives: value reference {references['wheel.z']} is not an output with "
-            "a derivative of order 3 (orders 1 to 2 of the variables listed in resources/derivatives.txt)",
-            f"car: fmi2SetRealInputDerivatives: value reference {references['wheel.z']} is not an input with "
-            "a derivative of order 1 (orders 1 to 2 of the variables listed in resources/derivatives.txt)"]
-        assert fmu.get_derivatives(("wheel.z", 1)) == fmu.get("wheel.v")
-    finally:
-        fmu.close()
+            name = "tire.force" if number == 0 else "wheel.z"
+            assert [t for s, t in messages if s == 3] == [
+                f"car{number}: {culprit.format(fmu.references[name])} (orders 1 to 2 of the variables listed in "
+                "resources/derivatives.txt)"]
+            assert fmu.get_derivatives(("wheel.z", 1)) == fmu.get("wheel.v")  # allowed in the error state
+            with pytest.raises(FMICallException):
+                fmu.fmu.doStep(0.0, 1e-3)
+            assert "fmi2DoStep: illegal call sequence: the instance is in state error" in messages[-1][1]
+            fmu.fmu.reset()
+            fmu.fmu.setupExperiment(startTime=0.0)
+            fmu.fmu.enterInitializationMode()
+            fmu.fmu.exitInitializationMode()
+            fmu.fmu.doStep(0.0, 1e-3)
+        finally:
+            fmu.close()
 
 
 def test_invalid_parameter_is_logged_and_the_fmu_refuses_to_step(built, tmp_path):

@@ -14,7 +14,7 @@ under names of its own (:func:`bundle`):
     from the wrapper class (``to_xml`` of :class:`fmu_runtime.fmi_slave.DeclaredSlave`),
     with ``canInterpolateInputs`` and ``maxOutputDerivativeOrder="2"``.
 ``binaries/linux64/<Model>.so``
-    the front library (``fmu_runtime/front/front.c``, compiled here with the system's C
+    the front library (``fmu_runtime/front/``, compiled here with the system's C
     compiler): it loads Python into a host that has none and implements the standard
     derivative functions; beside it ``pythonfmu-export.so``, pythonfmu's library.
 ``resources/_<model>_<guid>/``
@@ -49,11 +49,11 @@ from cosim.export.components import COMPONENTS, MODELS, ComponentBuild, PROJECT_
 from cosim.export.cross_check import write as write_cross_check
 from cosim.export.dependencies import build_inputs, write_rule
 from cosim.export.full_car import full_car_configurations, full_car_parameter_sets, full_car_ssd
-from cosim.export.front import (EXPORT_LIBRARY, EXPORT_SOURCE, FRONT_SOURCE, INTERPRETER_QUERY, compile_front,
-                                interpreter_record)
+from cosim.export.front import (EXPORT_LIBRARY, EXPORT_SOURCE, FRONT_HEADERS, FRONT_SOURCES, INTERPRETER_QUERY,
+                                compile_front, interpreter_record)
 from cosim.export.standalone import (ROOT, Runtime, is_elf, oldest_glibc, python_runtime, runtime_text,
                                      with_system_libraries)
-from cosim.export.system_fmu import MODEL as SYSTEM_MODEL, SOURCE as SYSTEM_SOURCE, build_system_fmu
+from cosim.export.system_fmu import MODEL as SYSTEM_MODEL, SOURCES as SYSTEM_SOURCES, build_system_fmu
 from cosim.errors import ConfigurationError
 from cosim.files import atomic_output
 from cosim.paths import SSP_NAME, built_folder, ssp_sources
@@ -65,7 +65,8 @@ from fmu_runtime.declarations import DERIVATIVE_ORDER, INPUT, derivative_name
 
 # pythonfmu's modules that run inside an FMU.
 PYTHONFMU_RUNTIME = ("_version", "default_experiment", "enums", "fmi2slave", "logmsg", "osutil", "variables")
-FIXED_INPUTS = (FRONT_SOURCE, INTERPRETER_QUERY, EXPORT_SOURCE, SYSTEM_SOURCE, ENGINE_SOURCE, HEADER)  # read by every build, besides the sources
+FIXED_INPUTS = (*FRONT_SOURCES, *FRONT_HEADERS, INTERPRETER_QUERY, EXPORT_SOURCE, *SYSTEM_SOURCES, ENGINE_SOURCE,
+                HEADER)  # read by every build, besides the sources
 MODEL_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True, "canInterpolateInputs": True}
 
 

@@ -1,8 +1,9 @@
 """What runs an FMU's Python: the front library each FMU has as its binary, and the interpreter
 recorded for a host without Python (``resources/interpreter.txt``).
 
-The front library (``fmu_runtime/front/front.c``) is compiled here with the system's C compiler
-against fmpy's FMI 2.0 headers; beside it goes pythonfmu's export library. The interpreter's
+The front library (``fmu_runtime/front/``: ``front.c``, ``interpreter.c``, ``direct.c``) is compiled
+here with the system's C compiler against fmpy's FMI 2.0 headers; beside it goes pythonfmu's export
+library. The interpreter's
 record is what the interpreter itself answers to ``fmu_runtime/front/interpreter_query.py``.
 """
 
@@ -19,8 +20,10 @@ import pythonfmu
 from cosim.errors import ConfigurationError
 from cosim.export.components import package_folder
 
-FRONT_SOURCE = package_folder("fmu_runtime") / "front" / "front.c"
-INTERPRETER_QUERY = package_folder("fmu_runtime") / "front" / "interpreter_query.py"
+FRONT_FOLDER = package_folder("fmu_runtime") / "front"
+FRONT_SOURCES = tuple(FRONT_FOLDER / name for name in ("front.c", "interpreter.c", "direct.c"))
+FRONT_HEADERS = (FRONT_FOLDER / "front.h", FRONT_FOLDER / "fmi2_states.h")  # fmi2_states.h: the system FMU's too
+INTERPRETER_QUERY = FRONT_FOLDER / "interpreter_query.py"
 EXPORT_LIBRARY = "pythonfmu-export.so"
 EXPORT_SOURCE = Path(pythonfmu.__file__).parent / "resources" / "binaries" / "linux64" / "libpythonfmu-export.so"
 
@@ -63,13 +66,14 @@ def compile_front(destination: Path) -> Path:
     """The front library, compiled with the system's C compiler against fmpy's FMI 2.0 headers."""
     compiler = os.environ.get("CC", "gcc")
     target = destination / "front.so"
-    command = [compiler, "-O2", "-Wall", "-Wno-format-truncation", "-shared", "-fPIC",
-               f"-I{Path(fmpy.__file__).parent / 'c-code'}", str(FRONT_SOURCE), "-o", str(target), "-ldl", "-lpthread"]
+    command = [compiler, "-O2", "-Wall", "-Wno-format-truncation", "-shared", "-fPIC", "-fvisibility=hidden",
+               f"-I{Path(fmpy.__file__).parent / 'c-code'}", *map(str, FRONT_SOURCES), "-o", str(target), "-ldl",
+               "-lpthread"]
     try:
         subprocess.run(command, check=True, capture_output=True, text=True)
     except FileNotFoundError:
         raise ConfigurationError(f"no C compiler {compiler!r} to build the FMUs' front library (set CC, or install "
                                  "gcc)") from None
     except subprocess.CalledProcessError as error:
-        raise ConfigurationError(f"compiling {FRONT_SOURCE} failed:\n{error.stderr}") from None
+        raise ConfigurationError(f"compiling the front library ({FRONT_FOLDER}) failed:\n{error.stderr}") from None
     return target

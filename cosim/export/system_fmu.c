@@ -1,21 +1,31 @@
 /*
- * The binary of ActiveSuspensionSystem.fmu: the whole system as one FMI 2.0 co-simulation FMU.
+ * The binary of ActiveSuspensionSystem.fmu: the whole system as one FMI 2.0 co-simulation FMU,
+ * its FMI layer (the plan reader is system_plan.c).
  *
  * It carries the component FMUs, unpacked, under resources/fmus/, and for every configuration
  * and coupling scheme a plan (resources/plans/<configuration>/<coupling>.txt, written by the
- * build from the master's own schedule, cosim/export/system_plan.py). When the FMU leaves
- * initialization mode it loads the configuration's FMUs as any C host does (dlopen with
- * RTLD_LOCAL: their front libraries find a Python as they do in a bare C host), sets the plan's
- * parameters and those the host set on it (instance.variable), and initialises them as the master
- * does. A communication step of the host is done as whole inner steps (innerStepSize) by the
- * compiled step engine (cosim/runtime/engine.c): the master's calls, in the master's order, on the
- * master's row. The road is the RoadProfile FMU, or (road.source = external) the input road.input,
- * taken over the communication step as its Taylor polynomial when the host sets its derivatives
+ * build from the master's own schedule, cosim/export/system_plan.py). It loads the
+ * configuration's FMUs as any C host does (dlopen with RTLD_LOCAL: their front libraries find a
+ * Python as they do in a bare C host), sets the plan's parameters and those the host set on it
+ * (instance.variable), and initialises them as the master does. A communication step of the host
+ * is done as whole inner steps (innerStepSize) by the compiled step engine
+ * (cosim/runtime/engine.c): the master's calls, in the master's order, on the master's row. The
+ * road is the RoadProfile FMU, or (road.source = external) the input road.input, taken over the
+ * communication step as its Taylor polynomial when the host sets its derivatives
  * (fmi2SetRealInputDerivatives), held when it does not.
  *
+ * FMI 2.0's state machine (fmu_runtime/front/fmi2_states.h) checks every call. The parameters:
+ * every value the host sets overrides the configuration's, whatever it is (its start value too);
+ * `configuration` picks the parameter set of the rest; fmi2Get* of a parameter returns the value
+ * in effect. In initialization mode the inner FMUs are loaded and initialised when an output is
+ * first read (again after a parameter was set), so that outputs read there are the initial
+ * values. fmi2Terminate terminates the inner FMUs and keeps them, and the last values, readable;
+ * fmi2Reset and fmi2FreeInstance free and unload them.
+ *
  * A failure of an inner FMU (a status above fmi2Warning, or an error it logged) makes the call
- * return fmi2Error, with the inner component, its call and the time in the log; the inner FMUs'
- * own messages reach the host's logger prefixed by their instance names.
+ * return fmi2Error, with the inner component, its call and the time in the log; an inner FMU that
+ * answered fmi2Error or fmi2Fatal is called no more except to be freed. The inner FMUs' own
+ * messages reach the host's logger prefixed by their instance names.
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
@@ -25,76 +35,49 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
-#include "fmi2Functions.h"
 #include "engine.h"
-
-#define MAX_INNER 8
-#define LINE 65536
-
-typedef struct System System;
+#include "fmi2Functions.h"
+#include "fmi2_states.h"
+#include "system_plan.h"
 
 typedef struct {
-    char name[64], folder[PATH_MAX], identifier[128], guid[128];
-    void *library;
-    fmi2Component component;
-    fmi2InstantiateTYPE *instantiate;
-    fmi2FreeInstanceTYPE *freeInstance;
-    fmi2SetupExperimentTYPE *setupExperiment;
-    fmi2EnterInitializationModeTYPE *enterInitializationMode;
-    fmi2ExitInitializationModeTYPE *exitInitializationMode;
-    fmi2TerminateTYPE *terminate;
-    fmi2GetRealTYPE *getReal;
-    fmi2SetRealTYPE *setReal;
-    fmi2SetIntegerTYPE *setInteger;
-    fmi2SetBooleanTYPE *setBoolean;
-    fmi2SetStringTYPE *setString;
-    fmi2GetRealOutputDerivativesTYPE *getRealOutputDerivatives;
-    fmi2SetRealInputDerivativesTYPE *setRealInputDerivatives;
-    fmi2DoStepTYPE *doStep;
-    volatile long errors;  /* errors it logged: the engine stops on a new one */
-    System *system;
-    fmi2CallbackFunctions callbacks;  /* its logger: ours, with this record as its environment */
-} Inner;
-
-typedef struct { int vr, inner; char kind; unsigned inner_vr; } Binding;
-typedef struct { long slot; int vr, inner; unsigned inner_vr; } Column;
-
-struct System {
     char name[256], resources[PATH_MAX];
     fmi2CallbackFunctions host;
-    /* the system's variables, by value reference (resources/variables.txt) */
-    int variables;
-    char *kinds, *causality;  /* R I B S; p(arameter) i(nput) o(utput) */
-    double *reals, *start_reals;  /* start_reals: an Integer's or a Boolean's start too */
+    int state;
+    Variables variables;
+    int configuration, coupling, inner_step_vr, road_source, road_input; /* value references of its own */
+    /* every variable's value, by value reference: the host's where set[vr], else its start */
+    double *reals;
     int *integers, *booleans, *set;
-    char **strings, **start_strings;
-    char **names;
-    /* the plan in use */
-    Inner inner[MAX_INNER];
-    int inner_count, road_inner;
-    Binding *bindings;
-    int binding_count;
-    Column *columns;
-    int column_count;
+    char **strings;
+    /* the plan of `configuration` and `coupling`, and what it was read for */
+    Plan plan;
+    char *plan_for;
+    /* the inner FMUs of the plan, when loaded */
+    int loaded;   /* instantiated and initialised with the values the host had set (initialization mode) */
+    int dirty;    /* a parameter was set since: load again */
+    int stale;    /* an input was set since the row was propagated */
+    int exited;   /* the inner FMUs left initialization mode */
+    int finished; /* and were terminated (fmi2Terminate) */
+    int engine_fmus, *engine_inner; /* the engine's FMUs (all but an external road): the plan's index of each */
+    void **components;
+    DoStep *do_step;
+    GetReal *get_real;
+    SetReal *set_real;
+    GetDerivatives *get_derivatives;
+    SetDerivatives *set_derivatives;
+    const volatile long **errors;
     Call *calls;
-    int call_count;
-    void *components[MAX_INNER];
-    DoStep do_step[MAX_INNER];
-    GetReal get_real[MAX_INNER];
-    SetReal set_real[MAX_INNER];
-    GetDerivatives get_derivatives[MAX_INNER];
-    SetDerivatives set_derivatives[MAX_INNER];
-    const volatile long *errors[MAX_INNER];
     Schedule schedule;
-    long width, road[5];  /* road slots: z, der(z), der(der(z)), v, a */
     double *row, *previous;
     /* the run */
     double start, inner_step, time;
-    long step;  /* inner steps done */
-    int external, initialized, failed;
-    double road_rate, road_second;  /* the external road's derivatives, as the host set them */
-};
+    long step; /* inner steps done */
+    int external;
+    double road_rate, road_second; /* the external road's derivatives, as the host set them */
+} System;
 
 /* -- messages --------------------------------------------------------------------------------- */
 
@@ -132,20 +115,7 @@ static void inner_logger(fmi2ComponentEnvironment environment, fmi2String instan
     }
 }
 
-/* -- files ------------------------------------------------------------------------------------ */
-
-static char *read_text(const char *path) {
-    FILE *file = fopen(path, "rb");
-    if (!file) return NULL;
-    fseek(file, 0, SEEK_END);
-    long size = ftell(file);
-    fseek(file, 0, SEEK_SET);
-    char *text = malloc(size + 1);
-    if (text && fread(text, 1, size, file) != (size_t)size) { free(text); text = NULL; }
-    fclose(file);
-    if (text) text[size] = '\0';
-    return text;
-}
+/* -- the system's values ----------------------------------------------------------------------- */
 
 static int locate(System *s) {
     Dl_info info;
@@ -160,51 +130,115 @@ static int locate(System *s) {
     return 0;
 }
 
-/* resources/variables.txt: "VR KIND CAUSALITY NAME START" a line. */
-static int read_variables(System *s) {
-    char path[PATH_MAX + 32];
-    snprintf(path, sizeof path, "%s/variables.txt", s->resources);
-    char *text = read_text(path);
-    if (!text) return -1;
-    int count = 0;
-    for (char *c = text; *c; c++) count += *c == '\n';
-    s->variables = count;
-    s->kinds = calloc(count, 1); s->causality = calloc(count, 1);
-    s->reals = calloc(count, sizeof *s->reals); s->booleans = calloc(count, sizeof *s->booleans);
-    s->integers = calloc(count, sizeof *s->integers);
-    s->set = calloc(count, sizeof *s->set); s->strings = calloc(count, sizeof *s->strings);
-    s->names = calloc(count, sizeof *s->names);
-    s->start_reals = calloc(count, sizeof *s->start_reals);
-    s->start_strings = calloc(count, sizeof *s->start_strings);
-    char *save = NULL;
-    for (char *line = strtok_r(text, "\n", &save); line; line = strtok_r(NULL, "\n", &save)) {
-        int vr; char kind, causality, name[512]; int used = 0;
-        if (sscanf(line, "%d %c %c %511s %n", &vr, &kind, &causality, name, &used) < 4 || vr < 0 || vr >= count)
-            continue;
-        const char *start = line + used;
-        s->kinds[vr] = kind; s->causality[vr] = causality; s->names[vr] = strdup(name);
-        if (kind == 'R') s->reals[vr] = s->start_reals[vr] = strtod(start, NULL);
-        else if (kind == 'I') s->integers[vr] = atoi(start), s->start_reals[vr] = s->integers[vr];
-        else if (kind == 'B') s->booleans[vr] = atoi(start), s->start_reals[vr] = s->booleans[vr];
-        else s->strings[vr] = strdup(start), s->start_strings[vr] = strdup(start);
+/* Every variable at its start value, none set by the host: as newly instantiated. */
+static void start_values(System *s) {
+    for (int vr = 0; vr < s->variables.count; vr++) {
+        const char *start = s->variables.starts[vr];
+        char kind = s->variables.kinds[vr];
+        s->set[vr] = 0;
+        s->reals[vr] = kind == 'R' ? strtod(start, NULL) : 0.0;
+        s->integers[vr] = kind == 'I' ? (int)strtol(start, NULL, 10) : 0;
+        s->booleans[vr] = kind == 'B' ? (int)strtol(start, NULL, 10) != 0 : 0;
+        free(s->strings[vr]);
+        s->strings[vr] = kind == 'S' ? strdup(start) : NULL;
     }
-    free(text);
+}
+
+static int own_variables(System *s, char *error, size_t size) {
+    const char *names[] = {"configuration", "coupling", "innerStepSize", "road.source", "road.input"};
+    int *references[] = {&s->configuration, &s->coupling, &s->inner_step_vr, &s->road_source, &s->road_input};
+    for (int i = 0; i < 5; i++)
+        if ((*references[i] = find_variable(&s->variables, names[i])) < 0) {
+            snprintf(error, size, "resources/variables.txt has no variable %s", names[i]);
+            return -1;
+        }
+    int count = s->variables.count;
+    s->reals = calloc(count, sizeof *s->reals);
+    s->integers = calloc(count, sizeof *s->integers);
+    s->booleans = calloc(count, sizeof *s->booleans);
+    s->set = calloc(count, sizeof *s->set);
+    s->strings = calloc(count, sizeof *s->strings);
+    if (!s->reals || !s->integers || !s->booleans || !s->set || !s->strings) {
+        snprintf(error, size, "out of memory");
+        return -1;
+    }
+    start_values(s);
     return 0;
 }
 
-static int find_variable(const System *s, const char *name) {
-    for (int vr = 0; vr < s->variables; vr++)
-        if (s->names[vr] && !strcmp(s->names[vr], name)) return vr;
-    return -1;
+static void free_values(System *s) {
+    for (int vr = 0; s->strings && vr < s->variables.count; vr++) free(s->strings[vr]);
+    free(s->reals); free(s->integers); free(s->booleans); free(s->set); free(s->strings);
+    s->reals = NULL; s->integers = NULL; s->booleans = NULL; s->set = NULL; s->strings = NULL;
+    free_variables(&s->variables);
 }
 
-/* -- the plan ----------------------------------------------------------------------------------- */
+/* -- the plan in use ------------------------------------------------------------------------------ */
 
-static int inner_index(const System *s, const char *name) {
-    for (int i = 0; i < s->inner_count; i++)
-        if (!strcmp(s->inner[i].name, name)) return i;
-    return -1;
+static void unload(System *s);
+
+/* The plan's name: <configuration>/<coupling>. */
+static void plan_key(const System *s, char *key, size_t size) {
+    snprintf(key, size, "%s/%s", s->strings[s->configuration], s->strings[s->coupling]);
 }
+
+static int plan_matches(const System *s) {
+    char key[PATH_MAX];
+    plan_key(s, key, sizeof key);
+    return s->plan_for && !strcmp(s->plan_for, key);
+}
+
+/* The plan of the configuration and coupling set now, read when they changed; -1 (said) if there is none. */
+static int current_plan(System *s) {
+    const char *configuration = s->strings[s->configuration], *coupling = s->strings[s->coupling];
+    char key[PATH_MAX];
+    plan_key(s, key, sizeof key);
+    if (plan_matches(s)) return 0;
+    unload(s);
+    free_plan(&s->plan);
+    free(s->plan_for);
+    s->plan_for = NULL;
+    char path[PATH_MAX * 2], error[2048];
+    snprintf(path, sizeof path, "%s/plans/%s.txt", s->resources, key);
+    if (strchr(configuration, '/') || strchr(coupling, '/') || access(path, R_OK)) {
+        say(s, fmi2Error, "configuration = '%s', coupling = '%s': no such plan (%s); the configuration must be one "
+            "of the SSP's and the coupling one of taylor2, taylor1, gauss-seidel, jacobi", configuration, coupling, path);
+        return -1;
+    }
+    if (read_plan(path, &s->variables, &s->plan, error, sizeof error)) {
+        say(s, fmi2Error, "the plan of configuration %s cannot be read: %s", configuration, error);
+        return -1;
+    }
+    s->plan_for = strdup(key);
+    return 0;
+}
+
+/* The binding of the system parameter vr in the plan, or NULL. */
+static const Binding *binding_of(const System *s, int vr) {
+    for (int b = 0; b < s->plan.binding_count; b++)
+        if (s->plan.bindings[b].vr == vr) return &s->plan.bindings[b];
+    return NULL;
+}
+
+/* The value in effect of the parameter vr, as text, when it is the configuration's (not set by
+   the host; a component parameter of the plan); NULL otherwise. The plan is read anew in
+   initialization mode, where the configuration may change; later it is the plan that runs. */
+static const char *configured(System *s, int vr) {
+    if (s->set[vr] || s->variables.causality[vr] != 'p' || !strchr(s->variables.names[vr], '.') ||
+        vr == s->road_source)
+        return NULL;
+    if (!plan_matches(s) && (s->state != STATE_INITIALIZATION_MODE || current_plan(s))) return NULL;
+    const Binding *binding = binding_of(s, vr);
+    return binding && binding->setting >= 0 ? s->plan.settings[binding->setting].value : NULL;
+}
+
+static const Column *column_of(const System *s, fmi2ValueReference vr) {
+    for (int c = 0; c < s->plan.column_count; c++)
+        if ((fmi2ValueReference)s->plan.columns[c].vr == vr) return &s->plan.columns[c];
+    return NULL;
+}
+
+/* -- the inner FMUs -------------------------------------------------------------------------------- */
 
 #define SYMBOL(member, symbol)                                                                       \
     if (!(inner->member = dlsym(inner->library, symbol))) {                                          \
@@ -233,6 +267,8 @@ static int load_inner(System *s, Inner *inner) {
     inner->callbacks.freeMemory = free;
     inner->callbacks.componentEnvironment = inner;
     inner->system = s;
+    inner->errors = 0;
+    inner->broken = 0;
     char location[PATH_MAX * 2 + 16];
     snprintf(location, sizeof location, "file://%s/%s/resources", s->resources, inner->folder);
     inner->component = inner->instantiate(inner->name, fmi2CoSimulation, inner->guid, location, &inner->callbacks,
@@ -244,174 +280,137 @@ static int load_inner(System *s, Inner *inner) {
     return 0;
 }
 
-static long *numbers(char **cursor, long count) {
-    long *values = calloc(count ? count : 1, sizeof *values);
-    for (long i = 0; i < count; i++) values[i] = strtol(*cursor, cursor, 10);
-    return values;
+/* `status` of a call of `inner`: fmi2Error or fmi2Fatal leaves it broken; 1 for a failure. */
+static int failed(Inner *inner, int status) {
+    if (status > fmi2Discard) inner->broken = 1;
+    return status > fmi2Warning;
 }
 
-/* Read the plan of the configuration and coupling set on the system, load its FMUs and set
-   their parameters (the plan's, then the host's). */
-static int load_plan(System *s) {
-    const char *configuration = s->strings[find_variable(s, "configuration")];
-    const char *coupling = s->strings[find_variable(s, "coupling")];
-    char path[PATH_MAX * 2];
-    snprintf(path, sizeof path, "%s/plans/%s/%s.txt", s->resources, configuration ? configuration : "",
-             coupling ? coupling : "");
-    char *text = read_text(path);
-    if (!text) {
-        say(s, fmi2Error, "configuration = '%s', coupling = '%s': no such plan (%s); the configuration must be one "
-            "of the SSP's and the coupling one of taylor2, taylor1, gauss-seidel, jacobi", configuration, coupling, path);
-        return -1;
-    }
-    int lines = 1;
-    for (char *c = text; *c; c++) lines += *c == '\n';
-    s->bindings = calloc(lines, sizeof *s->bindings);
-    s->columns = calloc(lines, sizeof *s->columns);
-    s->calls = calloc(lines, sizeof *s->calls);
-    s->road_inner = -1;
-    int status = 0;
-    char *save = NULL;
-    for (char *line = strtok_r(text, "\n", &save); line && !status; line = strtok_r(NULL, "\n", &save)) {
-        char word[16], a[256], b[PATH_MAX], c[256], d[256];
-        if (sscanf(line, "%15s", word) != 1) continue;
-        if (!strcmp(word, "fmu") && sscanf(line, "fmu %255s %4095s %255s %255s", a, b, c, d) == 4) {
-            Inner *inner = &s->inner[s->inner_count];
-            snprintf(inner->name, sizeof inner->name, "%s", a);
-            snprintf(inner->folder, sizeof inner->folder, "%s", b);
-            snprintf(inner->identifier, sizeof inner->identifier, "%s", c);
-            snprintf(inner->guid, sizeof inner->guid, "%s", d);
-            if (!strcmp(a, "road")) s->road_inner = s->inner_count;
-            s->inner_count++;
-        } else if (!strcmp(word, "bind")) {
-            Binding *binding = &s->bindings[s->binding_count];
-            if (sscanf(line, "bind %d %255s %c %u", &binding->vr, a, &binding->kind, &binding->inner_vr) == 4) {
-                binding->inner = inner_index(s, a);
-                s->binding_count++;
-            }
-        } else if (!strcmp(word, "width")) {
-            s->width = atol(line + 6);
-        } else if (!strcmp(word, "column")) {
-            Column *column = &s->columns[s->column_count];
-            if (sscanf(line, "column %ld %d %255s %u", &column->slot, &column->vr, a, &column->inner_vr) == 4) {
-                column->inner = inner_index(s, a);
-                s->column_count++;
-            }
-        } else if (!strcmp(word, "jacobi")) {
-            s->schedule.jacobi = atoi(line + 7);
-        } else if (!strcmp(word, "call")) {
-            char *cursor = line + 5;
-            Call *call = &s->calls[s->call_count++];
-            call->kind = (int)strtol(cursor, &cursor, 10);
-            call->fmu = (int)strtol(cursor, &cursor, 10);
-            call->n = (size_t)strtol(cursor, &cursor, 10);
-            long *vr = numbers(&cursor, call->n), *order = numbers(&cursor, call->n);
-            unsigned *vrs = calloc(call->n ? call->n : 1, sizeof *vrs);
-            int *orders = calloc(call->n ? call->n : 1, sizeof *orders);
-            for (size_t i = 0; i < call->n; i++) { vrs[i] = (unsigned)vr[i]; orders[i] = (int)order[i]; }
-            free(vr); free(order);
-            call->vr = vrs; call->order = orders;
-            call->slots = numbers(&cursor, call->n);
-            call->buffer = calloc(call->n ? call->n : 1, sizeof *call->buffer);
-        } else if (!strcmp(word, "road")) {
-            char *cursor = line + 5;
-            for (int i = 0; i < 5; i++) s->road[i] = strtol(cursor, &cursor, 10);
+/* Free every inner FMU (terminated first when it is stepping) and unload its binary. */
+static void unload(System *s) {
+    for (int i = 0; i < s->plan.inner_count; i++) {
+        Inner *inner = &s->plan.inner[i];
+        if (inner->component) {
+            if (s->exited && !s->finished && !inner->broken) inner->terminate(inner->component);
+            inner->freeInstance(inner->component);
+            inner->component = NULL;
         }
+        if (inner->library) dlclose(inner->library);
+        inner->library = NULL;
     }
-    free(text);
-    return status;
+    free(s->engine_inner); free(s->components); free(s->do_step); free(s->get_real); free(s->set_real);
+    free(s->get_derivatives); free(s->set_derivatives); free(s->errors); free(s->calls);
+    free(s->row); free(s->previous);
+    s->engine_inner = NULL; s->components = NULL; s->do_step = NULL; s->get_real = NULL; s->set_real = NULL;
+    s->get_derivatives = NULL; s->set_derivatives = NULL; s->errors = NULL; s->calls = NULL;
+    s->row = NULL; s->previous = NULL;
+    s->engine_fmus = 0;
+    s->loaded = s->exited = s->finished = s->stale = 0;
 }
 
-/* The plan's parameter lines, then the host's, set on the loaded FMUs (in initialization mode). */
+/* The value `text` of type `kind` set on an inner FMU's variable vr. */
+static int set_text(Inner *inner, char kind, unsigned vr, const char *text) {
+    if (kind == 'R') { fmi2Real v = strtod(text, NULL); return failed(inner, inner->setReal(inner->component, &vr, 1, &v)); }
+    if (kind == 'I') { fmi2Integer v = (fmi2Integer)strtol(text, NULL, 10); return failed(inner, inner->setInteger(inner->component, &vr, 1, &v)); }
+    if (kind == 'B') { fmi2Boolean v = strtol(text, NULL, 10) != 0; return failed(inner, inner->setBoolean(inner->component, &vr, 1, &v)); }
+    return failed(inner, inner->setString(inner->component, &vr, 1, &text));
+}
+
+/* The system value of vr, set on the inner FMU's variable it binds. */
+static int set_bound(System *s, const Binding *binding) {
+    Inner *inner = &s->plan.inner[binding->inner];
+    unsigned vr = binding->inner_vr;
+    int value = binding->vr;
+    if (binding->kind == 'R') return failed(inner, inner->setReal(inner->component, &vr, 1, &s->reals[value]));
+    if (binding->kind == 'I') return failed(inner, inner->setInteger(inner->component, &vr, 1, &s->integers[value]));
+    if (binding->kind == 'B') {
+        fmi2Boolean v = s->booleans[value];
+        return failed(inner, inner->setBoolean(inner->component, &vr, 1, &v));
+    }
+    fmi2String v = s->strings[value];
+    return failed(inner, inner->setString(inner->component, &vr, 1, &v));
+}
+
+/* The plan's parameter values, then the host's, on the loaded FMUs (in initialization mode). */
 static int set_parameters(System *s) {
-    const char *configuration = s->strings[find_variable(s, "configuration")];
-    const char *coupling = s->strings[find_variable(s, "coupling")];
-    char path[PATH_MAX * 2];
-    snprintf(path, sizeof path, "%s/plans/%s/%s.txt", s->resources, configuration, coupling);
-    char *text = read_text(path), *save = NULL;
-    int status = 0;
-    for (char *line = text ? strtok_r(text, "\n", &save) : NULL; line && !status;
-         line = strtok_r(NULL, "\n", &save)) {
-        char instance[256], kind;
-        unsigned vr;
-        int used = 0;
-        if (strncmp(line, "param ", 6) || sscanf(line, "param %255s %c %u %n", instance, &kind, &vr, &used) < 3)
-            continue;
-        int i = inner_index(s, instance);
-        if (i < 0 || !s->inner[i].component) continue;  /* the road when it is external */
-        Inner *inner = &s->inner[i];
-        const char *value = line + used;
-        if (kind == 'R') { fmi2Real v = strtod(value, NULL); status = inner->setReal(inner->component, &vr, 1, &v) > 1; }
-        else if (kind == 'I') { fmi2Integer v = atoi(value); status = inner->setInteger(inner->component, &vr, 1, &v) > 1; }
-        else if (kind == 'B') { fmi2Boolean v = atoi(value); status = inner->setBoolean(inner->component, &vr, 1, &v) > 1; }
-        else { fmi2String v = value; status = inner->setString(inner->component, &vr, 1, &v) > 1; }
-    }
-    free(text);
-    for (int b = 0; b < s->binding_count && !status; b++) {  /* what the host set: over the plan's values */
-        Binding *binding = &s->bindings[b];
-        if (!s->set[binding->vr] || binding->inner < 0 || !s->inner[binding->inner].component) continue;
-        Inner *inner = &s->inner[binding->inner];
-        unsigned vr = binding->inner_vr;
-        if (binding->kind == 'R') status = inner->setReal(inner->component, &vr, 1, &s->reals[binding->vr]) > 1;
-        else if (binding->kind == 'I') status = inner->setInteger(inner->component, &vr, 1, &s->integers[binding->vr]) > 1;
-        else if (binding->kind == 'B') {
-            fmi2Boolean v = s->booleans[binding->vr];
-            status = inner->setBoolean(inner->component, &vr, 1, &v) > 1;
-        } else {
-            fmi2String v = s->strings[binding->vr];
-            status = inner->setString(inner->component, &vr, 1, &v) > 1;
+    for (int p = 0; p < s->plan.setting_count; p++) {
+        const Setting *setting = &s->plan.settings[p];
+        Inner *inner = &s->plan.inner[setting->inner];
+        if (inner->component && set_text(inner, setting->kind, setting->vr, setting->value)) {
+            say(s, fmi2Error, "%s: its parameter %u was refused", inner->name, setting->vr);
+            return -1;
         }
     }
-    for (int vr = 0; vr < s->variables && !status; vr++) {  /* a parameter of an FMU this configuration lacks */
-        if (!s->set[vr] || s->causality[vr] != 'p' || !strchr(s->names[vr], '.') || !strcmp(s->names[vr], "road.source"))
-            continue;
-        int bound = 0;
-        for (int b = 0; b < s->binding_count; b++) bound |= s->bindings[b].vr == vr;
-        if (!bound) {
-            say(s, fmi2Error, "%s was set, but configuration %s has no FMU with that parameter", s->names[vr],
-                configuration);
-            status = 1;
+    for (int b = 0; b < s->plan.binding_count; b++) {  /* what the host set: over the plan's values */
+        const Binding *binding = &s->plan.bindings[b];
+        if (s->set[binding->vr] && s->plan.inner[binding->inner].component && set_bound(s, binding)) {
+            say(s, fmi2Error, "%s = ... was refused by %s", s->variables.names[binding->vr],
+                s->plan.inner[binding->inner].name);
+            return -1;
         }
     }
-    return status ? -1 : 0;
+    for (int vr = 0; vr < s->variables.count; vr++) {  /* a parameter of an FMU this configuration lacks */
+        const char *name = s->variables.names[vr];
+        if (s->set[vr] && s->variables.causality[vr] == 'p' && strchr(name, '.') && vr != s->road_source &&
+            !binding_of(s, vr)) {
+            say(s, fmi2Error, "%s was set, but configuration %s has no FMU with that parameter", name,
+                s->strings[s->configuration]);
+            return -1;
+        }
+    }
+    return 0;
 }
 
 /* -- running ------------------------------------------------------------------------------------ */
 
-static int failed_call(System *s, const Stop *stop) {
+static fmi2Status failed_call(System *s, const Stop *stop) {
     const char *what = stop->call < 0 ? "fmi2DoStep" : (const char *[]){"fmi2GetReal", "fmi2SetReal",
         "fmi2GetRealOutputDerivatives", "fmi2SetRealInputDerivatives"}[s->calls[stop->call].kind];
-    Inner *inner = NULL;
-    for (int i = 0, f = 0; i < s->inner_count; i++) {
-        if (!s->inner[i].component) continue;
-        if (f++ == stop->fmu) inner = &s->inner[i];
-    }
+    Inner *inner = stop->fmu >= 0 && stop->fmu < s->engine_fmus ? &s->plan.inner[s->engine_inner[stop->fmu]] : NULL;
+    if (inner && stop->status > fmi2Discard) inner->broken = 1;
     say(s, fmi2Error, "inner component %s: %s %s at t = %g s (step %ld); the system stops here",
         inner ? inner->name : "?", what, stop->status < 0 ? "logged an error" : "failed", s->start +
         (double)stop->step * s->inner_step, stop->step);
-    s->failed = 1;
-    return -1;
+    return fmi2Error;
 }
 
 /* The external road over the step from the communication point: its value and derivatives s seconds in. */
 static void road_at(System *s, double *row, double seconds) {
     if (!s->external) return;
-    int z = find_variable(s, "road.input");
-    double value = s->reals[z] + seconds * (s->road_rate + 0.5 * seconds * s->road_second);
+    double value = s->reals[s->road_input] + seconds * (s->road_rate + 0.5 * seconds * s->road_second);
     double rate = s->road_rate + seconds * s->road_second;
     double values[5] = {value, rate, s->road_second, rate, s->road_second};
     for (int i = 0; i < 5; i++)
-        if (s->road[i] > 0) row[s->road[i]] = values[i];
+        if (s->plan.road[i] > 0) row[s->plan.road[i]] = values[i];
 }
 
 /* The schedule for the engine: the loaded FMUs (all but an external road) and their calls. */
-static void prepare(System *s) {
-    int map[MAX_INNER], f = 0;
-    for (int i = 0; i < s->inner_count; i++) {
+static int prepare(System *s) {
+    int count = s->plan.inner_count, *map = calloc(count, sizeof *map);
+    s->engine_inner = calloc(count, sizeof *s->engine_inner);
+    s->components = calloc(count, sizeof *s->components);
+    s->do_step = calloc(count, sizeof *s->do_step);
+    s->get_real = calloc(count, sizeof *s->get_real);
+    s->set_real = calloc(count, sizeof *s->set_real);
+    s->get_derivatives = calloc(count, sizeof *s->get_derivatives);
+    s->set_derivatives = calloc(count, sizeof *s->set_derivatives);
+    s->errors = calloc(count, sizeof *s->errors);
+    s->calls = calloc(s->plan.call_count + 1, sizeof *s->calls);
+    s->row = calloc(s->plan.width, sizeof *s->row);
+    s->previous = calloc(s->plan.width, sizeof *s->previous);
+    if (!map || !s->engine_inner || !s->components || !s->do_step || !s->get_real || !s->set_real ||
+        !s->get_derivatives || !s->set_derivatives || !s->errors || !s->calls || !s->row || !s->previous) {
+        free(map);
+        say(s, fmi2Error, "out of memory");
+        return -1;
+    }
+    int f = 0;
+    for (int i = 0; i < count; i++) {
         map[i] = -1;
-        Inner *inner = &s->inner[i];
+        Inner *inner = &s->plan.inner[i];
         if (!inner->component) continue;
         map[i] = f;
+        s->engine_inner[f] = i;
         s->components[f] = inner->component;
         s->do_step[f] = (DoStep)inner->doStep;
         s->get_real[f] = (GetReal)inner->getReal;
@@ -422,31 +421,25 @@ static void prepare(System *s) {
         f++;
     }
     int kept = 0;
-    for (int c = 0; c < s->call_count; c++) {
-        if (map[s->calls[c].fmu] < 0) continue;  /* the external road's own calls */
-        s->calls[kept] = s->calls[c];
-        s->calls[kept++].fmu = map[s->calls[c].fmu];
+    for (int c = 0; c < s->plan.call_count; c++) {  /* the plan stays as read: the external road's calls left out */
+        if (map[s->plan.calls[c].fmu] < 0) continue;
+        s->calls[kept] = s->plan.calls[c];
+        s->calls[kept++].fmu = map[s->plan.calls[c].fmu];
     }
-    s->call_count = kept;
-    s->schedule.fmus = f;
-    s->schedule.components = s->components;
-    s->schedule.do_step = s->do_step;
-    s->schedule.get_real = s->get_real;
-    s->schedule.set_real = s->set_real;
-    s->schedule.get_derivatives = s->get_derivatives;
-    s->schedule.set_derivatives = s->set_derivatives;
-    s->schedule.error_counts = s->errors;
-    s->schedule.calls = s->call_count;
-    s->schedule.call = s->calls;
-    s->schedule.width = s->width;
+    free(map);
+    s->engine_fmus = f;
+    s->schedule = (Schedule){f, s->components, s->do_step, s->get_real, s->set_real, s->get_derivatives,
+                             s->set_derivatives, s->errors, kept, s->calls, s->plan.jacobi, s->plan.width};
+    return 0;
 }
 
-/* The calls of kind `sets` (1: sets, 0: gets, -1: all) once on `row`, as the master initialises. */
-static int call_once(System *s, int sets, double *row) {
-    for (int c = 0; c < s->call_count; c++) {
+/* The calls of kind `sets` (1: sets, 0: gets, -1: all; `values`: but the derivative functions)
+   once on `row`, as the master initialises. */
+static int call_calls(System *s, int sets, int values, double *row) {
+    for (int c = 0; c < s->schedule.calls; c++) {
         Call *call = &s->calls[c];
         int is_set = call->kind == SET || call->kind == SET_DERIVATIVES;
-        if (sets >= 0 && is_set != sets) continue;
+        if ((sets >= 0 && is_set != sets) || (values && call->kind != GET && call->kind != SET)) continue;
         Stop stop = {0, call->fmu, c, 0};
         long before = *s->errors[call->fmu];
         void *component = s->components[call->fmu];
@@ -462,60 +455,106 @@ static int call_once(System *s, int sets, double *row) {
                                                                        call->buffer);
             for (size_t i = 0; i < call->n; i++) row[call->slots[i]] = call->buffer[i];
         }
-        if (status > 1 || *s->errors[call->fmu] != before) {
-            stop.status = status > 1 ? status : -1;
-            return failed_call(s, &stop);
+        if (status > fmi2Warning || *s->errors[call->fmu] != before) {
+            stop.status = status > fmi2Warning ? status : -1;
+            failed_call(s, &stop);
+            return -1;
         }
     }
     return 0;
 }
 
-static int initialise(System *s) {
-    s->row = calloc(s->width, sizeof *s->row);
-    s->previous = calloc(s->width, sizeof *s->previous);
-    s->row[0] = s->start;
-    for (int i = 0; i < s->inner_count; i++) {
-        Inner *inner = &s->inner[i];
-        if (!inner->component) continue;
-        if (inner->setupExperiment(inner->component, fmi2False, 0.0, s->start, fmi2False, 0.0) > 1 ||
-            inner->enterInitializationMode(inner->component) > 1) {
+static int call_once(System *s, int sets, double *row) { return call_calls(s, sets, 0, row); }
+
+/* The row of the start: the inputs the host set (the external road) propagated through the FMUs,
+   as the master initialises (Jacobi: as often as there are FMUs). In initialization mode, where
+   FMI 2.0 allows no output derivatives, the values only: fmi2ExitInitializationMode propagates
+   the point again with its derivatives. */
+static int propagate(System *s) {
+    road_at(s, s->row, 0.0);
+    if (!s->schedule.jacobi) return call_calls(s, -1, 1, s->row);
+    double *outputs = calloc(s->plan.width, sizeof *outputs);
+    int status = outputs ? 0 : -1;
+    for (int round = 0; round < s->schedule.fmus && !status; round++) {
+        memcpy(outputs, s->row, s->plan.width * sizeof *outputs);
+        status = call_once(s, 1, s->row) || call_once(s, 0, outputs);
+        memcpy(s->row, outputs, s->plan.width * sizeof *outputs);
+        road_at(s, s->row, 0.0);
+    }
+    free(outputs);
+    return status;
+}
+
+/* The plan's FMUs loaded, in initialization mode with their parameters, and the row of the start. */
+static int load(System *s) {
+    unload(s);
+    s->external = !strcmp(s->strings[s->road_source], "external");
+    if (!s->external && strcmp(s->strings[s->road_source], "internal")) {
+        say(s, fmi2Error, "road.source = '%s': expected 'internal' or 'external'", s->strings[s->road_source]);
+        return -1;
+    }
+    for (int i = 0; i < s->plan.inner_count; i++)
+        if (!(s->external && i == s->plan.road_inner) && load_inner(s, &s->plan.inner[i])) return -1;
+    for (int i = 0; i < s->plan.inner_count; i++) {
+        Inner *inner = &s->plan.inner[i];
+        if (inner->component && (failed(inner, inner->setupExperiment(inner->component, fmi2False, 0.0, s->start,
+                                                                      fmi2False, 0.0)) ||
+                                 failed(inner, inner->enterInitializationMode(inner->component)))) {
             say(s, fmi2Error, "%s: cannot enter initialization mode", inner->name);
             return -1;
         }
     }
     if (set_parameters(s)) return -1;
-    for (int c = 0; c < s->column_count; c++) {  /* every FMU checks its parameters (builds its model) */
-        Column *column = &s->columns[c];
-        Inner *inner = column->inner >= 0 ? &s->inner[column->inner] : NULL;
+    for (int c = 0; c < s->plan.column_count; c++) {  /* every FMU checks its parameters (builds its model) */
+        const Column *column = &s->plan.columns[c];
+        Inner *inner = &s->plan.inner[column->inner];
         double value;
-        long before = inner && inner->component ? inner->errors : 0;
-        if (inner && inner->component && (inner->getReal(inner->component, &column->inner_vr, 1, &value) > 1 ||
-                                          inner->errors != before)) {
+        long before = inner->errors;
+        unsigned vr = column->inner_vr;
+        if (inner->component && (failed(inner, inner->getReal(inner->component, &vr, 1, &value)) ||
+                                 inner->errors != before)) {
             say(s, fmi2Error, "%s rejected its parameters (its message is above)", inner->name);
             return -1;
         }
     }
-    prepare(s);
-    road_at(s, s->row, 0.0);
-    if (s->schedule.jacobi) {
-        double *outputs = calloc(s->width, sizeof *outputs);
-        for (int round = 0; round < s->schedule.fmus; round++) {
-            memcpy(outputs, s->row, s->width * sizeof *outputs);
-            if (call_once(s, 1, s->row)) { free(outputs); return -1; }
-            if (call_once(s, 0, outputs)) { free(outputs); return -1; }
-            memcpy(s->row, outputs, s->width * sizeof *outputs);
-            road_at(s, s->row, 0.0);
-        }
-        free(outputs);
-    } else if (call_once(s, -1, s->row)) return -1;
-    for (int i = 0; i < s->inner_count; i++)
-        if (s->inner[i].component && s->inner[i].exitInitializationMode(s->inner[i].component) > 1) {
-            say(s, fmi2Error, "%s: cannot leave initialization mode", s->inner[i].name);
-            return -1;
-        }
-    if (s->schedule.jacobi && call_once(s, 0, s->row)) return -1;
-    memcpy(s->previous, s->row, s->width * sizeof *s->row);
+    if (prepare(s)) return -1;
+    s->row[0] = s->start;
+    s->loaded = 1;
+    s->dirty = 0;
+    s->stale = 0;
+    return propagate(s);
+}
+
+/* In initialization mode: the FMUs loaded with every value set so far, the row propagated. */
+static int initial_values(System *s) {
+    if (current_plan(s)) return -1;
+    if (!s->loaded || s->dirty) return load(s);
+    if (s->stale) {
+        s->stale = 0;
+        return propagate(s);
+    }
     return 0;
+}
+
+/* -- the state machine ------------------------------------------------------------------------- */
+
+static System *allowed(fmi2Component c, const char *function, int mask) {
+    System *s = c;
+    if (!s || (s->state & mask)) return s;
+    char text[1024];
+    illegal_call_text(text, sizeof text, function, s->state, mask);
+    say(s, fmi2Error, "%s", text);
+    s->state = state_after(s->state, fmi2Error);
+    return NULL;
+}
+
+#define BEGIN(function) \
+    System *s = allowed(c, #function, MASK_##function); \
+    if (!s) return fmi2Error;
+
+static fmi2Status settle(System *s, fmi2Status status, int next) {
+    s->state = status <= fmi2Warning ? next : state_after(s->state, status);
+    return status;
 }
 
 /* -- FMI 2.0 ------------------------------------------------------------------------------------ */
@@ -530,49 +569,77 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     if (!s) return NULL;
     snprintf(s->name, sizeof s->name, "%s", name ? name : "system");
     if (functions) s->host = *functions;
-    if (type != fmi2CoSimulation || locate(s) || read_variables(s)) {
-        say(s, fmi2Fatal, "cannot instantiate: %s", type != fmi2CoSimulation ? "co-simulation only"
-            : "the FMU's resources (variables.txt) are not where its binary is");
+    s->plan.road_inner = -1;
+    char path[PATH_MAX + 32], error[2048] = "";
+    if (type != fmi2CoSimulation) snprintf(error, sizeof error, "co-simulation only");
+    else if (locate(s)) snprintf(error, sizeof error, "cannot find the FMU's folder from its binary");
+    else {
+        snprintf(path, sizeof path, "%s/variables.txt", s->resources);
+        if (!read_variables(path, &s->variables, error, sizeof error)) own_variables(s, error, sizeof error);
+    }
+    if (error[0]) {
+        say(s, fmi2Fatal, "cannot instantiate: %s", error);
+        free_values(s);
         free(s);
         return NULL;
     }
+    s->state = STATE_INSTANTIATED;
     return s;
 }
 
+void fmi2FreeInstance(fmi2Component c) {
+    System *s = c;
+    if (!s) return;
+    unload(s);
+    free_plan(&s->plan);
+    free(s->plan_for);
+    free_values(s);
+    free(s);
+}
+
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String categories[]) {
-    (void)c; (void)on; (void)n; (void)categories;
-    return fmi2OK;
+    (void)on; (void)n; (void)categories;
+    BEGIN(fmi2SetDebugLogging)
+    return settle(s, fmi2OK, s->state);
 }
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolerance_defined, fmi2Real tolerance, fmi2Real start,
                                fmi2Boolean stop_defined, fmi2Real stop) {
     (void)tolerance_defined; (void)tolerance; (void)stop_defined; (void)stop;
-    System *s = c;
+    BEGIN(fmi2SetupExperiment)
+    if (!isfinite(start)) {
+        say(s, fmi2Error, "fmi2SetupExperiment: start time %g s is not a finite number", start);
+        return settle(s, fmi2Error, s->state);
+    }
     s->start = s->time = start;
-    return fmi2OK;
+    return settle(s, fmi2OK, s->state);
 }
 
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+    BEGIN(fmi2EnterInitializationMode)
+    return settle(s, fmi2OK, STATE_INITIALIZATION_MODE);
+}
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    System *s = c;
-    const char *source = s->strings[find_variable(s, "road.source")];
-    s->external = source && !strcmp(source, "external");
-    s->inner_step = s->reals[find_variable(s, "innerStepSize")];
+    BEGIN(fmi2ExitInitializationMode)
+    s->inner_step = s->reals[s->inner_step_vr];
     if (!(s->inner_step > 0.0 && isfinite(s->inner_step))) {
         say(s, fmi2Error, "innerStepSize = %g s: expected a positive number of seconds", s->inner_step);
-        return fmi2Error;
+        return settle(s, fmi2Error, s->state);
     }
-    if (!s->external && !(source && !strcmp(source, "internal"))) {
-        say(s, fmi2Error, "road.source = '%s': expected 'internal' or 'external'", source ? source : "");
-        return fmi2Error;
+    if (initial_values(s)) return settle(s, fmi2Error, s->state);
+    for (int i = 0; i < s->plan.inner_count; i++) {
+        Inner *inner = &s->plan.inner[i];
+        if (inner->component && failed(inner, inner->exitInitializationMode(inner->component))) {
+            say(s, fmi2Error, "%s: cannot leave initialization mode", inner->name);
+            return settle(s, fmi2Error, s->state);
+        }
     }
-    if (load_plan(s)) return fmi2Error;
-    for (int i = 0; i < s->inner_count; i++)
-        if (!(s->external && i == s->road_inner) && load_inner(s, &s->inner[i])) return fmi2Error;
-    if (initialise(s)) return fmi2Error;
-    s->initialized = 1;
-    return fmi2OK;
+    s->exited = 1;
+    s->step = 0;
+    if (call_once(s, s->schedule.jacobi ? 0 : -1, s->row)) return settle(s, fmi2Error, s->state);
+    memcpy(s->previous, s->row, s->plan.width * sizeof *s->row);
+    return settle(s, fmi2OK, STATE_STEP_COMPLETE);
 }
 
 /* Python's GIL, when the process has a running Python (found among its loaded libraries: the
@@ -596,27 +663,6 @@ static const Interpreter *running_python(void) {
     return python.initialized && python.ensure && python.release && python.initialized() ? &python : NULL;
 }
 
-static fmi2Status advance(System *s, long steps);
-
-fmi2Status fmi2DoStep(fmi2Component c, fmi2Real point, fmi2Real size, fmi2Boolean no_prior) {
-    (void)no_prior;
-    System *s = c;
-    if (!s->initialized || s->failed) return fmi2Error;
-    double ratio = size / s->inner_step;
-    long steps = lround(ratio);
-    if (steps < 1 || fabs(ratio - steps) > 1e-9 * ratio) {
-        say(s, fmi2Error, "communication step %g s is not a whole number of inner steps of %g s (innerStepSize): "
-            "choose a multiple of it", size, s->inner_step);
-        return fmi2Error;
-    }
-    (void)point;  /* the time is the inner steps' counter, t0 + k h, as in the master */
-    const Interpreter *python = running_python();
-    int gil = python ? python->ensure() : 0;
-    fmi2Status status = advance(s, steps);
-    if (python) python->release(gil);
-    return status;
-}
-
 static fmi2Status advance(System *s, long steps) {
     if (s->external && !s->schedule.jacobi) {
         /* the road the host set for this point: the point propagated again with it, as the master
@@ -630,54 +676,68 @@ static fmi2Status advance(System *s, long steps) {
         road_at(s, s->row, (double)(j + 1) * s->inner_step);
         int outcome = run(&s->schedule, s->row, s->previous, s->row, s->step, 1, LONG_MAX, s->start, s->inner_step,
                           &stop);
-        if (outcome == FAILED) return failed_call(s, &stop), fmi2Error;
+        if (outcome == FAILED) return failed_call(s, &stop);
         if (outcome == NOT_FINITE) {
             say(s, fmi2Error, "a value at t = %g s is not finite; the system stops here", s->row[0]);
-            s->failed = 1;
             return fmi2Error;
         }
         s->step++;
-        if (!s->schedule.jacobi) memcpy(s->previous, s->row, s->width * sizeof *s->row);
+        if (!s->schedule.jacobi) memcpy(s->previous, s->row, s->plan.width * sizeof *s->row);
     }
     s->time = s->row[0];
     return fmi2OK;
 }
 
-static void free_inners(System *s) {
-    for (int i = 0; i < s->inner_count; i++) {
-        Inner *inner = &s->inner[i];
-        if (!inner->component) continue;
-        inner->terminate(inner->component);
-        inner->freeInstance(inner->component);
-        inner->component = NULL;
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real point, fmi2Real size, fmi2Boolean no_prior) {
+    (void)no_prior;
+    BEGIN(fmi2DoStep)
+    double ratio = size / s->inner_step;
+    long steps = isfinite(ratio) && ratio < 1e12 ? lround(ratio) : 0;
+    if (steps < 1 || fabs(ratio - steps) > 1e-9 * ratio) {
+        say(s, fmi2Error, "communication step %g s is not a whole number of inner steps of %g s (innerStepSize): "
+            "choose a multiple of it", size, s->inner_step);
+        return settle(s, fmi2Error, s->state);
     }
+    if (!(fabs(point - s->time) <= 0.5 * s->inner_step)) {  /* the time is the inner steps' counter, t0 + k h */
+        say(s, fmi2Error, "fmi2DoStep from t = %g s: the system is at t = %g s (the end of its last step)", point,
+            s->time);
+        return settle(s, fmi2Error, s->state);
+    }
+    const Interpreter *python = running_python();
+    int gil = python ? python->ensure() : 0;
+    fmi2Status status = advance(s, steps);
+    if (python) python->release(gil);
+    return settle(s, status, STATE_STEP_COMPLETE);
 }
 
-fmi2Status fmi2Terminate(fmi2Component c) { free_inners(c); return fmi2OK; }
-
-void fmi2FreeInstance(fmi2Component c) {
-    System *s = c;
-    if (!s) return;
-    free_inners(s);
-    free(s->row); free(s->previous);
-    free(s);
+fmi2Status fmi2Terminate(fmi2Component c) {
+    BEGIN(fmi2Terminate)
+    for (int i = 0; i < s->plan.inner_count; i++) {
+        Inner *inner = &s->plan.inner[i];
+        if (inner->component && !inner->broken) failed(inner, inner->terminate(inner->component));
+    }
+    s->finished = 1;
+    return settle(s, fmi2OK, STATE_TERMINATED);
 }
 
 fmi2Status fmi2Reset(fmi2Component c) {
-    say(c, fmi2Error, "fmi2Reset is not supported: free the instance and instantiate anew");
-    return fmi2Error;
+    BEGIN(fmi2Reset)
+    unload(s);
+    free_plan(&s->plan);
+    free(s->plan_for);
+    s->plan_for = NULL;
+    start_values(s);
+    s->start = s->time = s->inner_step = 0.0;
+    s->step = 0;
+    s->external = s->dirty = 0;
+    s->road_rate = s->road_second = 0.0;
+    return settle(s, fmi2OK, STATE_INSTANTIATED);
 }
 
 /* -- values --------------------------------------------------------------------------------------- */
 
-static const Column *column_of(const System *s, fmi2ValueReference vr) {
-    for (int c = 0; c < s->column_count; c++)
-        if ((fmi2ValueReference)s->columns[c].vr == vr) return &s->columns[c];
-    return NULL;
-}
-
 static int known(const System *s, fmi2ValueReference vr, char kind) {
-    if ((int)vr >= s->variables || s->kinds[vr] != kind) {
+    if (vr >= (fmi2ValueReference)s->variables.count || s->variables.kinds[vr] != kind) {
         say(s, fmi2Error, "value reference %u: no %s variable of the system FMU", vr,
             kind == 'R' ? "Real" : kind == 'I' ? "Integer" : kind == 'B' ? "Boolean" : "String");
         return 0;
@@ -685,167 +745,249 @@ static int known(const System *s, fmi2ValueReference vr, char kind) {
     return 1;
 }
 
-fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
-    System *s = c;
-    for (size_t i = 0; i < n; i++) {
-        if (!known(s, vr[i], 'R')) return fmi2Error;
-        if (s->causality[vr[i]] == 'o') {
-            const Column *column = s->initialized ? column_of(s, vr[i]) : NULL;
-            value[i] = column ? s->row[column->slot] : (s->initialized ? NAN : 0.0);
-        } else value[i] = s->reals[vr[i]];
+/* vr may be set now: an input always (in the states fmi2Set* is allowed in), a parameter before the
+   inner FMUs left initialization mode. */
+static int settable(System *s, fmi2ValueReference vr) {
+    if (s->variables.causality[vr] == 'o') {
+        say(s, fmi2Error, "%s is an output: it cannot be set", s->variables.names[vr]);
+        return 0;
     }
-    return fmi2OK;
+    if (s->variables.causality[vr] == 'p' && s->state == STATE_STEP_COMPLETE) {
+        say(s, fmi2Error, "%s is a fixed parameter: set it before initialization ends", s->variables.names[vr]);
+        return 0;
+    }
+    if (s->variables.causality[vr] == 'p') s->dirty = 1;
+    else s->stale = 1;
+    s->set[vr] = 1;
+    return 1;
+}
+
+#define ARRAYS(function)                                                                   \
+    if (n && (!vr || !value)) {                                                             \
+        say(s, fmi2Error, "%s: %zu values asked with a NULL array", #function, n);         \
+        return settle(s, fmi2Error, s->state);                                            \
+    }
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
+    BEGIN(fmi2GetReal)
+    ARRAYS(fmi2GetReal)
+    for (size_t i = 0; i < n; i++) {
+        if (!known(s, vr[i], 'R')) return settle(s, fmi2Error, s->state);
+        if (s->variables.causality[vr[i]] == 'o') {
+            if (s->state == STATE_INITIALIZATION_MODE && initial_values(s)) return settle(s, fmi2Error, s->state);
+            const Column *column = s->row ? column_of(s, vr[i]) : NULL;
+            value[i] = column ? s->row[column->slot] : NAN;
+        } else {
+            const char *text = configured(s, vr[i]);
+            value[i] = text ? strtod(text, NULL) : s->reals[vr[i]];
+        }
+    }
+    return settle(s, fmi2OK, s->state);
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
-    System *s = c;
+    BEGIN(fmi2SetReal)
+    ARRAYS(fmi2SetReal)
     for (size_t i = 0; i < n; i++) {
-        if (!known(s, vr[i], 'R') || s->causality[vr[i]] == 'o') return fmi2Error;
-        if (s->causality[vr[i]] == 'p' && s->initialized) {
-            say(s, fmi2Error, "%s is a fixed parameter: set it before initialization", s->names[vr[i]]);
-            return fmi2Error;
-        }
+        if (!known(s, vr[i], 'R') || !settable(s, vr[i])) return settle(s, fmi2Error, s->state);
         s->reals[vr[i]] = value[i];
-        /* a host may write every parameter's start value: only another value overrides the configuration */
-        s->set[vr[i]] = s->causality[vr[i]] != 'p' || value[i] != s->start_reals[vr[i]];
     }
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean value[]) {
-    System *s = c;
-    for (size_t i = 0; i < n; i++) {
-        if (!known(s, vr[i], 'B')) return fmi2Error;
-        value[i] = s->booleans[vr[i]];
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean value[]) {
-    System *s = c;
-    for (size_t i = 0; i < n; i++) {
-        if (!known(s, vr[i], 'B') || s->initialized) return fmi2Error;
-        s->booleans[vr[i]] = value[i] != fmi2False;
-        s->set[vr[i]] = s->booleans[vr[i]] != (int)s->start_reals[vr[i]];
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String value[]) {
-    System *s = c;
-    for (size_t i = 0; i < n; i++) {
-        if (!known(s, vr[i], 'S')) return fmi2Error;
-        value[i] = s->strings[vr[i]] ? s->strings[vr[i]] : "";
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String value[]) {
-    System *s = c;
-    for (size_t i = 0; i < n; i++) {
-        if (!known(s, vr[i], 'S') || s->initialized) return fmi2Error;
-        free(s->strings[vr[i]]);
-        s->strings[vr[i]] = strdup(value[i] ? value[i] : "");
-        s->set[vr[i]] = !s->start_strings[vr[i]] || strcmp(s->strings[vr[i]], s->start_strings[vr[i]]);
-    }
-    return fmi2OK;
+    return settle(s, fmi2OK, s->state);
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer value[]) {
-    System *s = c;
+    BEGIN(fmi2GetInteger)
+    ARRAYS(fmi2GetInteger)
     for (size_t i = 0; i < n; i++) {
-        if (!known(s, vr[i], 'I')) return fmi2Error;
-        value[i] = s->integers[vr[i]];
+        if (!known(s, vr[i], 'I')) return settle(s, fmi2Error, s->state);
+        const char *text = configured(s, vr[i]);
+        value[i] = text ? (fmi2Integer)strtol(text, NULL, 10) : s->integers[vr[i]];
     }
-    return fmi2OK;
+    return settle(s, fmi2OK, s->state);
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer value[]) {
-    System *s = c;
+    BEGIN(fmi2SetInteger)
+    ARRAYS(fmi2SetInteger)
     for (size_t i = 0; i < n; i++) {
-        if (!known(s, vr[i], 'I')) return fmi2Error;
-        if (s->initialized) {
-            say(s, fmi2Error, "%s is a fixed parameter: set it before initialization", s->names[vr[i]]);
-            return fmi2Error;
-        }
+        if (!known(s, vr[i], 'I') || !settable(s, vr[i])) return settle(s, fmi2Error, s->state);
         s->integers[vr[i]] = value[i];
-        s->set[vr[i]] = value[i] != (int)s->start_reals[vr[i]];
     }
-    return fmi2OK;
+    return settle(s, fmi2OK, s->state);
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean value[]) {
+    BEGIN(fmi2GetBoolean)
+    ARRAYS(fmi2GetBoolean)
+    for (size_t i = 0; i < n; i++) {
+        if (!known(s, vr[i], 'B')) return settle(s, fmi2Error, s->state);
+        const char *text = configured(s, vr[i]);
+        value[i] = text ? strtol(text, NULL, 10) != 0 : s->booleans[vr[i]];
+    }
+    return settle(s, fmi2OK, s->state);
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean value[]) {
+    BEGIN(fmi2SetBoolean)
+    ARRAYS(fmi2SetBoolean)
+    for (size_t i = 0; i < n; i++) {
+        if (!known(s, vr[i], 'B') || !settable(s, vr[i])) return settle(s, fmi2Error, s->state);
+        s->booleans[vr[i]] = value[i] != fmi2False;
+    }
+    return settle(s, fmi2OK, s->state);
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String value[]) {
+    BEGIN(fmi2GetString)
+    ARRAYS(fmi2GetString)
+    for (size_t i = 0; i < n; i++) {
+        if (!known(s, vr[i], 'S')) return settle(s, fmi2Error, s->state);
+        const char *text = configured(s, vr[i]);
+        value[i] = text ? text : s->strings[vr[i]] ? s->strings[vr[i]] : "";
+    }
+    return settle(s, fmi2OK, s->state);
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String value[]) {
+    BEGIN(fmi2SetString)
+    ARRAYS(fmi2SetString)
+    for (size_t i = 0; i < n; i++) {
+        if (!known(s, vr[i], 'S') || !settable(s, vr[i])) return settle(s, fmi2Error, s->state);
+        char *copy = strdup(value[i] ? value[i] : "");
+        if (!copy) return settle(s, fmi2Error, s->state);
+        free(s->strings[vr[i]]);
+        s->strings[vr[i]] = copy;
+    }
+    return settle(s, fmi2OK, s->state);
 }
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                        const fmi2Integer order[], const fmi2Real value[]) {
-    System *s = c;
-    int z = find_variable(s, "road.input");
+    BEGIN(fmi2SetRealInputDerivatives)
+    if (n && (!vr || !order || !value)) {
+        say(s, fmi2Error, "fmi2SetRealInputDerivatives: %zu values asked with a NULL array", n);
+        return settle(s, fmi2Error, s->state);
+    }
     for (size_t i = 0; i < n; i++) {
-        if ((int)vr[i] != z || order[i] < 1 || order[i] > 2) {
+        if ((int)vr[i] != s->road_input || order[i] < 1 || order[i] > 2) {
             say(s, fmi2Error, "value reference %u, order %d: the system's only input with derivatives is road.input "
                 "(orders 1 and 2)", vr[i], order[i]);
-            return fmi2Error;
+            return settle(s, fmi2Error, s->state);
         }
         if (order[i] == 1) s->road_rate = value[i];
         else s->road_second = value[i];
+        s->stale = 1;
     }
-    return fmi2OK;
+    return settle(s, fmi2OK, s->state);
 }
 
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                         const fmi2Integer order[], fmi2Real value[]) {
-    System *s = c;
+    BEGIN(fmi2GetRealOutputDerivatives)
+    if (n && (!vr || !order || !value)) {
+        say(s, fmi2Error, "fmi2GetRealOutputDerivatives: %zu values asked with a NULL array", n);
+        return settle(s, fmi2Error, s->state);
+    }
     for (size_t i = 0; i < n; i++) {
-        const Column *column = s->initialized ? column_of(s, vr[i]) : NULL;
-        Inner *inner = column && column->inner >= 0 ? &s->inner[column->inner] : NULL;
-        if (inner && !inner->component && s->external) {  /* the external road: its polynomial at the point */
-            value[i] = order[i] == 1 ? s->road_rate : order[i] == 2 ? s->road_second : NAN;
+        const Column *column = s->loaded ? column_of(s, vr[i]) : NULL;
+        Inner *inner = column ? &s->plan.inner[column->inner] : NULL;
+        if (inner && !inner->component && s->external && (order[i] == 1 || order[i] == 2)) {
+            value[i] = order[i] == 1 ? s->road_rate : s->road_second;  /* the external road: its polynomial */
             continue;
         }
-        if (!inner || inner->getRealOutputDerivatives(inner->component, &column->inner_vr, 1, &order[i], &value[i]) > 1) {
+        if (inner && inner->broken) {
+            say(s, fmi2Error, "value reference %u: inner component %s has failed, and is called no more", vr[i],
+                inner->name);
+            return settle(s, fmi2Error, s->state);
+        }
+        unsigned inner_vr = column ? column->inner_vr : 0;
+        if (!inner || !inner->component ||
+            failed(inner, inner->getRealOutputDerivatives(inner->component, &inner_vr, 1, &order[i], &value[i]))) {
             say(s, fmi2Error, "value reference %u, order %d: no output derivative there", vr[i], order[i]);
-            return fmi2Error;
+            return settle(s, fmi2Error, s->state);
         }
     }
-    return fmi2OK;
+    return settle(s, fmi2OK, s->state);
 }
 
-/* -- what the system FMU does not do -------------------------------------------------------------- */
+/* -- status ----------------------------------------------------------------------------------------- */
 
-#define UNSUPPORTED(call) say(c, fmi2Error, "%s is not supported by the system FMU", call); return fmi2Error
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) { (void)state; UNSUPPORTED("fmi2GetFMUstate"); }
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) { (void)state; UNSUPPORTED("fmi2SetFMUstate"); }
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) { (void)state; UNSUPPORTED("fmi2FreeFMUstate"); }
+#define UNSUPPORTED(function) \
+    say(s, fmi2Error, "%s is not supported by the system FMU", #function); \
+    return settle(s, fmi2Error, s->state);
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Real *value) {
+    BEGIN(fmi2GetRealStatus)
+    if (kind == fmi2LastSuccessfulTime && value) {
+        *value = s->time;
+        return settle(s, fmi2OK, s->state);
+    }
+    UNSUPPORTED(fmi2GetRealStatus)
+}
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Boolean *value) {
+    BEGIN(fmi2GetBooleanStatus)
+    if (kind == fmi2Terminated && value) {
+        *value = fmi2False;  /* the system never asks to end a run */
+        return settle(s, fmi2OK, s->state);
+    }
+    UNSUPPORTED(fmi2GetBooleanStatus)
+}
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Status *value) {
+    (void)kind; (void)value;
+    BEGIN(fmi2GetStatus)
+    UNSUPPORTED(fmi2GetStatus)
+}
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Integer *value) {
+    (void)kind; (void)value;
+    BEGIN(fmi2GetIntegerStatus)
+    UNSUPPORTED(fmi2GetIntegerStatus)
+}
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind kind, fmi2String *value) {
+    (void)kind; (void)value;
+    BEGIN(fmi2GetStringStatus)
+    UNSUPPORTED(fmi2GetStringStatus)
+}
+fmi2Status fmi2CancelStep(fmi2Component c) {
+    BEGIN(fmi2CancelStep)
+    UNSUPPORTED(fmi2CancelStep)
+}
+
+/* -- what the system FMU does not do (canGetAndSetFMUstate="false") --------------------------------- */
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    (void)state;
+    BEGIN(fmi2GetFMUstate)
+    UNSUPPORTED(fmi2GetFMUstate)
+}
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
+    (void)state;
+    BEGIN(fmi2SetFMUstate)
+    UNSUPPORTED(fmi2SetFMUstate)
+}
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    (void)state;
+    BEGIN(fmi2FreeFMUstate)
+    UNSUPPORTED(fmi2FreeFMUstate)
+}
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
-    (void)state; (void)size; UNSUPPORTED("fmi2SerializedFMUstateSize");
+    (void)state; (void)size;
+    BEGIN(fmi2SerializedFMUstateSize)
+    UNSUPPORTED(fmi2SerializedFMUstateSize)
 }
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
-    (void)state; (void)bytes; (void)size; UNSUPPORTED("fmi2SerializeFMUstate");
+    (void)state; (void)bytes; (void)size;
+    BEGIN(fmi2SerializeFMUstate)
+    UNSUPPORTED(fmi2SerializeFMUstate)
 }
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
-    (void)state; (void)bytes; (void)size; UNSUPPORTED("fmi2DeSerializeFMUstate");
+    (void)state; (void)bytes; (void)size;
+    BEGIN(fmi2DeSerializeFMUstate)
+    UNSUPPORTED(fmi2DeSerializeFMUstate)
 }
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference unknown[], size_t n_unknown,
                                         const fmi2ValueReference known_[], size_t n_known, const fmi2Real seed[],
                                         fmi2Real sensitivity[]) {
     (void)unknown; (void)n_unknown; (void)known_; (void)n_known; (void)seed; (void)sensitivity;
-    UNSUPPORTED("fmi2GetDirectionalDerivative");
-}
-fmi2Status fmi2CancelStep(fmi2Component c) { UNSUPPORTED("fmi2CancelStep"); }
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Status *value) {
-    (void)kind; (void)value; UNSUPPORTED("fmi2GetStatus");
-}
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Real *value) {
-    System *s = c;
-    if (kind == fmi2LastSuccessfulTime) { *value = s->time; return fmi2OK; }
-    UNSUPPORTED("fmi2GetRealStatus");
-}
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Integer *value) {
-    (void)kind; (void)value; UNSUPPORTED("fmi2GetIntegerStatus");
-}
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Boolean *value) {
-    System *s = c;
-    if (kind == fmi2Terminated) { *value = s->failed ? fmi2True : fmi2False; return fmi2OK; }
-    UNSUPPORTED("fmi2GetBooleanStatus");
-}
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind kind, fmi2String *value) {
-    (void)kind; (void)value; UNSUPPORTED("fmi2GetStringStatus");
+    BEGIN(fmi2GetDirectionalDerivative)
+    UNSUPPORTED(fmi2GetDirectionalDerivative)
 }

@@ -1,7 +1,8 @@
 """``fmus/ActiveSuspensionSystem.fmu``: the whole system as one FMI 2.0 co-simulation FMU.
 
 Most FMI tools import FMUs, not SSPs, and couple FMUs with held inputs. This FMU carries the
-coupling of the master inside: its binary is ``system_fmu.c`` with the compiled step engine
+coupling of the master inside: its binary is ``system_fmu.c`` (the FMI layer) and ``system_plan.c``
+(the plan reader) with the compiled step engine
 (``cosim/runtime/engine.c``), and its resources hold the component FMUs, unpacked
 (``resources/fmus/<Model>/``), the system's variables (``resources/variables.txt``) and a plan
 for every configuration and coupling (cosim.export.system_plan). Its parameters choose the
@@ -27,27 +28,30 @@ from cosim.export.system_plan import (INNER_STEP, TYPE_CODES, SystemVariable, ca
                                       system_variables, value_text)
 from cosim.files import atomic_output
 from cosim.paths import SYSTEM_MODEL
+from cosim.export.front import FRONT_FOLDER
 from cosim.runtime.engine import HEADER, SOURCE as ENGINE_SOURCE
 from cosim.runtime.system import load_system
 from fmu_runtime import __version__
 from fmu_runtime.declarations import BASE_UNITS
 
 MODEL = SYSTEM_MODEL
-SOURCE = Path(__file__).with_name("system_fmu.c")
+# The FMI layer, the plan reader and its header; the state machine is the front library's (fmi2_states.h).
+SOURCES = tuple(Path(__file__).with_name(name) for name in ("system_fmu.c", "system_plan.c", "system_plan.h"))
 
 
 def compile_system(destination: Path) -> Path:
     """The system FMU's binary: its front and the step engine, compiled with the system's C compiler."""
     target = destination / f"{MODEL}.so"
-    command = ["gcc", "-O2", "-Wall", "-Wno-format-truncation", "-shared", "-fPIC",
-               f"-I{Path(fmpy.__file__).parent / 'c-code'}", f"-I{HEADER.parent}", str(SOURCE), str(ENGINE_SOURCE),
-               "-o", str(target), "-ldl", "-lm"]
+    command = ["gcc", "-O2", "-Wall", "-Wno-format-truncation", "-shared", "-fPIC", "-fvisibility=hidden",
+               f"-I{Path(fmpy.__file__).parent / 'c-code'}", f"-I{HEADER.parent}", f"-I{FRONT_FOLDER}",
+               *(str(path) for path in SOURCES if path.suffix == ".c"), str(ENGINE_SOURCE), "-o", str(target), "-ldl",
+               "-lm"]
     try:
         subprocess.run(command, check=True, capture_output=True, text=True)
     except FileNotFoundError:
         raise ConfigurationError("no C compiler (gcc) to build the system FMU") from None
     except subprocess.CalledProcessError as error:
-        raise ConfigurationError(f"compiling {SOURCE} failed:\n{error.stderr}") from None
+        raise ConfigurationError(f"compiling the system FMU ({SOURCES[0]}) failed:\n{error.stderr}") from None
     return target
 
 

@@ -2,12 +2,14 @@
 
 ``ActiveSuspensionSystem.fmu`` (cosim.export.system_fmu) carries the component FMUs and, for
 every configuration of the SSP and every coupling scheme, a plan: a small text file its C code
-reads, so that it never parses XML and runs exactly the master's calls (cosim.runtime.schedule).
+reads (``system_plan.c``, which checks every record), so that it never parses XML and runs
+exactly the master's calls (cosim.runtime.schedule).
 A plan, ``resources/plans/<configuration>/<coupling>.txt``, one record a line::
 
     fmu INSTANCE FOLDER MODEL_IDENTIFIER GUID      the FMUs, in the master's order
-    param INSTANCE R|B|S VR VALUE                  the configuration's parameter values
-    bind SYSTEM_VR INSTANCE R|B|S VR               a system parameter that sets an FMU's
+    param INSTANCE R|I|B|S VR VALUE                every parameter's value in the configuration (its
+                                                   SSV's, else the FMU's start)
+    bind SYSTEM_VR INSTANCE R|I|B|S VR             a system parameter that sets an FMU's
     width N                                        the row: time, then the columns
     column SLOT SYSTEM_VR INSTANCE VR              a system output: its row slot and its FMU variable
     jacobi 0|1
@@ -116,12 +118,13 @@ def plan_text(system: System, configuration: str, coupling: str, variables: list
         description = component.model_description
         lines.append(f"fmu {name} {folders[component.model]} {description.coSimulation.modelIdentifier} "
                      f"{description.guid}")
-    for name, values in parameters.items():
-        variables_of = variant.components[name].variables
-        for variable, value in values.items():
-            kind = variables_of[variable].type
-            lines.append(f"param {name} {TYPE_CODES[kind]} {variables_of[variable].valueReference} "
-                         f"{value_text(kind, value)}")
+    for name, component in variant.components.items():  # every parameter: the values in effect, to set and to read
+        configured = parameters.get(name, {})
+        for variable in component.names("parameter"):
+            declared = component.variables[variable]
+            value = configured.get(variable, _start(declared))
+            lines.append(f"param {name} {TYPE_CODES[declared.type]} {declared.valueReference} "
+                         f"{value_text(declared.type, value)}")
     for reference, declared in enumerate(variables):
         component = variant.components.get(declared.instance)
         if declared.causality == "parameter" and component and declared.variable in component.variables:

@@ -235,10 +235,14 @@ def _run_propagated(instances: dict[str, FmuInstance], operations: list[Operatio
     data = run.data
     calls = [(operation.reads, fast_call(instances[operation.instance], operation), operation.slots)
              for operation in operations]
+    values = [call for call, operation in zip(calls, operations) if operation.kind in (GET, SET)]
     try:
-        _propagate(calls, data[0])
+        # FMI 2.0 allows no output derivatives in initialization mode: the values there, then the
+        # same point again with its derivatives once the FMUs have left it
+        _propagate(values, data[0])
         for instance in instances.values():
             instance.exit_initialization()
+        _propagate(calls, data[0])
     except FmuFailure as failure:
         raise ParameterError([failure.reason]) from None
     # the communication point being propagated; every stride-th is recorded

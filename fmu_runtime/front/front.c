@@ -1,101 +1,49 @@
 /*
- * The binary of every FMU of the project: binaries/linux64/<model>.so.
+ * The binary of every FMU of the project: binaries/linux64/<model>.so, its FMI 2.0 functions.
  *
  * pythonfmu's export library (binaries/linux64/pythonfmu-export.so beside this one) runs the
  * FMU's Python model but does not link the Python runtime: it takes the Python C API from the
- * process. This front library makes the FMU load in any FMI 2.0 host:
+ * process. This front library makes the FMU load in any FMI 2.0 host, and answers every call as
+ * FMI 2.0 asks:
  *
- * - In a host that has Python (fmpy, libcosimpy, ecospy) it loads nothing of Python.
- * - In a host without Python (a C tool that dlopens the FMU with RTLD_LOCAL) it loads, in this
- *   order: the Python a standalone FMU carries (resources/python: its libpython, standard library
- *   and packages, and the libraries they need beyond glibc); else the first interpreter of the
- *   machine that passes resources/interpreter_query.py (a shared libpython, its standard library,
- *   and every module of resources/requirements.txt importable), of: the one named by the
- *   environment variable SUSPENSION_FMU_PYTHON, the one recorded at build time
- *   (resources/interpreter.txt), python3 and python3.N (N from 9 to 14) on the host's PATH,
- *   /usr/bin/python3 and /usr/local/bin/python3. Another minor version than the build's is
- *   fine: the FMU's code is pure Python. The search runs once per process.
- *   libpython is loaded with RTLD_GLOBAL, so that the export library and the C extension
- *   modules (math, numpy) see its symbols, and initialised without signal handlers.
- *   No usable interpreter makes fmi2Instantiate log every candidate tried, why each failed and
- *   the ways out, with status fmi2Fatal, and return NULL: the host is never brought down.
- * - Every FMI call is forwarded to the export library, except the two functions of the
+ * - A Python in the process (interpreter.c): the host's, the one a standalone FMU carries, or one
+ *   found on the machine.
+ * - FMI 2.0's state machine (fmi2_states.h): every function is checked against the states the
+ *   standard allows it in; an illegal call is fmi2Error with a log line naming the call and the
+ *   state, and never reaches pythonfmu (which has no state machine of its own). After fmi2Fatal
+ *   only fmi2FreeInstance is served; after the export library's fmi2Fatal, pythonfmu has released
+ *   the instance's Python objects, so fmi2FreeInstance frees the front's record only (freeing
+ *   pythonfmu's again would crash the host). fmi2Reset makes a new Python slave: the instance is
+ *   as newly instantiated. The FMU states of fmi2GetFMUstate carry the FMI state with the model's.
+ * - Every other call is forwarded to the export library, except the two functions of the
  *   standard derivative interface, which pythonfmu does not implement:
  *   fmi2SetRealInputDerivatives and fmi2GetRealOutputDerivatives (orders 1 and 2) are
  *   fmi2SetReal and fmi2GetReal calls on the model's internal derivative variables, whose
  *   value references resources/derivatives.txt lists. One call of either, for any mix of
  *   variables and orders, is one call into Python.
- * - The calls of every communication step (fmi2GetReal, fmi2SetReal, the two derivative
- *   functions and fmi2DoStep) go straight to the model's Python through the Python C API, which
- *   spares pythonfmu's per-call work (about 1 us of 2): a get or set to a function the model
- *   prepared for that call site (prepared_reader; a set into the dictionary and keys that
- *   prepared_writer gives, without a Python frame), a step to its do_step.
- *   Whatever is not plain goes the way pythonfmu goes: a get or set that raised is cleared and
- *   repeated through the export library, which reports it as pythonfmu does (fmi2Fatal, its
- *   message logged); a step that raised is fmi2Fatal; do_step returning False is fmi2Discard
- *   with fmi2Terminated true. Messages the model logged are passed on through the export
- *   library.
- *   SUSPENSION_FMU_DIRECT=0 sends every call through the export library (for comparison).
+ * - The calls of every communication step go straight to the model's Python (direct.c).
+ *   Messages the model logged there are passed on through the export library.
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <limits.h>
 #include <pthread.h>
-#include <spawn.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include "fmi2Functions.h"
+#include "fmi2_states.h"
+#include "front.h"
 
-#define OVERRIDE_VARIABLE "SUSPENSION_FMU_PYTHON"
 #define EXPORT_LIBRARY "pythonfmu-export.so"
 #define MAX_ORDER 2
 #define NO_REFERENCE ((fmi2ValueReference)-1)
-#define MESSAGE_SIZE 4096
-
-extern char **environ;
-
-/* One instance: pythonfmu's component and what the front needs to log for it. */
-#define PREPARED 24  /* call sites remembered per instance and direction */
-
-/* A call site: its value references and the function the model prepared for them (NULL: the
-   model's get_real or set_real serves them). */
-typedef struct {
-    size_t n;
-    fmi2ValueReference *vr;  /* its own copy */
-    void *call;
-} Prepared;
-
-typedef struct {
-    fmi2Component inner;
-    fmi2CallbackLogger logger;
-    fmi2ComponentEnvironment environment;
-    char name[256];
-    void *slave, *get_real, *set_real, *do_step, *log_queue;  /* the Python slave, its methods and log, or NULL */
-    int stepped;              /* a step was taken directly: the two statuses below are the front's */
-    fmi2Real last_successful;  /* fmi2LastSuccessfulTime */
-    fmi2Boolean terminated;    /* fmi2Terminated: the model asked to end the run */
-    Prepared readers[PREPARED], writers[PREPARED];
-    int reader_count, writer_count;
-} Instance;
 
 /* A variable with derivatives: its value reference, then those of orders 1..MAX_ORDER. */
 typedef struct {
     fmi2ValueReference reference;
     fmi2ValueReference derivative[MAX_ORDER];
 } Derivatives;
-
-typedef struct {
-    char executable[PATH_MAX];
-    char library[PATH_MAX];
-    char home[PATH_MAX];
-    char path[16384];
-    char version[32];
-    char missing[1024];
-} Interpreter;
 
 static struct {
     fmi2SetDebugLoggingTYPE *setDebugLogging;
@@ -131,51 +79,21 @@ static struct {
     void (*finalizePythonInterpreter)(void);
 } api;
 
-/* The Python C API, from the process (the host's Python, or the one loaded here). */
-typedef void PyObject;
-static struct {
-    int (*GILState_Ensure)(void);
-    void (*GILState_Release)(int);
-    PyObject *(*List_New)(ssize_t);
-    int (*List_SetItem)(PyObject *, ssize_t, PyObject *);
-    PyObject *(*List_GetItem)(PyObject *, ssize_t);
-    ssize_t (*List_Size)(PyObject *);
-    PyObject *(*Tuple_GetItem)(PyObject *, ssize_t);
-    ssize_t (*Tuple_Size)(PyObject *);
-    PyObject *(*Object_CallMethod)(PyObject *, const char *, const char *, ...);
-    int (*Object_IsTrue)(PyObject *);
-    PyObject *(*Long_FromUnsignedLong)(unsigned long);
-    PyObject *(*Float_FromDouble)(double);
-    double (*Float_AsDouble)(PyObject *);
-    PyObject *(*Object_CallFunctionObjArgs)(PyObject *, ...);
-    PyObject *(*Object_GetAttrString)(PyObject *, const char *);
-    PyObject *(*Import_ImportModule)(const char *);
-    int (*Dict_SetItem)(PyObject *, PyObject *, PyObject *);
-    int (*Object_SetAttr)(PyObject *, PyObject *, PyObject *);
-    PyObject *(*Unicode_InternFromString)(const char *);
-    PyObject *output_cache;  /* the name "_output_cache" */
-    PyObject *(*Err_Occurred)(void);
-    void (*Err_Clear)(void);
-    void (*DecRef)(PyObject *);
-    PyObject *None;
-    int ready;
-} py;
-static char runtime_module[512];  /* <package>.fmu_runtime.fmi_slave of this FMU */
-
 static pthread_mutex_t load_lock = PTHREAD_MUTEX_INITIALIZER;
 static void *export_handle;
 static int live_instances;
+
 static char resources[PATH_MAX], binaries[PATH_MAX];  /* the FMU's folders */
 static Derivatives *inputs, *outputs;
 static size_t input_count, output_count;
 
 /* -- small helpers ------------------------------------------------------------------------- */
 
-static void copy(char *target, size_t size, const char *source) {
+void copy_text(char *target, size_t size, const char *source) {
     snprintf(target, size, "%s", source ? source : "");
 }
 
-static void log_message(const Instance *self, fmi2Status status, const char *message) {
+void log_message(const Instance *self, fmi2Status status, const char *message) {
     if (!self || !self->logger) return;
     const char *category = status == fmi2Fatal ? "logStatusFatal" : "logStatusError";
     if (strchr(message, '%'))  /* the message is a format: a '%' in it goes as an argument */
@@ -184,7 +102,7 @@ static void log_message(const Instance *self, fmi2Status status, const char *mes
         self->logger(self->environment, self->name, status, category, message);
 }
 
-static char *read_file(const char *path) {
+char *read_file(const char *path) {
     FILE *file = fopen(path, "rb");
     if (!file) return NULL;
     size_t size = 0, capacity = 4096;
@@ -218,7 +136,7 @@ static int locate(char *error, size_t size) {
             return -1;
         }
         *slash = '\0';
-        if (up == 0) copy(binaries, sizeof binaries, library);
+        if (up == 0) copy_text(binaries, sizeof binaries, library);
     }
     snprintf(resources, sizeof resources, "%s/resources", library);
     return 0;
@@ -238,6 +156,8 @@ static int read_derivatives(char *error, size_t size) {
     }
     size_t lines = 1;
     for (const char *c = text; *c; c++) lines += *c == '\n';
+    free(inputs);
+    free(outputs);
     inputs = calloc(lines, sizeof *inputs);
     outputs = calloc(lines, sizeof *outputs);
     input_count = output_count = 0;
@@ -267,497 +187,36 @@ static fmi2ValueReference derivative_reference(const Derivatives *table, size_t 
     return NO_REFERENCE;
 }
 
-/* -- Python --------------------------------------------------------------------------------- */
+/* -- the export library's calls ------------------------------------------------------------ */
 
-/* key=value lines into an Interpreter; 0 if library, home and version are there. */
-static int parse_interpreter(const char *text, Interpreter *python) {
-    memset(python, 0, sizeof *python);
-    const char *line = text;
-    while (line && *line) {
-        const char *end = strchr(line, '\n');
-        size_t length = end ? (size_t)(end - line) : strlen(line);
-        const char *equals = memchr(line, '=', length);
-        if (equals) {
-            size_t key = (size_t)(equals - line), value = length - key - 1;
-            char *field = NULL;
-            size_t capacity = 0;
-#define FIELD(name) if (key == strlen(#name) && !strncmp(line, #name, key)) { field = python->name; capacity = sizeof python->name; }
-            FIELD(executable) FIELD(library) FIELD(home) FIELD(path) FIELD(version) FIELD(missing)
-#undef FIELD
-            if (field && value < capacity) { memcpy(field, equals + 1, value); field[value] = '\0'; }
-        }
-        line = end ? end + 1 : NULL;
+/* The status of a call the export library answered: its fmi2Fatal means pythonfmu has released
+   the instance's Python objects (see the file's description). */
+static fmi2Status forwarded(Instance *self, fmi2Status status) {
+    if (status == fmi2Fatal) {
+        self->inner_released = 1;
+        release_slave(self);
     }
-    return python->library[0] && python->home[0] && python->version[0] ? 0 : -1;
-}
-
-/* Run argv[0] with argv, its standard output and error into output; the exit status, or -1. */
-static int run(char *const argv[], char *output, size_t size) {
-    int pipe_ends[2];
-    if (pipe(pipe_ends)) return -1;
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_adddup2(&actions, pipe_ends[1], 1);
-    posix_spawn_file_actions_adddup2(&actions, pipe_ends[1], 2);
-    posix_spawn_file_actions_addclose(&actions, pipe_ends[0]);
-    pid_t pid;
-    int spawned = posix_spawn(&pid, argv[0], &actions, NULL, argv, environ);
-    posix_spawn_file_actions_destroy(&actions);
-    close(pipe_ends[1]);
-    size_t used = 0;
-    ssize_t count;
-    char rest[512];
-    while ((count = used + 1 < size ? read(pipe_ends[0], output + used, size - used - 1)
-                                    : read(pipe_ends[0], rest, sizeof rest)) > 0)  /* the rest is drained */
-        if (used + 1 < size) used += (size_t)count;
-    output[used] = '\0';
-    close(pipe_ends[0]);
-    if (spawned) return -1;
-    int status;
-    if (waitpid(pid, &status, 0) != pid) return -1;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-static const char *advice(void) {
-    return "Ways out: install the packages of resources/requirements.txt for one of these interpreters; name "
-           "another with the environment variable " OVERRIDE_VARIABLE "=/path/to/python3 (it needs a shared "
-           "libpython); rebuild the FMUs for it with 'suspension build --python /path/to/python3'; or take the "
-           "standalone FMUs (fmus/standalone/, 'suspension build --standalone'), which carry their own Python.";
-}
-
-/* The interpreters to try, in order: the override, the one recorded at build time, python3 and
-   python3.N (N from 9 to 14) on the host's PATH, then /usr/bin/python3 and /usr/local/bin/python3. */
-#define MAX_CANDIDATES 24
-typedef struct {
-    char label[64];
-    char executable[PATH_MAX];
-} Candidate;
-
-static int add_candidate(Candidate *list, int count, const char *label, const char *executable) {
-    if (count >= MAX_CANDIDATES || !executable || !*executable) return count;
-    char resolved[PATH_MAX];
-    const char *key = realpath(executable, resolved) ? resolved : executable;
-    for (int i = 0; i < count; i++) {  /* the same interpreter under another name is tried once */
-        char other[PATH_MAX];
-        if (!strcmp(list[i].executable, executable) ||
-            (realpath(list[i].executable, other) && !strcmp(other, key))) return count;
-    }
-    copy(list[count].label, sizeof list[count].label, label);
-    copy(list[count].executable, sizeof list[count].executable, executable);
-    return count + 1;
-}
-
-/* The first executable ``name`` in the directories of PATH, or "". */
-static void on_path(const char *name, char *found, size_t size) {
-    found[0] = '\0';
-    const char *path = getenv("PATH");
-    while (path && *path) {
-        const char *end = strchr(path, ':');
-        size_t length = end ? (size_t)(end - path) : strlen(path);
-        if (length) {
-            snprintf(found, size, "%.*s/%s", (int)length, path, name);
-            if (!access(found, X_OK)) return;
-        }
-        path = end ? end + 1 : NULL;
-    }
-    found[0] = '\0';
-}
-
-static int candidates(Candidate *list) {
-    int count = 0;
-    count = add_candidate(list, count, OVERRIDE_VARIABLE, getenv(OVERRIDE_VARIABLE));
-    char path[PATH_MAX + 32];
-    snprintf(path, sizeof path, "%s/interpreter.txt", resources);
-    char *text = read_file(path);
-    Interpreter recorded;
-    if (text) {  /* its executable is asked again: the machine may have changed since the build */
-        parse_interpreter(text, &recorded);
-        count = add_candidate(list, count, "recorded at build time", recorded.executable);
-    }
-    free(text);
-    char name[32], found[PATH_MAX];
-    for (int minor = -1; minor <= 14; minor++) {
-        if (minor >= 0 && minor < 9) continue;
-        if (minor < 0) copy(name, sizeof name, "python3");
-        else snprintf(name, sizeof name, "python3.%d", minor);
-        on_path(name, found, sizeof found);
-        char label[64];
-        snprintf(label, sizeof label, "%s on PATH", name);
-        count = add_candidate(list, count, label, found);
-    }
-    count = add_candidate(list, count, "/usr/bin/python3", "/usr/bin/python3");
-    count = add_candidate(list, count, "/usr/local/bin/python3", "/usr/local/bin/python3");
-    return count;
-}
-
-/* Ask ``executable`` the query; 0 and *python filled if it can run the FMU, else why not in reason. */
-static int ask(const char *executable, Interpreter *python, char *reason, size_t size) {
-    if (access(executable, X_OK)) {
-        snprintf(reason, size, "not there");
-        return -1;
-    }
-    char query[PATH_MAX + 32], requirements[PATH_MAX + 32], output[MESSAGE_SIZE];
-    snprintf(query, sizeof query, "%s/interpreter_query.py", resources);
-    snprintf(requirements, sizeof requirements, "@%s/requirements.txt", resources);
-    char *argv[] = {(char *)executable, "-I", query, requirements, NULL};
-    int status = run(argv, output, sizeof output);
-    memset(python, 0, sizeof *python);
-    parse_interpreter(output, python);
-    if (status != 0 || !python->version[0]) {
-        output[strcspn(output, "\n")] = '\0';
-        snprintf(reason, size, "did not answer the query (%s)", output[0] ? output : "no output");
-        return -1;
-    }
-    char stdlib[PATH_MAX + 64];
-    snprintf(stdlib, sizeof stdlib, "%s/lib/python%s/os.py", python->home, python->version);
-    if (!python->library[0] || access(python->library, R_OK))
-        snprintf(reason, size, "Python %s without a shared libpython", python->version);
-    else if (access(stdlib, R_OK))
-        snprintf(reason, size, "Python %s without its standard library at %s", python->version, stdlib);
-    else if (python->missing[0])
-        snprintf(reason, size, "Python %s cannot import %s", python->version, python->missing);
-    else
-        return 0;
-    return -1;
-}
-
-/* The interpreter to load: the first candidate that passes the query, found once per process. */
-static int find_interpreter(Interpreter *python, char *error, size_t size) {
-    static int searched, found;
-    static Interpreter chosen;
-    static char failure[MESSAGE_SIZE];
-    if (!searched) {
-        searched = 1;
-        Candidate list[MAX_CANDIDATES];
-        int count = candidates(list);
-        size_t used = (size_t)snprintf(failure, sizeof failure, "no usable Python found; tried: %s",
-                                       getenv(OVERRIDE_VARIABLE) && *getenv(OVERRIDE_VARIABLE) ? ""
-                                       : OVERRIDE_VARIABLE " (not set); ");
-        for (int i = 0; i < count && !found; i++) {
-            char reason[1024];
-            if (!ask(list[i].executable, &chosen, reason, sizeof reason)) {
-                found = 1;
-                copy(chosen.executable, sizeof chosen.executable, list[i].executable);
-            } else if (used < sizeof failure)
-                used += (size_t)snprintf(failure + used, sizeof failure - used, "%s (%s): %s; ", list[i].label,
-                                         list[i].executable, reason);
-        }
-        if (!found && used < sizeof failure) snprintf(failure + used, sizeof failure - used, "%s", advice());
-    }
-    if (!found) {
-        copy(error, size, failure);
-        return -1;
-    }
-    *python = chosen;
-    return 0;
-}
-
-/* The Python a standalone FMU carries (resources/python/runtime.txt, paths relative to its folder):
-   1 and *python filled if there, with the libraries it needs beyond glibc loaded (libraries.txt,
-   dependencies first: the dynamic loader then finds them by their SONAME); 0 if the FMU carries
-   none; -1 with the reason if it cannot be loaded. */
-static int bundled_runtime(Interpreter *python, char *error, size_t size) {
-    char folder[PATH_MAX], path[PATH_MAX + 32];
-    snprintf(folder, sizeof folder, "%s/python", resources);
-    snprintf(path, sizeof path, "%s/runtime.txt", folder);
-    char *text = read_file(path);
-    if (!text) return 0;
-    Interpreter relative;
-    int status = parse_interpreter(text, &relative);
-    free(text);
-    if (status) {
-        snprintf(error, size, "%s does not name the runtime the FMU carries", path);
-        return -1;
-    }
-    memset(python, 0, sizeof *python);
-    snprintf(python->executable, sizeof python->executable, "the Python this FMU carries (%s)", folder);
-    snprintf(python->library, sizeof python->library, "%s/%s", folder, relative.library);
-    snprintf(python->home, sizeof python->home, "%s", folder);
-    snprintf(python->path, sizeof python->path, "%s/%s", folder, relative.path);
-    copy(python->version, sizeof python->version, relative.version);
-    snprintf(path, sizeof path, "%s/libraries.txt", folder);
-    char *list = read_file(path);
-    for (char *line = list ? strtok(list, "\n") : NULL; line; line = strtok(NULL, "\n")) {
-        char library[PATH_MAX + 256];
-        snprintf(library, sizeof library, "%s/%s", folder, line);
-        if (!dlopen(library, RTLD_NOW | RTLD_LOCAL)) {
-            snprintf(error, size, "cannot load %s, which the Python this FMU carries needs: %s", library, dlerror());
-            free(list);
-            return -1;
-        }
-    }
-    free(list);
-    return 1;
-}
-
-/* Python in the process: the host's, the one a standalone FMU carries, or the first interpreter of
-   the machine that can run the FMU (find_interpreter), loaded and initialised here. */
-static int ensure_python(char *error, size_t size) {
-    int (*is_initialized)(void) = (int (*)(void))dlsym(RTLD_DEFAULT, "Py_IsInitialized");
-    if (is_initialized && is_initialized()) return 0;  /* the host is Python: nothing to load */
-    Interpreter python;
-    int carried = bundled_runtime(&python, error, size);
-    if (carried < 0 || (!carried && find_interpreter(&python, error, size))) return -1;
-    char source[PATH_MAX + 16];
-    snprintf(source, sizeof source, "of %s", python.executable);
-    void *library = dlopen(python.library, RTLD_NOW | RTLD_GLOBAL);
-    if (!library) {
-        snprintf(error, size, "cannot load %s, the Python %s %s: %s. %s", python.library, python.version, source,
-                 dlerror(), advice());
-        return -1;
-    }
-    is_initialized = (int (*)(void))dlsym(library, "Py_IsInitialized");
-    void (*initialize)(int) = (void (*)(int))dlsym(library, "Py_InitializeEx");
-    void *(*save_thread)(void) = (void *(*)(void))dlsym(library, "PyEval_SaveThread");
-    int (*run_string)(const char *) = (int (*)(const char *))dlsym(library, "PyRun_SimpleString");
-    if (!is_initialized || !initialize || !save_thread || !run_string) {
-        snprintf(error, size, "%s is not a Python runtime library (no Py_InitializeEx). %s", python.library, advice());
-        return -1;
-    }
-    if (!is_initialized()) {
-        /* Python reads its home and module path from the environment when it starts; the
-           host's environment is restored right after. No signal handlers: they are the host's. */
-        char *old_home = getenv("PYTHONHOME") ? strdup(getenv("PYTHONHOME")) : NULL;
-        char *old_path = getenv("PYTHONPATH") ? strdup(getenv("PYTHONPATH")) : NULL;
-        char *old_user = getenv("PYTHONNOUSERSITE") ? strdup(getenv("PYTHONNOUSERSITE")) : NULL;
-        setenv("PYTHONHOME", python.home, 1);
-        if (python.path[0]) setenv("PYTHONPATH", python.path, 1);
-        if (carried) setenv("PYTHONNOUSERSITE", "1", 1);  /* the user's packages must not stand in for the FMU's */
-        initialize(0);
-        if (old_home) setenv("PYTHONHOME", old_home, 1); else unsetenv("PYTHONHOME");
-        if (old_path) setenv("PYTHONPATH", old_path, 1); else unsetenv("PYTHONPATH");
-        if (old_user) setenv("PYTHONNOUSERSITE", old_user, 1); else unsetenv("PYTHONNOUSERSITE");
-        free(old_home);
-        free(old_path);
-        free(old_user);
-        if (!is_initialized()) {
-            snprintf(error, size, "the Python %s %s (%s) did not start. %s", python.version, source, python.library,
-                     advice());
-            return -1;
-        }
-        run_string("import sys\nif not getattr(sys, 'argv', None):\n    sys.argv = ['']\n");
-        save_thread();  /* every FMI call takes the GIL for itself (pythonfmu's PyGILState_Ensure) */
-    }
-    return 0;
-}
-
-/* -- the direct calls ---------------------------------------------------------------------- */
-
-#define PY(member, symbol) if (!(*(void **)&py.member = dlsym(RTLD_DEFAULT, symbol))) return;
-
-/* The C API for the direct calls; without all of it (or with SUSPENSION_FMU_DIRECT=0) every
-   call goes through the export library. */
-static void load_python_api(void) {
-    const char *direct = getenv("SUSPENSION_FMU_DIRECT");
-    if (direct && !strcmp(direct, "0")) return;
-    char path[PATH_MAX + 32];
-    snprintf(path, sizeof path, "%s/slavemodule.txt", resources);
-    char *entry = read_file(path);
-    if (!entry) return;
-    entry[strcspn(entry, "\r\n")] = '\0';
-    size_t length = strlen(entry);
-    if (length < 7 || strcmp(entry + length - 6, "_slave")) { free(entry); return; }
-    entry[length - 6] = '\0';  /* the entry module <package>_slave: the package */
-    snprintf(runtime_module, sizeof runtime_module, "%s.fmu_runtime.fmi_slave", entry);
-    free(entry);
-    PY(GILState_Ensure, "PyGILState_Ensure") PY(GILState_Release, "PyGILState_Release")
-    PY(List_New, "PyList_New") PY(List_SetItem, "PyList_SetItem") PY(List_GetItem, "PyList_GetItem")
-    PY(List_Size, "PyList_Size") PY(Long_FromUnsignedLong, "PyLong_FromUnsignedLong")
-    PY(Tuple_GetItem, "PyTuple_GetItem") PY(Tuple_Size, "PyTuple_Size") PY(Object_CallMethod, "PyObject_CallMethod")
-    PY(Object_IsTrue, "PyObject_IsTrue")
-    PY(Float_FromDouble, "PyFloat_FromDouble") PY(Float_AsDouble, "PyFloat_AsDouble")
-    PY(Object_CallFunctionObjArgs, "PyObject_CallFunctionObjArgs")
-    PY(Object_GetAttrString, "PyObject_GetAttrString")
-    PY(Import_ImportModule, "PyImport_ImportModule") PY(Err_Occurred, "PyErr_Occurred") PY(Err_Clear, "PyErr_Clear")
-    PY(Dict_SetItem, "PyDict_SetItem") PY(Object_SetAttr, "PyObject_SetAttr")
-    PY(Unicode_InternFromString, "PyUnicode_InternFromString")
-    PY(DecRef, "Py_DecRef") PY(None, "_Py_NoneStruct")
-    py.ready = 1;
-}
-
-static void forget_prepared(Prepared *prepared, int *count) {
-    for (int i = 0; i < *count; i++) {
-        if (prepared[i].call) py.DecRef(prepared[i].call);
-        free(prepared[i].vr);
-        prepared[i].vr = NULL;
-    }
-    *count = 0;
-}
-
-static void release_slave(Instance *self) {
-    if (!py.ready || !self->get_real) return;
-    int gil = py.GILState_Ensure();
-    forget_prepared(self->readers, &self->reader_count);
-    forget_prepared(self->writers, &self->writer_count);
-    py.DecRef(self->slave);
-    py.DecRef(self->get_real);
-    py.DecRef(self->set_real);
-    py.DecRef(self->do_step);
-    py.DecRef(self->log_queue);
-    py.GILState_Release(gil);
-    self->slave = self->get_real = self->set_real = self->do_step = self->log_queue = NULL;
-}
-
-/* The slave the export library has just made in this thread (DeclaredSlave.__init__ leaves it
-   for the runtime's take_latest()): its methods for the direct calls. */
-static void take_slave(Instance *self) {
-    release_slave(self);
-    if (!py.ready) return;
-    int gil = py.GILState_Ensure();
-    PyObject *module = py.Import_ImportModule(runtime_module);
-    PyObject *slave = module ? py.Object_CallMethod(module, "take_latest", NULL) : NULL;
-    if (slave && slave != py.None) {
-        self->slave = slave;
-        slave = NULL;  /* kept */
-        self->get_real = py.Object_GetAttrString(self->slave, "get_real");
-        self->set_real = py.Object_GetAttrString(self->slave, "set_real");
-        self->do_step = py.Object_GetAttrString(self->slave, "do_step");
-        self->log_queue = py.Object_GetAttrString(self->slave, "log_queue");
-    }
-    if (!self->get_real || !self->set_real || !self->do_step || !self->log_queue) {
-        if (self->slave) py.DecRef(self->slave);
-        if (self->get_real) py.DecRef(self->get_real);
-        if (self->set_real) py.DecRef(self->set_real);
-        if (self->do_step) py.DecRef(self->do_step);
-        if (self->log_queue) py.DecRef(self->log_queue);
-        self->slave = self->get_real = self->set_real = self->do_step = self->log_queue = NULL;
-    }
-    self->stepped = 0;
-    self->terminated = fmi2False;
-    if (py.Err_Occurred()) py.Err_Clear();
-    if (slave) py.DecRef(slave);
-    if (module) py.DecRef(module);
-    py.GILState_Release(gil);
-}
-
-static PyObject *reference_list(const fmi2ValueReference vr[], size_t n) {
-    PyObject *list = py.List_New((ssize_t)n);
-    for (size_t i = 0; list && i < n; i++) py.List_SetItem(list, (ssize_t)i, py.Long_FromUnsignedLong(vr[i]));
-    return list;
-}
-
-/* The prepared function of a call site (GIL held): remembered, or asked of the model once
-   (prepared_reader or prepared_writer); NULL when the model's get_real or set_real serves it. */
-static PyObject *prepared(Instance *self, Prepared *sites, int *count, const char *method,
-                          const fmi2ValueReference vr[], size_t n) {
-    for (int i = 0; i < *count; i++)
-        if (sites[i].n == n && !memcmp(sites[i].vr, vr, n * sizeof *vr)) return sites[i].call;
-    fmi2ValueReference *copy = *count < PREPARED ? malloc((n ? n : 1) * sizeof *copy) : NULL;
-    if (!copy) return NULL;
-    PyObject *references = reference_list(vr, n);
-    PyObject *call = references ? py.Object_CallMethod(self->slave, method, "(O)", references) : NULL;
-    if (references) py.DecRef(references);
-    if (py.Err_Occurred()) py.Err_Clear();
-    if (call == py.None) { py.DecRef(call); call = NULL; }
-    Prepared *site = &sites[(*count)++];
-    site->n = n;
-    site->vr = memcpy(copy, vr, n * sizeof *vr);
-    site->call = call;
-    return call;
-}
-
-/* The outputs vr in Python; -1 (nothing written, no error left) when it did not go plainly. */
-static int direct_get(Instance *self, const fmi2ValueReference vr[], size_t n, fmi2Real value[], int *logged) {
-    int gil = py.GILState_Ensure(), status = -1;
-    PyObject *reader = prepared(self, self->readers, &self->reader_count, "prepared_reader", vr, n);
-    if (reader) {
-        PyObject *result = py.Object_CallFunctionObjArgs(reader, NULL);
-        if (result && py.Tuple_Size(result) == (ssize_t)n) {
-            status = 0;
-            for (size_t i = 0; i < n; i++) value[i] = py.Float_AsDouble(py.Tuple_GetItem(result, (ssize_t)i));
-        }
-        if (result) py.DecRef(result);
-    } else {
-        PyObject *references = reference_list(vr, n);
-        PyObject *result = references ? py.Object_CallFunctionObjArgs(self->get_real, references, NULL) : NULL;
-        if (result && py.List_Size(result) == (ssize_t)n) {
-            status = 0;
-            for (size_t i = 0; i < n; i++) value[i] = py.Float_AsDouble(py.List_GetItem(result, (ssize_t)i));
-        }
-        if (result) py.DecRef(result);
-        if (references) py.DecRef(references);
-    }
-    if (py.Err_Occurred()) { py.Err_Clear(); status = -1; }
-    *logged = py.List_Size(self->log_queue) > 0;
-    py.GILState_Release(gil);
     return status;
-}
-
-/* The inputs vr in Python: into the dictionary the model's prepared_writer gave for them, under its
-   keys, the model's output cache then cleared (no Python frame: these are most of a step's calls);
-   without a prepared writer, through the model's set_real. */
-static int direct_set(Instance *self, const fmi2ValueReference vr[], size_t n, const fmi2Real value[], int *logged) {
-    int gil = py.GILState_Ensure(), status = -1;
-    PyObject *writer = prepared(self, self->writers, &self->writer_count, "prepared_writer", vr, n);
-    if (writer && py.Tuple_Size(writer) == 2) {
-        PyObject *inputs = py.Tuple_GetItem(writer, 0), *keys = py.Tuple_GetItem(writer, 1);
-        status = py.Tuple_Size(keys) == (ssize_t)n ? 0 : -1;
-        for (size_t i = 0; !status && i < n; i++) {
-            PyObject *number = py.Float_FromDouble(value[i]);
-            status = number ? py.Dict_SetItem(inputs, py.Tuple_GetItem(keys, (ssize_t)i), number) : -1;
-            if (number) py.DecRef(number);
-        }
-        if (!status) {
-            if (!py.output_cache) py.output_cache = py.Unicode_InternFromString("_output_cache");
-            status = py.output_cache ? py.Object_SetAttr(self->slave, py.output_cache, py.None) : -1;
-        }
-    } else {
-        PyObject *values = py.List_New((ssize_t)n), *references = values ? reference_list(vr, n) : NULL;
-        for (size_t i = 0; references && i < n; i++)
-            py.List_SetItem(values, (ssize_t)i, py.Float_FromDouble(value[i]));
-        PyObject *result = references ? py.Object_CallFunctionObjArgs(self->set_real, references, values, NULL) : NULL;
-        if (result) { status = 0; py.DecRef(result); }
-        if (references) py.DecRef(references);
-        if (values) py.DecRef(values);
-    }
-    if (py.Err_Occurred()) { py.Err_Clear(); status = -1; }
-    *logged = py.List_Size(self->log_queue) > 0;
-    py.GILState_Release(gil);
-    return status;
-}
-
-/* do_step(t, h) in Python, as pythonfmu's fmi2DoStep: True is fmi2OK, False fmi2Discard with
-   fmi2Terminated; an exception (which the model has logged) fmi2Fatal. */
-static fmi2Status direct_step(Instance *self, fmi2Real time, fmi2Real step, int *logged) {
-    int gil = py.GILState_Ensure();
-    PyObject *start = py.Float_FromDouble(time), *size = py.Float_FromDouble(step);
-    PyObject *result = start && size ? py.Object_CallFunctionObjArgs(self->do_step, start, size, NULL) : NULL;
-    int done = result ? py.Object_IsTrue(result) : -1;
-    if (result) py.DecRef(result);
-    if (start) py.DecRef(start);
-    if (size) py.DecRef(size);
-    if (py.Err_Occurred()) { py.Err_Clear(); done = -1; }
-    *logged = py.List_Size(self->log_queue) > 0;
-    py.GILState_Release(gil);
-    self->stepped = 1;
-    if (done == 1) {
-        self->last_successful = time + step;
-        return fmi2OK;
-    }
-    self->last_successful = time;
-    if (done == 0) {
-        self->terminated = fmi2True;
-        return fmi2Discard;
-    }
-    return fmi2Fatal;
 }
 
 /* Messages the model logged in a direct call reach the host through the export library, as
    after any of its calls (a get of nothing). */
 static fmi2Status pass_on_messages(Instance *self, fmi2Status status) {
-    fmi2Status passed = api.getReal(self->inner, NULL, 0, NULL);
+    fmi2Status passed = forwarded(self, api.getReal(self->inner, NULL, 0, NULL));
     return passed > status ? passed : status;
 }
 
 static fmi2Status get_real(Instance *self, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
     int logged = 0;
-    if (!self->get_real || direct_get(self, vr, n, value, &logged)) return api.getReal(self->inner, vr, n, value);
+    if (!self->get_real || direct_get(self, vr, n, value, &logged))
+        return forwarded(self, api.getReal(self->inner, vr, n, value));
     return logged ? pass_on_messages(self, fmi2OK) : fmi2OK;
 }
 
 static fmi2Status set_real(Instance *self, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
     int logged = 0;
-    if (!self->set_real || direct_set(self, vr, n, value, &logged)) return api.setReal(self->inner, vr, n, value);
+    if (!self->set_real || direct_set(self, vr, n, value, &logged))
+        return forwarded(self, api.setReal(self->inner, vr, n, value));
     return logged ? pass_on_messages(self, fmi2OK) : fmi2OK;
 }
 
@@ -811,16 +270,16 @@ static int load_export_library(char *error, size_t size) {
     return 0;
 }
 
-/* Everything the first fmi2Instantiate needs; a failure is retried by the next one. */
-static int load(char *error, size_t size) {
+/* Everything the first fmi2Instantiate needs; a failure is retried by the next one. fmi2OK, or
+   the status to log the reason with. */
+static fmi2Status load(char *error, size_t size) {
     pthread_mutex_lock(&load_lock);
-    int status = 0;
+    fmi2Status status = fmi2OK;
     if (!export_handle) {
-        status = locate(error, size);
-        if (!status) status = read_derivatives(error, size);
-        if (!status) status = ensure_python(error, size);
-        if (!status) status = load_export_library(error, size);
-        if (!status) load_python_api();
+        if (locate(error, size) || read_derivatives(error, size)) status = fmi2Fatal;
+        if (!status) status = ensure_python(resources, error, size);
+        if (!status && load_export_library(error, size)) status = fmi2Fatal;
+        if (!status) load_python_api(resources);
         if (status && export_handle) { dlclose(export_handle); export_handle = NULL; }
     }
     pthread_mutex_unlock(&load_lock);
@@ -834,9 +293,37 @@ __attribute__((destructor)) static void unload(void) {
     free(outputs);
 }
 
-/* -- FMI 2.0 -------------------------------------------------------------------------------- */
+/* -- the state machine ---------------------------------------------------------------------- */
 
-#define INNER(c) (((Instance *)(c))->inner)
+/* The instance of c, or NULL when there is none or `function` is illegal in its state (logged,
+   and the instance then in its error state; the caller returns fmi2Error). */
+static Instance *allowed(fmi2Component c, const char *function, int mask) {
+    Instance *self = c;
+    if (!self || (self->state & mask)) return self;
+    char text[1024], message[1400];
+    illegal_call_text(text, sizeof text, function, self->state, mask);
+    snprintf(message, sizeof message, "%s: %s", self->name, text);
+    log_message(self, fmi2Error, message);
+    self->state = state_after(self->state, fmi2Error);
+    return NULL;
+}
+
+#define BEGIN(function) \
+    Instance *self = allowed(c, #function, MASK_##function); \
+    if (!self) return fmi2Error;
+
+/* A status function's answer needs somewhere to go. */
+#define STATUS_BEGIN(function) \
+    BEGIN(function) \
+    if (!value) return settle(self, arrays(self, #function, 1, NULL, NULL), self->state);
+
+/* `status` of a call in the instance's state, which it moves to `next` when the call succeeded. */
+static fmi2Status settle(Instance *self, fmi2Status status, int next) {
+    self->state = status <= fmi2Warning || status == fmi2Discard ? next : state_after(self->state, status);
+    return status;
+}
+
+/* -- FMI 2.0 -------------------------------------------------------------------------------- */
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 
@@ -847,16 +334,18 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
     Instance *self = calloc(1, sizeof *self);
     if (!self) return NULL;
-    copy(self->name, sizeof self->name, instanceName);
+    copy_text(self->name, sizeof self->name, instanceName);
     if (functions) {
         self->logger = functions->logger;
         self->environment = functions->componentEnvironment;
     }
     char error[MESSAGE_SIZE];
-    if (load(error, sizeof error)) {
+    fmi2Status status = fmuType == fmi2CoSimulation ? load(error, sizeof error) : fmi2Error;
+    if (fmuType != fmi2CoSimulation) snprintf(error, sizeof error, "the FMU is for co-simulation only");
+    if (status) {
         char message[MESSAGE_SIZE + 64];
         snprintf(message, sizeof message, "%s: cannot instantiate: %s", self->name, error);
-        log_message(self, fmi2Fatal, message);
+        log_message(self, status, message);
         free(self);
         return NULL;
     }
@@ -872,6 +361,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         free(self);
         return NULL;
     }
+    self->state = STATE_INSTANTIATED;
     return self;
 }
 
@@ -879,86 +369,208 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
    loaded when the process exits has that state released twice (the C++ static destructors
    run first; glibc then aborts now and then). Releasing it when the last instance is freed,
    while the process is healthy, leaves nothing for the exit; the next fmi2Instantiate makes
-   a new one. */
+   a new one. Taken in every state: after the export library's fmi2Fatal only the front's
+   record is freed (see the file's description). */
 void fmi2FreeInstance(fmi2Component c) {
-    if (!c) return;
-    release_slave(c);
-    api.freeInstance(INNER(c));
-    free(c);
+    Instance *self = c;
+    if (!self) return;
+    release_slave(self);
+    if (!self->inner_released) api.freeInstance(self->inner);
+    free(self);
     pthread_mutex_lock(&load_lock);
     if (--live_instances == 0 && api.finalizePythonInterpreter) api.finalizePythonInterpreter();
     pthread_mutex_unlock(&load_lock);
 }
 
-void finalizePythonInterpreter(void) {
+__attribute__((visibility("default"))) void finalizePythonInterpreter(void) {
     if (api.finalizePythonInterpreter) api.finalizePythonInterpreter();
 }
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String categories[]) {
-    return api.setDebugLogging(INNER(c), on, n, categories);
+    BEGIN(fmi2SetDebugLogging)
+    if (n && !categories) return settle(self, fmi2Error, self->state);
+    return settle(self, forwarded(self, api.setDebugLogging(self->inner, on, n, categories)), self->state);
 }
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance, fmi2Real startTime,
                                fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
-    return api.setupExperiment(INNER(c), toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime);
+    BEGIN(fmi2SetupExperiment)
+    return settle(self, forwarded(self, api.setupExperiment(self->inner, toleranceDefined, tolerance, startTime,
+                                                            stopTimeDefined, stopTime)), self->state);
 }
 
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) { return api.enterInitializationMode(INNER(c)); }
-fmi2Status fmi2ExitInitializationMode(fmi2Component c) { return api.exitInitializationMode(INNER(c)); }
-fmi2Status fmi2Terminate(fmi2Component c) { return api.terminate(INNER(c)); }
-fmi2Status fmi2Reset(fmi2Component c) {  /* pythonfmu makes a new Python slave */
-    pthread_mutex_lock(&load_lock);
-    fmi2Status status = api.reset(INNER(c));
-    take_slave(c);
-    pthread_mutex_unlock(&load_lock);
-    return status;
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+    BEGIN(fmi2EnterInitializationMode)
+    return settle(self, forwarded(self, api.enterInitializationMode(self->inner)), STATE_INITIALIZATION_MODE);
 }
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    BEGIN(fmi2ExitInitializationMode)
+    return settle(self, forwarded(self, api.exitInitializationMode(self->inner)), STATE_STEP_COMPLETE);
+}
+
+fmi2Status fmi2Terminate(fmi2Component c) {
+    BEGIN(fmi2Terminate)
+    return settle(self, forwarded(self, api.terminate(self->inner)), STATE_TERMINATED);
+}
+
+fmi2Status fmi2Reset(fmi2Component c) {  /* pythonfmu makes a new Python slave */
+    BEGIN(fmi2Reset)
+    pthread_mutex_lock(&load_lock);
+    fmi2Status status = forwarded(self, api.reset(self->inner));
+    if (status <= fmi2Warning) take_slave(self);
+    pthread_mutex_unlock(&load_lock);
+    return settle(self, status, STATE_INSTANTIATED);
+}
+
+/* A get or set of n values: NULL arrays are fmi2Error (logged) unless n is 0. */
+static fmi2Status arrays(Instance *self, const char *function, size_t n, const void *vr, const void *value) {
+    if (!n || (vr && value)) return fmi2OK;
+    char message[512];
+    snprintf(message, sizeof message, "%s: %s: %zu values asked with a NULL array", self->name, function, n);
+    log_message(self, fmi2Error, message);
+    return fmi2Error;
+}
+
+#define VALUES(function, call)                                                          \
+    BEGIN(function)                                                                     \
+    if (arrays(self, #function, n, vr, value)) return settle(self, fmi2Error, self->state); \
+    return settle(self, call, self->state);
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
-    return get_real(c, vr, n, value);
+    VALUES(fmi2GetReal, get_real(self, vr, n, value))
 }
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer value[]) {
-    return api.getInteger(INNER(c), vr, n, value);
+    VALUES(fmi2GetInteger, forwarded(self, api.getInteger(self->inner, vr, n, value)))
 }
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean value[]) {
-    return api.getBoolean(INNER(c), vr, n, value);
+    VALUES(fmi2GetBoolean, forwarded(self, api.getBoolean(self->inner, vr, n, value)))
 }
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String value[]) {
-    return api.getString(INNER(c), vr, n, value);
+    VALUES(fmi2GetString, forwarded(self, api.getString(self->inner, vr, n, value)))
 }
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
-    return set_real(c, vr, n, value);
+    VALUES(fmi2SetReal, set_real(self, vr, n, value))
 }
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer value[]) {
-    return api.setInteger(INNER(c), vr, n, value);
+    VALUES(fmi2SetInteger, forwarded(self, api.setInteger(self->inner, vr, n, value)))
 }
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean value[]) {
-    return api.setBoolean(INNER(c), vr, n, value);
+    VALUES(fmi2SetBoolean, forwarded(self, api.setBoolean(self->inner, vr, n, value)))
 }
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String value[]) {
-    return api.setString(INNER(c), vr, n, value);
+    VALUES(fmi2SetString, forwarded(self, api.setString(self->inner, vr, n, value)))
 }
 
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) { return api.getFMUstate(INNER(c), state); }
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) { return api.setFMUstate(INNER(c), state); }
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) { return api.freeFMUstate(INNER(c), state); }
+/* -- FMU states: the model's (pythonfmu's) with the front's own ---------------------------------- */
+
+typedef struct {
+    int state, stepped;
+    fmi2Real last_successful;
+    fmi2Boolean terminated;
+} Machine;
+
+typedef struct {
+    Machine machine;
+    fmi2FMUstate inner;
+} Saved;
+
+static Machine machine_of(const Instance *self) {
+    Machine machine = {self->state, self->stepped, self->last_successful, self->terminated};
+    return machine;
+}
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    BEGIN(fmi2GetFMUstate)
+    if (!state) return settle(self, fmi2Error, self->state);
+    Saved *saved = *state;
+    if (saved && saved->inner) {  /* a state given back to be overwritten: the model's old one freed first */
+        fmi2Status freed = forwarded(self, api.freeFMUstate(self->inner, &saved->inner));
+        if (freed > fmi2Warning) return settle(self, freed, self->state);
+    }
+    if (!saved && !(saved = calloc(1, sizeof *saved))) return settle(self, fmi2Error, self->state);
+    saved->machine = machine_of(self);
+    saved->inner = NULL;
+    fmi2Status status = forwarded(self, api.getFMUstate(self->inner, &saved->inner));
+    if (status > fmi2Warning) {
+        if (!*state) free(saved);
+        return settle(self, status, self->state);
+    }
+    *state = saved;
+    return settle(self, status, self->state);
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
+    BEGIN(fmi2SetFMUstate)
+    Saved *saved = state;
+    if (!saved || !saved->inner) return settle(self, fmi2Error, self->state);
+    fmi2Status status = forwarded(self, api.setFMUstate(self->inner, saved->inner));
+    if (status <= fmi2Warning) {
+        self->stepped = saved->machine.stepped;
+        self->last_successful = saved->machine.last_successful;
+        self->terminated = saved->machine.terminated;
+    }
+    return settle(self, status, saved->machine.state);
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    BEGIN(fmi2FreeFMUstate)
+    if (!state || !*state) return settle(self, fmi2OK, self->state);
+    Saved *saved = *state;
+    fmi2Status status = saved->inner ? forwarded(self, api.freeFMUstate(self->inner, &saved->inner)) : fmi2OK;
+    free(saved);
+    *state = NULL;
+    return settle(self, status, self->state);
+}
+
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
-    return api.serializedFMUstateSize(INNER(c), state, size);
+    BEGIN(fmi2SerializedFMUstateSize)
+    Saved *saved = state;
+    if (!saved || !saved->inner || !size) return settle(self, fmi2Error, self->state);
+    fmi2Status status = forwarded(self, api.serializedFMUstateSize(self->inner, saved->inner, size));
+    if (status <= fmi2Warning) *size += sizeof(Machine);
+    return settle(self, status, self->state);
 }
+
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
-    return api.serializeFMUstate(INNER(c), state, bytes, size);
+    BEGIN(fmi2SerializeFMUstate)
+    Saved *saved = state;
+    if (!saved || !saved->inner || !bytes || size < sizeof(Machine)) return settle(self, fmi2Error, self->state);
+    memcpy(bytes, &saved->machine, sizeof(Machine));
+    return settle(self, forwarded(self, api.serializeFMUstate(self->inner, saved->inner, bytes + sizeof(Machine),
+                                                              size - sizeof(Machine))), self->state);
 }
+
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
-    return api.deSerializeFMUstate(INNER(c), bytes, size, state);
+    BEGIN(fmi2DeSerializeFMUstate)
+    Saved *saved = calloc(1, sizeof *saved);
+    if (!saved || !bytes || !state || size < sizeof(Machine)) {
+        free(saved);
+        return settle(self, fmi2Error, self->state);
+    }
+    memcpy(&saved->machine, bytes, sizeof(Machine));
+    fmi2Status status = forwarded(self, api.deSerializeFMUstate(self->inner, bytes + sizeof(Machine),
+                                                                size - sizeof(Machine), &saved->inner));
+    if (status > fmi2Warning || !(saved->machine.state & STATES_ALIVE)) {
+        free(saved);
+        return settle(self, status > fmi2Warning ? status : fmi2Error, self->state);
+    }
+    *state = saved;
+    return settle(self, status, self->state);
 }
+
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference unknown[], size_t nUnknown,
                                         const fmi2ValueReference known[], size_t nKnown, const fmi2Real dvKnown[],
                                         fmi2Real dvUnknown[]) {
-    return api.getDirectionalDerivative(INNER(c), unknown, nUnknown, known, nKnown, dvKnown, dvUnknown);
+    BEGIN(fmi2GetDirectionalDerivative)
+    return settle(self, forwarded(self, api.getDirectionalDerivative(self->inner, unknown, nUnknown, known, nKnown,
+                                                                     dvKnown, dvUnknown)), self->state);
 }
 
+/* -- the derivative interface ------------------------------------------------------------------ */
+
 /* The derivative variables of vr[i] of order[i], or fmi2Error with the culprit logged. */
-static fmi2Status map_derivatives(fmi2Component c, const char *function, const Derivatives *table, size_t count,
+static fmi2Status map_derivatives(Instance *self, const char *function, const Derivatives *table, size_t count,
                                   const char *kind, const fmi2ValueReference vr[], size_t n,
                                   const fmi2Integer order[], fmi2ValueReference mapped[]) {
     for (size_t i = 0; i < n; i++) {
@@ -968,42 +580,52 @@ static fmi2Status map_derivatives(fmi2Component c, const char *function, const D
             snprintf(message, sizeof message,
                      "%s: %s: value reference %u is not %s with a derivative of order %d (orders 1 to %d of the "
                      "variables listed in resources/derivatives.txt)",
-                     ((Instance *)c)->name, function, (unsigned)vr[i], kind, (int)order[i], MAX_ORDER);
-            log_message((Instance *)c, fmi2Error, message);
+                     self->name, function, (unsigned)vr[i], kind, (int)order[i], MAX_ORDER);
+            log_message(self, fmi2Error, message);
             return fmi2Error;
         }
     }
     return fmi2OK;
 }
 
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                                       const fmi2Integer order[], const fmi2Real value[]) {
+/* fmi2SetRealInputDerivatives and fmi2GetRealOutputDerivatives: a set or get of the variables. */
+static fmi2Status derivatives(Instance *self, const char *function, int input, const fmi2ValueReference vr[],
+                              size_t n, const fmi2Integer order[], fmi2Real value[]) {
+    if (n && (!vr || !order || !value)) return arrays(self, function, n, NULL, NULL);
     fmi2ValueReference local[64], *mapped = n <= 64 ? local : malloc(n * sizeof *mapped);
     if (!mapped) return fmi2Error;
-    fmi2Status status = map_derivatives(c, "fmi2SetRealInputDerivatives", inputs, input_count, "an input", vr, n,
-                                        order, mapped);
-    if (status == fmi2OK) status = set_real(c, mapped, n, value);
+    fmi2Status status = input ? map_derivatives(self, function, inputs, input_count, "an input", vr, n, order, mapped)
+                              : map_derivatives(self, function, outputs, output_count, "an output", vr, n, order,
+                                                mapped);
+    if (status == fmi2OK) status = input ? set_real(self, mapped, n, value) : get_real(self, mapped, n, value);
     if (mapped != local) free(mapped);
     return status;
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                       const fmi2Integer order[], const fmi2Real value[]) {
+    BEGIN(fmi2SetRealInputDerivatives)
+    return settle(self, derivatives(self, "fmi2SetRealInputDerivatives", 1, vr, n, order, (fmi2Real *)value),
+                  self->state);
 }
 
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                         const fmi2Integer order[], fmi2Real value[]) {
-    fmi2ValueReference local[64], *mapped = n <= 64 ? local : malloc(n * sizeof *mapped);
-    if (!mapped) return fmi2Error;
-    fmi2Status status = map_derivatives(c, "fmi2GetRealOutputDerivatives", outputs, output_count, "an output", vr,
-                                        n, order, mapped);
-    if (status == fmi2OK) status = get_real(c, mapped, n, value);
-    if (mapped != local) free(mapped);
-    return status;
+    BEGIN(fmi2GetRealOutputDerivatives)
+    return settle(self, derivatives(self, "fmi2GetRealOutputDerivatives", 0, vr, n, order, value), self->state);
 }
+
+/* -- stepping ------------------------------------------------------------------------------------ */
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
-    Instance *self = c;
+    BEGIN(fmi2DoStep)
     if (!self->do_step)
-        return api.doStep(self->inner, currentCommunicationPoint, communicationStepSize,
-                          noSetFMUStatePriorToCurrentPoint);
+    {
+        fmi2Status status = forwarded(self, api.doStep(self->inner, currentCommunicationPoint, communicationStepSize,
+                                                       noSetFMUStatePriorToCurrentPoint));
+        return settle(self, status, status == fmi2Discard ? STATE_STEP_FAILED : STATE_STEP_COMPLETE);
+    }
     int logged = 0;
     fmi2Status status = direct_step(self, currentCommunicationPoint, communicationStepSize, &logged);
     if (logged) status = pass_on_messages(self, status);
@@ -1012,33 +634,41 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         snprintf(message, sizeof message, "%s: fmi2DoStep failed at t = %g s: a Python exception in the model "
                  "(logged above); the instance can only be freed", self->name, currentCommunicationPoint);
         log_message(self, fmi2Fatal, message);
-        release_slave(self);  /* as pythonfmu releases it */
+        release_slave(self);
     }
-    return status;
+    return settle(self, status, status == fmi2Discard ? STATE_STEP_FAILED : STATE_STEP_COMPLETE);
 }
-fmi2Status fmi2CancelStep(fmi2Component c) { return api.cancelStep(INNER(c)); }
+
+fmi2Status fmi2CancelStep(fmi2Component c) {
+    BEGIN(fmi2CancelStep)
+    return settle(self, forwarded(self, api.cancelStep(self->inner)), self->state);
+}
+
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
-    return api.getStatus(INNER(c), s, value);
+    STATUS_BEGIN(fmi2GetStatus)
+    return settle(self, forwarded(self, api.getStatus(self->inner, s, value)), self->state);
 }
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    Instance *self = c;
-    if (self->stepped && s == fmi2LastSuccessfulTime) {
+    STATUS_BEGIN(fmi2GetRealStatus)
+    if (value && self->stepped && s == fmi2LastSuccessfulTime) {
         *value = self->last_successful;
         return fmi2OK;
     }
-    return api.getRealStatus(self->inner, s, value);
+    return settle(self, forwarded(self, api.getRealStatus(self->inner, s, value)), self->state);
 }
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
-    return api.getIntegerStatus(INNER(c), s, value);
+    STATUS_BEGIN(fmi2GetIntegerStatus)
+    return settle(self, forwarded(self, api.getIntegerStatus(self->inner, s, value)), self->state);
 }
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    Instance *self = c;
-    if (self->stepped && s == fmi2Terminated) {
+    STATUS_BEGIN(fmi2GetBooleanStatus)
+    if (value && self->stepped && s == fmi2Terminated) {
         *value = self->terminated;
         return fmi2OK;
     }
-    return api.getBooleanStatus(self->inner, s, value);
+    return settle(self, forwarded(self, api.getBooleanStatus(self->inner, s, value)), self->state);
 }
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
-    return api.getStringStatus(INNER(c), s, value);
+    STATUS_BEGIN(fmi2GetStringStatus)
+    return settle(self, forwarded(self, api.getStringStatus(self->inner, s, value)), self->state);
 }

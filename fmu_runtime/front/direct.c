@@ -1,0 +1,251 @@
+/*
+ * The calls of every communication step, made straight into the model's Python (front.h).
+ *
+ * fmi2GetReal, fmi2SetReal, the two derivative functions and fmi2DoStep go to the model's Python
+ * through the Python C API, which spares pythonfmu's per-call work (about 1 us of 2): a get or set
+ * to a function the model prepared for that call site (prepared_reader; a set into the dictionary
+ * and keys that prepared_writer gives, without a Python frame), a step to its do_step.
+ * Whatever is not plain goes the way pythonfmu goes: a get or set that raised is cleared and
+ * repeated through the export library, which reports it as pythonfmu does (fmi2Fatal, its
+ * message logged); a step that raised is fmi2Fatal; do_step returning False is fmi2Discard with
+ * fmi2Terminated true. SUSPENSION_FMU_DIRECT=0 sends every call through the export library (for
+ * comparison).
+ */
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/types.h>
+
+#include "front.h"
+
+/* The Python C API, from the process (the host's Python, or the one loaded here). */
+typedef void PyObject;
+static struct {
+    int (*GILState_Ensure)(void);
+    void (*GILState_Release)(int);
+    PyObject *(*List_New)(ssize_t);
+    int (*List_SetItem)(PyObject *, ssize_t, PyObject *);
+    PyObject *(*List_GetItem)(PyObject *, ssize_t);
+    ssize_t (*List_Size)(PyObject *);
+    PyObject *(*Tuple_GetItem)(PyObject *, ssize_t);
+    ssize_t (*Tuple_Size)(PyObject *);
+    PyObject *(*Object_CallMethod)(PyObject *, const char *, const char *, ...);
+    int (*Object_IsTrue)(PyObject *);
+    PyObject *(*Long_FromUnsignedLong)(unsigned long);
+    PyObject *(*Float_FromDouble)(double);
+    double (*Float_AsDouble)(PyObject *);
+    PyObject *(*Object_CallFunctionObjArgs)(PyObject *, ...);
+    PyObject *(*Object_GetAttrString)(PyObject *, const char *);
+    PyObject *(*Import_ImportModule)(const char *);
+    int (*Dict_SetItem)(PyObject *, PyObject *, PyObject *);
+    int (*Object_SetAttr)(PyObject *, PyObject *, PyObject *);
+    PyObject *(*Unicode_InternFromString)(const char *);
+    PyObject *output_cache;  /* the name "_output_cache" */
+    PyObject *(*Err_Occurred)(void);
+    void (*Err_Clear)(void);
+    void (*DecRef)(PyObject *);
+    PyObject *None;
+    int ready;
+} py;
+static char runtime_module[512];  /* <package>.fmu_runtime.fmi_slave of this FMU */
+
+#define PY(member, symbol) if (!(*(void **)&py.member = dlsym(RTLD_DEFAULT, symbol))) return;
+
+/* The C API for the direct calls; without all of it (or with SUSPENSION_FMU_DIRECT=0) every
+   call goes through the export library. */
+void load_python_api(const char *resources) {
+    const char *direct = getenv("SUSPENSION_FMU_DIRECT");
+    if (direct && !strcmp(direct, "0")) return;
+    char path[PATH_MAX + 32];
+    snprintf(path, sizeof path, "%s/slavemodule.txt", resources);
+    char *entry = read_file(path);
+    if (!entry) return;
+    entry[strcspn(entry, "\r\n")] = '\0';
+    size_t length = strlen(entry);
+    if (length < 7 || strcmp(entry + length - 6, "_slave")) { free(entry); return; }
+    entry[length - 6] = '\0';  /* the entry module <package>_slave: the package */
+    snprintf(runtime_module, sizeof runtime_module, "%s.fmu_runtime.fmi_slave", entry);
+    free(entry);
+    PY(GILState_Ensure, "PyGILState_Ensure") PY(GILState_Release, "PyGILState_Release")
+    PY(List_New, "PyList_New") PY(List_SetItem, "PyList_SetItem") PY(List_GetItem, "PyList_GetItem")
+    PY(List_Size, "PyList_Size") PY(Long_FromUnsignedLong, "PyLong_FromUnsignedLong")
+    PY(Tuple_GetItem, "PyTuple_GetItem") PY(Tuple_Size, "PyTuple_Size") PY(Object_CallMethod, "PyObject_CallMethod")
+    PY(Object_IsTrue, "PyObject_IsTrue")
+    PY(Float_FromDouble, "PyFloat_FromDouble") PY(Float_AsDouble, "PyFloat_AsDouble")
+    PY(Object_CallFunctionObjArgs, "PyObject_CallFunctionObjArgs")
+    PY(Object_GetAttrString, "PyObject_GetAttrString")
+    PY(Import_ImportModule, "PyImport_ImportModule") PY(Err_Occurred, "PyErr_Occurred") PY(Err_Clear, "PyErr_Clear")
+    PY(Dict_SetItem, "PyDict_SetItem") PY(Object_SetAttr, "PyObject_SetAttr")
+    PY(Unicode_InternFromString, "PyUnicode_InternFromString")
+    PY(DecRef, "Py_DecRef") PY(None, "_Py_NoneStruct")
+    py.ready = 1;
+}
+
+static void forget_prepared(Prepared *prepared, int *count) {
+    for (int i = 0; i < *count; i++) {
+        if (prepared[i].call) py.DecRef(prepared[i].call);
+        free(prepared[i].vr);
+        prepared[i].vr = NULL;
+    }
+    *count = 0;
+}
+
+void release_slave(Instance *self) {
+    if (!py.ready || !self->get_real) return;
+    int gil = py.GILState_Ensure();
+    forget_prepared(self->readers, &self->reader_count);
+    forget_prepared(self->writers, &self->writer_count);
+    py.DecRef(self->slave);
+    py.DecRef(self->get_real);
+    py.DecRef(self->set_real);
+    py.DecRef(self->do_step);
+    py.DecRef(self->log_queue);
+    py.GILState_Release(gil);
+    self->slave = self->get_real = self->set_real = self->do_step = self->log_queue = NULL;
+}
+
+/* The slave the export library has just made in this thread (DeclaredSlave.__init__ leaves it
+   for the runtime's take_latest()): its methods for the direct calls. */
+void take_slave(Instance *self) {
+    release_slave(self);
+    if (!py.ready) return;
+    int gil = py.GILState_Ensure();
+    PyObject *module = py.Import_ImportModule(runtime_module);
+    PyObject *slave = module ? py.Object_CallMethod(module, "take_latest", NULL) : NULL;
+    if (slave && slave != py.None) {
+        self->slave = slave;
+        slave = NULL;  /* kept */
+        self->get_real = py.Object_GetAttrString(self->slave, "get_real");
+        self->set_real = py.Object_GetAttrString(self->slave, "set_real");
+        self->do_step = py.Object_GetAttrString(self->slave, "do_step");
+        self->log_queue = py.Object_GetAttrString(self->slave, "log_queue");
+    }
+    if (!self->get_real || !self->set_real || !self->do_step || !self->log_queue) {
+        if (self->slave) py.DecRef(self->slave);
+        if (self->get_real) py.DecRef(self->get_real);
+        if (self->set_real) py.DecRef(self->set_real);
+        if (self->do_step) py.DecRef(self->do_step);
+        if (self->log_queue) py.DecRef(self->log_queue);
+        self->slave = self->get_real = self->set_real = self->do_step = self->log_queue = NULL;
+    }
+    self->stepped = 0;
+    self->terminated = fmi2False;
+    if (py.Err_Occurred()) py.Err_Clear();
+    if (slave) py.DecRef(slave);
+    if (module) py.DecRef(module);
+    py.GILState_Release(gil);
+}
+
+static PyObject *reference_list(const fmi2ValueReference vr[], size_t n) {
+    PyObject *list = py.List_New((ssize_t)n);
+    for (size_t i = 0; list && i < n; i++) py.List_SetItem(list, (ssize_t)i, py.Long_FromUnsignedLong(vr[i]));
+    return list;
+}
+
+/* The prepared function of a call site (GIL held): remembered, or asked of the model once
+   (prepared_reader or prepared_writer); NULL when the model's get_real or set_real serves it. */
+static PyObject *prepared(Instance *self, Prepared *sites, int *count, const char *method,
+                          const fmi2ValueReference vr[], size_t n) {
+    for (int i = 0; i < *count; i++)
+        if (sites[i].n == n && !memcmp(sites[i].vr, vr, n * sizeof *vr)) return sites[i].call;
+    fmi2ValueReference *copy = *count < PREPARED ? malloc((n ? n : 1) * sizeof *copy) : NULL;
+    if (!copy) return NULL;
+    PyObject *references = reference_list(vr, n);
+    PyObject *call = references ? py.Object_CallMethod(self->slave, method, "(O)", references) : NULL;
+    if (references) py.DecRef(references);
+    if (py.Err_Occurred()) py.Err_Clear();
+    if (call == py.None) { py.DecRef(call); call = NULL; }
+    Prepared *site = &sites[(*count)++];
+    site->n = n;
+    site->vr = memcpy(copy, vr, n * sizeof *vr);
+    site->call = call;
+    return call;
+}
+
+/* The outputs vr in Python; -1 (nothing written, no error left) when it did not go plainly. */
+int direct_get(Instance *self, const fmi2ValueReference vr[], size_t n, fmi2Real value[], int *logged) {
+    int gil = py.GILState_Ensure(), status = -1;
+    PyObject *reader = prepared(self, self->readers, &self->reader_count, "prepared_reader", vr, n);
+    if (reader) {
+        PyObject *result = py.Object_CallFunctionObjArgs(reader, NULL);
+        if (result && py.Tuple_Size(result) == (ssize_t)n) {
+            status = 0;
+            for (size_t i = 0; i < n; i++) value[i] = py.Float_AsDouble(py.Tuple_GetItem(result, (ssize_t)i));
+        }
+        if (result) py.DecRef(result);
+    } else {
+        PyObject *references = reference_list(vr, n);
+        PyObject *result = references ? py.Object_CallFunctionObjArgs(self->get_real, references, NULL) : NULL;
+        if (result && py.List_Size(result) == (ssize_t)n) {
+            status = 0;
+            for (size_t i = 0; i < n; i++) value[i] = py.Float_AsDouble(py.List_GetItem(result, (ssize_t)i));
+        }
+        if (result) py.DecRef(result);
+        if (references) py.DecRef(references);
+    }
+    if (py.Err_Occurred()) { py.Err_Clear(); status = -1; }
+    *logged = py.List_Size(self->log_queue) > 0;
+    py.GILState_Release(gil);
+    return status;
+}
+
+/* The inputs vr in Python: into the dictionary the model's prepared_writer gave for them, under its
+   keys, the model's output cache then cleared (no Python frame: these are most of a step's calls);
+   without a prepared writer, through the model's set_real. */
+int direct_set(Instance *self, const fmi2ValueReference vr[], size_t n, const fmi2Real value[], int *logged) {
+    int gil = py.GILState_Ensure(), status = -1;
+    PyObject *writer = prepared(self, self->writers, &self->writer_count, "prepared_writer", vr, n);
+    if (writer && py.Tuple_Size(writer) == 2) {
+        PyObject *inputs = py.Tuple_GetItem(writer, 0), *keys = py.Tuple_GetItem(writer, 1);
+        status = py.Tuple_Size(keys) == (ssize_t)n ? 0 : -1;
+        for (size_t i = 0; !status && i < n; i++) {
+            PyObject *number = py.Float_FromDouble(value[i]);
+            status = number ? py.Dict_SetItem(inputs, py.Tuple_GetItem(keys, (ssize_t)i), number) : -1;
+            if (number) py.DecRef(number);
+        }
+        if (!status) {
+            if (!py.output_cache) py.output_cache = py.Unicode_InternFromString("_output_cache");
+            status = py.output_cache ? py.Object_SetAttr(self->slave, py.output_cache, py.None) : -1;
+        }
+    } else {
+        PyObject *values = py.List_New((ssize_t)n), *references = values ? reference_list(vr, n) : NULL;
+        for (size_t i = 0; references && i < n; i++)
+            py.List_SetItem(values, (ssize_t)i, py.Float_FromDouble(value[i]));
+        PyObject *result = references ? py.Object_CallFunctionObjArgs(self->set_real, references, values, NULL) : NULL;
+        if (result) { status = 0; py.DecRef(result); }
+        if (references) py.DecRef(references);
+        if (values) py.DecRef(values);
+    }
+    if (py.Err_Occurred()) { py.Err_Clear(); status = -1; }
+    *logged = py.List_Size(self->log_queue) > 0;
+    py.GILState_Release(gil);
+    return status;
+}
+
+/* do_step(t, h) in Python, as pythonfmu's fmi2DoStep: True is fmi2OK, False fmi2Discard with
+   fmi2Terminated; an exception (which the model has logged) fmi2Fatal. */
+fmi2Status direct_step(Instance *self, fmi2Real time, fmi2Real step, int *logged) {
+    int gil = py.GILState_Ensure();
+    PyObject *start = py.Float_FromDouble(time), *size = py.Float_FromDouble(step);
+    PyObject *result = start && size ? py.Object_CallFunctionObjArgs(self->do_step, start, size, NULL) : NULL;
+    int done = result ? py.Object_IsTrue(result) : -1;
+    if (result) py.DecRef(result);
+    if (start) py.DecRef(start);
+    if (size) py.DecRef(size);
+    if (py.Err_Occurred()) { py.Err_Clear(); done = -1; }
+    *logged = py.List_Size(self->log_queue) > 0;
+    py.GILState_Release(gil);
+    self->stepped = 1;
+    if (done == 1) {
+        self->last_successful = time + step;
+        return fmi2OK;
+    }
+    self->last_successful = time;
+    if (done == 0) {
+        self->terminated = fmi2True;
+        return fmi2Discard;
+    }
+    return fmi2Fatal;
+}

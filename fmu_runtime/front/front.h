@@ -1,0 +1,67 @@
+/*
+ * What the three parts of the front library share (every FMU's binary, binaries/linux64/<model>.so):
+ *
+ * - front.c: the FMI 2.0 functions: the state machine (fmi2_states.h), forwarding to pythonfmu's
+ *   export library, the derivative interface, loading.
+ * - interpreter.c: a Python in the process: the host's, the one a standalone FMU carries, or one
+ *   found on the machine; and, when one runs already, what this FMU carries put on its path.
+ *   "Why did my FMU not find Python" is answered there.
+ * - direct.c: the calls of every communication step made straight into the model's Python.
+ *
+ * Everything here is hidden (the library is compiled with -fvisibility=hidden): a host that loads
+ * several FMUs with RTLD_GLOBAL must not bind one FMU's front to another's.
+ */
+#ifndef SUSPENSION_FRONT_H
+#define SUSPENSION_FRONT_H
+
+#include <limits.h>
+#include <stddef.h>
+
+#include "fmi2Functions.h"
+
+#define MESSAGE_SIZE 4096
+#define PREPARED 24 /* call sites remembered per instance and direction */
+
+/* A call site: its value references and the function the model prepared for them (NULL: the
+   model's get_real or set_real serves them). */
+typedef struct {
+    size_t n;
+    fmi2ValueReference *vr; /* its own copy */
+    void *call;
+} Prepared;
+
+/* One instance: pythonfmu's component, its FMI state and what the front needs to log for it. */
+typedef struct {
+    fmi2Component inner;
+    fmi2CallbackLogger logger;
+    fmi2ComponentEnvironment environment;
+    char name[256];
+    int state;                 /* fmi2_states.h */
+    int inner_released;        /* the export library answered fmi2Fatal: pythonfmu has released its Python
+                                  objects already, and freeing them again would crash the host */
+    int initialized;           /* fmi2ExitInitializationMode has succeeded since the last reset */
+    void *slave, *get_real, *set_real, *do_step, *log_queue; /* the Python slave, its methods and log, or NULL */
+    int stepped;               /* a step was taken directly: the two statuses below are the front's */
+    fmi2Real last_successful;  /* fmi2LastSuccessfulTime */
+    fmi2Boolean terminated;    /* fmi2Terminated: the model asked to end the run */
+    Prepared readers[PREPARED], writers[PREPARED];
+    int reader_count, writer_count;
+} Instance;
+
+/* front.c */
+void copy_text(char *target, size_t size, const char *source);
+char *read_file(const char *path);
+void log_message(const Instance *self, fmi2Status status, const char *message);
+
+/* interpreter.c: 0, or the status (fmi2Error, fmi2Fatal) with the reason in error. */
+fmi2Status ensure_python(const char *resources, char *error, size_t size);
+
+/* direct.c */
+void load_python_api(const char *resources);
+void take_slave(Instance *self);
+void release_slave(Instance *self);
+int direct_get(Instance *self, const fmi2ValueReference vr[], size_t n, fmi2Real value[], int *logged);
+int direct_set(Instance *self, const fmi2ValueReference vr[], size_t n, const fmi2Real value[], int *logged);
+fmi2Status direct_step(Instance *self, fmi2Real time, fmi2Real step, int *logged);
+
+#endif
