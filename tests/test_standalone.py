@@ -10,6 +10,7 @@ the bundled runtime is not loaded at all.
 
 from __future__ import annotations
 
+import itertools
 import re
 import shutil
 import subprocess
@@ -70,6 +71,70 @@ def test_four_standalone_fmus_in_one_c_process_are_the_masters_jacobi(system, c_
     master = simulate(system, configuration, stop_time=1.0, coupling="jacobi")
     assert_within_peak(result, np.column_stack([master["time"], *(master[c] for c in columns)]), TOLERANCE,
                        configuration, ["time", *columns])
+
+
+def _reordered(plan: list[str], order: list[str]) -> list[str]:
+    """The C host's plan with its fmu lines (the order of loading and instantiation) in ``order``."""
+    fmus = {line.split()[1]: line for line in plan if line.startswith("fmu ")}
+    rest = [line for line in plan if not line.startswith("fmu ")]
+    return [*(fmus[name] for name in order), *rest]
+
+
+@pytest.fixture(scope="module")
+def quarter_car_jacobi(system, standalone):
+    """The quarter car's four standalone FMUs in the C host's plan, and the master's Jacobi to 0.2 s."""
+    configured = configuration_plan(system, "thesis-ch4-initial")
+    fmus = {name: standalone / Path(path).name for name, path in configured["fmus"].items()}
+    plan, columns = jacobi_plan(configured, 0.2, fmus=fmus)
+    master = simulate(system, "thesis-ch4-initial", stop_time=0.2, coupling="jacobi")
+    return plan, np.column_stack([master["time"], *(master[c] for c in columns)]), ["time", *columns]
+
+
+@pytest.mark.parametrize("order", list(itertools.permutations(["road", "plant", "actuator", "controller"])),
+                         ids="-".join)
+def test_the_standalone_quarter_car_runs_in_every_load_order(c_host, no_python, quarter_car_jacobi, tmp_path, order):
+    """Finding 4: with the controller first, its runtime (without numpy) became the process's
+    Python and the road failed "No module named 'numpy'". Whichever comes first, every later FMU
+    finds the packages it carries."""
+    plan, expected, columns = quarter_car_jacobi
+    done, result = run_host(c_host, _reordered(plan, list(order)), tmp_path, BARE, no_python)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert_within_peak(result, expected, TOLERANCE, " then ".join(order), columns)
+
+
+def test_the_whole_cars_ten_standalone_instances_run_with_the_controllers_first(system, c_host, no_python, standalone,
+                                                                                tmp_path):
+    configuration = "full-car-thesis-ch4-optimised"
+    configured = configuration_plan(system, configuration)
+    fmus = {name: standalone / Path(path).name for name, path in configured["fmus"].items()}
+    plan, columns = jacobi_plan(configured, 0.2, fmus=fmus)
+    controllers_first = sorted(fmus, key=lambda name: (not name.startswith("controller"), name))
+    done, result = run_host(c_host, _reordered(plan, controllers_first), tmp_path, BARE, no_python)
+    assert done.returncode == 0, done.stderr[-3000:]
+    master = simulate(system, configuration, stop_time=0.2, coupling="jacobi")
+    assert_within_peak(result, np.column_stack([master["time"], *(master[c] for c in columns)]), TOLERANCE,
+                       configuration, ["time", *columns])
+
+
+def test_a_standalone_fmu_refuses_a_python_of_another_minor_version_that_another_fmu_started(
+        c_host, no_python, standalone, tmp_path):
+    """A runtime of another minor version started first (here: the standalone FMU's record of its
+    version edited to 3.99, as an FMU built by another Python would say): the second FMU is refused
+    with fmi2Error naming both versions, and the host lives."""
+    other = tmp_path / "other"
+    with zipfile.ZipFile(standalone / "RoadProfile.fmu") as fmu:
+        fmu.extractall(other)
+    for path in other.rglob("*.so*"):
+        path.chmod(0o755)
+    record = other / "resources" / "python" / "runtime.txt"
+    record.write_text(re.sub(r"version=3\.\d+", "version=3.99", record.read_text()))
+    plan = [f"fmu first {standalone / 'LinearActuator.fmu'}", f"fmu second {other}", "step 0.001", "stop 0.01"]
+    done, _ = run_host(c_host, plan, tmp_path, BARE, no_python)
+    assert done.returncode == 1, done.stderr
+    version = f"{sys.version_info.major}.{sys.version_info.minor}"
+    assert "(status 3)" in done.stderr and "this FMU carries Python 3.99" in done.stderr, done.stderr
+    assert f"the process runs Python {version} already, the Python {version} carried by the standalone FMU" in \
+        done.stderr, done.stderr
 
 
 def test_a_standalone_fmu_moved_after_unpacking_still_runs(c_host, no_python, standalone, tmp_path):

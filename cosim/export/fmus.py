@@ -187,6 +187,7 @@ def derivative_table(slave) -> str:
         else:
             names = list(declaration.derivatives) or [derivative_name(declaration.name, k)
                                                       for k in range(1, DERIVATIVE_ORDER + 1)]
+        names = [*names, *[""] * DERIVATIVE_ORDER][:DERIVATIVE_ORDER]  # a line always has both orders
         orders = [str(reference[n]) if n in reference else "-" for n in names]
         if any(o != "-" for o in orders):
             lines.append(f"{declaration.causality} {reference[declaration.name]} {' '.join(orders)}")

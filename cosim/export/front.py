@@ -62,11 +62,12 @@ def interpreter_record(python: str | os.PathLike = sys.executable, requirements:
     return "".join(f"{key}={fields[key]}\n" for key in ("executable", "library", "home", "path", "version"))
 
 
-def compile_front(destination: Path) -> Path:
-    """The front library, compiled with the system's C compiler against fmpy's FMI 2.0 headers."""
+def compile_front(destination: Path, flags: tuple[str, ...] = ()) -> Path:
+    """The front library, compiled with the system's C compiler against fmpy's FMI 2.0 headers
+    (``flags``: more of the compiler's, such as the tests' sanitizers)."""
     compiler = os.environ.get("CC", "gcc")
     target = destination / "front.so"
-    command = [compiler, "-O2", "-Wall", "-Wno-format-truncation", "-shared", "-fPIC", "-fvisibility=hidden",
+    command = [compiler, "-O2", "-Wall", "-Wno-format-truncation", "-shared", "-fPIC", "-fvisibility=hidden", *flags,
                f"-I{Path(fmpy.__file__).parent / 'c-code'}", *map(str, FRONT_SOURCES), "-o", str(target), "-ldl",
                "-lpthread"]
     try:

@@ -19,7 +19,8 @@
     the library and version, as paths relative to ``resources/python``.
 
 Nothing of the build machine's paths is written: the front library resolves everything from where
-the FMU was unpacked. :func:`oldest_glibc` reads the newest GLIBC symbol version any of the binaries
+the FMU was unpacked, and the binaries' RUNPATH and compiled-in prefix are rewritten in place, each
+to a path of the same length (:func:`_scrubbed`; a distribution's ``/usr`` is left as it is). :func:`oldest_glibc` reads the newest GLIBC symbol version any of the binaries
 asks for, which the FMU's description states. The C++ runtime (libstdc++, libgcc_s) that pythonfmu's
 export library needs is not carried: every system with a C++ tool has it, and a second copy in a
 process is a hazard.
@@ -35,6 +36,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from cosim.errors import ConfigurationError
+from cosim.export.elf import ElfError, runpaths, set_runpath
 
 # What the standard library keeps out (folders, anywhere below it) and the lib-dynload modules left out.
 STDLIB_EXCLUDED = {"site-packages", "test", "tests", "idlelib", "tkinter", "turtledemo", "ensurepip", "lib2to3",
@@ -147,16 +149,45 @@ def _relocated_text(path: Path, staging: Path) -> Path:
     return target
 
 
+SYSTEM_PREFIXES = ("/usr", "/usr/local", "/")  # a distribution's: every machine has them, nothing to hide
+
+
+def neutral_prefix(prefix: str) -> str:
+    """What the build's ``prefix`` is written as in the binaries: a path of the same length that
+    names nothing (``/____________________/3.11.7``). Its last component stays, because the
+    linker shares the tails of equal strings: PY_VERSION ("3.11.7") is the tail of pyenv's
+    prefix in libpython, and overwriting it would leave ``sys.version`` without its number."""
+    head, _, last = prefix.rstrip("/").rpartition("/")
+    return f"/{'_' * (len(head) - 1)}/{last}" if len(head) > 1 else prefix
+
+
 def _scrubbed(path: Path) -> Path:
-    """``path`` with every occurrence of the build interpreter's prefix overwritten in place by
-    "$ORIGIN" and NULs, the same length: the RUNPATH of the interpreter's own binaries (which pyenv
-    points at its prefix) then names the binary's own folder, and libpython's compiled-in default
-    prefix, which the front library never lets it use (it always sets PYTHONHOME), names nothing of
-    the build machine."""
-    prefix = sysconfig.get_config_var("prefix").encode()
-    data = path.read_bytes()
-    if prefix in data:
-        path.write_bytes(data.replace(prefix, b"$ORIGIN".ljust(len(prefix), b"\0")))
+    """``path`` without the build interpreter's prefix, edited in place and never in length: its
+    RUNPATH (which pyenv points at its prefix, and which the front library does not need: it loads
+    the libraries a runtime needs itself, libraries.txt) becomes "$ORIGIN", and every other
+    occurrence of the prefix (libpython's compiled-in default, which the front library never
+    lets it use: it always sets PYTHONHOME) the same-length :func:`neutral_prefix`. A
+    distribution's prefix (``/usr``) is every machine's: nothing of it is rewritten.
+
+    Raises:
+        ConfigurationError: for a binary whose RUNPATH names the prefix but is too short for
+            "$ORIGIN" (an interpreter this build cannot relocate).
+    """
+    prefix = sysconfig.get_config_var("prefix").rstrip("/") or "/"
+    if prefix in SYSTEM_PREFIXES:
+        return path
+    data = bytearray(path.read_bytes())
+    size = len(data)
+    try:
+        if any(entry.startswith(prefix) for entry in runpaths(bytes(data))):
+            set_runpath(data, "$ORIGIN")
+    except ElfError as error:
+        raise ConfigurationError(f"cannot relocate {path.name} of the Python at {prefix}: {error}; build the "
+                                 "standalone FMUs with a Python installed under a longer prefix (pyenv's)") from None
+    data = data.replace(prefix.encode(), neutral_prefix(prefix).encode())
+    if len(data) != size:  # an in-place edit that moved anything would corrupt the binary
+        raise ConfigurationError(f"relocating {path.name} changed its length ({size} -> {len(data)} bytes)")
+    path.write_bytes(bytes(data))
     return path
 
 

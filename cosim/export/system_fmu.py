@@ -39,10 +39,11 @@ MODEL = SYSTEM_MODEL
 SOURCES = tuple(Path(__file__).with_name(name) for name in ("system_fmu.c", "system_plan.c", "system_plan.h"))
 
 
-def compile_system(destination: Path) -> Path:
-    """The system FMU's binary: its front and the step engine, compiled with the system's C compiler."""
+def compile_system(destination: Path, flags: tuple[str, ...] = ()) -> Path:
+    """The system FMU's binary: its front and the step engine, compiled with the system's C compiler
+    (``flags``: more of the compiler's, such as the tests' sanitizers)."""
     target = destination / f"{MODEL}.so"
-    command = ["gcc", "-O2", "-Wall", "-Wno-format-truncation", "-shared", "-fPIC", "-fvisibility=hidden",
+    command = ["gcc", "-O2", "-Wall", "-Wno-format-truncation", "-shared", "-fPIC", "-fvisibility=hidden", *flags,
                f"-I{Path(fmpy.__file__).parent / 'c-code'}", f"-I{HEADER.parent}", f"-I{FRONT_FOLDER}",
                *(str(path) for path in SOURCES if path.suffix == ".c"), str(ENGINE_SOURCE), "-o", str(target), "-ldl",
                "-lm"]
