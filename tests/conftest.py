@@ -165,6 +165,17 @@ def hiding(folders=(), files=()) -> list[str]:
     return ["unshare", "-m", "sh", "-c", " && ".join([*mounts, 'exec "$@"']), "hiding"]
 
 
+def the_build() -> list[Path]:
+    """The folders of the build's interpreter, to hide for "another machine": the project's venv,
+    and its base interpreter's prefix unless that is a distribution's (``/usr``: the system the
+    namespace itself needs; Debian's Python is then hidden, where a test wants it, with
+    every_python's files)."""
+    from cosim.export.standalone import SYSTEM_PREFIXES
+
+    base = sys.base_prefix.rstrip("/") or "/"
+    return [REPOSITORY / ".venv", *([] if base in SYSTEM_PREFIXES else [Path(base)])]
+
+
 def every_python() -> tuple[list[Path], list[Path]]:
     """(folders, files) holding every Python of this machine: pyenv's, the project's venv, Debian's
     (its executables, its library folders and libpython)."""

@@ -18,13 +18,13 @@ from pathlib import Path
 import pytest
 
 from conftest import (BARE, FMUS, MODELS, REPOSITORY, TOLERANCE, apt_install, assert_within_peak, cross_check_plan,
-                      every_python, hiding, needs_namespaces, run_host)
+                      every_python, hiding, needs_namespaces, run_host, the_build)
 from cosim import __version__
 from cosim.export.cross_check import folder
 
 DEBIAN = Path("/usr/bin/python3")
 OTHER_MINOR = "3.12"  # pyenv has 3.10, 3.12 and 3.13 here; the build is 3.11
-THE_BUILDS = [REPOSITORY / ".venv", Path(sys.base_prefix)]  # the build's venv and its base interpreter
+THE_BUILDS = the_build()  # the build's venv and its base interpreter (unless that is Debian's own)
 
 
 @pytest.fixture(scope="session")

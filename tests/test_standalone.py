@@ -186,12 +186,15 @@ def test_fmpy_validates_each_standalone_fmu_and_it_says_what_it_needs(standalone
                  if name.endswith(".txt") and name.startswith("resources/") and "/python/lib/" not in name}
     assert 'needsExecutionTool="false"' in description
     assert re.search(r"Standalone: carries CPython 3\.\d+\.\d+.*linux64, glibc 2\.\d+ or newer", description)
-    build_paths = [str(REPOSITORY), sys.base_prefix, sys.prefix, str(Path.home())]
+    from cosim.export.standalone import SYSTEM_PREFIXES
+
+    prefixes = [p for p in (sys.base_prefix, sys.prefix) if p.rstrip("/") not in SYSTEM_PREFIXES]  # /usr: everyone's
+    build_paths = [str(REPOSITORY), *prefixes, str(Path.home())]
     for name, text in texts.items():  # interpreter.txt, runtime.txt, libraries.txt, requirements ...
         assert not any(path in text for path in build_paths), (name, text)
     with zipfile.ZipFile(fmu) as archive:  # nor in any file at all, binaries included
         named = [name for name in archive.namelist()
-                 if any(path.encode() in archive.read(name) for path in (str(REPOSITORY), sys.base_prefix))]
+                 if any(path.encode() in archive.read(name) for path in (str(REPOSITORY), *prefixes[:1]))]
     assert named == [], named[:5]
     assert fmu.stat().st_size < SIZE_LIMIT, f"{model}: {fmu.stat().st_size / 1e6:.1f} MB"
 
