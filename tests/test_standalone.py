@@ -214,3 +214,63 @@ def test_the_standalone_ssp_runs_its_configurations(standalone):
     with load_system(standalone / "ActiveSuspension.ssp") as system:
         result = simulate(system, "thesis-ch4-initial", stop_time=0.3)
     assert shutil.which("true") and result["plant.body.z"][-1] > 0.0
+
+
+DEBIAN = Path("/usr/bin/python3")
+BUILD_ONE = """
+import sys, tempfile
+from pathlib import Path
+from cosim.export.components import COMPONENTS
+from cosim.export.fmus import build_fmu
+from cosim.export.front import compile_front
+from cosim.export.standalone import python_runtime
+staging = Path(tempfile.mkdtemp())
+component = next(c for c in COMPONENTS if c.model == sys.argv[2])
+print(build_fmu(component, Path(sys.argv[1]), compile_front(staging), progress=print, runtime=python_runtime(staging)))
+"""
+
+
+@pytest.fixture(scope="module")
+def debian_standalone(tmp_path_factory) -> Path:
+    """The standalone QuarterCar built by Debian's own /usr/bin/python3 (prefix /usr, shorter than
+    "$ORIGIN", and a shared libpython under /usr/lib): from a venv of it with the build's packages
+    at the build's versions. python3-venv (its ensurepip) is installed with apt-get where the venv
+    cannot be made: the test is about the distribution's interpreter, as a Debian user has it."""
+    from importlib import metadata
+
+    from conftest import apt_install
+
+    if not DEBIAN.is_file():
+        pytest.fail(f"no {DEBIAN}: the distribution's Python is what this test builds with")
+    root = tmp_path_factory.mktemp("debian") / "venv"
+    if subprocess.run([str(DEBIAN), "-m", "venv", str(root)], capture_output=True).returncode:
+        apt_install("python3-venv")
+        subprocess.run([str(DEBIAN), "-m", "venv", str(root)], check=True, capture_output=True)
+    packages = [f"{name}=={metadata.version(name)}" for name in ("numpy", "fmpy", "pythonfmu", "lxml", "scipy", "tqdm")]
+    done = subprocess.run([str(root / "bin" / "pip"), "install", "--quiet", "--disable-pip-version-check", *packages],
+                          capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr[-2000:]
+    destination = root.parent / "fmus"
+    done = subprocess.run([str(root / "bin" / "python"), "-c", BUILD_ONE, str(destination), "QuarterCar"],
+                          capture_output=True, text=True, timeout=600, cwd=root.parent,
+                          env={**BARE, "PYTHONPATH": str(REPOSITORY)})
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-3000:]
+    return destination / "QuarterCar.fmu"
+
+
+def test_a_standalone_fmu_built_by_debians_python_runs_where_there_is_no_python(c_host, debian_standalone, tmp_path):
+    """Finding 5: the relocation wrote "$ORIGIN" over the 4-byte prefix /usr, shifting every
+    binary it touched, and the FMU crashed its host. Now nothing of /usr is rewritten (the front
+    library sets PYTHONHOME; the binaries' search paths name only system folders) and no edit
+    changes a file's length."""
+    needs_namespaces()
+    with zipfile.ZipFile(debian_standalone) as fmu:
+        description = fmu.read("modelDescription.xml").decode()
+        runtime = fmu.read("resources/python/runtime.txt").decode()
+    assert "version=3.11" in runtime and re.search(r"carries CPython 3\.11\.\d+", description), runtime
+    folders, files = every_python()
+    wrapper = hiding([*folders, debian_standalone.parent.parent / "venv"], files)
+    plan, expected, columns = cross_check_plan("QuarterCar", debian_standalone)
+    done, result = run_host(c_host, plan, tmp_path, BARE, wrapper)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert_within_peak(result, expected, TOLERANCE, "QuarterCar built by Debian's Python", columns)

@@ -1,0 +1,84 @@
+"""Memory in a C host: valgrind (Debian's package) over one instantiate / run / free cycle (issue 40).
+
+One cycle of a component FMU (QuarterCar over the start of its cross-check inputs) and one of the
+system FMU (its four inner FMUs loaded, run and unloaded) in the C host of tests/hosts, run by
+valgrind's memcheck from a bare environment: no block that valgrind reports "definitely lost" was
+allocated through the project's binaries (the front library, the system FMU) or libpython (the
+models' Python), and no invalid read or write happens in them. The dynamic loader's own reports
+(strncmp of ld.so, which valgrind flags on every dlopen) name none of them. The growth over 200
+cycles in one process is benchmarks/system_fmu_memory.py's.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+
+import pytest
+from fmpy import read_model_description
+
+from conftest import BARE, FMUS, REPOSITORY, compile_c, cross_check_plan
+
+OURS = re.compile(r"\(in [^)]*(/binaries/linux64/(?!pythonfmu-export)[^)]*\.so|libpython3[^)]*)\)")
+
+
+@pytest.fixture(scope="module")
+def valgrind() -> str:
+    """valgrind, installed from Debian's packages where it is missing (the test's tool)."""
+    if shutil.which("valgrind") is None:
+        try:
+            from conftest import apt_install
+
+            apt_install("valgrind")
+        except BaseException as error:  # pytest.fail of apt_install: no root or no package here
+            pytest.skip(f"valgrind (Debian's package) cannot be had here: {error}")
+    return shutil.which("valgrind")
+
+
+@pytest.fixture(scope="module")
+def debug_host(tmp_path_factory):
+    """The C host with debugging information, for valgrind's stacks."""
+    return compile_c(REPOSITORY / "tests" / "hosts" / "fmi_host.c", tmp_path_factory.mktemp("host") / "fmi_host",
+                     "-g", "-ldl", "-lz", "-lm")
+
+
+def memcheck(valgrind: str, host, plan: list[str], folder) -> dict:
+    """valgrind's records of one run of the C host on ``plan``: the text of each loss record and
+    error, and the summary's definitely lost bytes."""
+    (folder / "plan.txt").write_text("\n".join(plan) + "\n")
+    done = subprocess.run([valgrind, "--leak-check=full", "--show-leak-kinds=definite", "--num-callers=60",
+                           str(host), str(folder / "plan.txt"), str(folder / "result.csv")], capture_output=True,
+                          text=True, env=BARE, timeout=900, cwd=folder)
+    assert "LEAK SUMMARY" in done.stderr or "All heap blocks were freed" in done.stderr, done.stderr[-3000:]
+    assert done.returncode == 0, done.stderr[-3000:]
+    records = re.split(r"\n==\d+== \n", done.stderr)
+    lost = re.search(r"definitely lost: ([\d,]+) bytes in ([\d,]+) blocks", done.stderr)
+    return {"lost": [r for r in records if "definitely lost in loss record" in r],
+            "errors": [r for r in records if re.search(r"Invalid (read|write)|uninitialised", r)],
+            "definitely lost": lost[0] if lost else "0 bytes in 0 blocks"}
+
+
+def assert_none_of_ours(report: dict, label: str) -> None:
+    ours = [r for r in report["lost"] if OURS.search(r)]
+    assert not ours, f"{label}: definitely lost through our code:\n" + "\n\n".join(ours[:3])
+    bad = [r for r in report["errors"] if OURS.search(r)]
+    assert not bad, f"{label}: memory errors in our code:\n" + "\n\n".join(bad[:3])
+
+
+def test_one_cycle_of_a_component_fmu_loses_nothing_through_our_code(valgrind, debug_host, tmp_path):
+    plan, _, _ = cross_check_plan("QuarterCar", FMUS / "QuarterCar.fmu")
+    plan = [line if not line.startswith("stop ") else "stop 0.05" for line in plan]
+    report = memcheck(valgrind, debug_host, plan, tmp_path)
+    print(f"QuarterCar: {report['definitely lost']} definitely lost, {len(report['lost'])} records")
+    assert_none_of_ours(report, "QuarterCar")
+
+
+def test_one_cycle_of_the_system_fmu_loses_nothing_through_our_code(valgrind, debug_host, tmp_path):
+    fmu = FMUS / "ActiveSuspensionSystem.fmu"
+    vr = {v.name: v.valueReference for v in read_model_description(str(fmu)).modelVariables}
+    plan = [f"fmu sys {fmu}", "step 0.001", "stop 0.05", f"output sys {vr['plant.body.a']}",
+            f"output sys {vr['controller.current']}"]
+    report = memcheck(valgrind, debug_host, plan, tmp_path)
+    print(f"system FMU: {report['definitely lost']} definitely lost, {len(report['lost'])} records")
+    assert_none_of_ours(report, "system FMU")
