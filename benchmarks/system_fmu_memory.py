@@ -3,7 +3,9 @@
 Each cycle: the FMU's library loaded, fmi2Instantiate, initialisation, 100 communication steps of
 1 ms, fmi2Terminate, fmi2FreeInstance (and the library unloaded, as fmpy's FMU2Slave does) of
 fmus/ActiveSuspensionSystem.fmu, alternating the configuration. Prints the resident memory after
-cycles 1, 10, 50, 100, 150 and 200 and the growth per cycle over the last 150 (target: flat).
+cycles 1, 10, 50, 100, 150 and 200 and the growth per cycle over the last 150 (target: flat), then
+the growth of one component FMU's cycle through its front library and through pythonfmu's export
+library alone (what is pythonfmu's own).
 ``--fuzz N`` then runs N call sequences of the state-machine fuzzer (tests/hosts/fmi_fuzz.c) on
 every shipped FMU and the system FMU under the sanitizers, and prints each call's count of each
 status. Linux (reads /proc/self/statm). Run:
@@ -64,6 +66,33 @@ def cycles(count: int) -> None:
         print(f"growth from cycle {first} to {count}: {growth:.1f} kB a cycle")
 
 
+def component_growth(binary: str, count: int = 400) -> float:
+    """kB a cycle of QuarterCar's instantiate / run / free, its library kept loaded, through
+    ``binary``: its front library, or pythonfmu's export library alone (which the front wraps)."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    path = REPOSITORY / "fmus" / "QuarterCar.fmu"
+    description = read_model_description(str(path))
+    with tempfile.TemporaryDirectory() as folder:
+        fmu = FMU2Slave(guid=description.guid, unzipDirectory=extract(str(path), folder), modelIdentifier=binary,
+                        instanceName="car")
+        memory = []
+        for cycle in range(count):
+            fmu.instantiate()
+            fmu.setupExperiment(startTime=0.0)
+            fmu.enterInitializationMode()
+            fmu.exitInitializationMode()
+            for k in range(100):
+                fmu.doStep(k * 1e-3, 1e-3)
+            fmu.terminate()
+            fmu.fmi2FreeInstance(fmu.component)
+            gc.collect()
+            if cycle in (count // 4, count - 1):
+                memory.append(resident_mb())
+    return (memory[1] - memory[0]) / (count - 1 - count // 4) * 1e3
+
+
 def fuzz(count: int) -> None:
     from test_state_machine import SANITIZERS, fuzz_plan, run_fuzzer, statuses, unpacked
     from conftest import FMUS, MODELS, REPOSITORY as ROOT, compile_c
@@ -98,8 +127,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cycles", type=int, default=200)
     parser.add_argument("--fuzz", type=int, default=0, help="call sequences per FMU for the fuzzer (0: none)")
+    parser.add_argument("--component", help=argparse.SUPPRESS)  # one measurement of component_growth
     arguments = parser.parse_args()
+    if arguments.component:
+        print(f"{component_growth(arguments.component):.2f}")
+        return
     cycles(arguments.cycles)
+    # where a cycle's growth comes from: the same cycle of one component FMU through its front
+    # library and through pythonfmu's export library alone, each in a process of its own
+    for binary in ("QuarterCar", "pythonfmu-export"):
+        growth = subprocess.run([sys.executable, __file__, "--component", binary], capture_output=True, text=True)
+        print(f"QuarterCar through {binary + '.so':22s}: {growth.stdout.strip()} kB a cycle")
     if arguments.fuzz:
         fuzz(arguments.fuzz)
 
