@@ -324,3 +324,77 @@ def test_outputs_read_in_initialization_mode_are_the_initial_values(system, tmp_
         master = simulate(system, None, overrides, stop_time=0.01)
         assert values == [float(master[n][0]) for n in names], (height, values)
         assert values[0] != 0.0 and values[1] != 0.0
+
+
+PLAN = "resources/plans/thesis-ch4-optimised/taylor2.txt"
+
+
+def _first(lines: list[str], record: str) -> int:
+    return next(i for i, line in enumerate(lines) if line.startswith(record + " "))
+
+
+def _call_fmu(lines, i):  # "call KIND FMU N ...": an FMU index the plan does not have
+    words = lines[i].split()
+    words[2] = "99"
+    return " ".join(words)
+
+
+@pytest.mark.parametrize("record, edit, problem", [
+    ("call", _call_fmu, "the FMU index is not one of the plan's FMUs"),
+    ("column", lambda lines, i: "column 100000 " + " ".join(lines[i].split()[2:]), "the slot in the row"),
+    ("bind", lambda lines, i: "bind 99999 " + " ".join(lines[i].split()[2:]), "among its variables"),
+    ("width", lambda lines, i: "", "comes before the width"),
+    ("road", lambda lines, i: "road 1 2 3", "expected five row slots"),
+    ("jacobi", lambda lines, i: "gauss 1", "unknown record"),
+], ids=["fmu-index", "slot", "system-vr", "no-width", "short-road", "unknown"])
+def test_a_plan_the_reader_cannot_take_is_an_error_naming_its_line(built, tmp_path, record, edit, problem):
+    """The plan reader checks every count and index: an edited plan is fmi2Error at
+    fmi2ExitInitializationMode, with the file and line, and the host lives."""
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+
+    folder = tmp_path / "system"
+    with zipfile.ZipFile(SYSTEM_FMU) as archive:
+        archive.extractall(folder)
+    plan = folder / PLAN
+    lines = plan.read_text().splitlines()
+    index = _first(lines, record)
+    lines[index] = edit(lines, index)
+    plan.write_text("\n".join(lines) + "\n")
+    messages = []
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, category, text: messages.append(text.decode()))
+    description = read_model_description(str(SYSTEM_FMU))
+    fmu = FMU2Slave(guid=description.guid, unzipDirectory=str(folder),
+                    modelIdentifier=description.coSimulation.modelIdentifier, instanceName="system")
+    fmu.instantiate(callbacks=callbacks)
+    try:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        with pytest.raises(FMICallException, match="status 3"):
+            fmu.exitInitializationMode()
+    finally:
+        fmu.freeInstance()
+    expected = f"{PLAN.removeprefix('resources/')}, line {index + 1}: " if record != "width" else ""
+    assert any(expected in m and problem in m for m in messages), messages
+
+
+def test_a_system_fmu_whose_variables_cannot_be_read_is_not_instantiated(built, tmp_path):
+    from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+
+    folder = tmp_path / "system"
+    with zipfile.ZipFile(SYSTEM_FMU) as archive:
+        archive.extractall(folder)
+    variables = folder / "resources" / "variables.txt"
+    variables.write_text(variables.read_text().replace("\n1 ", "\n0 ", 1))  # value reference 0 twice
+    messages = []
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, category, text: messages.append(
+        (status, text.decode())))
+    description = read_model_description(str(SYSTEM_FMU))
+    fmu = FMU2Slave(guid=description.guid, unzipDirectory=str(folder),
+                    modelIdentifier=description.coSimulation.modelIdentifier, instanceName="system")
+    with pytest.raises(Exception, match="Failed to instantiate"):  # fmpy raises a plain Exception here
+        fmu.instantiate(callbacks=callbacks)
+    assert messages and messages[0][0] == 4 and "variables.txt, line 2: value reference 0 given twice" in \
+        messages[0][1], messages
