@@ -144,6 +144,38 @@ def test_the_fuzzer_finds_a_state_machine_that_lets_an_illegal_call_through(buil
     assert again.returncode == 1 and "<- here" in again.stdout  # the printed sequence replays the failure
 
 
+class Slave:
+    """An FMU under fmpy's low-level API (FMU2Slave), as a tool drives it: ``fmu``, the value
+    references by name, and the messages it logged as (status, text)."""
+
+    def __init__(self, fmu: Path, folder: Path, name: str = "tool", unpacked: bool = False):
+        from fmpy import extract
+        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+
+        description = read_model_description(str(fmu))
+        self.vr = {v.name: v.valueReference for v in description.modelVariables}
+        self.messages: list[tuple[int, str]] = []
+        self.callbacks = fmi2CallbackFunctions()  # kept: the FMU calls it for as long as it lives
+        self.callbacks.logger = fmi2CallbackLoggerTYPE(
+            lambda env, instance, status, category, text: self.messages.append((status, text.decode())))
+        self.fmu = FMU2Slave(guid=description.guid, unzipDirectory=str(folder) if unpacked else
+                             extract(str(fmu), str(folder)), modelIdentifier=description.coSimulation.modelIdentifier,
+                             instanceName=name)
+
+    def instantiate(self) -> "Slave":
+        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
+        return self
+
+    def texts(self, status: int | None = None) -> list[str]:
+        return [text for s, text in self.messages if status is None or s == status]
+
+
+def _unpacked_system(folder: Path) -> Path:
+    with zipfile.ZipFile(SYSTEM_FMU) as archive:
+        archive.extractall(folder)
+    return folder
+
+
 # -- the findings ------------------------------------------------------------------------------------
 
 LOW_LEVEL = r'''
@@ -213,24 +245,16 @@ def test_a_tool_that_steps_after_terminate_gets_an_error_and_reset_runs_again_bi
 
 def test_a_component_fmu_refuses_a_step_before_initialisation_and_after_terminate(built, tmp_path):
     """Finding 3: QuarterCar answered fmi2OK to each of these."""
-    from fmpy import extract
     from fmpy.fmi1 import FMICallException
-    from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 
     from cosim.runtime.instance import release_library_state
 
-    messages = []
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, category, text: messages.append(text.decode()))
-    description = read_model_description(str(FMUS / "QuarterCar.fmu"))
-    fmu = FMU2Slave(guid=description.guid, unzipDirectory=extract(str(FMUS / "QuarterCar.fmu"), str(tmp_path / "q")),
-                    modelIdentifier="QuarterCar", instanceName="car")
-    fmu.instantiate(callbacks=callbacks, loggingOn=True)
+    car = Slave(FMUS / "QuarterCar.fmu", tmp_path / "q", "car").instantiate()
+    fmu = car.fmu
     try:
-        for call, state in ((lambda: fmu.doStep(0.0, 1e-3), "instantiated"),):
-            with pytest.raises(FMICallException, match="status 3"):
-                call()
-            assert f"car: fmi2DoStep: illegal call sequence: the instance is in state {state}" in messages[-1]
+        with pytest.raises(FMICallException, match="status 3"):
+            fmu.doStep(0.0, 1e-3)
+        assert "car: fmi2DoStep: illegal call sequence: the instance is in state instantiated" in car.texts()[-1]
         fmu.reset()
         fmu.setupExperiment(startTime=0.0)
         fmu.enterInitializationMode()
@@ -238,7 +262,7 @@ def test_a_component_fmu_refuses_a_step_before_initialisation_and_after_terminat
         with pytest.raises(FMICallException, match="status 3"):
             fmu.exitInitializationMode()
         assert "fmi2ExitInitializationMode: illegal call sequence: the instance is in state step complete" in \
-            messages[-1]
+            car.texts()[-1]
         fmu.reset()
         fmu.setupExperiment(startTime=0.0)
         fmu.enterInitializationMode()
@@ -247,8 +271,8 @@ def test_a_component_fmu_refuses_a_step_before_initialisation_and_after_terminat
         fmu.terminate()
         with pytest.raises(FMICallException, match="status 3"):
             fmu.doStep(1e-3, 1e-3)
-        assert "fmi2DoStep: illegal call sequence: the instance is in state terminated" in messages[-1]
-        assert "FMI 2.0 allows fmi2DoStep in step complete" in messages[-1]
+        assert "fmi2DoStep: illegal call sequence: the instance is in state terminated" in car.texts()[-1]
+        assert "FMI 2.0 allows fmi2DoStep in step complete" in car.texts()[-1]
     finally:
         release_library_state(fmu)
         fmu.freeInstance()
@@ -270,14 +294,8 @@ def test_a_value_the_host_sets_overrides_the_configuration_even_the_fmus_start_v
 
 def test_a_parameter_reads_back_as_the_value_in_effect(configuration_parameters, tmp_path):
     """Finding 1: fmi2GetReal of a parameter gives the chosen configuration's value, or the host's."""
-    from fmpy import extract
-    from fmpy.fmi2 import FMU2Slave
-
-    description = read_model_description(str(SYSTEM_FMU))
-    vr = {v.name: v.valueReference for v in description.modelVariables}
-    fmu = FMU2Slave(guid=description.guid, unzipDirectory=extract(str(SYSTEM_FMU), str(tmp_path / "s")),
-                    modelIdentifier=description.coSimulation.modelIdentifier, instanceName="system")
-    fmu.instantiate()
+    system = Slave(SYSTEM_FMU, tmp_path / "s", "system").instantiate()
+    fmu, vr = system.fmu, system.vr
     try:
         fmu.setString([vr["configuration"]], ["thesis-ch4-initial"])
         fmu.setupExperiment(startTime=0.0)
@@ -300,15 +318,9 @@ def test_a_parameter_reads_back_as_the_value_in_effect(configuration_parameters,
 def test_outputs_read_in_initialization_mode_are_the_initial_values(system, tmp_path):
     """With the road's step at t = 0, the road and the tire force start away from zero: read in
     initialization mode they equal the master's first row."""
-    from fmpy import extract
-    from fmpy.fmi2 import FMU2Slave
-
-    description = read_model_description(str(SYSTEM_FMU))
-    vr = {v.name: v.valueReference for v in description.modelVariables}
     names = ["road.z", "plant.tire.force", "plant.wheel.a", "controller.current"]
-    fmu = FMU2Slave(guid=description.guid, unzipDirectory=extract(str(SYSTEM_FMU), str(tmp_path / "s")),
-                    modelIdentifier=description.coSimulation.modelIdentifier, instanceName="system")
-    fmu.instantiate()
+    slave = Slave(SYSTEM_FMU, tmp_path / "s", "system").instantiate()
+    fmu, vr = slave.fmu, slave.vr
     try:
         fmu.setupExperiment(startTime=0.0)
         fmu.enterInitializationMode()
@@ -351,50 +363,32 @@ def test_a_plan_the_reader_cannot_take_is_an_error_naming_its_line(built, tmp_pa
     """The plan reader checks every count and index: an edited plan is fmi2Error at
     fmi2ExitInitializationMode, with the file and line, and the host lives."""
     from fmpy.fmi1 import FMICallException
-    from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 
-    folder = tmp_path / "system"
-    with zipfile.ZipFile(SYSTEM_FMU) as archive:
-        archive.extractall(folder)
+    folder = _unpacked_system(tmp_path / "system")
     plan = folder / PLAN
     lines = plan.read_text().splitlines()
     index = _first(lines, record)
     lines[index] = edit(lines, index)
     plan.write_text("\n".join(lines) + "\n")
-    messages = []
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, category, text: messages.append(text.decode()))
-    description = read_model_description(str(SYSTEM_FMU))
-    fmu = FMU2Slave(guid=description.guid, unzipDirectory=str(folder),
-                    modelIdentifier=description.coSimulation.modelIdentifier, instanceName="system")
-    fmu.instantiate(callbacks=callbacks)
+    system = Slave(SYSTEM_FMU, folder, "system", unpacked=True).instantiate()
     try:
-        fmu.setupExperiment(startTime=0.0)
-        fmu.enterInitializationMode()
+        system.fmu.setupExperiment(startTime=0.0)
+        system.fmu.enterInitializationMode()
         with pytest.raises(FMICallException, match="status 3"):
-            fmu.exitInitializationMode()
+            system.fmu.exitInitializationMode()
     finally:
-        fmu.freeInstance()
+        system.fmu.freeInstance()
+    messages = system.texts()
     expected = f"{PLAN.removeprefix('resources/')}, line {index + 1}: " if record != "width" else ""
     assert any(expected in m and problem in m for m in messages), messages
 
 
 def test_a_system_fmu_whose_variables_cannot_be_read_is_not_instantiated(built, tmp_path):
-    from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-
-    folder = tmp_path / "system"
-    with zipfile.ZipFile(SYSTEM_FMU) as archive:
-        archive.extractall(folder)
+    folder = _unpacked_system(tmp_path / "system")
     variables = folder / "resources" / "variables.txt"
     variables.write_text(variables.read_text().replace("\n1 ", "\n0 ", 1))  # value reference 0 twice
-    messages = []
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, category, text: messages.append(
-        (status, text.decode())))
-    description = read_model_description(str(SYSTEM_FMU))
-    fmu = FMU2Slave(guid=description.guid, unzipDirectory=str(folder),
-                    modelIdentifier=description.coSimulation.modelIdentifier, instanceName="system")
+    system = Slave(SYSTEM_FMU, folder, "system", unpacked=True)
     with pytest.raises(Exception, match="Failed to instantiate"):  # fmpy raises a plain Exception here
-        fmu.instantiate(callbacks=callbacks)
-    assert messages and messages[0][0] == 4 and "variables.txt, line 2: value reference 0 given twice" in \
-        messages[0][1], messages
+        system.instantiate()
+    assert system.messages and system.messages[0][0] == 4, system.messages  # fmi2Fatal
+    assert "variables.txt, line 2: value reference 0 given twice" in system.messages[0][1], system.messages
