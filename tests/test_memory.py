@@ -20,7 +20,9 @@ from fmpy import read_model_description
 
 from conftest import BARE, FMUS, REPOSITORY, compile_c, cross_check_plan
 
-OURS = re.compile(r"\(in [^)]*(/binaries/linux64/(?!pythonfmu-export)[^)]*\.so|libpython3[^)]*)\)")
+OUR_BINARIES = re.compile(r"/binaries/linux64/(?!pythonfmu-export)[^/]*\.so$")  # the front library, the system FMU
+LIBPYTHON = re.compile(r"/libpython3[^/]*\.so")  # where the models' Python allocates
+ERRORS = ("InvalidRead", "InvalidWrite", "InvalidFree", "MismatchedFree", "UninitCondition", "UninitValue")
 
 
 @pytest.fixture(scope="module")
@@ -44,33 +46,45 @@ def debug_host(tmp_path_factory):
 
 
 def memcheck(valgrind: str, host, plan: list[str], folder) -> dict:
-    """valgrind's records of one run of the C host on ``plan``: the text of each loss record and
-    error, and the summary's definitely lost bytes."""
+    """valgrind's records (its XML: each frame names its object file) of one run of the C host on
+    ``plan``: the stacks of the definitely lost blocks and of the memory errors, as lists of
+    (object file, function), and the bytes definitely lost."""
+    from xml.etree import ElementTree
+
     (folder / "plan.txt").write_text("\n".join(plan) + "\n")
+    report = folder / "memcheck.xml"
     done = subprocess.run([valgrind, "--leak-check=full", "--show-leak-kinds=definite", "--num-callers=60",
-                           str(host), str(folder / "plan.txt"), str(folder / "result.csv")], capture_output=True,
-                          text=True, env=BARE, timeout=900, cwd=folder)
-    assert "LEAK SUMMARY" in done.stderr or "All heap blocks were freed" in done.stderr, done.stderr[-3000:]
+                           "--xml=yes", f"--xml-file={report}", str(host), str(folder / "plan.txt"),
+                           str(folder / "result.csv")], capture_output=True, text=True, env=BARE, timeout=900,
+                          cwd=folder)
     assert done.returncode == 0, done.stderr[-3000:]
-    records = re.split(r"\n==\d+== \n", done.stderr)
-    lost = re.search(r"definitely lost: ([\d,]+) bytes in ([\d,]+) blocks", done.stderr)
-    return {"lost": [r for r in records if "definitely lost in loss record" in r],
-            "errors": [r for r in records if re.search(r"Invalid (read|write)|uninitialised", r)],
-            "definitely lost": lost[0] if lost else "0 bytes in 0 blocks"}
+    records = {"lost": [], "errors": [], "lost bytes": 0}
+    for error in ElementTree.parse(report).getroot().iter("error"):
+        kind = error.findtext("kind")
+        stack = [(frame.findtext("obj") or "", frame.findtext("fn") or "?") for frame in error.find("stack")]
+        if kind == "Leak_DefinitelyLost":
+            records["lost"].append(stack)
+            records["lost bytes"] += int(error.findtext("xwhat/leakedbytes") or 0)
+        elif kind in ERRORS:
+            records["errors"].append(stack)
+    return records
 
 
 def assert_none_of_ours(report: dict, label: str) -> None:
-    ours = [r for r in report["lost"] if OURS.search(r)]
-    assert not ours, f"{label}: definitely lost through our code:\n" + "\n\n".join(ours[:3])
-    bad = [r for r in report["errors"] if OURS.search(r)]
-    assert not bad, f"{label}: memory errors in our code:\n" + "\n\n".join(bad[:3])
+    """No lost block allocated through our binaries or libpython; no memory error in our binaries
+    (the dynamic loader's strncmp, which valgrind flags on every dlopen, and CPython's own
+    allocator, which reads what valgrind takes for uninitialised, are not ours)."""
+    ours = [stack for stack in report["lost"] if any(OUR_BINARIES.search(o) or LIBPYTHON.search(o) for o, _ in stack)]
+    assert not ours, f"{label}: definitely lost through our code: {ours[:3]}"
+    bad = [stack for stack in report["errors"] if stack and OUR_BINARIES.search(stack[0][0])]
+    assert not bad, f"{label}: memory errors in our code: {bad[:3]}"
 
 
 def test_one_cycle_of_a_component_fmu_loses_nothing_through_our_code(valgrind, debug_host, tmp_path):
     plan, _, _ = cross_check_plan("QuarterCar", FMUS / "QuarterCar.fmu")
     plan = [line if not line.startswith("stop ") else "stop 0.05" for line in plan]
     report = memcheck(valgrind, debug_host, plan, tmp_path)
-    print(f"QuarterCar: {report['definitely lost']} definitely lost, {len(report['lost'])} records")
+    print(f"QuarterCar: {report['lost bytes']} bytes definitely lost in {len(report['lost'])} records")
     assert_none_of_ours(report, "QuarterCar")
 
 
@@ -80,5 +94,5 @@ def test_one_cycle_of_the_system_fmu_loses_nothing_through_our_code(valgrind, de
     plan = [f"fmu sys {fmu}", "step 0.001", "stop 0.05", f"output sys {vr['plant.body.a']}",
             f"output sys {vr['controller.current']}"]
     report = memcheck(valgrind, debug_host, plan, tmp_path)
-    print(f"system FMU: {report['definitely lost']} definitely lost, {len(report['lost'])} records")
+    print(f"system FMU: {report['lost bytes']} bytes definitely lost in {len(report['lost'])} records")
     assert_none_of_ours(report, "system FMU")
