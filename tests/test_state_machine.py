@@ -31,7 +31,7 @@ from cosim import simulate
 
 SYSTEM_FMU = FMUS / "ActiveSuspensionSystem.fmu"
 SANITIZERS = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-g")
-SEQUENCES = 200  # per FMU: 12 FMUs, 2,400 sequences in all (benchmarks/fuzz_calls.py runs more)
+SEQUENCES = 200  # per FMU: 11 FMUs, 2,200 sequences in all (benchmarks/system_fmu_memory.py --fuzz N runs more)
 # Python's own allocations are not the subject (and its arenas would be reported as leaks);
 # an undefined-behaviour report stops the host, so that it cannot pass unseen.
 SANITIZER_ENVIRONMENT = {"ASAN_OPTIONS": "detect_leaks=0:abort_on_error=0:exitcode=99",
