@@ -63,6 +63,11 @@ def run_chunk(function: Callable, archive: tuple, files: Sequence[tuple], items:
         return [function(system, item) for item in items]
 
 
+def _interrupted(finished: int, count: int, unit: str, rest: str) -> KeyboardInterrupt:
+    """The KeyboardInterrupt a study ends with: how many of its items had finished."""
+    return KeyboardInterrupt(f"{finished} of {count} {unit}s had finished{rest}")
+
+
 class Engine:
     """Where tasks run: ``workers`` local processes (default: one per core; 1: this process),
     or the dask.distributed cluster at ``scheduler``. The cluster starts on the first
@@ -93,13 +98,16 @@ class Engine:
         with tqdm(total=len(items), unit=unit, desc=description, disable=not progress, leave=False) as bar:
             if self.local or len(items) <= 1:
                 system, outcomes = loaded_system(ssp), []
-                for item in items:
-                    outcomes.append(function(system, item))
-                    bar.update()
+                try:
+                    for item in items:
+                        outcomes.append(function(system, item))
+                        bar.update()
+                except KeyboardInterrupt:
+                    raise _interrupted(len(outcomes), len(items), unit, "") from None
                 return outcomes
-            return self._map_on_dask(function, Path(ssp), items, bar, files)
+            return self._map_on_dask(function, Path(ssp), items, bar, files, unit)
 
-    def _map_on_dask(self, function, ssp: Path, items: list, bar, files: Sequence[str]) -> list:
+    def _map_on_dask(self, function, ssp: Path, items: list, bar, files: Sequence[str], unit: str) -> list:
         from distributed import as_completed
 
         client = self._connect()
@@ -113,12 +121,17 @@ class Engine:
         futures = {client.submit(run_chunk, function, archive, sent, items[start:start + size], pure=False): start
                    for start in starts}
         outcomes: list = [None] * len(items)
+        finished = 0
         try:
             for future in as_completed(futures):
                 chunk = future.result()
                 start = futures[future]
                 outcomes[start:start + len(chunk)] = chunk
+                finished += len(chunk)
                 bar.update(len(chunk))
+        except KeyboardInterrupt:  # Ctrl-C: the cluster stops working for this study at once
+            client.cancel(list(futures), force=True)
+            raise _interrupted(finished, len(items), unit, "; the others were cancelled on the cluster") from None
         except Exception as error:  # a worker died (KilledWorker) or the cluster went away
             raise SimulationError(f"a worker of the Dask cluster failed: {type(error).__name__}: {error}") from None
         self._count_sent(client, parcels, data)

@@ -47,8 +47,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: 'suspension {arguments.command}' needs {error.name}, which is not installed: it is part of "
               "the analysis stack, pip install 'active-suspension[analysis]' (make run installs it)", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
+    except KeyboardInterrupt as interrupt:  # Ctrl-C: what had finished, if a study says so; nothing written
+        print(f"interrupted{': ' + str(interrupt) if str(interrupt) else ''}", file=sys.stderr)
         return 130
     except BrokenPipeError:  # the output went to a reader that stopped (| head): no traceback
         sys.stdout = open(os.devnull, "w")

@@ -45,11 +45,18 @@ static struct {
     PyObject *output_cache;  /* the name "_output_cache" */
     PyObject *(*Err_Occurred)(void);
     void (*Err_Clear)(void);
+    int (*Err_ExceptionMatches)(PyObject *);
+    void (*Err_SetInterrupt)(void);
+    void (*Err_Fetch)(PyObject **, PyObject **, PyObject **);
+    void (*Err_Restore)(PyObject *, PyObject *, PyObject *);
+    PyObject **KeyboardInterrupt, **SystemExit; /* the variables PyExc_KeyboardInterrupt, PyExc_SystemExit */
     void (*DecRef)(PyObject *);
     PyObject *None;
     int ready;
 } py;
 static char runtime_module[512];  /* <package>.fmu_runtime.fmi_slave of this FMU */
+
+static int pending(Instance *self);
 
 #define PY(member, symbol) if (!(*(void **)&py.member = dlsym(RTLD_DEFAULT, symbol))) return;
 
@@ -77,6 +84,9 @@ void load_python_api(const char *resources) {
     PY(Object_CallFunctionObjArgs, "PyObject_CallFunctionObjArgs")
     PY(Object_GetAttrString, "PyObject_GetAttrString")
     PY(Import_ImportModule, "PyImport_ImportModule") PY(Err_Occurred, "PyErr_Occurred") PY(Err_Clear, "PyErr_Clear")
+    PY(Err_ExceptionMatches, "PyErr_ExceptionMatches") PY(Err_SetInterrupt, "PyErr_SetInterrupt")
+    PY(Err_Fetch, "PyErr_Fetch") PY(Err_Restore, "PyErr_Restore")
+    PY(KeyboardInterrupt, "PyExc_KeyboardInterrupt") PY(SystemExit, "PyExc_SystemExit")
     PY(Dict_SetItem, "PyDict_SetItem") PY(Object_SetAttr, "PyObject_SetAttr")
     PY(Unicode_InternFromString, "PyUnicode_InternFromString")
     PY(DecRef, "Py_DecRef") PY(None, "_Py_NoneStruct")
@@ -132,16 +142,53 @@ void take_slave(Instance *self) {
     }
     self->stepped = 0;
     self->terminated = fmi2False;
-    if (py.Err_Occurred()) py.Err_Clear();
+    pending(self);
     if (slave) py.DecRef(slave);
     if (module) py.DecRef(module);
     py.GILState_Release(gil);
+    give_back(self);  /* an interrupt during the taking: the host's, at once */
 }
 
 static PyObject *reference_list(const fmi2ValueReference vr[], size_t n) {
     PyObject *list = py.List_New((ssize_t)n);
     for (size_t i = 0; list && i < n; i++) py.List_SetItem(list, (ssize_t)i, py.Long_FromUnsignedLong(vr[i]));
     return list;
+}
+
+/* After a Python call of the model, with the GIL held: 0 if nothing is pending; INTERRUPTED if the
+   host's Python is to stop: a KeyboardInterrupt (Ctrl-C raises it in the host's main thread,
+   where the model runs) or a SystemExit, kept for give_back; -1, the error cleared, if it is the
+   model's own (which the export library then reports). */
+static int pending(Instance *self) {
+    if (!py.Err_Occurred()) return 0;
+    if (py.Err_ExceptionMatches(*py.KeyboardInterrupt)) {
+        py.Err_Clear();
+        self->host_exit = HOST_INTERRUPT;
+        return INTERRUPTED;
+    }
+    if (py.Err_ExceptionMatches(*py.SystemExit)) {
+        if (self->host_exit == HOST_EXIT) py.Err_Clear();  /* one kept is enough */
+        else py.Err_Fetch(&self->exit[0], &self->exit[1], &self->exit[2]);
+        self->host_exit = HOST_EXIT;
+        return INTERRUPTED;
+    }
+    py.Err_Clear();
+    return -1;
+}
+
+/* What pending kept goes back to the host, once the front has said why the call ended (its logger
+   may be the host's Python, which must not meet the exception first): the interrupt raised again
+   as the signal it was, so that KeyboardInterrupt surfaces in the host's own code as soon as the
+   FMI call returns; the SystemExit restored. Neither is ever swallowed. */
+void give_back(Instance *self) {
+    if (self->host_exit == HOST_INTERRUPT) py.Err_SetInterrupt();
+    if (self->host_exit == HOST_EXIT) {
+        int gil = py.GILState_Ensure();
+        py.Err_Restore(self->exit[0], self->exit[1], self->exit[2]);
+        py.GILState_Release(gil);
+        self->exit[0] = self->exit[1] = self->exit[2] = NULL;
+    }
+    self->host_exit = 0;
 }
 
 /* The prepared function of a call site (GIL held): remembered, or asked of the model once
@@ -155,7 +202,11 @@ static PyObject *prepared(Instance *self, Prepared *sites, int *count, const cha
     PyObject *references = reference_list(vr, n);
     PyObject *call = references ? py.Object_CallMethod(self->slave, method, "(O)", references) : NULL;
     if (references) py.DecRef(references);
-    if (py.Err_Occurred()) py.Err_Clear();
+    if (pending(self) == INTERRUPTED) {  /* asked again at the next call */
+        if (call) py.DecRef(call);
+        free(copy);
+        return NULL;
+    }
     if (call == py.None) { py.DecRef(call); call = NULL; }
     Prepared *site = &sites[(*count)++];
     site->n = n;
@@ -185,7 +236,9 @@ int direct_get(Instance *self, const fmi2ValueReference vr[], size_t n, fmi2Real
         if (result) py.DecRef(result);
         if (references) py.DecRef(references);
     }
-    if (py.Err_Occurred()) { py.Err_Clear(); status = -1; }
+    int raised = pending(self);
+    if (raised) status = raised;
+    if (self->host_exit) status = INTERRUPTED;  /* kept by a call of the model's before this one's */
     *logged = py.List_Size(self->log_queue) > 0;
     py.GILState_Release(gil);
     return status;
@@ -218,14 +271,17 @@ int direct_set(Instance *self, const fmi2ValueReference vr[], size_t n, const fm
         if (references) py.DecRef(references);
         if (values) py.DecRef(values);
     }
-    if (py.Err_Occurred()) { py.Err_Clear(); status = -1; }
+    int raised = pending(self);
+    if (raised) status = raised;
+    if (self->host_exit) status = INTERRUPTED;  /* kept by a call of the model's before this one's */
     *logged = py.List_Size(self->log_queue) > 0;
     py.GILState_Release(gil);
     return status;
 }
 
 /* do_step(t, h) in Python, as pythonfmu's fmi2DoStep: True is fmi2OK, False fmi2Discard with
-   fmi2Terminated; an exception (which the model has logged) fmi2Fatal. */
+   fmi2Terminated; an exception (which the model has logged) fmi2Fatal; the host's interrupt
+   (see pending) fmi2Error. */
 fmi2Status direct_step(Instance *self, fmi2Real time, fmi2Real step, int *logged) {
     int gil = py.GILState_Ensure();
     PyObject *start = py.Float_FromDouble(time), *size = py.Float_FromDouble(step);
@@ -234,7 +290,9 @@ fmi2Status direct_step(Instance *self, fmi2Real time, fmi2Real step, int *logged
     if (result) py.DecRef(result);
     if (start) py.DecRef(start);
     if (size) py.DecRef(size);
-    if (py.Err_Occurred()) { py.Err_Clear(); done = -1; }
+    int raised = pending(self);
+    if (raised) done = raised;
+    if (self->host_exit) done = INTERRUPTED;
     *logged = py.List_Size(self->log_queue) > 0;
     py.GILState_Release(gil);
     self->stepped = 1;
@@ -247,5 +305,5 @@ fmi2Status direct_step(Instance *self, fmi2Real time, fmi2Real step, int *logged
         self->terminated = fmi2True;
         return fmi2Discard;
     }
-    return fmi2Fatal;
+    return done == INTERRUPTED ? fmi2Error : fmi2Fatal;
 }

@@ -102,6 +102,20 @@ void log_message(const Instance *self, fmi2Status status, const char *message) {
         self->logger(self->environment, self->name, status, category, message);
 }
 
+/* pythonfmu's messages on their way to the host. They are plain text (pythonfmu passes its text as
+   the format): one with a '%' goes as an argument. The fmi2Fatal with which pythonfmu reports a
+   Python exception of its own calls tells the host's Ctrl-C apart: that KeyboardInterrupt is given
+   back to the host (give_back) when the call returns, never taken for the model's failure. */
+static void relay(fmi2ComponentEnvironment environment, fmi2String instance, fmi2Status status, fmi2String category,
+                  fmi2String message, ...) {
+    Instance *self = environment;
+    const char *text = message ? message : "";
+    if (status == fmi2Fatal && strstr(text, "KeyboardInterrupt")) self->host_exit = HOST_INTERRUPT;
+    if (!self->logger) return;
+    if (strchr(text, '%')) self->logger(self->environment, instance, status, category, "%s", text);
+    else self->logger(self->environment, instance, status, category, text);
+}
+
 char *read_file(const char *path) {
     FILE *file = fopen(path, "rb");
     if (!file) return NULL;
@@ -196,6 +210,7 @@ static fmi2Status forwarded(Instance *self, fmi2Status status) {
         self->inner_released = 1;
         release_slave(self);
     }
+    if (self->host_exit) give_back(self);  /* the host's Ctrl-C, which pythonfmu took for a failure */
     return status;
 }
 
@@ -206,17 +221,27 @@ static fmi2Status pass_on_messages(Instance *self, fmi2Status status) {
     return passed > status ? passed : status;
 }
 
+/* The host's Python was interrupted (Ctrl-C) or exits during `function`: fmi2Error, said once. */
+static fmi2Status interrupted(Instance *self, const char *function) {
+    char message[512];
+    snprintf(message, sizeof message, "%s: %s: interrupted by the host (KeyboardInterrupt or SystemExit in its "
+             "Python, passed on to it); the run stops here", self->name, function);
+    log_message(self, fmi2Error, message);
+    give_back(self);
+    return fmi2Error;
+}
+
 static fmi2Status get_real(Instance *self, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
-    int logged = 0;
-    if (!self->get_real || direct_get(self, vr, n, value, &logged))
-        return forwarded(self, api.getReal(self->inner, vr, n, value));
+    int logged = 0, outcome = self->get_real ? direct_get(self, vr, n, value, &logged) : -1;
+    if (outcome == INTERRUPTED) return interrupted(self, "fmi2GetReal");
+    if (outcome) return forwarded(self, api.getReal(self->inner, vr, n, value));
     return logged ? pass_on_messages(self, fmi2OK) : fmi2OK;
 }
 
 static fmi2Status set_real(Instance *self, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
-    int logged = 0;
-    if (!self->set_real || direct_set(self, vr, n, value, &logged))
-        return forwarded(self, api.setReal(self->inner, vr, n, value));
+    int logged = 0, outcome = self->set_real ? direct_set(self, vr, n, value, &logged) : -1;
+    if (outcome == INTERRUPTED) return interrupted(self, "fmi2SetReal");
+    if (outcome) return forwarded(self, api.setReal(self->inner, vr, n, value));
     return logged ? pass_on_messages(self, fmi2OK) : fmi2OK;
 }
 
@@ -338,7 +363,10 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     if (functions) {
         self->logger = functions->logger;
         self->environment = functions->componentEnvironment;
+        self->callbacks = *functions;
     }
+    self->callbacks.logger = relay;
+    self->callbacks.componentEnvironment = self;
     char error[MESSAGE_SIZE];
     fmi2Status status = fmuType == fmi2CoSimulation ? load(error, sizeof error) : fmi2Error;
     if (fmuType != fmi2CoSimulation) snprintf(error, sizeof error, "the FMU is for co-simulation only");
@@ -351,13 +379,15 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     }
     /* one instantiation at a time (the slave it makes is taken in this thread right after) */
     pthread_mutex_lock(&load_lock);
-    self->inner = api.instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn);
+    self->inner = api.instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, &self->callbacks, visible,
+                                  loggingOn);
     if (self->inner) {
         live_instances++;
         take_slave(self);
     }
     pthread_mutex_unlock(&load_lock);
     if (!self->inner) {
+        if (self->host_exit) give_back(self);
         free(self);
         return NULL;
     }
@@ -628,6 +658,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     }
     int logged = 0;
     fmi2Status status = direct_step(self, currentCommunicationPoint, communicationStepSize, &logged);
+    if (status == fmi2Error)  /* the host's interrupt: back to it at once, before any more of the model's Python */
+        return settle(self, interrupted(self, "fmi2DoStep"), STATE_STEP_COMPLETE);
     if (logged) status = pass_on_messages(self, status);
     if (status == fmi2Fatal) {
         char message[512];

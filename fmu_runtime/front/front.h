@@ -33,8 +33,10 @@ typedef struct {
 /* One instance: pythonfmu's component, its FMI state and what the front needs to log for it. */
 typedef struct {
     fmi2Component inner;
-    fmi2CallbackLogger logger;
+    fmi2CallbackLogger logger;               /* the host's */
     fmi2ComponentEnvironment environment;
+    fmi2CallbackFunctions callbacks;         /* what pythonfmu is given (it keeps the pointer): the
+                                                host's, with front.c's relay as its logger */
     char name[256];
     int state;                 /* fmi2_states.h */
     int inner_released;        /* the export library answered fmi2Fatal: pythonfmu has released its Python
@@ -46,7 +48,11 @@ typedef struct {
     fmi2Boolean terminated;    /* fmi2Terminated: the model asked to end the run */
     Prepared readers[PREPARED], writers[PREPARED];
     int reader_count, writer_count;
+    int host_exit;             /* HOST_INTERRUPT or HOST_EXIT: the host's Python stops (direct.c's pending) */
+    void *exit[3];             /* the SystemExit kept: type, value, traceback */
 } Instance;
+
+enum { HOST_INTERRUPT = 1, HOST_EXIT = 2 };
 
 /* front.c */
 void copy_text(char *target, size_t size, const char *source);
@@ -56,12 +62,15 @@ void log_message(const Instance *self, fmi2Status status, const char *message);
 /* interpreter.c: 0, or the status (fmi2Error, fmi2Fatal) with the reason in error. */
 fmi2Status ensure_python(const char *resources, char *error, size_t size);
 
-/* direct.c */
+/* direct.c: direct_get and direct_set return 0, -1 (not plain: the export library serves the call)
+   or INTERRUPTED (the host's Ctrl-C or SystemExit: the call ends, see direct.c's pending). */
+#define INTERRUPTED (-2)
 void load_python_api(const char *resources);
 void take_slave(Instance *self);
 void release_slave(Instance *self);
 int direct_get(Instance *self, const fmi2ValueReference vr[], size_t n, fmi2Real value[], int *logged);
 int direct_set(Instance *self, const fmi2ValueReference vr[], size_t n, const fmi2Real value[], int *logged);
 fmi2Status direct_step(Instance *self, fmi2Real time, fmi2Real step, int *logged);
+void give_back(Instance *self);
 
 #endif

@@ -5,7 +5,11 @@ from the first step that reaches ``fault.time`` it
 
 * ``discard``: logs an error and refuses the step (doStep returns fmi2Discard);
 * ``exception``: raises in its Python code (pythonfmu returns fmi2Fatal);
-* ``nan``: reports a NaN current, which the actuator refuses as its input.
+* ``nan``: reports a NaN current, which the actuator refuses as its input;
+* ``interrupt``, ``interrupt-read``: raises KeyboardInterrupt in its step or in reading its
+  outputs, as the host's Ctrl-C does when it lands in the model's Python (which runs in the host's
+  main thread); ``interrupt-init`` in building its model as it leaves initialization mode (a call
+  pythonfmu's export library makes).
 """
 
 from dataclasses import dataclass
@@ -16,7 +20,7 @@ from controller.feedback_controller import FeedbackParameters
 from controller.feedback_controller_fmu import FeedbackControllerFmu
 from fmu_runtime.declarations import parameter
 
-KINDS = ("none", "discard", "exception", "nan")
+KINDS = ("none", "discard", "exception", "nan", "interrupt", "interrupt-read", "interrupt-init")
 
 
 @dataclass(frozen=True)
@@ -32,6 +36,11 @@ class FaultyControllerFmu(FeedbackControllerFmu):
     parameters_class = FaultyParameters
     description = "FeedbackController with an injected fault (reliability tests)"
 
+    def create_model(self, parameters):
+        if parameters.fault_kind == "interrupt-init":
+            raise KeyboardInterrupt
+        return super().create_model(parameters)
+
     def _faulty(self, time: float) -> str:
         p = self.model.parameters if self.model is not None else None
         return p.fault_kind if p is not None and time >= p.fault_time - 1e-12 else "none"
@@ -46,8 +55,13 @@ class FaultyControllerFmu(FeedbackControllerFmu):
     def advance(self, time, step_size):
         if self._faulty(time + step_size) == "exception":
             raise ZeroDivisionError("injected fault: division by zero in the controller's Python code")
+        if self._faulty(time + step_size) == "interrupt":
+            raise KeyboardInterrupt
+        super().advance(time, step_size)
 
     def evaluate_outputs(self):
+        if self._faulty(self.time) == "interrupt-read":
+            raise KeyboardInterrupt
         outputs = super().evaluate_outputs()
         if self._faulty(self.time) == "nan":
             outputs = {name: float("nan") for name in outputs}

@@ -1,0 +1,111 @@
+"""Ctrl-C: a real SIGINT to a child process stops its run or study at once (issue 37).
+
+The FMUs' Python runs in the host's main thread, so Ctrl-C raises KeyboardInterrupt inside the
+model; the front library gives it back to the host (fmu_runtime/front/direct.c) instead of taking
+it for the model's failure. Each test starts a run far longer than the test (900 s simulated, or
+a study of many cases), sends SIGINT once the run is under way, and checks: the process ends
+within a few seconds (the run itself would take minutes), ``suspension`` exits 130 and writes
+nothing that looks complete, a study says how many cases had finished.
+"""
+
+from __future__ import annotations
+
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from conftest import CLI, FMUS, SSP, with_controller
+
+LATE = 20.0  # s: far above the latency measured (well under a second), far below the runs' own minutes
+
+
+def interrupted(command: list[str], folder: Path, started: str) -> tuple[subprocess.CompletedProcess, float]:
+    """Run ``command`` in ``folder``, send SIGINT once its standard error matches ``started`` (a
+    regular expression); the finished process and the seconds from the signal to its end."""
+    process = subprocess.Popen(command, cwd=folder, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               bufsize=1)
+    seen = ""
+    deadline = time.monotonic() + 300
+    while not re.search(started, seen) and time.monotonic() < deadline and process.poll() is None:
+        seen += process.stderr.read(1)
+    assert re.search(started, seen), f"never started: {seen[-2000:]}"
+    time.sleep(1.0)  # well into the run
+    sent = time.monotonic()
+    process.send_signal(signal.SIGINT)
+    try:
+        stdout, stderr = process.communicate(timeout=LATE * 3)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        stdout, stderr = process.communicate()
+        raise AssertionError(f"still running {LATE * 3} s after SIGINT: {stderr[-2000:]}") from None
+    return subprocess.CompletedProcess(command, process.returncode, stdout, seen + stderr), time.monotonic() - sent
+
+
+def test_ctrl_c_stops_a_long_simulate_and_writes_nothing(built, tmp_path):
+    done, latency = interrupted([str(CLI), "simulate", "--ssp", str(SSP), "--stop-time", "900", "--out", "r.csv"],
+                                tmp_path, "simulat")
+    assert done.returncode == 130, done.stderr[-3000:]
+    assert latency < LATE, latency
+    assert "interrupted" in done.stderr
+    assert not any(tmp_path.glob("r.csv*")), list(tmp_path.iterdir())  # nothing that looks complete
+
+
+def test_ctrl_c_stops_a_sweep_on_a_local_cluster_and_says_what_had_finished(built, tmp_path):
+    done, latency = interrupted([str(CLI), "sweep", "--ssp", str(SSP), "--grid", "plant.body.mass=250:350:40",
+                                 "--stop-time", "20", "--workers", "2", "--out-dir", "out"], tmp_path,
+                                r" [1-9]\d*/80 ")  # the progress bar: a case has finished
+    assert done.returncode == 130, done.stderr[-3000:]
+    assert latency < LATE, latency
+    assert "cases had finished; the others were cancelled on the cluster" in done.stderr, done.stderr[-3000:]
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+SYSTEM_IN_FMPY = """
+import sys
+from fmpy import simulate_fmu
+print("stepping", file=sys.stderr, flush=True)
+simulate_fmu(sys.argv[1], stop_time=900.0, step_size=1e-3, output=["plant.body.a"])
+print("RUN-FINISHED", file=sys.stderr)
+"""
+
+
+def test_ctrl_c_stops_the_system_fmu_in_fmpy(built, tmp_path):
+    done, latency = interrupted([sys.executable, "-c", SYSTEM_IN_FMPY, str(FMUS / "ActiveSuspensionSystem.fmu")],
+                                tmp_path, "stepping")
+    assert done.returncode != 0 and "KeyboardInterrupt" in done.stderr, done.stderr[-3000:]
+    assert "RUN-FINISHED" not in done.stderr
+    assert latency < LATE, latency
+
+
+@pytest.fixture(scope="module")
+def faulty_ssp(built, tmp_path_factory):
+    """The shipped SSP with the controller replaced by tests/faults/faulty_controller_fmu.py."""
+    from cosim.export.components import ComponentBuild
+    from cosim.export.fmus import build_fmu
+
+    folder = tmp_path_factory.mktemp("faulty")
+    fmu = build_fmu(ComponentBuild("FaultyController", "tests/faults/faulty_controller_fmu.py", ()), folder)
+    return with_controller(folder / "faulty.ssp", fmu)
+
+
+@pytest.mark.parametrize("kind", ["interrupt", "interrupt-read", "interrupt-init"])
+def test_a_keyboard_interrupt_in_the_models_python_reaches_the_host(faulty_ssp, tmp_path, kind):
+    """Where the signal lands is chance; here the interrupt is raised where Ctrl-C most often lands,
+    in the model's own Python (its step, its outputs read directly by the front library, its model
+    built by pythonfmu's export library as it leaves initialization mode): each time the command
+    exits 130, at the point of the interrupt, not at the run's end, and writes nothing. Before, the
+    front library cleared it (a read repeated through the export library, the run went on; a step
+    ended as a model failure, exit 2) and pythonfmu took it for a Python exception of the model."""
+    started = time.monotonic()
+    done = subprocess.run([str(CLI), "simulate", "--ssp", str(faulty_ssp), "--stop-time", "300",
+                           "--set", f"controller.fault.kind={kind}", "--set", "controller.fault.time=0.05",
+                           "--out", "r.csv"], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 130, done.stderr[-3000:]
+    assert "interrupted" in done.stderr
+    assert time.monotonic() - started < 60  # the 300 s run is not taken to its end (minutes)
+    assert not any(tmp_path.glob("r.csv*")), list(tmp_path.iterdir())
