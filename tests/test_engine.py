@@ -1,9 +1,10 @@
 """The master's step loop in C (cosim/runtime/engine.c) against the Python loop it replaced.
 
-The Python loop below is the master's loop as it was before the engine, kept only as this test's
-reference: the same prepared calls of the propagation schedule, through the FMUs' C functions,
-step by step in Python. For every coupling scheme on every shipped configuration the engine's
-results equal it bit for bit, and an output interval, progress and Ctrl-C still work.
+The Python loop (cosim.runtime.master.python_step_loop) is the master's loop as it was before the
+engine, kept as the master's way on a machine without a compiler: the same prepared calls of the
+propagation schedule, through the FMUs' C functions, step by step in Python. For every coupling
+scheme on every shipped configuration the engine's results equal it bit for bit, and an output
+interval, progress and Ctrl-C still work.
 """
 
 from __future__ import annotations
@@ -16,42 +17,8 @@ import pytest
 from cosim import simulate
 from cosim.runtime import master
 from cosim.runtime.couplings import COUPLINGS
-from cosim.runtime.instance import FmuFailure
 
 STOP = 0.3  # s: past every shipped road step (0.1 s)
-
-
-def python_step_loop(instances, calls, run, jacobi, row, previous) -> None:
-    """The master's Python loop before the engine (its _run_propagated and _run_jacobi steps)."""
-    prepared = [(operation.reads, master.fast_call(next(i for i in instances if i.name == operation.instance),
-                                                   operation), operation.slots) for operation in calls]
-    steppers = [instance.stepper() for instance in instances]
-    data, start_time, step_size, k = run.data, run.start_time, run.step_size, 0
-    try:
-        for k in range(run.steps):
-            if jacobi:
-                for reads, call, slots in prepared:
-                    if not reads:
-                        call(previous, slots)
-            for do_step in steppers:
-                do_step(start_time + k * step_size, step_size)
-            row[0] = start_time + (k + 1) * step_size
-            for reads, call, slots in prepared:
-                if reads:
-                    row.put(slots, call())
-                elif not jacobi:
-                    call(row, slots)
-            if not math.isfinite(row.sum()):
-                raise master.NonFiniteOutput(k, row)
-            if (k + 1) % run.stride == 0:
-                data[(k + 1) // run.stride, 1:] = row[1:]
-            if jacobi:
-                previous, row = row, previous
-            if run.progress is not None:
-                run.progress(k + 1, run.steps)
-    except FmuFailure as failure:
-        failure.completed = k
-        raise
 
 
 @pytest.fixture(scope="module")
@@ -59,7 +26,7 @@ def references(system):
     """The Python loop's results of every configuration and coupling."""
     runs = {}
     saved = master.step_loop
-    master.step_loop = python_step_loop
+    master.step_loop = master.python_step_loop
     try:
         for configuration in system.configurations:
             for coupling in COUPLINGS:
@@ -106,3 +73,34 @@ def test_ctrl_c_between_chunks_stops_the_run_and_frees_the_fmus(system, monkeypa
     with pytest.raises(KeyboardInterrupt):
         simulate(system, "thesis-ch4-initial", stop_time=STOP, progress=interrupt)
     assert simulate(system, "thesis-ch4-initial", stop_time=0.01)["time"][-1] == pytest.approx(0.01)
+
+
+def test_simulate_runs_on_a_machine_without_a_compiler(built, tmp_path):
+    """Issue 37, finding 3: every run compiled the engine on first use and failed without gcc. In a
+    namespace where the C compilers are hidden: with the engine the build compiled, the run is as
+    ever; with an empty cache the master steps in Python, says so once, and writes the same
+    numbers to the last digit."""
+    import os
+    import subprocess
+    from glob import glob
+
+    from conftest import CLI, SSP, hiding, needs_namespaces
+
+    needs_namespaces()
+    compilers = [path for pattern in ("/usr/bin/gcc*", "/usr/bin/cc", "/usr/bin/x86_64-linux-gnu-gcc*",
+                                      "/usr/bin/c89*", "/usr/bin/c99*") for path in glob(pattern)]
+    environment = {key: value for key, value in os.environ.items() if key != "CC"}
+    runs = {}
+    for label, cache in (("compiled", None), ("python", tmp_path / "empty-cache")):
+        folder = tmp_path / label
+        folder.mkdir()
+        command = [*hiding(files=compilers), str(CLI), "simulate", "--ssp", str(SSP), "--stop-time", "0.3",
+                   "--out", "r.csv"]
+        done = subprocess.run(command, cwd=folder, capture_output=True, text=True, timeout=300,
+                              env={**environment, **({"XDG_CACHE_HOME": str(cache)} if cache else {})})
+        assert done.returncode == 0, done.stderr[-3000:]
+        runs[label] = (folder / "r.csv").read_text(), done.stderr
+    assert compilers, "no C compiler found to hide"
+    assert "no C compiler" not in runs["compiled"][1]
+    assert runs["python"][1].count("note: no C compiler") == 1, runs["python"][1]
+    assert runs["python"][0] == runs["compiled"][0]

@@ -58,7 +58,7 @@ from cosim.errors import ConfigurationError
 from cosim.files import atomic_output
 from cosim.paths import SSP_NAME, built_folder, ssp_sources
 from cosim.runtime.configurations import COMPONENT_CHOICES, component_choices
-from cosim.runtime.engine import HEADER, SOURCE as ENGINE_SOURCE
+from cosim.runtime.engine import HEADER, SOURCE as ENGINE_SOURCE, compiled as compiled_engine
 from cosim.runtime.system import BUILT_GUID
 from fmu_runtime import __version__
 from fmu_runtime.declarations import DERIVATIVE_ORDER, INPUT, derivative_name
@@ -377,6 +377,7 @@ def build_all(destination: Path | None = None, progress=print, python: str | Non
     progress(f"writing the FMI cross-check files under {destination / 'cross-check'}")
     for fmu in fmus:
         write_cross_check(fmu, destination / "cross-check", __version__)
+    progress(f"the master's step engine: {compiled_engine()}")  # compiled once here: a run needs no compiler
     _write_dependencies(dependencies, source, progress)
     return [*fmus, ssp, system]
 

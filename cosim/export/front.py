@@ -14,11 +14,11 @@ import subprocess
 import sys
 from pathlib import Path
 
-import fmpy
 import pythonfmu
 
 from cosim.errors import ConfigurationError
 from cosim.export.components import package_folder
+from cosim.runtime.compiler import compile_library
 
 FRONT_FOLDER = package_folder("fmu_runtime") / "front"
 FRONT_SOURCES = tuple(FRONT_FOLDER / name for name in ("front.c", "interpreter.c", "direct.c"))
@@ -63,18 +63,7 @@ def interpreter_record(python: str | os.PathLike = sys.executable, requirements:
 
 
 def compile_front(destination: Path, flags: tuple[str, ...] = ()) -> Path:
-    """The front library, compiled with the system's C compiler against fmpy's FMI 2.0 headers
-    (``flags``: more of the compiler's, such as the tests' sanitizers)."""
-    compiler = os.environ.get("CC", "gcc")
-    target = destination / "front.so"
-    command = [compiler, "-O2", "-Wall", "-Wno-format-truncation", "-shared", "-fPIC", "-fvisibility=hidden", *flags,
-               f"-I{Path(fmpy.__file__).parent / 'c-code'}", *map(str, FRONT_SOURCES), "-o", str(target), "-ldl",
-               "-lpthread"]
-    try:
-        subprocess.run(command, check=True, capture_output=True, text=True)
-    except FileNotFoundError:
-        raise ConfigurationError(f"no C compiler {compiler!r} to build the FMUs' front library (set CC, or install "
-                                 "gcc)") from None
-    except subprocess.CalledProcessError as error:
-        raise ConfigurationError(f"compiling the front library ({FRONT_FOLDER}) failed:\n{error.stderr}") from None
-    return target
+    """The front library, compiled against fmpy's FMI 2.0 headers (``flags``: more of the
+    compiler's, such as the tests' sanitizers)."""
+    return compile_library(FRONT_SOURCES, destination / "front.so", "the FMUs' front library", flags=flags,
+                           libraries=["dl", "pthread"])

@@ -12,7 +12,6 @@ component parameter as ``instance.variable``; its outputs are every component ou
 
 from __future__ import annotations
 
-import subprocess
 import tempfile
 import uuid
 import zipfile
@@ -21,14 +20,12 @@ from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree.ElementTree import Element, SubElement, tostring
 
-import fmpy
-
-from cosim.errors import ConfigurationError
 from cosim.export.system_plan import (INNER_STEP, TYPE_CODES, SystemVariable, carried, models_of, plans,
                                       system_variables, value_text)
 from cosim.files import atomic_output
 from cosim.paths import SYSTEM_MODEL
 from cosim.export.front import FRONT_FOLDER
+from cosim.runtime.compiler import compile_library
 from cosim.runtime.engine import HEADER, SOURCE as ENGINE_SOURCE
 from cosim.runtime.system import load_system
 from fmu_runtime import __version__
@@ -40,20 +37,11 @@ SOURCES = tuple(Path(__file__).with_name(name) for name in ("system_fmu.c", "sys
 
 
 def compile_system(destination: Path, flags: tuple[str, ...] = ()) -> Path:
-    """The system FMU's binary: its front and the step engine, compiled with the system's C compiler
-    (``flags``: more of the compiler's, such as the tests' sanitizers)."""
-    target = destination / f"{MODEL}.so"
-    command = ["gcc", "-O2", "-Wall", "-Wno-format-truncation", "-shared", "-fPIC", "-fvisibility=hidden", *flags,
-               f"-I{Path(fmpy.__file__).parent / 'c-code'}", f"-I{HEADER.parent}", f"-I{FRONT_FOLDER}",
-               *(str(path) for path in SOURCES if path.suffix == ".c"), str(ENGINE_SOURCE), "-o", str(target), "-ldl",
-               "-lm"]
-    try:
-        subprocess.run(command, check=True, capture_output=True, text=True)
-    except FileNotFoundError:
-        raise ConfigurationError("no C compiler (gcc) to build the system FMU") from None
-    except subprocess.CalledProcessError as error:
-        raise ConfigurationError(f"compiling the system FMU ({SOURCES[0]}) failed:\n{error.stderr}") from None
-    return target
+    """The system FMU's binary: its FMI layer, its plan reader and the step engine (``flags``: more of
+    the compiler's, such as the tests' sanitizers)."""
+    return compile_library([*(path for path in SOURCES if path.suffix == ".c"), ENGINE_SOURCE],
+                           destination / f"{MODEL}.so", "the system FMU", includes=[HEADER.parent, FRONT_FOLDER],
+                           flags=flags, libraries=["dl", "m"])
 
 
 def _start_text(variable: SystemVariable) -> str:

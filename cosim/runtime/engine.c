@@ -88,8 +88,8 @@ static int all_finite(const double *row, long width) {
    read (Jacobi), `previous` the last point (Jacobi only); `data` the table of every stride-th
    row (rows of `width`, its time column already filled). RAN, FAILED or NOT_FINITE (then `row`
    holds the point that had a non-finite value). */
-int run(const Schedule *s, double *row, double *previous, double *data, long k0, long count, long stride,
-        double t0, double h, Stop *stop) {
+ENGINE_API int run(const Schedule *s, double *row, double *previous, double *data, long k0, long count, long stride,
+                   double t0, double h, Stop *stop) {
     for (long k = k0; k < k0 + count; k++) {
         if (s->jacobi && call_all(s, 1, previous, k, stop)) return FAILED;
         if (step_all(s, t0 + (double)k * h, h, k, stop)) return FAILED;

@@ -45,7 +45,13 @@ typedef struct {
 } Stop;
 
 
-int run(const Schedule *s, double *row, double *previous, double *data, long k0, long count, long stride,
-        double t0, double h, Stop *stop);
+/* The master's library exports run (ENGINE_API, set by cosim/runtime/engine.py); the system FMU,
+   which compiles the engine in, keeps it hidden with the rest of its symbols. */
+#ifndef ENGINE_API
+#define ENGINE_API
+#endif
+
+ENGINE_API int run(const Schedule *s, double *row, double *previous, double *data, long k0, long count, long stride,
+                   double t0, double h, Stop *stop);
 
 #endif

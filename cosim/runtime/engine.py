@@ -8,9 +8,12 @@ its status and what the FMU logged; or a non-finite value at a communication poi
 engine runs the very calls of the propagation schedule in the same order on the same rows, so
 its results equal the Python loop's bit for bit (tests/test_engine.py).
 
-The library is compiled with the system's C compiler (``$CC``, else gcc) into the user's cache
-folder (``$XDG_CACHE_HOME`` or ``~/.cache``, ``active-suspension/``), under a name of the
-source's digest, once per source and machine.
+The library is compiled (cosim.runtime.compiler) into the user's cache folder
+(``$XDG_CACHE_HOME`` or ``~/.cache``, ``active-suspension/``), under a name of the source's digest,
+the machine and the compiler, once: ``suspension build`` (``make``) compiles it with the FMUs, so
+that a run needs no compiler. An engine of this source and machine built by another compiler is
+taken as it is. Where there is none and no compiler either, :func:`library` is None and the master
+steps in Python (its results the same, bit for bit; slower), and says so once.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ import ctypes
 import functools
 import hashlib
 import os
-import subprocess
+import sys
 import tempfile
 from ctypes import POINTER, c_double, c_int, c_long, c_size_t, c_uint, c_void_p
 from pathlib import Path
@@ -27,7 +30,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from cosim.errors import ConfigurationError
+from cosim.runtime.compiler import FLAGS, compile_library, compiler, have_compiler, machine_tag
 from cosim.runtime.instance import FmuFailure
 from cosim.runtime.schedule import GET, GET_DERIVATIVES, SET, SET_DERIVATIVES, Operation, base_name, derivative_order
 
@@ -62,34 +65,54 @@ def _cache_folder() -> Path:
     return Path(base) / "active-suspension"
 
 
-@functools.cache
-def library() -> ctypes.PyDLL:
-    """The compiled engine (compiled here the first time on this machine). It is called with the
-    GIL held: the FMUs' Python takes it back at once in every call.
+EXPORT = '-DENGINE_API=__attribute__((visibility("default")))'
+
+
+def compiled(build: bool = True) -> Path | None:
+    """The engine's library of this source and machine in the cache: the one this compiler built,
+    else one another compiler built, else (``build``, with a compiler here) compiled now; None
+    without one.
 
     Raises:
-        ConfigurationError: without a C compiler, or if the source does not compile.
+        ConfigurationError: if the source does not compile.
     """
-    digest = hashlib.sha256(SOURCE.read_bytes() + HEADER.read_bytes()).hexdigest()[:16]
-    target = _cache_folder() / f"engine-{digest}.so"
-    if not target.is_file():
-        target.parent.mkdir(parents=True, exist_ok=True)
-        compiler = os.environ.get("CC", "gcc")
-        handle, partial = tempfile.mkstemp(dir=target.parent, prefix=".engine-", suffix=".so")
-        os.close(handle)
-        try:
-            subprocess.run([compiler, "-O2", "-shared", "-fPIC", str(SOURCE), "-o", partial, "-lm"], check=True,
-                           capture_output=True, text=True)
-            os.replace(partial, target)
-        except FileNotFoundError:
-            raise ConfigurationError(f"no C compiler {compiler!r} for the master's step engine ({SOURCE}): install "
-                                     "gcc, or set CC") from None
-        except subprocess.CalledProcessError as error:
-            raise ConfigurationError(f"compiling {SOURCE} failed:\n{error.stderr}") from None
-        finally:
-            if os.path.exists(partial):
-                os.unlink(partial)
-    engine = ctypes.PyDLL(str(target))
+    digest = hashlib.sha256(SOURCE.read_bytes() + HEADER.read_bytes() + " ".join(FLAGS).encode()).hexdigest()[:16]
+    folder = _cache_folder()
+    target = folder / f"engine-{digest}-{machine_tag()}-{Path(compiler()).name}.so"
+    if target.is_file():
+        return target
+    built = sorted(folder.glob(f"engine-{digest}-{machine_tag()}-*.so"))
+    if built:
+        return built[0]
+    if not build or not have_compiler():
+        return None
+    folder.mkdir(parents=True, exist_ok=True)
+    handle, partial = tempfile.mkstemp(dir=folder, prefix=".engine-", suffix=".so")
+    os.close(handle)
+    try:
+        compile_library([SOURCE], Path(partial), "the master's step engine", flags=[EXPORT], libraries=["m"])
+        os.replace(partial, target)
+    finally:
+        if os.path.exists(partial):
+            os.unlink(partial)
+    return target
+
+
+@functools.cache
+def library() -> ctypes.PyDLL | None:
+    """The compiled engine (compiled here the first time on this machine), or None where it is not
+    compiled and there is no compiler (said once: the master then steps in Python). It is called
+    with the GIL held: the FMUs' Python takes it back at once in every call.
+
+    Raises:
+        ConfigurationError: if the source does not compile.
+    """
+    path = compiled()
+    if path is None:
+        print(f"note: no C compiler ({compiler()!r}) and no compiled step engine for this machine: the master "
+              "steps in Python, with the same results, more slowly ('suspension build' compiles it)", file=sys.stderr)
+        return None
+    engine = ctypes.PyDLL(str(path))
     engine.run.argtypes = [POINTER(_Schedule), POINTER(c_double), POINTER(c_double), POINTER(c_double), c_long,
                            c_long, c_long, c_double, c_double, POINTER(_Stop)]
     engine.run.restype = c_int

@@ -48,7 +48,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from cosim.errors import ConfigurationError, ParameterError, SimulationError
-from cosim.runtime.engine import NOT_FINITE, Prepared, run_steps
+from cosim.runtime.engine import CHUNK, NOT_FINITE, Prepared, library, run_steps
 from cosim.runtime.instance import FmuFailure, FmuInstance
 from cosim.runtime.parameters import qualified, resolve_parameters
 from cosim.runtime.pool import pool_of
@@ -283,12 +283,51 @@ def step_loop(instances: list[FmuInstance], calls: list[Operation], run: Run, ja
               previous: np.ndarray | None) -> None:
     """Every communication step of the run on the compiled engine (cosim.runtime.engine): the
     ``calls`` of each point in order on ``row`` (``jacobi``: its sets from ``previous``, the point
-    before). Raises FmuFailure (its ``completed`` the last whole point) or NonFiniteOutput."""
+    before); in Python where there is no engine and no compiler. Raises FmuFailure (its
+    ``completed`` the last whole point) or NonFiniteOutput."""
+    if library() is None:
+        return python_step_loop(instances, calls, run, jacobi, row, previous)
     prepared = Prepared(instances, calls, jacobi, len(row))
     outcome, k = run_steps(prepared, row, previous, run.data, run.steps, run.stride, run.start_time, run.step_size,
                            run.progress)
     if outcome == NOT_FINITE:
         raise NonFiniteOutput(k, row)
+
+
+def python_step_loop(instances: list[FmuInstance], calls: list[Operation], run: Run, jacobi: bool,
+                     row: np.ndarray, previous: np.ndarray | None) -> None:
+    """The engine's loop in Python (the master's before the engine): the same prepared calls of the
+    schedule through the FMUs' C functions, step by step; its results are the engine's bit for bit
+    (tests/test_engine.py). For a machine without a compiler."""
+    prepared = [(operation.reads, fast_call(next(i for i in instances if i.name == operation.instance), operation),
+                 operation.slots) for operation in calls]
+    steppers = [instance.stepper() for instance in instances]
+    data, start_time, step_size, k = run.data, run.start_time, run.step_size, 0
+    try:
+        for k in range(run.steps):
+            if jacobi:
+                for reads, call, slots in prepared:
+                    if not reads:
+                        call(previous, slots)
+            for do_step in steppers:
+                do_step(start_time + k * step_size, step_size)
+            row[0] = start_time + (k + 1) * step_size
+            for reads, call, slots in prepared:
+                if reads:
+                    row.put(slots, call())
+                elif not jacobi:
+                    call(row, slots)
+            if not math.isfinite(row.sum()):
+                raise NonFiniteOutput(k, row)
+            if (k + 1) % run.stride == 0:
+                data[(k + 1) // run.stride, 1:] = row[1:]
+            if jacobi:
+                previous, row = row, previous
+            if run.progress is not None and ((k + 1) % CHUNK == 0 or k + 1 == run.steps):
+                run.progress(k + 1, run.steps)
+    except FmuFailure as failure:
+        failure.completed = k
+        raise
 
 
 def fast_call(instance: FmuInstance, operation: Operation):
