@@ -230,3 +230,34 @@ def test_frequency_response_cli_writes_csv_and_plot(built, tmp_path):
     assert bad.returncode == 2 and "step size = -1.0 s" in bad.stderr
     bad = run_cli("frequency-response", "--ssp", str(SSP), "--min", "-1", cwd=tmp_path)
     assert bad.returncode == 2 and "expected 0 < min <= max" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_describing_every_configuration_warns_nothing(system):
+    """Issue 37, finding 5: ``make run`` printed SciPy's "BadCoefficients: Badly conditioned filter
+    coefficients (numerator)". Its cause was the rounding residue python-control leaves in place of
+    the numerator's absent leading terms, handed on to SciPy's tf2zpk when the modes were taken;
+    the residue is trimmed where the transfer function is made. The poles are the roots of the
+    characteristic polynomial either way (they come from the denominator)."""
+    import warnings
+
+    from cosim.analysis.linear import LinearModel
+    from cosim.runtime.vehicle import is_full_car
+
+    from cosim.errors import ConfigurationError
+
+    described = 0
+    for configuration in system.configurations:
+        if is_full_car(system.for_configuration(configuration).models()):
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            try:
+                description = LinearModel.of(system, configuration).description()
+            except ConfigurationError:  # a law that is not linear (semi-active skyhook): no description
+                continue
+        described += 1
+        polynomial = description["characteristic_polynomial_si"]
+        roots = sorted(np.roots(polynomial), key=lambda r: (abs(r), -r.imag))
+        assert np.allclose(roots, description["poles"], rtol=1e-9), configuration
+        assert description["numerator_si"][0] != 0.0
+    assert described >= 10

@@ -237,7 +237,13 @@ class LinearModel:
 
         row = OUTPUTS.index("body.z")
         system = control.ss(self.a, self.b[:, None], self.c[row:row + 1], self.d[row:row + 1, None])
-        return control.tf(system).minreal(tol=1e-7)
+        transfer = control.tf(system).minreal(tol=1e-7)
+        # The conversion leaves rounding residue (~1e-12 relative) in place of absent leading terms
+        # of the numerator; left there, SciPy's tf2zpk (python-control's poles) warns that the
+        # numerator is "badly conditioned" and trims it itself.
+        numerator = np.atleast_1d(np.squeeze(transfer.num[0][0]))
+        numerator = numerator[np.argmax(np.abs(numerator) > 1e-9 * np.max(np.abs(numerator))):]
+        return control.tf(list(numerator), list(np.atleast_1d(np.squeeze(transfer.den[0][0]))))
 
     def description(self) -> dict[str, Any]:
         """The thesis's "system description": polynomials, poles, zeros, modes, static gain
@@ -251,8 +257,6 @@ class LinearModel:
         denominator = np.atleast_1d(np.squeeze(transfer.den[0][0]))
         numerator = numerator / denominator[0]
         denominator = denominator / denominator[0]
-        # python-control leaves rounding residue (~1e-12 relative) in place of absent terms.
-        numerator = numerator[np.argmax(np.abs(numerator) > 1e-9 * np.max(np.abs(numerator))):]
         # Scale to the thesis's form: the leading coefficient is M1 M2 (tau for the active loop).
         p = self.parameters
         leading = p.wheel_mass * p.body_mass * (p.time_constant if denominator.size == 6 else 1.0)
