@@ -53,15 +53,17 @@ def _end(process: subprocess.Popen) -> None:
         shutil.rmtree(process.workspace, ignore_errors=True)
 
 
-def _hidden_worker(address: str, folder: Path, hidden: list[Path], env: dict | None = None) -> list[str]:
-    """``dask worker`` in a private mount namespace with ``hidden`` folders emptied, run from ``folder``."""
+def _hidden_worker(address: str, folder: Path, hidden: list[Path], threads: str = "--nworkers 1 --nthreads 1") \
+        -> list[str]:
+    """``dask worker`` in a private mount namespace with ``hidden`` folders emptied, run from ``folder``;
+    ``threads``: its options of processes and threads ("" for Dask's defaults: a thread per core)."""
     mounts = " && ".join(f"mount -t tmpfs none '{path}'" for path in hidden if path.is_dir())
-    worker = (f"cd '{folder}' && exec '{DASK}' worker {address} --nworkers 1 --nthreads 1 --no-dashboard "
+    worker = (f"cd '{folder}' && exec '{DASK}' worker {address} {threads} --no-dashboard "
               f"--name hidden-files --death-timeout 60")
     return ["unshare", "-m", "sh", "-c", f"{mounts} && {worker}" if mounts else worker]
 
 
-def _cluster(folder: Path, hidden: list[Path], env: dict | None = None):
+def _cluster(folder: Path, hidden: list[Path], env: dict | None = None, threads: str = "--nworkers 1 --nthreads 1"):
     """(scheduler address, processes) of a scheduler and one worker for which the folders ``hidden``
     are empty, working in a folder of its own outside them."""
     folder.mkdir(parents=True, exist_ok=True)
@@ -77,7 +79,7 @@ def _cluster(folder: Path, hidden: list[Path], env: dict | None = None):
             time.sleep(0.1)
         address = json.loads(scheduler_file.read_text())["address"]
         workspace = Path(tempfile.mkdtemp(prefix="suspension-test-worker-"))
-        processes.append(_start(_hidden_worker(address, workspace, hidden), folder / "worker.log", env))
+        processes.append(_start(_hidden_worker(address, workspace, hidden, threads), folder / "worker.log", env))
         processes[-1].workspace = workspace
         from distributed import Client
 
@@ -125,6 +127,33 @@ def test_a_sweep_on_the_cluster_gives_the_in_process_table(cluster, tmp_path):
     assert "sent " in printed and "ActiveSuspension.ssp" in printed, printed
     local, remote = (tmp_path / "local" / "sweep.csv").read_text(), (tmp_path / "remote" / "sweep.csv").read_text()
     assert remote == local and local.count(",ok,") == 4, local
+
+
+@pytest.mark.parametrize("threads", ["", "--nthreads 4"], ids=["dask-defaults", "four-threads"])
+def test_a_sweep_on_a_worker_of_many_threads_gives_the_in_process_table(built, tmp_path, threads):
+    """Issue 37, finding 2: on a worker started with Dask's defaults (a thread per core) or four
+    threads, several cases run at once in one process: the SSP and a client's file arrive in two
+    threads at once, two runs each have a "plant", one case's FMU logs an error (a negative mass)
+    while the others run. The table equals the in-process one, and only that case failed."""
+    road = tmp_path / "client-road.csv"
+    road.write_text("time [s],elevation [m]\n0,0\n0.1,0\n0.15,0.03\n0.3,0.03\n0.35,0\n1,0\n")
+    masses = ",".join(["-50", *(f"{250 + 100 * i / 28:.6g}" for i in range(29))])  # 30 cases a road, one refused
+    arguments = ("sweep", "--ssp", str(SSP), "--grid", f"plant.body.mass={masses}", "--road", f"csv:{road}",
+                 "--road", "step:0.05", "--stop-time", "0.4")
+    _cli(*arguments, "--workers", "1", "--out-dir", "local", cwd=tmp_path)
+    address, processes = _cluster(tmp_path / "cluster", [FMUS, REPOSITORY / "out", tmp_path], threads=threads)
+    try:
+        from distributed import Client
+
+        with Client(address) as client:
+            threads_of = {w["id"]: w["nthreads"] for w in client.scheduler_info()["workers"].values()}
+        _cli(*arguments, "--scheduler", address, "--out-dir", "remote", cwd=tmp_path)
+    finally:
+        for process in processes:
+            _end(process)
+    assert max(threads_of.values()) >= 2, threads_of  # the cases ran in threads of one process
+    local, remote = (tmp_path / "local" / "sweep.csv").read_text(), (tmp_path / "remote" / "sweep.csv").read_text()
+    assert remote == local and local.count(",ok,") == 58 and local.count("body.mass = -50") == 2, local[:3000]
 
 
 def test_a_tradeoff_on_the_cluster_gives_the_in_process_table(cluster, tmp_path):

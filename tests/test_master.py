@@ -79,3 +79,35 @@ def test_output_interval_records_every_nth_point_of_the_same_run(system, couplin
 def test_bad_output_interval(system, interval, expected):
     with pytest.raises(ConfigurationError, match=expected):
         simulate(system, "passive", stop_time=0.5, output_interval=interval)
+
+
+def test_two_runs_in_threads_of_one_process_fail_only_the_one_with_an_error(system):
+    """Issue 37, finding 2: the logged-error counts and the log were kept by instance name, so a
+    "plant" that logged an error in one run failed the other run's "plant" too (or neither). Each
+    instance now has its own: run in two threads at once, the run with a negative mass fails with
+    its message, the other equals a run alone, bit for bit."""
+    import threading
+
+    from cosim.errors import SuspensionError
+
+    alone = simulate(system, "thesis-ch4-initial", stop_time=0.5)
+    for _ in range(6):  # which thread's instances were made last was chance: each order, most likely
+        outcomes = {}
+        started = threading.Barrier(2)
+
+        def run(label, overrides):
+            started.wait()
+            try:
+                outcomes[label] = simulate(system, "thesis-ch4-initial", overrides, stop_time=0.5)
+            except SuspensionError as error:
+                outcomes[label] = error
+
+        threads = [threading.Thread(target=run, args=("good", {})),
+                   threading.Thread(target=run, args=("bad", {"plant.body.mass": -5.0}))]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join(timeout=300)
+        assert isinstance(outcomes["bad"], SuspensionError) and "plant.body.mass = -5.0" in str(outcomes["bad"])
+        assert not isinstance(outcomes["good"], Exception), outcomes["good"]
+        assert np.array_equal(outcomes["good"].data, alone.data)

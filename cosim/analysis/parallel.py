@@ -25,6 +25,7 @@ from __future__ import annotations
 import atexit
 import math
 import os
+import threading
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
@@ -40,19 +41,22 @@ TASKS_PER_WORKER = 8  # few enough to keep the scheduler's share small, enough t
 CASE_FAILURES = (SuspensionError,)
 
 _SYSTEMS: dict[tuple, System] = {}
+_LOCK = threading.Lock()
 
 
 def loaded_system(ssp: str | Path) -> System:
-    """The SSP at ``ssp`` loaded once per process, and again when the file changes."""
+    """The SSP at ``ssp`` loaded once per process, and again when the file changes (under a lock:
+    a worker's threads may ask at once)."""
     path = Path(ssp).resolve()
     stat = path.stat()
     key = (str(path), stat.st_mtime_ns, stat.st_size)
-    if key not in _SYSTEMS:
-        for old in [k for k in _SYSTEMS if k[0] == key[0]]:
-            _SYSTEMS.pop(old).close()
-        _SYSTEMS[key] = load_system(path)
-        atexit.register(_SYSTEMS[key].close)
-    return _SYSTEMS[key]
+    with _LOCK:
+        if key not in _SYSTEMS:
+            for old in [k for k in _SYSTEMS if k[0] == key[0]]:
+                _SYSTEMS.pop(old).close()
+            _SYSTEMS[key] = load_system(path)
+            atexit.register(_SYSTEMS[key].close)
+        return _SYSTEMS[key]
 
 
 def run_chunk(function: Callable, archive: tuple, files: Sequence[tuple], items: Sequence) -> list:

@@ -18,11 +18,13 @@ from __future__ import annotations
 
 import atexit
 import contextlib
+import contextvars
 import hashlib
 import importlib.metadata
 import os
 import shutil
 import tempfile
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping
@@ -53,62 +55,76 @@ def parcel(path: str | Path, name: str | None = None) -> Parcel:
 
 # -- on a worker ---------------------------------------------------------------------------------
 
+# A worker may run several tasks at once, one a thread (``dask worker ADDRESS`` starts a thread per
+# core): what a process keeps is taken under a lock, every file is written by its writer to a name
+# of its own and moved into place whole, and the client names a task's files resolve to are the
+# task's own (a context variable: each thread has its own).
 _SYSTEMS: dict[str, System] = {}  # SSP digest -> the system loaded from it in this process
 _FILES: dict[str, str] = {}  # file digest -> its copy in this process's folder
-_LOCAL_NAMES: dict[str, str] = {}  # a client's file name -> its copy, for the tasks running now
+_LOCAL_NAMES: contextvars.ContextVar[dict[str, str]] = contextvars.ContextVar("local_names", default={})
 _FOLDER: list[Path] = []
+_LOCK = threading.RLock()
 
 
 def _own_folder() -> Path:
     """This process's folder for what studies send it (removed when the process ends)."""
-    if not _FOLDER:
-        _FOLDER.append(Path(tempfile.mkdtemp(prefix=f"suspension-worker-{os.getpid()}-")))
-        atexit.register(shutil.rmtree, _FOLDER[0], True)
-    return _FOLDER[0]
+    with _LOCK:
+        if not _FOLDER:
+            _FOLDER.append(Path(tempfile.mkdtemp(prefix=f"suspension-worker-{os.getpid()}-")))
+            atexit.register(shutil.rmtree, _FOLDER[0], True)
+        return _FOLDER[0]
 
 
 def _stored(digest: str, data: bytes, suffix: str) -> Path:
-    """``data`` written once into this process's folder under its digest (checked)."""
+    """``data`` written once into this process's folder under its digest (checked): each writer
+    writes a file of its own and moves it into place, so a reader never sees a part of it."""
     if hashlib.sha256(data).hexdigest() != digest:
         raise ConfigurationError(f"a file sent to this worker does not match its digest {digest[:12]}: damaged "
                                  "on the way")
     path = _own_folder() / f"{digest}{suffix}"
     if not path.is_file():
-        partial = path.with_suffix(".partial")
-        partial.write_bytes(data)
-        partial.replace(path)
+        handle, partial = tempfile.mkstemp(dir=path.parent, prefix=f".{digest[:16]}.", suffix=".partial")
+        try:
+            with os.fdopen(handle, "wb") as file:
+                file.write(data)
+            os.replace(partial, path)
+        finally:
+            if os.path.exists(partial):
+                os.unlink(partial)
     return path
 
 
 def shipped_system(archive: Parcel) -> System:
     """The system of the SSP ``archive`` (its bytes resolved), loaded once per process and digest."""
-    system = _SYSTEMS.get(archive.digest)
-    if system is None:
-        system = _SYSTEMS[archive.digest] = load_system(_stored(archive.digest, archive.data, ".ssp"))
-        atexit.register(system.close)
-    return system
+    with _LOCK:
+        system = _SYSTEMS.get(archive.digest)
+        if system is None:
+            system = _SYSTEMS[archive.digest] = load_system(_stored(archive.digest, archive.data, ".ssp"))
+            atexit.register(system.close)
+        return system
 
 
 @contextlib.contextmanager
 def received(files: Iterable[Parcel]):
-    """Within it, :func:`local_file` maps each parcel's client name to this process's copy."""
-    names = {}
+    """Within it, :func:`local_file` maps each parcel's client name to this process's copy, for
+    this task (this thread) only."""
+    names = dict(_LOCAL_NAMES.get())
     for item in files:
-        if item.digest not in _FILES:
-            _FILES[item.digest] = str(_stored(item.digest, item.data, Path(item.name).suffix))
+        with _LOCK:
+            if item.digest not in _FILES:
+                _FILES[item.digest] = str(_stored(item.digest, item.data, Path(item.name).suffix))
         names[item.name] = _FILES[item.digest]
-    _LOCAL_NAMES.update(names)
+    token = _LOCAL_NAMES.set(names)
     try:
         yield
     finally:
-        for name in names:
-            _LOCAL_NAMES.pop(name, None)
+        _LOCAL_NAMES.reset(token)
 
 
 def local_file(name: str) -> str:
     """The copy of the client's file ``name`` sent with the running study, or ``name`` itself (in
     the client's own process, or for a file the study did not send)."""
-    return _LOCAL_NAMES.get(name, name)
+    return _LOCAL_NAMES.get().get(name, name)
 
 
 # -- on the client -------------------------------------------------------------------------------

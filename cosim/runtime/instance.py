@@ -8,6 +8,7 @@ that returned fmi2Error or fmi2Fatal is not called again, except to be freed.
 from __future__ import annotations
 
 import ctypes
+import itertools
 import shutil
 import tempfile
 from ctypes import byref
@@ -38,13 +39,12 @@ class FmuFailure(SuspensionError, RuntimeError):
         self.reason = reason or message
 
 
-# pythonfmu 0.7 was seen to send the messages of all its instances in a process to the
-# callbacks of the latest instantiation; so every instance shares one callback structure
-# that lives as long as the process, and messages are routed by the instance name the FMU
-# reports with each message.
-_LOG_ROUTES: dict[str, list] = {}
-# and the errors each instance logged, counted where the compiled step engine sees them (cosim.runtime.engine)
-_ERROR_COUNTS: dict[str, ctypes.c_long] = {}
+# Each instance has callbacks of its own, whose componentEnvironment is its number here: a message
+# reaches the instance that logged it, and its error count, whatever its name (two runs in one
+# process, in two threads of a Dask worker, each have a "plant"). An FMU that passes back another
+# environment than its own is routed by the instance name it reports, among the live instances.
+_ROUTES: dict[int, "FmuInstance"] = {}
+_NUMBERS = itertools.count(1)
 
 
 def _is_reason(status: int, text: str) -> bool:
@@ -56,24 +56,32 @@ def _is_reason(status: int, text: str) -> bool:
 def _route_log_message(environment, instance, status, category, message):
     name = instance.decode("utf-8", "replace") if instance else ""
     text = message.decode("utf-8", "replace") if message else ""
-    _LOG_ROUTES.setdefault(name, []).append((status, text))
-    if _is_reason(status, text) and name in _ERROR_COUNTS:
-        _ERROR_COUNTS[name].value += 1
+    target = _ROUTES.get(environment or 0)
+    if target is None:
+        target = next((live for live in list(_ROUTES.values()) if live.name == name), None)
+    if target is None:
+        return
+    target.messages.append((status, text))
+    if _is_reason(status, text):
+        target.errors.value += 1
 
 
-def _make_callbacks() -> fmi2CallbackFunctions:
+_LOGGER = fmi2CallbackLoggerTYPE(_route_log_message)  # one function for all: fmpy's proxy keeps one
+_ALLOCATE = fmi2CallbackAllocateMemoryTYPE(calloc)
+_FREE = fmi2CallbackFreeMemoryTYPE(free)
+
+
+def _make_callbacks(environment: int) -> fmi2CallbackFunctions:
     callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(_route_log_message)
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    callbacks.logger = _LOGGER
+    callbacks.allocateMemory = _ALLOCATE
+    callbacks.freeMemory = _FREE
+    callbacks.componentEnvironment = environment
     try:
         addLoggerProxy(byref(callbacks))
     except ImportError:  # without fmpy's proxy, printf-style messages arrive unformatted
         pass
     return callbacks
-
-
-_CALLBACKS = _make_callbacks()
 
 
 def release_library_state(fmu: FMU2Slave) -> None:
@@ -105,23 +113,26 @@ class FmuInstance:
         self.messages: list[tuple[int, str]] = []
         self.errors = ctypes.c_long(0)  # errors logged, for the compiled step engine
         self._references = {n: v.valueReference for n, v in component.variables.items()}
-        _LOG_ROUTES[component.name] = self.messages
-        _ERROR_COUNTS[component.name] = self.errors
+        self._environment = next(_NUMBERS)
+        self._callbacks = _make_callbacks(self._environment)  # the FMU keeps a pointer to it while it lives
+        _ROUTES[self._environment] = self
         self._alive = False
         self._usable = True
         self._fatal = False
         self._library = None  # the FMU's library as ctypes.PyDLL, for the per-step calls
-        self._fmu = self._call("loading the FMU", FMU2Slave, guid=component.model_description.guid,
-                               unzipDirectory=str(self._unzipped()),
-                               modelIdentifier=component.model_description.coSimulation.modelIdentifier,
-                               instanceName=component.name)
-        self._call("fmi2Instantiate", self._fmu.instantiate, callbacks=_CALLBACKS, loggingOn=True)
+        try:
+            self._fmu = self._call("loading the FMU", FMU2Slave, guid=component.model_description.guid,
+                                   unzipDirectory=str(self._unzipped()),
+                                   modelIdentifier=component.model_description.coSimulation.modelIdentifier,
+                                   instanceName=component.name)
+            self._call("fmi2Instantiate", self._fmu.instantiate, callbacks=self._callbacks, loggingOn=True)
+        except BaseException:
+            _ROUTES.pop(self._environment, None)
+            raise
         self._alive = True
 
     def reset(self) -> None:
         """Return to the instantiated state (fmi2Reset): default parameters, as new."""
-        _LOG_ROUTES[self.name] = self.messages  # another instance of this name may have taken the route
-        _ERROR_COUNTS[self.name] = self.errors
         self.messages.clear()
         self._call("fmi2Reset", self._fmu.reset)
 
@@ -132,7 +143,11 @@ class FmuInstance:
             staging = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
             try:
                 safe_extract(self.component.fmu_path, staging)
-                staging.rename(folder)
+                try:
+                    staging.rename(folder)
+                except OSError:  # another thread of this process unpacked it first: that one is kept
+                    if not folder.is_dir():
+                        raise
             finally:
                 shutil.rmtree(staging, ignore_errors=True)
         return folder
@@ -322,6 +337,7 @@ class FmuInstance:
         except Exception:  # freeing is best effort once the run has failed
             pass
         if self._fatal:
+            _ROUTES.pop(self._environment, None)
             return
         try:
             if self._usable:
@@ -332,3 +348,4 @@ class FmuInstance:
             self._fmu.freeInstance()
         except Exception:  # idem
             pass
+        _ROUTES.pop(self._environment, None)
