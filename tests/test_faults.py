@@ -58,6 +58,7 @@ def _assert_stopped_cleanly(error: SimulationError, instances, component: str):
 
 @pytest.mark.parametrize("kind, component, expected", [
     ("discard", "controller", "injected fault"),
+    ("logged", "controller", "(controller: fmi2DoStep error (logged) at t = 0.049 s)"),
     ("exception", "controller", "ZeroDivisionError: injected fault"),
     ("nan", "controller", "output controller.current = nan"),
 ])
@@ -70,13 +71,13 @@ def test_a_failing_fmu_stops_the_master(faulty_ssp, instances, kind, component, 
     _assert_stopped_cleanly(caught.value, instances, component)
 
 
-@pytest.mark.parametrize("status, label", [(2, "discard"), (3, "error"), (4, "fatal"), (0, "error (logged)")])
+@pytest.mark.parametrize("status, label", [(2, "discard"), (3, "error"), (4, "fatal")])
 @pytest.mark.parametrize("call", ["fmi2DoStep", "fmi2GetReal"])
 def test_each_error_status_of_each_call_stops_the_master(built, instances, monkeypatch, status, label, call):
     """fmi2Error cannot come from a pythonfmu FMU, so the statuses are injected where the master's
     step engine calls the FMU's C functions: the plant's doStep or getReal from t = 0.05 s, through
-    C-callable wrappers in place of the library's functions. Status 0 with an error logged (as the
-    FMUs report a refused value) fails the call as well."""
+    C-callable wrappers in place of the library's functions. (Status 0 with an error logged is the
+    faulty controller's kind "logged", through the real logging route.)"""
     import ctypes
     from ctypes import POINTER, c_double, c_int, c_size_t, c_uint, c_void_p
 
@@ -85,10 +86,7 @@ def test_each_error_status_of_each_call_stops_the_master(built, instances, monke
     clock, wrappers, original = {"time": 0.0}, [], FmuInstance.function_address
 
     def injected(instance, real_status: int) -> int:
-        """The injected status; 0: an error logged as the FMU's logger would, the call itself fine."""
-        if status == 0:
-            instance.messages.append((3, "plant: injected error logged with fmi2OK"))
-            instance.errors.value += 1
+        """The injected status, in place of the FMU's own."""
         return status
 
     def failing(self, name):

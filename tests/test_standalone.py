@@ -207,13 +207,17 @@ def test_the_default_fmus_keep_needing_a_python(built):
         assert not any(name.startswith("resources/python/") for name in archive.namelist())
 
 
-def test_the_standalone_ssp_runs_its_configurations(standalone):
-    """The standalone SSP in this project's master: the same system as the default one."""
+@pytest.mark.parametrize("configuration", ["thesis-ch4-initial", "thesis-ch4-optimised-hydraulic",
+                                           "full-car-thesis-ch4-optimised"])
+def test_the_standalone_ssp_runs_its_configurations(system, standalone, configuration):
+    """The standalone SSP in this project's master: the same system as the default one, bit for bit
+    (in a Python host both run in the host's interpreter)."""
     from cosim import load_system
 
-    with load_system(standalone / "ActiveSuspension.ssp") as system:
-        result = simulate(system, "thesis-ch4-initial", stop_time=0.3)
-    assert shutil.which("true") and result["plant.body.z"][-1] > 0.0
+    with load_system(standalone / "ActiveSuspension.ssp") as carried:
+        result = simulate(carried, configuration, stop_time=0.3)
+    default = simulate(system, configuration, stop_time=0.3)
+    assert result.columns == default.columns and np.array_equal(result.data, default.data), configuration
 
 
 DEBIAN = Path("/usr/bin/python3")
