@@ -6,6 +6,8 @@
   asymmetric actuator gains, force limits) as a hybrid system: each mode integrated
   by DOP853 until scipy's event location finds the next mode change.
 * :func:`passive_body_response`: the corrected eq. 2.4, |X2/X0| of the passive car.
+* :func:`iso8608_displacement_psd`: ISO 8608's road classes, G_d(n0) as the standard's table gives
+  them.
 """
 
 from __future__ import annotations
@@ -198,3 +200,14 @@ def hydraulic_step(p: dict[str, float], height: float, step_time: float, times: 
     out["wheel.a"][after], out["body.a"][after] = a1, a2
     out["actuator.force"][after] = area * (states[4] - states[5])
     return out
+
+
+# ISO 8608:2016, Table 3 (displacement PSD of the road classes, geometric means, waviness w = 2):
+# G_d(n0) in 10^-6 m^3 at n0 = 0.1 cycles/m, over the classification's band 0.011 to 2.83 cycles/m.
+ISO8608_TABLE = {"A": 16, "B": 64, "C": 256, "D": 1024, "E": 4096, "F": 16384, "G": 65536, "H": 262144}
+ISO8608_N0, ISO8608_RANGE = 0.1, (0.011, 2.83)
+
+
+def iso8608_displacement_psd(n, road_class: str):
+    """G_d(n) = G_d(n0) (n / n0)^-2 [m^3] of ``road_class`` at spatial frequencies ``n`` [cycles/m]."""
+    return ISO8608_TABLE[road_class] * 1e-6 * (np.asarray(n, dtype=float) / ISO8608_N0) ** -2.0

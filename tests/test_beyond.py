@@ -28,7 +28,8 @@ from cosim.analysis.tradeoff import pareto
 from cosim.cli import main
 from cosim.errors import ConfigurationError, ParameterError
 from cosim.runtime import Result, parameter_values, simulate
-from plant.road_profile import ISO8608_BAND, RoadProfile, RoadProfileParameters, iso8608_psd
+from reference import ISO8608_RANGE as ISO8608_BAND, iso8608_displacement_psd as iso8608_psd  # the standard's table
+from plant.road_profile import RoadProfile, RoadProfileParameters
 from tests.conftest import FMUS, SSP
 
 # ISO 2631-1:1997 Table 3: Wk at the nominal one-third-octave frequencies 0.1-400 Hz (factor x 1000)

@@ -19,7 +19,7 @@ import pytest
 import scipy.signal
 import scipy.special
 
-from plant.road_profile import ISO8608_BAND, iso8608_psd
+from reference import ISO8608_RANGE as ISO8608_BAND, iso8608_displacement_psd as iso8608_psd  # the standard's table
 from plant.two_track_road import PROFILES, TwoTrackRoad, TwoTrackRoadParameters, bessel_k1
 
 OCTAVES = [(ISO8608_BAND[0] * 2.0 ** k, min(ISO8608_BAND[0] * 2.0 ** (k + 1), ISO8608_BAND[1])) for k in range(8)]
