@@ -7,13 +7,11 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
+from pathlib import Path
 
 import pytest
 
 from conftest import FMUS, REPOSITORY
-from cosim.export.components import COMPONENTS
-from cosim.export.dependencies import ssp_inputs
-from cosim.export.fmus import FIXED_INPUTS, bundled_sources
 
 STAMP = FMUS / ".built"
 RULE = FMUS / ".built.d"
@@ -38,10 +36,51 @@ def _up_to_date() -> bool:
     return completed.returncode == 0
 
 
+def _sources_of_what_was_built() -> set:
+    """The source files behind the built FMUs and SSP, read off their contents (not from the
+    functions that write the rule): each file an FMU carries under its private package, its road
+    files, its interpreter query, the C sources of its binary and of the system FMU's, pythonfmu's
+    export library, and the SSP's own files that the project's ssp/ folder holds."""
+    import zipfile
+
+    import pythonfmu
+
+    carried_packages = {"plant", "actuator", "controller", "fmu_runtime"}
+    pythonfmu_folder = Path(pythonfmu.__file__).parent
+    front = [*REPOSITORY.glob("fmu_runtime/front/*.c"), *REPOSITORY.glob("fmu_runtime/front/*.h")]
+    found = set()
+    for fmu in FMUS.glob("*.fmu"):
+        with zipfile.ZipFile(fmu) as archive:
+            names = archive.namelist()
+        for name in names:
+            parts = Path(name).parts
+            if parts[0] == "resources" and len(parts) > 3 and parts[1].startswith("_") and parts[2] in carried_packages:
+                found.add(REPOSITORY.joinpath(*parts[2:]))
+            elif parts[0] == "resources" and len(parts) > 3 and parts[1].startswith("_") and parts[2] == "pythonfmu" \
+                    and parts[3] != "__init__.py":  # the build writes the package's __init__ of its own
+                found.add(pythonfmu_folder.joinpath(*parts[3:]))
+            elif parts[:2] == ("resources", "roads"):
+                found.add(REPOSITORY / "plant" / "roads" / parts[2])
+            elif name == "resources/interpreter_query.py":
+                found.add(REPOSITORY / "fmu_runtime" / "front" / "interpreter_query.py")
+            elif name == "binaries/linux64/pythonfmu-export.so":
+                found.add(pythonfmu_folder / "resources" / "binaries" / "linux64" / "libpythonfmu-export.so")
+            elif name == f"binaries/linux64/{fmu.stem}.so":
+                found.update(front if fmu.stem != "ActiveSuspensionSystem" else
+                             [*REPOSITORY.glob("cosim/export/system_*.[ch]"), REPOSITORY / "cosim/runtime/engine.c",
+                              REPOSITORY / "cosim/runtime/engine.h", REPOSITORY / "fmu_runtime/front/fmi2_states.h"])
+    with zipfile.ZipFile(FMUS / "ActiveSuspension.ssp") as ssp:
+        for name in ssp.namelist():
+            source = REPOSITORY / "ssp" / Path(name).relative_to("resources") if name.startswith("resources/") \
+                else REPOSITORY / "ssp" / name
+            if source.suffix in (".ssd", ".ssv") and source.is_file():
+                found.add(source)
+    return {path.resolve() for path in found if path.is_file()}
+
+
 def test_the_rule_lists_everything_the_fmus_carry_and_the_build_reads(listed):
-    expected = {path.resolve() for component in COMPONENTS for path, _ in bundled_sources(component)}
-    expected |= {path.resolve() for component in COMPONENTS for path, _ in component.data_files()}
-    expected |= {path.resolve() for path in (*FIXED_INPUTS, *ssp_inputs(REPOSITORY / "ssp"))}
+    expected = _sources_of_what_was_built()
+    assert len(expected) > 60 and (REPOSITORY / "ssp" / "SystemStructure.ssd").resolve() in expected, len(expected)
     expected.add((REPOSITORY / "cosim" / "runtime" / "configurations.py").resolve())  # imported by the build
     assert expected <= listed, sorted(str(p) for p in expected - listed)
     assert not any("cosim/cli/" in str(p) or "cosim/report/" in str(p) for p in listed), "only what the build runs"
