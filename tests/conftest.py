@@ -289,13 +289,14 @@ def assert_within_peak(got, expected, tolerance: float, label: str, names=None) 
     assert error[worst] < tolerance, f"{label}: {column} off by {error[worst]:.2e} of its peak"
 
 
-def with_controller(target: Path, fmu: Path) -> Path:
-    """A copy of the built SSP at ``target`` whose SSDs run ``fmu`` in place of FeedbackController.fmu."""
+def with_controller(target: Path, fmu: Path, replaced: str = "FeedbackController.fmu") -> Path:
+    """A copy of the built SSP at ``target`` whose SSDs run ``fmu`` in place of ``replaced`` (by
+    default the controller's FMU)."""
     with zipfile.ZipFile(SSP) as original, zipfile.ZipFile(target, "w") as copy:
         for entry in original.infolist():
             data = original.read(entry)
             if entry.filename.endswith(".ssd"):
-                data = data.replace(b"resources/FeedbackController.fmu", f"resources/{fmu.name}".encode())
+                data = data.replace(f"resources/{replaced}".encode(), f"resources/{fmu.name}".encode())
             copy.writestr(entry, data)
         copy.write(fmu, f"resources/{fmu.name}")
     return target

@@ -190,21 +190,34 @@ def test_the_system_fmu_passes_the_roads_integer_seed_on(c_host, system, tmp_pat
     assert np.max(np.abs(other["road.z"] - master["road.z"])) > 1e-3  # another seed, another road
 
 
-def test_an_inner_fmu_that_fails_is_an_error_of_the_system_fmu_and_the_host_lives(built, c_host, tmp_path):
-    """The fault-injection controller of tests/faults inside a system FMU built from its SSP."""
+@pytest.mark.parametrize("instance, model, replaced, script", [
+    ("road", "FaultyRoad", "RoadProfile.fmu", "tests/faults/faulty_fmus.py"),
+    ("plant", "FaultyQuarterCar", "QuarterCar.fmu", "tests/faults/faulty_fmus.py"),
+    ("actuator", "FaultyActuator", "LinearActuator.fmu", "tests/faults/faulty_fmus.py"),
+    ("controller", "FaultyController", "FeedbackController.fmu", "tests/faults/faulty_controller_fmu.py"),
+])
+@pytest.mark.parametrize("kind", ["discard", "logged"])
+def test_an_inner_fmu_that_fails_is_an_error_of_the_system_fmu_naming_it_and_the_host_lives(
+        built, c_host, tmp_path, instance, model, replaced, script, kind):
+    """A fault-injection FMU of tests/faults in place of each inner FMU in turn, inside a system FMU
+    built from its SSP: a refused step (fmi2Discard) or an error logged with fmi2OK. The system
+    FMU's doStep fails naming that component, its call and the time, with its own message."""
     from cosim.export.components import ComponentBuild
     from cosim.export.fmus import build_fmu
     from cosim.export.system_fmu import build_system_fmu
 
-    faulty = build_fmu(ComponentBuild("FaultyController", "tests/faults/faulty_controller_fmu.py", ()), tmp_path)
-    fmu = build_system_fmu(with_controller(tmp_path / "faulty.ssp", faulty), tmp_path)
+    faulty = build_fmu(ComponentBuild(model, script, ("numpy",) if instance in ("road", "plant") else ()), tmp_path)
+    fmu = build_system_fmu(with_controller(tmp_path / "faulty.ssp", faulty, replaced), tmp_path)
     vr = references(fmu)
-    faults = [f"string sys {vr['controller.fault.kind']} discard", f"real sys {vr['controller.fault.time']} 0.05"]
+    faults = [f"string sys {vr[f'{instance}.fault.kind']} {kind}", f"real sys {vr[f'{instance}.fault.time']} 0.05"]
     done, _ = run_host(c_host, system_plan("thesis-ch4-optimised", 1e-2, faults, fmu), tmp_path)
     assert done.returncode == 1, done.stderr  # the failed doStep reported, the host's own exit
     # the step from t = 0.049 s reaches the fault's time
-    assert "inner component controller: fmi2DoStep failed at t = 0.049 s" in done.stderr, done.stderr
-    assert "controller: injected fault" in done.stderr  # the inner FMU's own message, passed on
+    what = "failed" if kind == "discard" else "logged an error"
+    assert f"inner component {instance}: fmi2DoStep {what} at t = 0.049 s" in done.stderr, done.stderr
+    assert f"{instance}: injected" in done.stderr  # the inner FMU's own message, passed on
+    others = {"road", "plant", "actuator", "controller"} - {instance}
+    assert not any(f"inner component {other}:" in done.stderr for other in others), done.stderr
 
 
 def test_fmucontainer_holds_the_inputs_and_the_system_fmu_keeps_the_masters_accuracy(system):
