@@ -196,14 +196,27 @@ def needs_namespaces():
 
 def apt_install(*packages: str) -> None:
     """Install Debian packages with apt-get (as root; CI is): for a test whose subject is a program
-    or library of the distribution, or a tool that needs one. The caller says why."""
+    or library of the distribution, or a tool that needs one. The caller says why. Where they
+    cannot be had (no root, no apt-get, no package source), the test is skipped with the reason."""
     if os.geteuid() != 0 or shutil.which("apt-get") is None:
-        pytest.fail(f"needs {', '.join(packages)} from the distribution: apt-get as root installs them here")
+        pytest.skip(f"needs {', '.join(packages)} from the distribution, which only apt-get as root installs")
     for command in (["apt-get", "update", "-qq"],
                     ["apt-get", "install", "-y", "-qq", "--no-install-recommends", *packages]):
         done = subprocess.run(command, capture_output=True, text=True, timeout=900,
                               env={"PATH": "/usr/sbin:/usr/bin:/sbin:/bin", "DEBIAN_FRONTEND": "noninteractive"})
-        assert done.returncode == 0, done.stderr[-2000:]
+        if done.returncode:
+            pytest.skip(f"needs {', '.join(packages)} from the distribution; {' '.join(command[:2])} failed: "
+                        f"{done.stderr.strip()[-300:]}")
+
+
+def pip_install(pip: Path, *packages: str) -> None:
+    """Install packages from the package index into the environment of ``pip``; the test is skipped
+    with the reason where the index cannot be reached."""
+    done = subprocess.run([str(pip), "install", "--quiet", "--disable-pip-version-check", *packages],
+                          capture_output=True, text=True, timeout=900)
+    if done.returncode:
+        pytest.skip(f"needs {', '.join(packages)} from the package index, which pip could not install: "
+                    f"{done.stderr.strip()[-300:]}")
 
 
 @pytest.fixture(scope="session")

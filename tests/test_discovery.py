@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 from conftest import (BARE, FMUS, MODELS, REPOSITORY, TOLERANCE, apt_install, assert_within_peak, cross_check_plan,
-                      every_python, hiding, needs_namespaces, run_host, the_build)
+                      every_python, hiding, needs_namespaces, pip_install, run_host, the_build)
 from cosim import __version__
 from cosim.export.cross_check import folder
 
@@ -50,9 +50,7 @@ def other_minor_venv(tmp_path_factory) -> Path:
         pytest.fail(f"no Python {OTHER_MINOR} (pyenv's) on this machine")
     root = tmp_path_factory.mktemp("other-minor") / "venv"
     subprocess.run([base, "-m", "venv", str(root)], check=True, capture_output=True, timeout=300)
-    done = subprocess.run([str(root / "bin" / "pip"), "install", "--quiet", "--disable-pip-version-check", "numpy"],
-                          capture_output=True, text=True, timeout=900)
-    assert done.returncode == 0, done.stderr[-2000:]
+    pip_install(root / "bin" / "pip", "numpy")
     return root
 
 

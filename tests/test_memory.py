@@ -18,7 +18,7 @@ import subprocess
 import pytest
 from fmpy import read_model_description
 
-from conftest import BARE, FMUS, REPOSITORY, compile_c, cross_check_plan
+from conftest import BARE, FMUS, REPOSITORY, apt_install, compile_c, cross_check_plan
 
 OUR_BINARIES = re.compile(r"/binaries/linux64/(?!pythonfmu-export)[^/]*\.so$")  # the front library, the system FMU
 LIBPYTHON = re.compile(r"/libpython3[^/]*\.so")  # where the models' Python allocates
@@ -29,12 +29,7 @@ ERRORS = ("InvalidRead", "InvalidWrite", "InvalidFree", "MismatchedFree", "Unini
 def valgrind() -> str:
     """valgrind, installed from Debian's packages where it is missing (the test's tool)."""
     if shutil.which("valgrind") is None:
-        try:
-            from conftest import apt_install
-
-            apt_install("valgrind")
-        except BaseException as error:  # pytest.fail of apt_install: no root or no package here
-            pytest.skip(f"valgrind (Debian's package) cannot be had here: {error}")
+        apt_install("valgrind")  # skips the test, with the reason, where it cannot be had
     return shutil.which("valgrind")
 
 

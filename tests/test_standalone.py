@@ -242,7 +242,7 @@ def debian_standalone(tmp_path_factory) -> Path:
     cannot be made: the test is about the distribution's interpreter, as a Debian user has it."""
     from importlib import metadata
 
-    from conftest import apt_install
+    from conftest import apt_install, pip_install
 
     if not DEBIAN.is_file():
         pytest.fail(f"no {DEBIAN}: the distribution's Python is what this test builds with")
@@ -250,10 +250,8 @@ def debian_standalone(tmp_path_factory) -> Path:
     if subprocess.run([str(DEBIAN), "-m", "venv", str(root)], capture_output=True).returncode:
         apt_install("python3-venv")
         subprocess.run([str(DEBIAN), "-m", "venv", str(root)], check=True, capture_output=True)
-    packages = [f"{name}=={metadata.version(name)}" for name in ("numpy", "fmpy", "pythonfmu", "lxml", "scipy", "tqdm")]
-    done = subprocess.run([str(root / "bin" / "pip"), "install", "--quiet", "--disable-pip-version-check", *packages],
-                          capture_output=True, text=True, timeout=900)
-    assert done.returncode == 0, done.stderr[-2000:]
+    pip_install(root / "bin" / "pip", *(f"{name}=={metadata.version(name)}" for name in
+                                        ("numpy", "fmpy", "pythonfmu", "lxml", "scipy", "tqdm")))
     destination = root.parent / "fmus"
     done = subprocess.run([str(root / "bin" / "python"), "-c", BUILD_ONE, str(destination), "QuarterCar"],
                           capture_output=True, text=True, timeout=600, cwd=root.parent,
