@@ -6,6 +6,10 @@ directly. The core validates its parameters from these declarations, the FMU wra
 registers its FMI variables from them and the model description is generated from
 them, so code, checks and modelDescription.xml cannot disagree.
 
+Names: the suspension travel Y = x2 - x1 is *travel* in every new name (metrics, gains, reports);
+the connectors keep the names of the interface contract, the plant's ``suspension.deflection`` and
+``suspension.velocity`` and the actuator's ``stroke.velocity`` (the thesis's "stroke" is the same Y).
+
 This module is bundled into every FMU: it imports nothing but the standard library.
 """
 

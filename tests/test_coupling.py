@@ -36,7 +36,7 @@ def test_the_cases_cover_every_shipped_configuration(system):
     """Every configuration on a road step; the others are those beyond the thesis, on a random road,
     whose co-simulation tests/test_beyond.py holds to the linear loop, and the whole car's
     (tests/test_full_car.py)."""
-    from cosim.runtime.vehicle import full_car_names
+    from cosim.runtime.full_car_instances import full_car_names
 
     assert set(system.configurations) - {c.configuration for c in CASES} == set(BEYOND) | set(full_car_names(system))
 

@@ -33,7 +33,7 @@ def _eq_4_21(tau, c1, c2, c3, c4, c5, c6):
 
 @pytest.fixture(scope="module")
 def models(system, configuration_parameters):
-    from cosim.runtime.vehicle import full_car_names
+    from cosim.runtime.full_car_instances import full_car_names
 
     # the quarter car's linear loops (the semi-active skyhook is not one; the whole car's is cosim.analysis.full_car_linear)
     return {name: LinearModel.of(system, name) for name, values in configuration_parameters.items()
@@ -241,7 +241,7 @@ def test_describing_every_configuration_warns_nothing(system):
     import warnings
 
     from cosim.analysis.linear import LinearModel
-    from cosim.runtime.vehicle import is_full_car
+    from cosim.runtime.full_car_instances import is_full_car
 
     from cosim.errors import ConfigurationError
 

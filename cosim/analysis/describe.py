@@ -12,7 +12,7 @@ from cosim.analysis.full_car_linear import FullCarLinearModel, format_modes
 from cosim.analysis.linear import LinearModel
 from cosim.runtime.parameters import parameter_values
 from cosim.runtime.system import load_system
-from cosim.runtime.vehicle import is_full_car
+from cosim.runtime.full_car_instances import is_full_car
 from fmu_runtime.vehicle import GEOMETRY_SOURCE
 
 

@@ -37,7 +37,7 @@ from cosim.analysis.linear import LinearParameters, actuator_loop
 from cosim.errors import ConfigurationError, ParameterError
 from cosim.runtime.configurations import write_parameter_set
 from cosim.runtime.parameters import instance_values, parameter_values
-from cosim.runtime.vehicle import CENTRAL, PLANT, corner_instances, is_full_car
+from cosim.runtime.full_car_instances import CENTRAL, PLANT, corner_instances, is_full_car
 from fmu_runtime.declarations import from_fmi_values, parameter_set
 from plant.full_car import CORNERS, FullCarParameters, matrices
 

@@ -28,7 +28,7 @@ from cosim.analysis.full_car_design import car_of, central_law
 from cosim.analysis.linear import actuator_loop, corner_loop
 from cosim.errors import ConfigurationError, ParameterError
 from cosim.runtime.parameters import instance_values
-from cosim.runtime.vehicle import CENTRAL, corner_instances, is_central
+from cosim.runtime.full_car_instances import CENTRAL, corner_instances, is_central
 from plant.full_car import CORNERS, FRONT, FullCarParameters, matrices
 
 COORDINATES = ("heave", "pitch", "roll", *(f"{c} wheel" for c in CORNERS))

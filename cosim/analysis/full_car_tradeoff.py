@@ -45,7 +45,7 @@ from cosim.analysis.study_cache import cached, file_digest
 from cosim.analysis.tradeoff import STEP, Case
 from cosim.errors import ConfigurationError
 from cosim.runtime import parameter_values, simulate
-from cosim.runtime.vehicle import CENTRAL, corner_instances
+from cosim.runtime.full_car_instances import CENTRAL, corner_instances
 from plant.full_car import CORNERS, FullCarParameters
 from plant.two_track_road import isotropic_coherence
 

@@ -15,7 +15,7 @@ from scipy.signal import cont2discrete, lfilter
 from cosim.analysis.defaults import SEAT_POSITION
 from cosim.errors import ConfigurationError
 from cosim.runtime.results import Result
-from cosim.runtime.vehicle import PLANT, corner_instances
+from cosim.runtime.full_car_instances import PLANT, corner_instances
 from fmu_runtime.declarations import from_fmi_values
 from fmu_runtime.vehicle import body_point_rows
 from plant.full_car import CORNERS, FullCarParameters

@@ -37,7 +37,7 @@ def run(arguments) -> int:
     from cosim.analysis.parallel import Engine
     from cosim.report.plots import plot_frequency_responses, plot_full_car_responses, save_figure
     from cosim.runtime.system import load_system
-    from cosim.runtime.vehicle import is_full_car
+    from cosim.runtime.full_car_instances import is_full_car
 
     omega = frequencies(arguments.min, arguments.max, arguments.points)
     out_dir, overrides, ssp = Path(arguments.out_dir), assignments(arguments.set), Path(arguments.ssp)

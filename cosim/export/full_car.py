@@ -31,7 +31,7 @@ from cosim.export.components import component_of, slave_class
 from cosim.paths import CENTRAL_FOLDER
 from cosim.runtime.configurations import write_parameter_set
 from controller.sensors import SENSORS
-from cosim.runtime.vehicle import CENTRAL, CENTRAL_MODEL, PLANT, ROAD, corner_instances
+from cosim.runtime.full_car_instances import CENTRAL, CENTRAL_MODEL, PLANT, ROAD, corner_instances
 from fmu_runtime.declarations import BASE_UNITS, parameter_set
 from plant.full_car import CORNERS, FullCarParameters
 from plant.two_track_road import TwoTrackRoadParameters

@@ -15,7 +15,7 @@ from cosim.report.plots import save_figure
 from cosim.runtime.master import simulate
 from cosim.runtime.results import Result
 from cosim.runtime.system import load_system
-from cosim.runtime.vehicle import full_car_names
+from cosim.runtime.full_car_instances import full_car_names
 from plant.full_car import CORNERS, FullCarParameters
 
 BODY_FIGURE, TIRE_FIGURE = "full_car_body.png", "full_car_tires.png"
