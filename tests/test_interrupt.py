@@ -24,11 +24,17 @@ from conftest import CLI, FMUS, SSP, with_controller
 LATE = 20.0  # s: far above the latency measured (well under a second), far below the runs' own minutes
 
 
+def _as_from_a_terminal() -> None:
+    """The child takes SIGINT as a program started from a terminal does: a test run in the background
+    of a shell (``make test &``) inherits it ignored, and Python then leaves Ctrl-C alone."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def interrupted(command: list[str], folder: Path, started: str) -> tuple[subprocess.CompletedProcess, float]:
     """Run ``command`` in ``folder``, send SIGINT once its standard error matches ``started`` (a
     regular expression); the finished process and the seconds from the signal to its end."""
     process = subprocess.Popen(command, cwd=folder, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               bufsize=1)
+                               bufsize=1, preexec_fn=_as_from_a_terminal)
     seen = ""
     deadline = time.monotonic() + 300
     while not re.search(started, seen) and time.monotonic() < deadline and process.poll() is None:
@@ -104,8 +110,22 @@ def test_a_keyboard_interrupt_in_the_models_python_reaches_the_host(faulty_ssp, 
     started = time.monotonic()
     done = subprocess.run([str(CLI), "simulate", "--ssp", str(faulty_ssp), "--stop-time", "300",
                            "--set", f"controller.fault.kind={kind}", "--set", "controller.fault.time=0.05",
-                           "--out", "r.csv"], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+                           "--out", "r.csv"], cwd=tmp_path, capture_output=True, text=True, timeout=600,
+                          preexec_fn=_as_from_a_terminal)
     assert done.returncode == 130, done.stderr[-3000:]
     assert "interrupted" in done.stderr
     assert time.monotonic() - started < 60  # the 300 s run is not taken to its end (minutes)
+    assert not any(tmp_path.glob("r.csv*")), list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("kind", ["interrupt", "interrupt-read"])
+def test_a_keyboard_interrupt_reaches_a_host_that_ignores_sigint(faulty_ssp, tmp_path, kind):
+    """A process that ignores SIGINT (started in the background of a shell) has no Ctrl-C to give
+    back; a KeyboardInterrupt raised in the model's Python is then kept and restored for the host's
+    call to raise: still exit 130, at the point of the interrupt."""
+    done = subprocess.run([str(CLI), "simulate", "--ssp", str(faulty_ssp), "--stop-time", "300",
+                           "--set", f"controller.fault.kind={kind}", "--set", "controller.fault.time=0.05",
+                           "--out", "r.csv"], cwd=tmp_path, capture_output=True, text=True, timeout=600,
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    assert done.returncode == 130, done.stderr[-3000:]
     assert not any(tmp_path.glob("r.csv*")), list(tmp_path.iterdir())

@@ -13,6 +13,7 @@
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -48,6 +49,7 @@ static struct {
     int (*Err_ExceptionMatches)(PyObject *);
     void (*Err_SetInterrupt)(void);
     void (*Err_Fetch)(PyObject **, PyObject **, PyObject **);
+    void (*(*OS_getsig)(int))(int);
     void (*Err_Restore)(PyObject *, PyObject *, PyObject *);
     PyObject **KeyboardInterrupt, **SystemExit; /* the variables PyExc_KeyboardInterrupt, PyExc_SystemExit */
     void (*DecRef)(PyObject *);
@@ -85,7 +87,7 @@ void load_python_api(const char *resources) {
     PY(Object_GetAttrString, "PyObject_GetAttrString")
     PY(Import_ImportModule, "PyImport_ImportModule") PY(Err_Occurred, "PyErr_Occurred") PY(Err_Clear, "PyErr_Clear")
     PY(Err_ExceptionMatches, "PyErr_ExceptionMatches") PY(Err_SetInterrupt, "PyErr_SetInterrupt")
-    PY(Err_Fetch, "PyErr_Fetch") PY(Err_Restore, "PyErr_Restore")
+    PY(Err_Fetch, "PyErr_Fetch") PY(Err_Restore, "PyErr_Restore") PY(OS_getsig, "PyOS_getsig")
     PY(KeyboardInterrupt, "PyExc_KeyboardInterrupt") PY(SystemExit, "PyExc_SystemExit")
     PY(Dict_SetItem, "PyDict_SetItem") PY(Object_SetAttr, "PyObject_SetAttr")
     PY(Unicode_InternFromString, "PyUnicode_InternFromString")
@@ -161,15 +163,18 @@ static PyObject *reference_list(const fmi2ValueReference vr[], size_t n) {
    model's own (which the export library then reports). */
 static int pending(Instance *self) {
     if (!py.Err_Occurred()) return 0;
-    if (py.Err_ExceptionMatches(*py.KeyboardInterrupt)) {
+    /* Ctrl-C comes back as the signal it was where the host's Python handles SIGINT; elsewhere (a
+       process that ignores it, or an interrupt raised by code) the exception itself is kept */
+    void (*handler)(int) = py.OS_getsig(SIGINT);
+    if (py.Err_ExceptionMatches(*py.KeyboardInterrupt) && handler != SIG_IGN && handler != SIG_DFL) {
         py.Err_Clear();
         self->host_exit = HOST_INTERRUPT;
         return INTERRUPTED;
     }
-    if (py.Err_ExceptionMatches(*py.SystemExit)) {
-        if (self->host_exit == HOST_EXIT) py.Err_Clear();  /* one kept is enough */
+    if (py.Err_ExceptionMatches(*py.KeyboardInterrupt) || py.Err_ExceptionMatches(*py.SystemExit)) {
+        if (self->host_exit) py.Err_Clear();  /* one kept is enough */
         else py.Err_Fetch(&self->exit[0], &self->exit[1], &self->exit[2]);
-        self->host_exit = HOST_EXIT;
+        self->host_exit = self->host_exit ? self->host_exit : HOST_EXIT;
         return INTERRUPTED;
     }
     py.Err_Clear();
@@ -179,7 +184,8 @@ static int pending(Instance *self) {
 /* What pending kept goes back to the host, once the front has said why the call ended (its logger
    may be the host's Python, which must not meet the exception first): the interrupt raised again
    as the signal it was, so that KeyboardInterrupt surfaces in the host's own code as soon as the
-   FMI call returns; the SystemExit restored. Neither is ever swallowed. */
+   FMI call returns; a kept exception (SystemExit, or a KeyboardInterrupt where SIGINT is not
+   Python's) restored, for the host's call to raise. Neither is ever swallowed. */
 void give_back(Instance *self) {
     if (self->host_exit == HOST_INTERRUPT) py.Err_SetInterrupt();
     if (self->host_exit == HOST_EXIT) {

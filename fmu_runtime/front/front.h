@@ -48,8 +48,9 @@ typedef struct {
     fmi2Boolean terminated;    /* fmi2Terminated: the model asked to end the run */
     Prepared readers[PREPARED], writers[PREPARED];
     int reader_count, writer_count;
-    int host_exit;             /* HOST_INTERRUPT or HOST_EXIT: the host's Python stops (direct.c's pending) */
-    void *exit[3];             /* the SystemExit kept: type, value, traceback */
+    int host_exit;             /* HOST_INTERRUPT (the signal to raise again) or HOST_EXIT (the exception
+                                  kept): the host's Python stops (direct.c's pending) */
+    void *exit[3];             /* the exception kept: type, value, traceback */
 } Instance;
 
 enum { HOST_INTERRUPT = 1, HOST_EXIT = 2 };
