@@ -20,8 +20,9 @@
 
 Nothing of the build machine's paths is written: the front library resolves everything from where
 the FMU was unpacked, and the binaries' RUNPATH and compiled-in prefix are rewritten in place, each
-to a path of the same length (:func:`_scrubbed`; a distribution's ``/usr`` is left as it is). :func:`oldest_glibc` reads the newest GLIBC symbol version any of the binaries
-asks for, which the FMU's description states. The C++ runtime (libstdc++, libgcc_s) that pythonfmu's
+to a path of the same length (:func:`_scrubbed`; a distribution's ``/usr`` is left as it is).
+:func:`oldest_glibc` reads the newest GLIBC symbol version any of the binaries asks for, which the
+FMU's description states. The C++ runtime (libstdc++, libgcc_s) that pythonfmu's
 export library needs is not carried: every system with a C++ tool has it, and a second copy in a
 process is a hazard.
 """
