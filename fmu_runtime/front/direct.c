@@ -221,6 +221,17 @@ static PyObject *prepared(Instance *self, Prepared *sites, int *count, const cha
     return call;
 }
 
+/* The end of a direct call: its status, or what pending found (INTERRUPTED also for an interrupt
+   kept by a call of the model's before this one's), whether the model logged, the GIL given back. */
+static int finished(Instance *self, int status, int *logged, int gil) {
+    int raised = pending(self);
+    if (raised) status = raised;
+    if (self->host_exit) status = INTERRUPTED;
+    *logged = py.List_Size(self->log_queue) > 0;
+    py.GILState_Release(gil);
+    return status;
+}
+
 /* The outputs vr in Python; -1 (nothing written, no error left) when it did not go plainly. */
 int direct_get(Instance *self, const fmi2ValueReference vr[], size_t n, fmi2Real value[], int *logged) {
     int gil = py.GILState_Ensure(), status = -1;
@@ -242,12 +253,7 @@ int direct_get(Instance *self, const fmi2ValueReference vr[], size_t n, fmi2Real
         if (result) py.DecRef(result);
         if (references) py.DecRef(references);
     }
-    int raised = pending(self);
-    if (raised) status = raised;
-    if (self->host_exit) status = INTERRUPTED;  /* kept by a call of the model's before this one's */
-    *logged = py.List_Size(self->log_queue) > 0;
-    py.GILState_Release(gil);
-    return status;
+    return finished(self, status, logged, gil);
 }
 
 /* The inputs vr in Python: into the dictionary the model's prepared_writer gave for them, under its
@@ -277,12 +283,7 @@ int direct_set(Instance *self, const fmi2ValueReference vr[], size_t n, const fm
         if (references) py.DecRef(references);
         if (values) py.DecRef(values);
     }
-    int raised = pending(self);
-    if (raised) status = raised;
-    if (self->host_exit) status = INTERRUPTED;  /* kept by a call of the model's before this one's */
-    *logged = py.List_Size(self->log_queue) > 0;
-    py.GILState_Release(gil);
-    return status;
+    return finished(self, status, logged, gil);
 }
 
 /* do_step(t, h) in Python, as pythonfmu's fmi2DoStep: True is fmi2OK, False fmi2Discard with
@@ -296,11 +297,7 @@ fmi2Status direct_step(Instance *self, fmi2Real time, fmi2Real step, int *logged
     if (result) py.DecRef(result);
     if (start) py.DecRef(start);
     if (size) py.DecRef(size);
-    int raised = pending(self);
-    if (raised) done = raised;
-    if (self->host_exit) done = INTERRUPTED;
-    *logged = py.List_Size(self->log_queue) > 0;
-    py.GILState_Release(gil);
+    done = finished(self, done, logged, gil);
     self->stepped = 1;
     if (done == 1) {
         self->last_successful = time + step;
