@@ -394,3 +394,25 @@ def test_the_co_simulated_car_with_the_thesis_law_at_each_corner_has_its_linear_
                     continue
                 assert abs(20 * math.log10(abs(g) / abs(e))) < 0.01, (name, omega, phase, abs(g), abs(e))
                 assert abs(math.degrees(np.angle(g / e))) < 0.1, (name, omega, phase, np.angle(g / e))
+
+
+def test_the_whole_cars_road_follows_its_centre_of_gravity(system):
+    """Issue 37, finding 4: with plant.cg.front = 1.4 m the car's wheelbase is 3.203 m, but the road's
+    stayed 2.814 m (written into road.ssv by the build). The rear wheels now meet the left track's
+    bump a wheelbase behind the front ones: (cg.front + cg.rear) / speed later, the car's own values;
+    the road's track width is the car's front track."""
+    from cosim import parameter_values, simulate
+
+    configuration, cg_front = "full-car-passive", 1.4
+    values = parameter_values(system, configuration, {"plant.cg.front": cg_front})
+    wheelbase = cg_front + values["plant.cg.rear"]
+    assert values["road.wheelbase"] == pytest.approx(wheelbase) and values["road.track"] == values["plant.track.front"]
+    result = simulate(system, configuration, {"plant.cg.front": cg_front}, stop_time=0.5, step_size=1e-3)
+    speed = values["road.speed"]
+    for front, rear in (("fl", "rl"), ("fr", "rr")):
+        started = {corner: result["time"][np.argmax(np.abs(result[f"road.{corner}.z"]) > 1e-9)]
+                   for corner in (front, rear)}
+        if not np.any(np.abs(result[f"road.{front}.z"]) > 1e-9):
+            continue  # the level track
+        assert started[rear] - started[front] == pytest.approx(wheelbase / speed, abs=1.5e-3), (front, started)
+    assert values["road.wheelbase"] != parameter_values(system, configuration)["road.wheelbase"]

@@ -16,7 +16,8 @@ so that each corner runs that configuration's actuator (and law); a central cont
 ``ssp/full-car/<configuration>/controller.ssv``, as ``suspension design full-lqr`` and ``design
 modal-skyhook`` write it, and a law designed per corner ``controller_<corner>.ssv`` (``design
 corner-lqr``): every folder there is a configuration (:func:`full_car_configurations`).
-The car and the road take their FMUs' defaults, the road's wheelbase the car's. The SSDs keep to the
+The car and the road take their FMUs' defaults; the road's wheelbase and track are the car's in effect
+(cosim.runtime.parameters), so its parameter sets leave them out. The SSDs keep to the
 subset fmpy, libcosim and ecos read alike: SSP 1.0, one flat system, component-level bindings to
 ``.ssv`` files under ``resources/``.
 """
@@ -30,6 +31,7 @@ from lxml import etree
 from cosim.export.components import component_of, slave_class
 from cosim.paths import CENTRAL_FOLDER
 from cosim.runtime.configurations import write_parameter_set
+from cosim.runtime.parameters import ROAD_GEOMETRY
 from controller.sensors import SENSORS
 from cosim.runtime.full_car_instances import CENTRAL, CENTRAL_MODEL, PLANT, ROAD, corner_instances
 from fmu_runtime.declarations import BASE_UNITS, parameter_set
@@ -132,7 +134,9 @@ def full_car_parameter_sets(source: Path, staging: Path) -> dict[str, list[Path]
     the quarter-car configurations under ``source/parameters``; {configuration: its .ssv files}."""
     written = {}
     car = FullCarParameters()
-    road = TwoTrackRoadParameters(wheelbase=car.wheelbase, track=car.front_track)
+    # the road's wheelbase and track are the car's in effect (cosim.runtime.parameters): not written here
+    road = {name: value for name, value in parameter_set(TwoTrackRoadParameters()).items()
+            if name not in ROAD_GEOMETRY}
     for configuration, (quarter, _, controller) in full_car_configurations(source).items():
         folder = staging / configuration
         folder.mkdir(parents=True, exist_ok=True)
@@ -144,7 +148,7 @@ def full_car_parameter_sets(source: Path, staging: Path) -> dict[str, list[Path]
                             "each corner's station" if per_corner
                        else f"The whole car with {quarter}'s actuator and law at each corner")
         files = [write_parameter_set(folder / f"{PLANT}.ssv", configuration, description, parameter_set(car)),
-                 write_parameter_set(folder / f"{ROAD}.ssv", configuration, description, parameter_set(road))]
+                 write_parameter_set(folder / f"{ROAD}.ssv", configuration, description, road)]
         copies = [(source / "parameters" / quarter / "actuator.ssv", corner_instances(corner)[0]) for corner in CORNERS]
         if central:
             copies.append((own / f"{CENTRAL}.ssv", CENTRAL))

@@ -8,6 +8,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from cosim.errors import ConfigurationError
+from cosim.runtime.full_car_instances import PLANT, ROAD
 from cosim.runtime.system import System, expected_type, typed_value
 from fmu_runtime.declarations import FMI_INTEGER_MAX, FMI_INTEGER_MIN
 
@@ -51,7 +52,25 @@ def resolve_parameters(system: System, configuration: str | None = None,
         if _type_problem(variable.type, value):
             raise ConfigurationError(f"{qualified} = {value!r}: expected {expected_type(variable.type)}")
         values[instance][name] = value
+    _road_follows_the_car(system, values)
     return values
+
+
+ROAD_GEOMETRY = ("wheelbase", "track")  # the two-track road's parameters that are the car's geometry
+
+
+def _road_follows_the_car(system: System, values: dict[str, dict[str, Any]]) -> None:
+    """The whole car's two-track road takes its wheelbase (cg.front + cg.rear) and its track width
+    (track.front) from the car's parameters in effect, unless its parameter set or an override gives
+    them: a car whose centre of gravity moves keeps its rear wheels on the front wheels' road."""
+    road, plant = system.components.get(ROAD), system.components.get(PLANT)
+    if road is None or plant is None or plant.model != "FullCar" or road.model != "TwoTrackRoad":
+        return
+    car = instance_values(system, qualified({PLANT: values.get(PLANT, {})}), PLANT)
+    derived = {"wheelbase": float(car["cg.front"]) + float(car["cg.rear"]), "track": float(car["track.front"])}
+    given = values.setdefault(ROAD, {})
+    for name, value in derived.items():
+        given.setdefault(name, value)
 
 
 def _type_problem(kind: str, value: Any) -> bool:
