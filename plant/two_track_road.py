@@ -1,10 +1,13 @@
 """Two-track road: the elevations under the four wheels of a car, front and rear on each track.
 
-The road is two tracks, left and right, a track width apart, functions of the distance s along
-the road. The front wheels are at s = ``speed`` (t - ``time``) and the rear wheels a wheelbase
-behind, at s - ``wheelbase``: the rear wheels run over exactly the tracks the front ones ran
-over (the profile evaluated there, not a delay buffer), so that a step of any size gives the
-same road. For s < 0 the road is level (0): the car starts at rest on it.
+The road is two tracks, left and right, functions of the distance s along the road. The front
+wheels are at s = ``speed`` (t - ``time``) and the rear wheels a wheelbase behind, at
+s - ``wheelbase``: the rear wheels run over the tracks the front ones ran over (the profile
+evaluated there, not a delay buffer), so that a step of any size gives the same road. Each wheel
+runs on its own line, half its axle's track (``track.front``, ``track.rear``) left or right of
+the middle; every profile but the random one is the same across a track, and a random road's
+rear lines are the front ones where the two tracks are equal. For s < 0 the road is level (0):
+the car starts at rest on it.
 
 Profiles (``profile``):
 
@@ -36,7 +39,9 @@ to 0.5 at n B = 0.19: tracks 1.5 m apart are half coherent at waves of 8 m. The 
 scipy.signal.coherence measures is gamma(n)^2. The right track's lines are the left track's,
 with the same amplitudes (so that each track has the standard's PSD exactly at its harmonics)
 and phases turned by arccos(gamma(n_k)), alternately forward and back, so that the
-cross-spectrum averaged over neighbouring lines is gamma(n) times the PSD.
+cross-spectrum averaged over neighbouring lines is gamma(n) times the PSD. A rear track that
+differs from the front one puts the rear wheels on lines of their own, drawn as the same
+surface's (:func:`track_lines`), each pair of the four lines gamma(n, |y_i - y_j|) coherent.
 
 Outputs per wheel (``fl.z``, ``fl.v``, ``fl.a``; ``fr``, ``rl``, ``rr``): the elevation [m] and
 its first two time derivatives, with the next two for the derivative interface, exact for every
@@ -53,7 +58,7 @@ import numpy as np
 
 from fmu_runtime.declarations import FMI_INTEGER_MAX, OUTPUT, Variable, parameter, validate_fields
 from fmu_runtime.errors import ParameterError
-from fmu_runtime.vehicle import FRONT_DISTANCE, FRONT_TRACK, REAR_DISTANCE
+from fmu_runtime.vehicle import FRONT_DISTANCE, FRONT_TRACK, REAR_DISTANCE, REAR_TRACK
 from plant.road_profile import ISO8608_CLASSES, iso8608_lines, read_csv_road
 
 PROFILES = ("flat", "bump", "pothole", "hump", "step", "sine", "iso8608", "csv")
@@ -106,9 +111,12 @@ class TwoTrackRoadParameters:
     wheelbase: float = parameter("wheelbase", FRONT_DISTANCE + REAR_DISTANCE, "m", "Distance from the front wheels to the rear ones: "
                                  "the car's (FullCar's cg.front + cg.rear)", minimum=0.0, maximum=20.0,
                                  exclusive=True, display="")
-    track: float = parameter("track", FRONT_TRACK, "m", "Distance between the tracks (the car's track width: "
-                             "FullCar's track.front), for the random road's coherence", minimum=0.0, maximum=5.0,
-                             exclusive=True, display="")
+    track_front: float = parameter("track.front", FRONT_TRACK, "m", "Distance between the front wheels' lines "
+                                   "(the car's front track: FullCar's track.front)", minimum=0.0, maximum=5.0,
+                                   exclusive=True, display="")
+    track_rear: float = parameter("track.rear", REAR_TRACK, "m", "Distance between the rear wheels' lines (the "
+                                  "car's rear track: FullCar's track.rear)", minimum=0.0, maximum=5.0,
+                                  exclusive=True, display="")
     road_class: str = parameter("iso8608.class", "C", "", "ISO 8608 road class, A (best) to H",
                                 choices=tuple(ISO8608_CLASSES))
     seed: int = parameter("iso8608.seed", 1, "1", "Seed of the random tracks' phases (an FMI Integer)",
@@ -150,18 +158,52 @@ def bessel_k1(x: np.ndarray) -> np.ndarray:
     return result
 
 
-def isotropic_coherence(n: np.ndarray, track: float) -> np.ndarray:
-    """gamma(n) = x K1(x), x = 2 pi n B: the ratio of the cross-spectrum of two tracks ``track``
-    apart to the one-track PSD on an isotropic ISO 8608 surface (waviness 2)."""
-    x = 2.0 * math.pi * np.asarray(n, dtype=float) * track
-    return np.minimum(x * bessel_k1(x), 1.0)
+def isotropic_coherence(n: np.ndarray, distance: float | np.ndarray) -> np.ndarray:
+    """gamma(n) = x K1(x), x = 2 pi n B: the ratio of the cross-spectrum of two lines ``distance``
+    (B) apart to the one-track PSD on an isotropic ISO 8608 surface (waviness 2); 1 at B = 0."""
+    x = 2.0 * math.pi * np.asarray(n, dtype=float) * np.asarray(distance, dtype=float)
+    result = np.ones(x.shape)
+    apart = x > 0.0
+    result[apart] = np.minimum(x[apart] * bessel_k1(x[apart]), 1.0)
+    return result if result.ndim else float(result)
 
 
-def track_lines(p: TwoTrackRoadParameters) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The random tracks' sinusoids: spatial frequencies [cycles/m], amplitudes [m], left and right phases."""
+def lateral_positions(track_front: float, track_rear: float) -> np.ndarray:
+    """y of each wheel's line [m] (WHEELS order), left positive: half its axle's track either side."""
+    return np.array([(0.5 if side == "left" else -0.5) * (track_front if front else track_rear)
+                     for _, side, front in WHEELS])
+
+
+def track_lines(p: TwoTrackRoadParameters) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The random road's sinusoids under the four wheels (WHEELS order): spatial frequencies n
+    [cycles/m], and each wheel's amplitudes [m] and phases [rad], (4, N).
+
+    The front lines have the standard's amplitudes, the right one's phases turned from the left
+    one's (the module's description). A rear axle with the front's track runs on the front lines.
+    One with a track of its own runs on lines of the same surface elsewhere: per harmonic, the
+    four lines' complex amplitudes Z are jointly those of the isotropic surface, E[Z_i Z_j*] =
+    gamma(n, |y_i - y_j|) (one-track variance 1), so the rear ones are drawn given the front
+    ones: their conditional mean G_rf G_ff^-1 Z_f plus a complex Gaussian residual of covariance
+    G_rr - G_rf G_ff^-1 G_fr (seeded by ``iso8608.seed``). Their PSD is the standard's on average
+    over neighbouring harmonics, as every cross-spectrum is gamma times it."""
     n, amplitude, phase = iso8608_lines(p.road_class, p.period, int(p.seed))
-    turn = np.arccos(isotropic_coherence(n, p.track)) * np.where(np.arange(n.size) % 2 == 0, 1.0, -1.0)
-    return n, amplitude, phase, phase + turn
+    turn = np.arccos(isotropic_coherence(n, p.track_front)) * np.where(np.arange(n.size) % 2 == 0, 1.0, -1.0)
+    amplitudes = np.tile(amplitude, (len(WHEELS), 1))
+    phases = np.array([phase, phase + turn, phase, phase + turn])
+    if p.track_rear != p.track_front:
+        y = lateral_positions(p.track_front, p.track_rear)
+        coherence = isotropic_coherence(n[:, None, None], np.abs(y[:, None] - y[None, :])[None])  # (N, 4, 4)
+        front, rear = slice(0, 2), slice(2, 4)
+        gain = coherence[:, rear, front] @ np.linalg.pinv(coherence[:, front, front], rcond=1e-12, hermitian=True)
+        residual = coherence[:, rear, rear] - gain @ coherence[:, front, rear]
+        eigenvalues, vectors = np.linalg.eigh(residual)
+        factor = vectors * np.sqrt(np.clip(eigenvalues, 0.0, None))[:, None, :]
+        draws = np.random.default_rng((int(p.seed), 1)).standard_normal((n.size, 2, 2)) / math.sqrt(2.0)
+        known = np.exp(1j * phases[front]).T[:, :, None]  # (N, 2, 1)
+        lines = (gain @ known + factor @ (draws[..., 0] + 1j * draws[..., 1])[:, :, None])[:, :, 0].T
+        amplitudes[rear] *= np.abs(lines)
+        phases[rear] = np.angle(lines)
+    return n, amplitudes, phases
 
 
 class TwoTrackRoad:
@@ -176,12 +218,10 @@ class TwoTrackRoad:
         self._scale = np.tile(p.speed ** np.arange(_ORDERS), len(WHEELS))  # d^k/dt^k = speed^k d^k/ds^k
         self._tolerance = _TOLERANCE * max(1.0, p.wheelbase, p.length)
         if p.profile == "iso8608":
-            n, amplitude, left, right = track_lines(p)
+            n, amplitudes, phases = track_lines(p)
             self._wavenumber = 2.0 * math.pi * n  # rad/m
-            self._amplitude = amplitude
-            self._phases = {"left": left, "right": right}
-            self._offsets = {side: float(np.sum(amplitude * np.cos(phase))) for side, phase in self._phases.items()}
-            self._lines = self._line_matrix()
+            self._lines = self._line_matrix(self._wavenumber, amplitudes, phases)
+            self._offsets = np.sum(amplitudes * np.cos(phases), axis=1)  # each line's elevation at s = 0
         elif p.profile == "csv":
             self._csv = {}
             for side, name, label in (("left", p.left_file, "file.left"), ("right", p.right_file, "file.right")):
@@ -192,10 +232,13 @@ class TwoTrackRoad:
                                           for problem in error.problems]) from None
                 self._csv[side] = (abscissa * (1.0 if by_distance else p.speed), elevation)
 
-    def track(self, side: str, s: float) -> np.ndarray:
-        """The track's elevation [m] at distance ``s`` [m] and its first four derivatives in s
-        (an array not to be written to)."""
+    def line(self, wheel: str, s: float) -> np.ndarray:
+        """The elevation [m] of the road line under ``wheel`` (``fl``, ``fr``, ``rl``, ``rr``) at
+        distance ``s`` [m] and its first four derivatives in s (an array not to be written to).
+        Every profile but the random one is the same across a track: the lines of one side are one."""
         p, tolerance = self.parameters, self._tolerance
+        index = [w for w, _, _ in WHEELS].index(wheel)
+        side = WHEELS[index][1]
         if s < -tolerance or p.profile == "flat":
             return _LEVEL
         s = max(s, 0.0)
@@ -216,7 +259,8 @@ class TwoTrackRoad:
             return np.array([half * (1.0 - c), half * w * si, half * w ** 2 * c, -half * w ** 3 * si,
                              -half * w ** 4 * c])
         if p.profile == "iso8608":
-            return self._random_tracks(s)[SIDES.index(side)]
+            axle = index // 2
+            return self._random_axle(s, axle)[index % 2]
         abscissa, elevation = self._csv[side]
         derivatives = np.zeros(_ORDERS)
         if s <= abscissa[0] or s >= abscissa[-1]:
@@ -227,38 +271,38 @@ class TwoTrackRoad:
         derivatives[0], derivatives[1] = elevation[segment] + slope * (s - abscissa[segment]), slope
         return derivatives
 
-    def _line_matrix(self) -> np.ndarray:
-        """(10, 2 N): each track's elevation and four derivatives in s (rows left 0-4, right 5-9) as
-        weights on [cos(k s), sin(k s)] of the N lines: with theta = k s + phase,
+    @staticmethod
+    def _line_matrix(k: np.ndarray, amplitudes: np.ndarray, phases: np.ndarray) -> np.ndarray:
+        """(20, 2 N): each wheel's line's elevation and four derivatives in s (rows 5 i to 5 i + 4
+        for wheel i) as weights on [cos(k s), sin(k s)] of the N lines: with theta = k s + phase,
         d^m/ds^m A cos(theta) = A k^m cos(theta + m pi / 2), and cos(k s + a) = cos(k s) cos(a) - sin(k s) sin(a)."""
-        k, amplitude = self._wavenumber, self._amplitude
         rows = []
-        for side in SIDES:
+        for amplitude, phase in zip(amplitudes, phases):
             for m in range(_ORDERS):
-                turned = self._phases[side] + m * math.pi / 2
+                turned = phase + m * math.pi / 2
                 weight = amplitude * k ** m
                 rows.append(np.concatenate([weight * np.cos(turned), -weight * np.sin(turned)]))
         return np.array(rows)
 
-    def _random_tracks(self, s: float) -> np.ndarray:
-        """(2, 5): the left and right random tracks' elevation and derivatives in s at distance ``s``."""
+    def _random_axle(self, s: float, axle: int) -> np.ndarray:
+        """(2, 5): the left and right random lines of the front (``axle`` 0) or rear (1) wheels,
+        their elevation and derivatives in s at distance ``s``."""
         angle = self._wavenumber * s
-        values = (self._lines @ np.concatenate([np.cos(angle), np.sin(angle)])).reshape(2, _ORDERS)
-        values[0, 0] -= self._offsets["left"]
-        values[1, 0] -= self._offsets["right"]
+        rows = slice(2 * _ORDERS * axle, 2 * _ORDERS * (axle + 1))
+        values = (self._lines[rows] @ np.concatenate([np.cos(angle), np.sin(angle)])).reshape(2, _ORDERS)
+        values[:, 0] -= self._offsets[2 * axle:2 * axle + 2]
         return values
 
     def outputs(self, time: float) -> dict[str, float]:
         """Each wheel's elevation ``z`` [m], ``v`` [m/s], ``a`` [m/s2] and the next two time derivatives."""
         p = self.parameters
         front = p.speed * (time - p.time)
-        if p.profile == "iso8608":  # both tracks at once at each axle's distance
-            axles = {True: front, False: front - p.wheelbase}
-            tracks = {is_front: self._random_tracks(max(s, 0.0)) if s >= -self._tolerance else None
-                      for is_front, s in axles.items()}
-            values = np.concatenate([_LEVEL if tracks[is_front] is None else tracks[is_front][SIDES.index(side)]
-                                     for _, side, is_front in WHEELS]) * self._scale
+        if p.profile == "iso8608":  # both lines of an axle at once, at its distance
+            axles = [self._random_axle(max(s, 0.0), axle) if s >= -self._tolerance else None
+                     for axle, s in enumerate((front, front - p.wheelbase))]
+            values = np.concatenate([_LEVEL if axles[i // 2] is None else axles[i // 2][i % 2]
+                                     for i in range(len(WHEELS))]) * self._scale
             return dict(zip(_OUTPUT_NAMES, values.tolist()))
-        values = np.concatenate([self.track(side, front if is_front else front - p.wheelbase)
-                                 for _, side, is_front in WHEELS]) * self._scale
+        values = np.concatenate([self.line(wheel, front if is_front else front - p.wheelbase)
+                                 for wheel, _, is_front in WHEELS]) * self._scale
         return dict(zip(_OUTPUT_NAMES, values.tolist()))

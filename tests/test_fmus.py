@@ -69,7 +69,7 @@ def test_thesis_display_units(built):
 def test_road_display_units(built):
     """Speeds shown in km/h (factor 3.6), the roads' lengths in m itself, not in the thesis's inches."""
     for model, lengths in (("RoadProfile", ("length", "iso8608.period")),
-                           ("TwoTrackRoad", ("length", "wheelbase", "track", "iso8608.period", "height"))):
+                           ("TwoTrackRoad", ("length", "wheelbase", "track.front", "track.rear", "iso8608.period", "height"))):
         description = read_model_description(str(built / f"{model}.fmu"))
         by_name = {v.name: v for v in description.modelVariables}
         assert by_name["speed"].displayUnit == "km/h", model

@@ -400,13 +400,15 @@ def test_the_whole_cars_road_follows_its_centre_of_gravity(system):
     """Issue 37, finding 4: with plant.cg.front = 1.4 m the car's wheelbase is 3.203 m, but the road's
     stayed 2.814 m (written into road.ssv by the build). The rear wheels now meet the left track's
     bump a wheelbase behind the front ones: (cg.front + cg.rear) / speed later, the car's own values;
-    the road's track width is the car's front track."""
+    the road's tracks are the car's."""
     from cosim import parameter_values, simulate
 
     configuration, cg_front = "full-car-passive", 1.4
     values = parameter_values(system, configuration, {"plant.cg.front": cg_front})
     wheelbase = cg_front + values["plant.cg.rear"]
-    assert values["road.wheelbase"] == pytest.approx(wheelbase) and values["road.track"] == values["plant.track.front"]
+    assert values["road.wheelbase"] == pytest.approx(wheelbase)
+    assert (values["road.track.front"], values["road.track.rear"]) == (values["plant.track.front"],
+                                                                        values["plant.track.rear"])
     result = simulate(system, configuration, {"plant.cg.front": cg_front}, stop_time=0.5, step_size=1e-3)
     speed = values["road.speed"]
     for front, rear in (("fl", "rl"), ("fr", "rr")):

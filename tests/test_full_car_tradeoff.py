@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 import pytest
+import scipy.special
 
 from cosim.analysis.defaults import FULL_CAR_FAMILIES
 from cosim.analysis.full_car_tradeoff import (ANALYTIC, COMFORT, POWER, ROAD_HOLDING, TRAVEL, family_cases,
@@ -59,7 +60,7 @@ def test_a_case_of_an_unstable_loop_is_not_run_but_said(system, cases):
 def test_the_road_spectrum_is_the_two_track_roads():
     frequency = np.geomspace(0.3, 50.0, 7)
     wheelbase, track = 2.814, 1.522
-    spectrum = road_spectrum(ROAD, frequency, wheelbase, track)
+    spectrum = road_spectrum(ROAD, frequency, wheelbase, (track, track))
     psd = ROAD.temporal_psd(frequency)
     gamma = isotropic_coherence(frequency / ROAD.speed, track)
     late = np.exp(-2j * np.pi * frequency * wheelbase / ROAD.speed)
@@ -69,7 +70,15 @@ def test_the_road_spectrum_is_the_two_track_roads():
     assert np.allclose(spectrum[:, 3, 0], gamma * late * psd, rtol=1e-12)
     assert np.allclose(spectrum, np.conj(np.swapaxes(spectrum, 1, 2)), rtol=1e-12)  # Hermitian
     assert np.min(np.linalg.eigvalsh(spectrum)) >= -1e-12 * np.max(psd)  # a spectrum: positive semi-definite
-
+    rear = 1.0  # a rear track of its own: each pair at its lateral distance, SciPy's K1 here
+    spectrum = road_spectrum(ROAD, frequency, wheelbase, (track, rear))
+    n = frequency / ROAD.speed
+    for (k, l), distance, delayed in (((2, 0), (track - rear) / 2, True), ((2, 3), rear, False),
+                                      ((3, 0), (track + rear) / 2, True), ((1, 0), track, False)):
+        x = 2 * np.pi * n * distance
+        expected = x * scipy.special.k1(x) * psd * (late if delayed else 1.0)
+        assert np.allclose(spectrum[:, k, l], expected, rtol=1e-6), (k, l)  # the road's K1: 2e-7
+    assert np.min(np.linalg.eigvalsh(spectrum)) >= -1e-12 * np.max(psd)
 
 def _row(family, label, comfort, tire, travel, power=100.0, status="ok"):
     return {"family": family, "label": label, "status": status, "error": "" if status == "ok" else "boom",

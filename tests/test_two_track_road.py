@@ -5,9 +5,10 @@ and its own geometry.
   1 dB of ISO 8608's.
 - The coherence of the two tracks that scipy.signal.coherence measures over a long road, per
   octave band, within 0.05 of the isotropic model's gamma(n)^2, gamma computed here from SciPy's
-  K1 (and the road's own K1 against SciPy's to 2e-7).
-- The rear wheels' elevation equals the front wheels' a wheelbase earlier, to 1e-12, for every
-  profile; the events are on the tracks they are meant for.
+  K1 (and the road's own K1 against SciPy's to 2e-7); with a rear track of its own, the same for
+  every pair of the four wheels' lines, gamma at their lateral distance.
+- With equal tracks the rear wheels' elevation equals the front wheels' a wheelbase earlier, to
+  1e-12, for every profile; the events are on the tracks they are meant for.
 """
 
 from __future__ import annotations
@@ -20,17 +21,25 @@ import scipy.signal
 import scipy.special
 
 from reference import ISO8608_RANGE as ISO8608_BAND, iso8608_displacement_psd as iso8608_psd  # the standard's table
-from plant.two_track_road import PROFILES, TwoTrackRoad, TwoTrackRoadParameters, bessel_k1
+from fmu_runtime.vehicle import FRONT_TRACK
+from plant.two_track_road import PROFILES, TwoTrackRoad, TwoTrackRoadParameters, bessel_k1, track_lines
 
 OCTAVES = [(ISO8608_BAND[0] * 2.0 ** k, min(ISO8608_BAND[0] * 2.0 ** (k + 1), ISO8608_BAND[1])) for k in range(8)]
 SPACING = 0.1  # m: 10 samples a metre, whose Nyquist frequency (5 cycles/m) is above the standard's 2.83
 
 
-def tracks(parameters: TwoTrackRoadParameters, length: float) -> tuple[np.ndarray, np.ndarray]:
-    """The left and right tracks sampled every SPACING over ``length`` metres from the start."""
+def lines(parameters: TwoTrackRoadParameters, length: float, wheels=("fl", "fr")) -> list[np.ndarray]:
+    """The lines under ``wheels`` sampled every SPACING over ``length`` metres from the start."""
     road = TwoTrackRoad(parameters)
     s = np.arange(0.0, length, SPACING)
-    return np.array([road.track("left", x)[0] for x in s]), np.array([road.track("right", x)[0] for x in s])
+    return [np.array([road.line(wheel, x)[0] for x in s]) for wheel in wheels]
+
+
+def isotropic_model(n: np.ndarray, distance: float) -> np.ndarray:
+    """gamma(n)^2 of two lines ``distance`` apart, from SciPy's K1 (1 at n = 0)."""
+    x = 2 * np.pi * n * distance
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(x > 0, (x * scipy.special.k1(x)) ** 2, 1.0)
 
 
 def test_the_roads_k1_is_scipys():
@@ -41,8 +50,7 @@ def test_the_roads_k1_is_scipys():
 @pytest.mark.parametrize("road_class", ["A", "C", "E"])
 def test_each_track_has_the_standards_psd_in_every_octave_band(road_class):
     p = TwoTrackRoadParameters(profile="iso8608", road_class=road_class, seed=11)
-    left, right = tracks(p, p.period)  # one repeat length: its harmonics are the FFT's bins
-    for track in (left, right):
+    for track in lines(p, p.period):  # one repeat length: its harmonics are the FFT's bins
         spectrum = np.fft.rfft(track - track.mean())
         n = np.fft.rfftfreq(track.size, SPACING)
         variance = 2.0 * np.abs(spectrum) ** 2 / track.size ** 2  # per line, one-sided
@@ -55,22 +63,61 @@ def test_each_track_has_the_standards_psd_in_every_octave_band(road_class):
 
 
 def test_the_tracks_coherence_is_the_isotropic_surfaces():
-    p = TwoTrackRoadParameters(profile="iso8608", seed=5, track=1.5)
-    left, right = tracks(p, 2 * p.period)
+    p = TwoTrackRoadParameters(profile="iso8608", seed=5, track_front=1.5, track_rear=1.5)
+    left, right = lines(p, 2 * p.period)
     segment = round(64.0 / SPACING)  # 64 m segments: several of the road's lines in each bin
     n, measured = scipy.signal.coherence(left, right, fs=1.0 / SPACING, nperseg=segment)
-    x = 2 * np.pi * n * p.track
-    with np.errstate(invalid="ignore"):
-        model = (x * scipy.special.k1(x)) ** 2
+    model = isotropic_model(n, p.track_front)
     for low, high in OCTAVES:
         inside = (n >= low) & (n < high)
         assert inside.any(), (low, high)
         assert abs(measured[inside].mean() - model[inside].mean()) < 0.05, (low, measured[inside], model[inside])
 
 
+def test_a_rear_track_of_its_own_puts_the_rear_wheels_on_lines_of_the_same_surface():
+    """Issue 37: the rear axle ran on the front track's lines whatever its own track. A rear track of
+    1.0 m behind a front one of 1.5 m (exaggerated, so that every pair differs), on a road of
+    20 km repeat length (56,000 harmonics: the drawn lines' scatter per octave is about 0.01):
+
+    - for each pair of the four lines, per octave band, the coherency of their harmonics
+      sum A^2 Re(Z_i Z_j*) / (sum A^2 |Z_i|^2 sum A^2 |Z_j|^2)^0.5 is the PSD-weighted mean of
+      gamma(n, |y_i - y_j|) (SciPy's K1) within 0.03; on the front track's lines (the old road)
+      the rear pairs are off by 0.08 to 0.87;
+    - each rear line has the standard's PSD per octave within 0.5 dB;
+    - the road evaluates the rear lines as those sinusoids, to 1e-12 of the track's peak."""
+    p = TwoTrackRoadParameters(profile="iso8608", seed=7, track_front=1.5, track_rear=1.0, period=20000.0)
+    n, amplitudes, phases = track_lines(p)
+    lines_z = amplitudes * np.exp(1j * phases)  # (4, N): each wheel's complex amplitude per harmonic [m]
+    y = (0.75, -0.75, 0.5, -0.5)  # fl, fr, rl, rr
+    psd = iso8608_psd(n, p.road_class)
+    for low, high in OCTAVES:
+        inside = (n >= low) & (n < high)
+        for i, j in ((0, 2), (1, 3), (0, 3), (1, 2), (2, 3), (0, 1)):
+            zi, zj = lines_z[i, inside], lines_z[j, inside]
+            coherency = np.sum((zi * zj.conj()).real) / math.sqrt(np.sum(abs(zi) ** 2) * np.sum(abs(zj) ** 2))
+            model = np.sum(psd[inside] * np.sqrt(isotropic_model(n[inside], abs(y[i] - y[j])))) / psd[inside].sum()
+            assert abs(coherency - model) < 0.03, (i, j, low, coherency, model)
+        grid = np.linspace(low, high, 2001)
+        expected = np.trapezoid(iso8608_psd(grid, p.road_class), grid)
+        for i in (2, 3):
+            assert abs(10 * math.log10(np.sum(amplitudes[i, inside] ** 2 / 2) / expected)) < 0.5, (i, low)
+    short = TwoTrackRoadParameters(profile="iso8608", seed=7, track_front=1.5, track_rear=1.0, period=200.0)
+    road, (n, amplitudes, phases) = TwoTrackRoad(short), track_lines(short)
+    for wheel, i in (("rl", 2), ("rr", 3)):
+        for s in (0.0, 3.7, 151.2):
+            direct = np.sum(amplitudes[i] * (np.cos(2 * np.pi * n * s + phases[i]) - np.cos(phases[i])))
+            assert abs(road.line(wheel, s)[0] - direct) <= 1e-12 * np.sum(amplitudes[i]), (wheel, s)
+
+
+def test_equal_tracks_keep_the_rear_wheels_on_the_front_lines():
+    p = TwoTrackRoadParameters(profile="iso8608", seed=3, track_front=1.51, track_rear=1.51)
+    front_left, front_right, rear_left, rear_right = lines(p, 50.0, ("fl", "fr", "rl", "rr"))
+    assert np.array_equal(front_left, rear_left) and np.array_equal(front_right, rear_right)
+
+
 @pytest.mark.parametrize("profile", [p for p in PROFILES if p != "csv"])
 def test_the_rear_wheels_run_over_the_front_wheels_road(profile):
-    p = TwoTrackRoadParameters(profile=profile, speed=15.0, wheelbase=2.6, length=2.0)
+    p = TwoTrackRoadParameters(profile=profile, speed=15.0, wheelbase=2.6, length=2.0, track_rear=FRONT_TRACK)
     road = TwoTrackRoad(p)
     delay = p.wheelbase / p.speed
     rows, peak = [], 0.0

@@ -5,8 +5,9 @@ sees the whole body do better in heave, pitch and roll, and at what cost in tire
 power? Each family's design parameters are swept (cosim.analysis.parallel's engine, on Dask), every
 case co-simulated through the FMUs over a two-track ISO 8608 road (class C at 72 km/h by default,
 the left and right tracks as coherent as an isotropic surface's, the rear wheels on the front ones'
-tracks): the warm-up, then one repeat length, over which the whole car's metrics are taken
-(cosim.analysis.metrics.full_car_metrics, the seat's whole-body comfort among them). The families:
+tracks at their own track width): the warm-up, then one repeat length, over which the whole car's
+metrics are taken (cosim.analysis.metrics.full_car_metrics, the seat's whole-body comfort among
+them). The families:
 
 * ``passive``: the passive car, for reference (marked);
 * ``corner-thesis``: the thesis's optimised law at each corner (marked);
@@ -47,7 +48,7 @@ from cosim.errors import ConfigurationError
 from cosim.runtime import parameter_values, simulate
 from cosim.runtime.full_car_instances import CENTRAL, corner_instances
 from plant.full_car import CORNERS, FullCarParameters
-from plant.two_track_road import isotropic_coherence
+from plant.two_track_road import WHEELS, isotropic_coherence, lateral_positions
 
 MARKED_FAMILIES = ("passive", "corner-thesis")
 CENTRAL_FAMILIES = ("central-modal", "central-lqr")
@@ -148,8 +149,9 @@ def run_case(system, case: Case, road: RandomRoad, seat: tuple[float, float] = S
     except CASE_FAILURES as error:
         row.update(status="failed", error=str(error).splitlines()[0],
                    **{m: math.nan for m in full_car_metric_names()})
-    track = float(parameter_values(system, case.configuration)["road.track"])
-    row.update({f"analytic_{name}": value for name, value in analytic_full_car(model, road, track, seat).items()})
+    values = parameter_values(system, case.configuration)
+    tracks = (float(values["road.track.front"]), float(values["road.track.rear"]))
+    row.update({f"analytic_{name}": value for name, value in analytic_full_car(model, road, tracks, seat).items()})
     return row
 
 
@@ -174,20 +176,20 @@ def run_full_car_tradeoff(ssp: Path, road: RandomRoad, families: Iterable[str] =
 
 # -- the analytic cross-check ------------------------------------------------------------------------
 
-def road_spectrum(road: RandomRoad, frequency: np.ndarray, wheelbase: float, track: float) -> np.ndarray:
+def road_spectrum(road: RandomRoad, frequency: np.ndarray, wheelbase: float,
+                  tracks: tuple[float, float]) -> np.ndarray:
     """(frequencies, 4, 4): the cross-spectral density matrix [m2/Hz] of the four wheels' road
-    elevations [fl, fr, rl, rr]: each track the one-track PSD G_z(f), left and right coherent by
-    the isotropic surface's gamma(n) (plant.two_track_road.isotropic_coherence, real), the rear
-    wheels the front ones' tracks delayed by wheelbase / speed. S_kl = E[X_k X_l*]."""
+    elevations [fl, fr, rl, rr] for the (front, rear) ``tracks``: each line the one-track PSD
+    G_z(f), two lines at the same distance coherent by the isotropic surface's gamma(n) at their
+    lateral distance (plant.two_track_road.isotropic_coherence, real; 1 for the front and rear
+    lines of one side on equal tracks), the rear wheels a wheelbase / speed later:
+    S_kl = G_z gamma(|y_k - y_l|) exp(-2 pi i f (tau_k - tau_l)), tau 0 in front, L / v behind."""
     psd = road.temporal_psd(frequency)
-    gamma = isotropic_coherence(frequency / road.speed, track)
-    delay = np.exp(-2j * math.pi * frequency * wheelbase / road.speed)  # X_rear = X_front delay
-    one, late = np.ones_like(delay), delay
-    rows = [[one, gamma, late.conj(), gamma * late.conj()],
-            [gamma, one, gamma * late.conj(), late.conj()],
-            [late, gamma * late, one, gamma],
-            [gamma * late, late, gamma, one]]
-    return psd[:, None, None] * np.moveaxis(np.array(rows, dtype=complex), -1, 0)
+    y = lateral_positions(*tracks)
+    gamma = isotropic_coherence((frequency / road.speed)[:, None, None], np.abs(y[:, None] - y[None, :])[None])
+    tau = np.array([0.0 if front else wheelbase / road.speed for _, _, front in WHEELS])
+    late = np.exp(-2j * math.pi * frequency[:, None, None] * (tau[:, None] - tau[None, :])[None])
+    return psd[:, None, None] * gamma * late
 
 
 def transfer_rows(model: FullCarLinearModel, seat: tuple[float, float]) -> tuple[list[str], np.ndarray, np.ndarray]:
@@ -215,7 +217,7 @@ def transfer_rows(model: FullCarLinearModel, seat: tuple[float, float]) -> tuple
     return names, np.array(c), np.array(d)
 
 
-def analytic_full_car(model: FullCarLinearModel, road: RandomRoad, track: float,
+def analytic_full_car(model: FullCarLinearModel, road: RandomRoad, tracks: tuple[float, float],
                       seat: tuple[float, float] = SEAT_POSITION) -> dict[str, float]:
     """The RMS values of the linear loop on the two-track ``road`` from its PSD matrix (keys
     ANALYTIC, units of cosim.analysis.metrics.full_car_metrics): sigma_y^2 = integral of
@@ -233,7 +235,7 @@ def analytic_full_car(model: FullCarLinearModel, road: RandomRoad, track: float,
     for k, name in enumerate(names):
         if name in weights:
             response[:, k] *= weights[name][:, None]
-    spectrum = road_spectrum(road, frequency, model.car.wheelbase, track)
+    spectrum = road_spectrum(road, frequency, model.car.wheelbase, tracks)
     density = np.einsum("foi,fij,foj->fo", response, spectrum, response.conj()).real
     rms = dict(zip(names, np.sqrt(np.trapezoid(density, frequency, axis=0))))
     loads = model.car.static_loads()

@@ -56,18 +56,20 @@ def resolve_parameters(system: System, configuration: str | None = None,
     return values
 
 
-ROAD_GEOMETRY = ("wheelbase", "track")  # the two-track road's parameters that are the car's geometry
+ROAD_GEOMETRY = ("wheelbase", "track.front", "track.rear")  # the two-track road's parameters that are the car's geometry
 
 
 def _road_follows_the_car(system: System, values: dict[str, dict[str, Any]]) -> None:
-    """The whole car's two-track road takes its wheelbase (cg.front + cg.rear) and its track width
-    (track.front) from the car's parameters in effect, unless its parameter set or an override gives
-    them: a car whose centre of gravity moves keeps its rear wheels on the front wheels' road."""
+    """The whole car's two-track road takes its wheelbase (cg.front + cg.rear) and its tracks
+    (track.front, track.rear) from the car's parameters in effect, unless its parameter set or an
+    override gives them: a car whose centre of gravity moves keeps its rear wheels on the front
+    wheels' road, and each axle's wheels run where its track puts them."""
     road, plant = system.components.get(ROAD), system.components.get(PLANT)
     if road is None or plant is None or plant.model != "FullCar" or road.model != "TwoTrackRoad":
         return
     car = instance_values(system, qualified({PLANT: values.get(PLANT, {})}), PLANT)
-    derived = {"wheelbase": float(car["cg.front"]) + float(car["cg.rear"]), "track": float(car["track.front"])}
+    derived = {"wheelbase": float(car["cg.front"]) + float(car["cg.rear"]),
+               "track.front": float(car["track.front"]), "track.rear": float(car["track.rear"])}
     given = values.setdefault(ROAD, {})
     for name, value in derived.items():
         given.setdefault(name, value)
