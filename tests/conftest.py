@@ -302,6 +302,17 @@ def assert_within_peak(got, expected, tolerance: float, label: str, names=None) 
     assert error[worst] < tolerance, f"{label}: {column} off by {error[worst]:.2e} of its peak"
 
 
+@pytest.fixture(scope="module")
+def faulty_fmu(built, tmp_path_factory) -> Path:
+    """The controller FMU of tests/faults/faulty_controller_fmu.py (a fault of fault.kind from
+    fault.time on), built once per test module, in a folder of its own."""
+    from cosim.export.components import ComponentBuild
+    from cosim.export.fmus import build_fmu
+
+    folder = tmp_path_factory.mktemp("faulty")
+    return build_fmu(ComponentBuild("FaultyController", "tests/faults/faulty_controller_fmu.py", ()), folder)
+
+
 def with_controller(target: Path, fmu: Path, replaced: str = "FeedbackController.fmu") -> Path:
     """A copy of the built SSP at ``target`` whose SSDs run ``fmu`` in place of ``replaced`` (by
     default the controller's FMU)."""

@@ -9,6 +9,7 @@ FILE.incomplete.csv, never FILE.csv, and exits with status 2.
 
 from __future__ import annotations
 
+import ctypes
 import re
 
 import numpy as np
@@ -16,8 +17,6 @@ import pytest
 
 from conftest import SSP, run_cli, with_controller
 from cosim import load_system, simulate
-from cosim.export.components import ComponentBuild
-from cosim.export.fmus import build_fmu
 from cosim.errors import SimulationError
 from cosim.runtime.instance import FmuInstance
 
@@ -26,11 +25,9 @@ STEPS = round(FAULT_TIME / 1e-3)
 
 
 @pytest.fixture(scope="module")
-def faulty_ssp(built, tmp_path_factory):
-    """The shipped SSP with the controller replaced by tests/faults/faulty_controller_fmu.py."""
-    folder = tmp_path_factory.mktemp("faulty")
-    fmu = build_fmu(ComponentBuild("FaultyController", "tests/faults/faulty_controller_fmu.py", ()), folder)
-    return with_controller(folder / "faulty.ssp", fmu)
+def faulty_ssp(faulty_fmu):
+    """The shipped SSP with the controller replaced by the faulty one."""
+    return with_controller(faulty_fmu.parent / "faulty.ssp", faulty_fmu)
 
 
 @pytest.fixture
@@ -150,3 +147,77 @@ def test_a_run_that_fails_after_its_first_step_frees_its_fmus_and_the_next_run_g
             fresh = instances[after:]
             assert sorted(i.name for i in fresh) == sorted(system.components), f"{kind}: the next run got new FMUs"
             assert all(instance._alive for instance in fresh), "a whole run keeps its FMUs for the next"
+
+
+def _messages(fmu, logging_on: bool, debug_logging=()) -> tuple[list[tuple[int, str]], list[int]]:
+    """Step the faulty controller (fault.kind chatty: a warning and an error logged at each step)
+    twice in fmpy with a logger of our own; (status and text of each message, statuses of the
+    fmi2SetDebugLogging calls ``debug_logging`` lists as (on, categories))."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+    from fmpy.logging import addLoggerProxy
+
+    description = read_model_description(str(fmu))
+    refs = {v.name: v.valueReference for v in description.modelVariables}
+    seen = []
+    libc = ctypes.CDLL(None)
+    libc.calloc.restype, libc.calloc.argtypes = ctypes.c_void_p, [ctypes.c_size_t, ctypes.c_size_t]
+    libc.free.argtypes = [ctypes.c_void_p]
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(lambda environment, instance, status, category, message:
+                                              seen.append((status, message.decode())))
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(libc.calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(libc.free)
+    addLoggerProxy(ctypes.byref(callbacks))
+    slave = FMU2Slave(guid=description.guid, unzipDirectory=extract(str(fmu)),
+                      modelIdentifier=description.coSimulation.modelIdentifier, instanceName="chatty")
+    slave.instantiate(loggingOn=logging_on, callbacks=callbacks)
+    statuses = []
+    for on, names in debug_logging:
+        array = (ctypes.c_char_p * max(len(names), 1))(*[n.encode() for n in names])
+        try:
+            statuses.append(slave.fmi2SetDebugLogging(slave.component, on, len(names), array))
+        except FMICallException as error:
+            statuses.append(error.status)
+    if any(statuses):  # after fmi2Error only fmi2Reset and fmi2FreeInstance are left
+        slave.freeInstance()
+        return seen, statuses
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.setString([refs["fault.kind"]], ["chatty"])
+    slave.setReal([refs["fault.time"]], [0.0])
+    slave.exitInitializationMode()
+    slave.doStep(0.0, 1e-3)
+    slave.doStep(1e-3, 1e-3)
+    slave.terminate()
+    slave.freeInstance()
+    return seen, statuses
+
+
+def _kinds(seen: list[tuple[int, str]]) -> list[str]:
+    return ["warning" if "a warning at" in text else "error" for _, text in seen if " at t = " in text]
+
+
+def test_the_front_filters_the_models_log_as_the_host_asks(faulty_fmu):
+    """Issue 37: the front instantiated pythonfmu's export library with the host's loggingOn, and
+    pythonfmu then logs nothing, not even the fmi2Fatal that tells the front of a KeyboardInterrupt
+    (lost in fmpy's default loggingOn=False). The export library now always logs and the front
+    filters: errors always reach the host; other messages with debug logging on in their category
+    (FMI 2.0's fmi2SetDebugLogging: loggingOn applies to every category for nCategories = 0, else to
+    those listed); an unknown category is fmi2Error, naming it."""
+    seen, _ = _messages(faulty_fmu, False)
+    assert _kinds(seen) == ["error", "error"], seen
+    seen, _ = _messages(faulty_fmu, True)
+    assert _kinds(seen) == ["warning", "error", "warning", "error"], seen
+    seen, statuses = _messages(faulty_fmu, False, [(True, ["logStatusWarning"])])
+    assert statuses == [0] and _kinds(seen) == ["warning", "error", "warning", "error"], seen
+    seen, statuses = _messages(faulty_fmu, True, [(False, [])])
+    assert statuses == [0] and _kinds(seen) == ["error", "error"], seen
+    seen, statuses = _messages(faulty_fmu, True, [(False, ["logAll"])])
+    assert statuses == [0] and _kinds(seen) == ["error", "error"], seen
+    seen, statuses = _messages(faulty_fmu, True, [(True, ["logStatusWarnings"])])
+    assert statuses == [3]  # fmi2Error
+    assert any('unknown log category "logStatusWarnings"' in text and "logStatusWarning," in text
+               for _, text in seen), seen

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import CLI, FMUS, SSP, with_controller
+from conftest import CLI, FMUS, SSP, references, run_host, with_controller
 
 LATE = 20.0  # s: far above the latency measured (well under a second), far below the runs' own minutes
 
@@ -89,14 +89,9 @@ def test_ctrl_c_stops_the_system_fmu_in_fmpy(built, tmp_path):
 
 
 @pytest.fixture(scope="module")
-def faulty_ssp(built, tmp_path_factory):
-    """The shipped SSP with the controller replaced by tests/faults/faulty_controller_fmu.py."""
-    from cosim.export.components import ComponentBuild
-    from cosim.export.fmus import build_fmu
-
-    folder = tmp_path_factory.mktemp("faulty")
-    fmu = build_fmu(ComponentBuild("FaultyController", "tests/faults/faulty_controller_fmu.py", ()), folder)
-    return with_controller(folder / "faulty.ssp", fmu)
+def faulty_ssp(faulty_fmu):
+    """The shipped SSP with the controller replaced by the faulty one."""
+    return with_controller(faulty_fmu.parent / "faulty.ssp", faulty_fmu)
 
 
 @pytest.mark.parametrize("kind", ["interrupt", "interrupt-read", "interrupt-init"])
@@ -118,7 +113,7 @@ def test_a_keyboard_interrupt_in_the_models_python_reaches_the_host(faulty_ssp, 
     assert not any(tmp_path.glob("r.csv*")), list(tmp_path.iterdir())
 
 
-@pytest.mark.parametrize("kind", ["interrupt", "interrupt-read"])
+@pytest.mark.parametrize("kind", ["interrupt", "interrupt-read", "interrupt-init"])
 def test_a_keyboard_interrupt_reaches_a_host_that_ignores_sigint(faulty_ssp, tmp_path, kind):
     """A process that ignores SIGINT (started in the background of a shell) has no Ctrl-C to give
     back; a KeyboardInterrupt raised in the model's Python is then kept and restored for the host's
@@ -129,3 +124,66 @@ def test_a_keyboard_interrupt_reaches_a_host_that_ignores_sigint(faulty_ssp, tmp
                           preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     assert done.returncode == 130, done.stderr[-3000:]
     assert not any(tmp_path.glob("r.csv*")), list(tmp_path.iterdir())
+
+
+# fmpy alone, in a process that ignores SIGINT: each FMI call goes through ctypes.CDLL, which does
+# not look for an exception left set, so the front has the host's Python raise it as its next
+# bytecode runs (Py_AddPendingCall)
+FMPY_IGNORING_SIGINT = """
+import signal, sys
+signal.signal(signal.SIGINT, signal.SIG_IGN)
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+fmu, kind = sys.argv[1], sys.argv[2]
+description = read_model_description(fmu)
+refs = {v.name: v.valueReference for v in description.modelVariables}
+slave = FMU2Slave(guid=description.guid, unzipDirectory=extract(fmu), modelIdentifier=
+                  description.coSimulation.modelIdentifier, instanceName="controller")
+slave.instantiate()
+slave.setupExperiment(startTime=0.0)
+slave.enterInitializationMode()
+slave.setString([refs["fault.kind"]], [kind])
+slave.setReal([refs["fault.time"]], [0.002])
+time = 0.0
+try:
+    slave.exitInitializationMode()
+    for _ in range(100):
+        slave.getReal([refs["current"]])
+        slave.doStep(time, 1e-3)
+        time += 1e-3
+except KeyboardInterrupt:
+    print(f"KeyboardInterrupt at t = {time:.3f}", flush=True)
+    sys.exit(0)
+except Exception as error:
+    print(f"not a KeyboardInterrupt: {error!r}", flush=True)
+    sys.exit(3)
+print("RUN-FINISHED", flush=True)
+sys.exit(4)
+"""
+
+
+@pytest.mark.parametrize("kind, at", [("interrupt", 0.001), ("interrupt-read", 0.002), ("interrupt-init", 0.0)])
+def test_a_keyboard_interrupt_reaches_fmpy_in_a_process_that_ignores_sigint(faulty_fmu, tmp_path, kind, at):
+    """Issue 37: with SIGINT ignored, a KeyboardInterrupt that pythonfmu's export library took for the
+    model's failure (raised as it builds the model) was lost: the front asked Python to raise the
+    signal, which Python ignores. Here each one surfaces in fmpy's own call, where it was raised
+    (the step of 0.001 to 0.002, the read at 0.002, leaving initialization mode), not as an
+    FMICallException, and the run goes no further."""
+    done = subprocess.run([sys.executable, "-c", FMPY_IGNORING_SIGINT, str(faulty_fmu), kind], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr[-3000:]
+    assert f"KeyboardInterrupt at t = {at:.3f}" in done.stdout, done.stdout
+
+
+def test_a_keyboard_interrupt_in_a_c_host_is_the_models_failure(faulty_fmu, c_host, tmp_path):
+    """In a C host the Python is the one the FMU started: no host code to give a KeyboardInterrupt
+    to. The model's raising one is then its failure, reported as pythonfmu reports an exception of
+    the model (fmi2Fatal with its message), never said to be the host's interrupt, and the host
+    ends at once."""
+    refs = references(faulty_fmu)
+    plan = [f"fmu controller {faulty_fmu}", f"string controller {refs['fault.kind']} interrupt-read",
+            f"real controller {refs['fault.time']} 0.01", f"output controller {refs['current']}",
+            "step 0.001", "stop 1"]
+    done, _ = run_host(c_host, plan, tmp_path)
+    assert done.returncode == 1, done.stderr[-3000:]
+    assert "KeyboardInterrupt" in done.stderr and "interrupted by the host" not in done.stderr, done.stderr[-3000:]

@@ -17,7 +17,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/syscall.h>
 #include <sys/types.h>
+#include <unistd.h>
 
 #include "front.h"
 
@@ -48,23 +50,50 @@ static struct {
     void (*Err_Clear)(void);
     int (*Err_ExceptionMatches)(PyObject *);
     void (*Err_SetInterrupt)(void);
+    void (*Err_SetNone)(PyObject *);
+    int (*AddPendingCall)(int (*)(void *), void *);
     void (*Err_Fetch)(PyObject **, PyObject **, PyObject **);
     void (*(*OS_getsig)(int))(int);
     void (*Err_Restore)(PyObject *, PyObject *, PyObject *);
     PyObject **KeyboardInterrupt, **SystemExit; /* the variables PyExc_KeyboardInterrupt, PyExc_SystemExit */
     void (*DecRef)(PyObject *);
     PyObject *None;
-    int ready;
+    int ready;   /* the C API is here: what give_back needs */
+    int direct;  /* and the direct calls are made */
 } py;
 static char runtime_module[512];  /* <package>.fmu_runtime.fmi_slave of this FMU */
 
 static int pending(Instance *self);
 
+/* Whether the host's Python handles SIGINT (its handler installed): only then does PyErr_SetInterrupt
+   raise KeyboardInterrupt in it; a process started in the background of a shell ignores SIGINT. */
+static int sigint_is_pythons(void) {
+    void (*handler)(int) = py.OS_getsig(SIGINT);
+    return handler != SIG_IGN && handler != SIG_DFL;
+}
+
 #define PY(member, symbol) if (!(*(void **)&py.member = dlsym(RTLD_DEFAULT, symbol))) return;
 
-/* The C API for the direct calls; without all of it (or with SUSPENSION_FMU_DIRECT=0) every
-   call goes through the export library. */
+/* The C API, for give_back in every case and for the direct calls unless SUSPENSION_FMU_DIRECT=0
+   (without all of it, every call goes through the export library). */
 void load_python_api(const char *resources) {
+    PY(GILState_Ensure, "PyGILState_Ensure") PY(GILState_Release, "PyGILState_Release")
+    PY(List_New, "PyList_New") PY(List_SetItem, "PyList_SetItem") PY(List_GetItem, "PyList_GetItem")
+    PY(List_Size, "PyList_Size") PY(Long_FromUnsignedLong, "PyLong_FromUnsignedLong")
+    PY(Tuple_GetItem, "PyTuple_GetItem") PY(Tuple_Size, "PyTuple_Size") PY(Object_CallMethod, "PyObject_CallMethod")
+    PY(Object_IsTrue, "PyObject_IsTrue")
+    PY(Float_FromDouble, "PyFloat_FromDouble") PY(Float_AsDouble, "PyFloat_AsDouble")
+    PY(Object_CallFunctionObjArgs, "PyObject_CallFunctionObjArgs")
+    PY(Object_GetAttrString, "PyObject_GetAttrString")
+    PY(Import_ImportModule, "PyImport_ImportModule") PY(Err_Occurred, "PyErr_Occurred") PY(Err_Clear, "PyErr_Clear")
+    PY(Err_ExceptionMatches, "PyErr_ExceptionMatches") PY(Err_SetInterrupt, "PyErr_SetInterrupt")
+    PY(Err_SetNone, "PyErr_SetNone") PY(AddPendingCall, "Py_AddPendingCall")
+    PY(Err_Fetch, "PyErr_Fetch") PY(Err_Restore, "PyErr_Restore") PY(OS_getsig, "PyOS_getsig")
+    PY(KeyboardInterrupt, "PyExc_KeyboardInterrupt") PY(SystemExit, "PyExc_SystemExit")
+    PY(Dict_SetItem, "PyDict_SetItem") PY(Object_SetAttr, "PyObject_SetAttr")
+    PY(Unicode_InternFromString, "PyUnicode_InternFromString")
+    PY(DecRef, "Py_DecRef") PY(None, "_Py_NoneStruct")
+    py.ready = 1;
     const char *direct = getenv("SUSPENSION_FMU_DIRECT");
     if (direct && !strcmp(direct, "0")) return;
     char path[PATH_MAX + 32];
@@ -77,22 +106,7 @@ void load_python_api(const char *resources) {
     entry[length - 6] = '\0';  /* the entry module <package>_slave: the package */
     snprintf(runtime_module, sizeof runtime_module, "%s.fmu_runtime.fmi_slave", entry);
     free(entry);
-    PY(GILState_Ensure, "PyGILState_Ensure") PY(GILState_Release, "PyGILState_Release")
-    PY(List_New, "PyList_New") PY(List_SetItem, "PyList_SetItem") PY(List_GetItem, "PyList_GetItem")
-    PY(List_Size, "PyList_Size") PY(Long_FromUnsignedLong, "PyLong_FromUnsignedLong")
-    PY(Tuple_GetItem, "PyTuple_GetItem") PY(Tuple_Size, "PyTuple_Size") PY(Object_CallMethod, "PyObject_CallMethod")
-    PY(Object_IsTrue, "PyObject_IsTrue")
-    PY(Float_FromDouble, "PyFloat_FromDouble") PY(Float_AsDouble, "PyFloat_AsDouble")
-    PY(Object_CallFunctionObjArgs, "PyObject_CallFunctionObjArgs")
-    PY(Object_GetAttrString, "PyObject_GetAttrString")
-    PY(Import_ImportModule, "PyImport_ImportModule") PY(Err_Occurred, "PyErr_Occurred") PY(Err_Clear, "PyErr_Clear")
-    PY(Err_ExceptionMatches, "PyErr_ExceptionMatches") PY(Err_SetInterrupt, "PyErr_SetInterrupt")
-    PY(Err_Fetch, "PyErr_Fetch") PY(Err_Restore, "PyErr_Restore") PY(OS_getsig, "PyOS_getsig")
-    PY(KeyboardInterrupt, "PyExc_KeyboardInterrupt") PY(SystemExit, "PyExc_SystemExit")
-    PY(Dict_SetItem, "PyDict_SetItem") PY(Object_SetAttr, "PyObject_SetAttr")
-    PY(Unicode_InternFromString, "PyUnicode_InternFromString")
-    PY(DecRef, "Py_DecRef") PY(None, "_Py_NoneStruct")
-    py.ready = 1;
+    py.direct = 1;
 }
 
 static void forget_prepared(Prepared *prepared, int *count) {
@@ -122,7 +136,7 @@ void release_slave(Instance *self) {
    for the runtime's take_latest()): its methods for the direct calls. */
 void take_slave(Instance *self) {
     release_slave(self);
-    if (!py.ready) return;
+    if (!py.direct) return;
     int gil = py.GILState_Ensure();
     PyObject *module = py.Import_ImportModule(runtime_module);
     PyObject *slave = module ? py.Object_CallMethod(module, "take_latest", NULL) : NULL;
@@ -160,13 +174,17 @@ static PyObject *reference_list(const fmi2ValueReference vr[], size_t n) {
 /* After a Python call of the model, with the GIL held: 0 if nothing is pending; INTERRUPTED if the
    host's Python is to stop: a KeyboardInterrupt (Ctrl-C raises it in the host's main thread,
    where the model runs) or a SystemExit, kept for give_back; -1, the error cleared, if it is the
-   model's own (which the export library then reports). */
+   model's own (which the export library then reports); in a Python an FMU started, every exception
+   is the model's. */
 static int pending(Instance *self) {
     if (!py.Err_Occurred()) return 0;
+    if (!python_is_the_hosts()) {  /* a C host: the model's own failure, whatever it raised */
+        py.Err_Clear();
+        return -1;
+    }
     /* Ctrl-C comes back as the signal it was where the host's Python handles SIGINT; elsewhere (a
        process that ignores it, or an interrupt raised by code) the exception itself is kept */
-    void (*handler)(int) = py.OS_getsig(SIGINT);
-    if (py.Err_ExceptionMatches(*py.KeyboardInterrupt) && handler != SIG_IGN && handler != SIG_DFL) {
+    if (py.Err_ExceptionMatches(*py.KeyboardInterrupt) && sigint_is_pythons()) {
         py.Err_Clear();
         self->host_exit = HOST_INTERRUPT;
         return INTERRUPTED;
@@ -181,20 +199,53 @@ static int pending(Instance *self) {
     return -1;
 }
 
+/* An exception for the host's main thread to raise (type NULL: a KeyboardInterrupt). */
+typedef struct { PyObject *type, *value, *traceback; } Raised;
+
+/* Run by the host's Python in its main thread, from its evaluation loop, as a signal's handler
+   is: the exception raised there, in the host's own code. */
+static int raise_in_host(void *argument) {
+    Raised *raised = argument;
+    if (raised->type) py.Err_Restore(raised->type, raised->value, raised->traceback);
+    else py.Err_SetNone(*py.KeyboardInterrupt);
+    free(raised);
+    return -1;
+}
+
 /* What pending kept goes back to the host, once the front has said why the call ended (its logger
-   may be the host's Python, which must not meet the exception first): the interrupt raised again
-   as the signal it was, so that KeyboardInterrupt surfaces in the host's own code as soon as the
-   FMI call returns; a kept exception (SystemExit, or a KeyboardInterrupt where SIGINT is not
-   Python's) restored, for the host's call to raise. Neither is ever swallowed. */
+   may be the host's Python, which must not meet the exception first), so that it surfaces in the
+   host's own code as soon as the FMI call returns. The interrupt is raised again as the signal it
+   was where the host's Python handles SIGINT. Elsewhere (SIGINT ignored, a KeyboardInterrupt raised
+   by code, a SystemExit) the exception is raised by the host's Python as its next bytecode runs,
+   as a signal would be (Py_AddPendingCall): an exception merely left set would be lost in a host
+   that calls through ctypes.CDLL (fmpy), which does not look for one. Pending calls run in the main
+   thread only: in another thread, or without one, the exception is restored in place. An
+   interrupt that only pythonfmu's message told of (relay: the export library cleared it) is a new
+   KeyboardInterrupt. Neither is ever swallowed. */
 void give_back(Instance *self) {
-    if (self->host_exit == HOST_INTERRUPT) py.Err_SetInterrupt();
-    if (self->host_exit == HOST_EXIT) {
-        int gil = py.GILState_Ensure();
-        py.Err_Restore(self->exit[0], self->exit[1], self->exit[2]);
-        py.GILState_Release(gil);
-        self->exit[0] = self->exit[1] = self->exit[2] = NULL;
-    }
+    int kind = self->host_exit;
     self->host_exit = 0;
+    if (!kind || !py.ready) return;  /* without the C API of a Python there is none to give back to */
+    if (kind == HOST_INTERRUPT && sigint_is_pythons()) {
+        py.Err_SetInterrupt();
+        return;
+    }
+    Raised *raised = malloc(sizeof *raised);
+    if (raised) {
+        raised->type = kind == HOST_EXIT ? self->exit[0] : NULL;
+        raised->value = kind == HOST_EXIT ? self->exit[1] : NULL;
+        raised->traceback = kind == HOST_EXIT ? self->exit[2] : NULL;
+    }
+    if (raised && syscall(SYS_gettid) == getpid() && py.AddPendingCall(raise_in_host, raised) == 0) {
+        self->exit[0] = self->exit[1] = self->exit[2] = NULL;
+        return;
+    }
+    free(raised);
+    int gil = py.GILState_Ensure();
+    if (kind == HOST_EXIT) py.Err_Restore(self->exit[0], self->exit[1], self->exit[2]);
+    else py.Err_SetNone(*py.KeyboardInterrupt);
+    py.GILState_Release(gil);
+    self->exit[0] = self->exit[1] = self->exit[2] = NULL;
 }
 
 /* The prepared function of a call site (GIL held): remembered, or asked of the model once

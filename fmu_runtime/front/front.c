@@ -46,7 +46,6 @@ typedef struct {
 } Derivatives;
 
 static struct {
-    fmi2SetDebugLoggingTYPE *setDebugLogging;
     fmi2InstantiateTYPE *instantiate;
     fmi2FreeInstanceTYPE *freeInstance;
     fmi2SetupExperimentTYPE *setupExperiment;
@@ -102,16 +101,36 @@ void log_message(const Instance *self, fmi2Status status, const char *message) {
         self->logger(self->environment, self->name, status, category, message);
 }
 
-/* pythonfmu's messages on their way to the host. They are plain text (pythonfmu passes its text as
-   the format): one with a '%' goes as an argument. The fmi2Fatal with which pythonfmu reports a
-   Python exception of its own calls tells the host's Ctrl-C apart: that KeyboardInterrupt is given
-   back to the host (give_back) when the call returns, never taken for the model's failure. */
+/* The log categories of pythonfmu's model descriptions; logAll stands for every one. */
+static const char *const LOG_CATEGORIES[] = {"logStatusWarning", "logStatusDiscard", "logStatusError",
+                                             "logStatusFatal", "logAll"};
+enum { LOG_CATEGORY_COUNT = sizeof LOG_CATEGORIES / sizeof *LOG_CATEGORIES, EVERY_CATEGORY = (1u << 5) - 1 };
+
+static int category_index(const char *category) {
+    for (int i = 0; category && i < LOG_CATEGORY_COUNT; i++)
+        if (!strcmp(category, LOG_CATEGORIES[i])) return i;
+    return -1;
+}
+
+/* pythonfmu's messages on their way to the host. The export library always logs (instantiated
+   with loggingOn, its debug logging never turned off), so that the front sees every fmi2Fatal:
+   the one with which pythonfmu reports a Python exception of its own calls tells the host's
+   Ctrl-C apart, and that KeyboardInterrupt is given back to the host (give_back) when the call
+   returns, never taken for the model's failure, whether or not the host logs. The front filters
+   for the host: an error or fatal message always reaches it (as the front's own, and as the
+   Reference FMUs log errors), any other only with debug logging on in its category (logAll, or a
+   category pythonfmu does not declare, as logAll). The messages are plain text (pythonfmu
+   passes its text as the format): one with a '%' goes as an argument. */
 static void relay(fmi2ComponentEnvironment environment, fmi2String instance, fmi2Status status, fmi2String category,
                   fmi2String message, ...) {
     Instance *self = environment;
     const char *text = message ? message : "";
-    if (status == fmi2Fatal && strstr(text, "KeyboardInterrupt")) self->host_exit = HOST_INTERRUPT;
-    if (!self->logger) return;
+    if (status == fmi2Fatal && strstr(text, "KeyboardInterrupt") && python_is_the_hosts())
+        self->host_exit = HOST_INTERRUPT;
+    int index = category_index(category);
+    unsigned bit = 1u << (index < 0 ? LOG_CATEGORY_COUNT - 1 : index);
+    int wanted = status >= fmi2Error || (self->categories & bit);
+    if (!self->logger || !wanted) return;
     if (strchr(text, '%')) self->logger(self->environment, instance, status, category, "%s", text);
     else self->logger(self->environment, instance, status, category, text);
 }
@@ -261,7 +280,6 @@ static int load_export_library(char *error, size_t size) {
         snprintf(error, size, "cannot load pythonfmu's export library: %s", dlerror());
         return -1;
     }
-    RESOLVE(setDebugLogging, fmi2SetDebugLogging)
     RESOLVE(instantiate, fmi2Instantiate)
     RESOLVE(freeInstance, fmi2FreeInstance)
     RESOLVE(setupExperiment, fmi2SetupExperiment)
@@ -367,6 +385,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     }
     self->callbacks.logger = relay;
     self->callbacks.componentEnvironment = self;
+    self->categories = loggingOn ? EVERY_CATEGORY : 0;
     char error[MESSAGE_SIZE];
     fmi2Status status = fmuType == fmi2CoSimulation ? load(error, sizeof error) : fmi2Error;
     if (fmuType != fmi2CoSimulation) snprintf(error, sizeof error, "the FMU is for co-simulation only");
@@ -380,7 +399,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     /* one instantiation at a time (the slave it makes is taken in this thread right after) */
     pthread_mutex_lock(&load_lock);
     self->inner = api.instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, &self->callbacks, visible,
-                                  loggingOn);
+                                  fmi2True);  /* the front filters (relay) */
     if (self->inner) {
         live_instances++;
         take_slave(self);
@@ -416,10 +435,27 @@ __attribute__((visibility("default"))) void finalizePythonInterpreter(void) {
     if (api.finalizePythonInterpreter) api.finalizePythonInterpreter();
 }
 
+/* The host's debug logging, kept by the front (relay filters; the export library logs everything):
+   loggingOn applies to every category for nCategories = 0, otherwise to those named (logAll: every
+   one), each one of the model description's; the others keep theirs. */
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String categories[]) {
     BEGIN(fmi2SetDebugLogging)
     if (n && !categories) return settle(self, fmi2Error, self->state);
-    return settle(self, forwarded(self, api.setDebugLogging(self->inner, on, n, categories)), self->state);
+    unsigned chosen = n ? 0 : EVERY_CATEGORY;
+    for (size_t i = 0; i < n; i++) {
+        int index = category_index(categories[i]);
+        if (index < 0) {
+            char message[MESSAGE_SIZE];
+            snprintf(message, sizeof message, "%s: fmi2SetDebugLogging: unknown log category \"%.200s\" (the "
+                     "model description's: logStatusWarning, logStatusDiscard, logStatusError, logStatusFatal, "
+                     "logAll)", self->name, categories[i] ? categories[i] : "(null)");
+            log_message(self, fmi2Error, message);
+            return settle(self, fmi2Error, self->state);
+        }
+        chosen |= index == LOG_CATEGORY_COUNT - 1 ? EVERY_CATEGORY : 1u << index;
+    }
+    self->categories = on ? self->categories | chosen : self->categories & ~chosen;
+    return settle(self, fmi2OK, self->state);
 }
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance, fmi2Real startTime,

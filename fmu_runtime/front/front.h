@@ -51,6 +51,8 @@ typedef struct {
     int host_exit;             /* HOST_INTERRUPT (the signal to raise again) or HOST_EXIT (the exception
                                   kept): the host's Python stops (direct.c's pending) */
     void *exit[3];             /* the exception kept: type, value, traceback */
+    unsigned categories;       /* the host's debug logging (fmi2Instantiate, fmi2SetDebugLogging): a bit for
+                                  each of front.c's LOG_CATEGORIES it is on in */
 } Instance;
 
 enum { HOST_INTERRUPT = 1, HOST_EXIT = 2 };
@@ -62,6 +64,9 @@ void log_message(const Instance *self, fmi2Status status, const char *message);
 
 /* interpreter.c: 0, or the status (fmi2Error, fmi2Fatal) with the reason in error. */
 fmi2Status ensure_python(const char *resources, char *error, size_t size);
+/* interpreter.c: 1 if that Python is the host's own, 0 if an FMU started it (no host code to
+   give a KeyboardInterrupt or SystemExit back to: they are the model's failure). */
+int python_is_the_hosts(void);
 
 /* direct.c: direct_get and direct_set return 0, -1 (not plain: the export library serves the call)
    or INTERRUPTED (the host's Ctrl-C or SystemExit: the call ends, see direct.c's pending). */

@@ -308,6 +308,12 @@ static void minor_version(const char *text, char *version, size_t size) {
     else copy_text(version, size, "unknown");
 }
 
+/* Whether the Python in the process is the host's own (joined, no FMU started it): only then is
+   there host code for a KeyboardInterrupt or SystemExit to reach (direct.c's give_back). */
+static int hosts_python = 1;
+
+int python_is_the_hosts(void) { return hosts_python; }
+
 /* Python runs already (the host's, or one another FMU started): what this FMU carries, if it is a
    standalone FMU, at the end of sys.path; refused when another FMU started a Python of another
    minor version (see the file's description). */
@@ -320,6 +326,7 @@ static fmi2Status join_running(Interpreter *carried, int carries, char *error, s
     int gil = api.ensure();
     PyObject *marker = api.get(STARTED_BY);
     const char *started = marker ? api.utf8(marker) : NULL;
+    hosts_python = !started;
     if (carries && !strcmp(running, carried->version)) {
         PyObject *path = api.get("path"), *entry = api.decode(carried->path);
         if (path && entry && api.contains(path, entry) == 0) api.append(path, entry);
@@ -373,6 +380,7 @@ static fmi2Status start_python(const Interpreter *python, int carried, char *err
         return fmi2Fatal;
     }
     if (is_initialized()) return fmi2OK;
+    hosts_python = 0;
     /* Python reads its home and module path from the environment when it starts; the host's
        environment is restored right after. No signal handlers: they are the host's. */
     char *old_home = getenv("PYTHONHOME") ? strdup(getenv("PYTHONHOME")) : NULL;

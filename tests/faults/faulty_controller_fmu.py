@@ -6,6 +6,7 @@ from the first step that reaches ``fault.time`` it
 * ``discard``: logs an error and refuses the step (doStep returns fmi2Discard);
 * ``logged``: logs an error and takes the step (doStep returns fmi2OK), as an FMU that reports a
   problem only in its log;
+* ``chatty``: logs a warning and an error at every step and takes it (for the log's filters);
 * ``exception``: raises in its Python code (pythonfmu returns fmi2Fatal);
 * ``nan``: reports a NaN current, which the actuator refuses as its input;
 * ``interrupt``, ``interrupt-read``: raises KeyboardInterrupt in its step or in reading its
@@ -22,7 +23,7 @@ from controller.feedback_controller import FeedbackParameters
 from controller.feedback_controller_fmu import FeedbackControllerFmu
 from fmu_runtime.declarations import parameter
 
-KINDS = ("none", "discard", "logged", "exception", "nan", "interrupt", "interrupt-read", "interrupt-init")
+KINDS = ("none", "discard", "logged", "chatty", "exception", "nan", "interrupt", "interrupt-read", "interrupt-init")
 
 
 @dataclass(frozen=True)
@@ -52,6 +53,9 @@ class FaultyControllerFmu(FeedbackControllerFmu):
         if kind == "discard":
             self.log(f"{self.instance_name}: injected fault at t = {current_time:.6g} s", Fmi2Status.error)
             return False
+        if kind == "chatty":
+            self.log(f"{self.instance_name}: a warning at t = {current_time:.6g} s", Fmi2Status.warning)
+            self.log(f"{self.instance_name}: an error at t = {current_time:.6g} s", Fmi2Status.error)
         if kind == "logged":
             self.log(f"{self.instance_name}: injected error logged with fmi2OK at t = {current_time:.6g} s",
                      Fmi2Status.error)
