@@ -21,6 +21,7 @@ from cosim.errors import ConfigurationError
 
 SSP_NAME = "ActiveSuspension.ssp"
 SYSTEM_MODEL = "ActiveSuspensionSystem"  # fmus/ActiveSuspensionSystem.fmu, the whole system as one FMU, beside the SSP
+FULL_CAR_SYSTEM_MODEL = "ActiveSuspensionFullCar"  # fmus/ActiveSuspensionFullCar.fmu, the whole car as one FMU
 DEFAULT_SSP = Path("fmus") / SSP_NAME  # relative to the working directory
 PROJECT_VARIABLE = "SUSPENSION_PROJECT"
 _MARKER = Path("ssp") / "SystemStructure.ssd"

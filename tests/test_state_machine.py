@@ -30,8 +30,11 @@ from conftest import BARE, FMUS, MODELS, REPOSITORY, SSP, assert_within_peak, co
 from cosim import simulate
 
 SYSTEM_FMU = FMUS / "ActiveSuspensionSystem.fmu"
+# each system FMU's plan for the fuzzer: (an output with derivatives, outputs); its inputs are its road's
+SYSTEM_FUZZ = {"ActiveSuspensionSystem": ("plant.body.z", ("plant.body.a", "plant.wheel.z", "road.z")),
+               "ActiveSuspensionFullCar": ("plant.fl.body.z", ("plant.heave.a", "plant.rr.wheel.z", "road.rl.z"))}
 SANITIZERS = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-g")
-SEQUENCES = 200  # per FMU: 11 FMUs, 2,200 sequences in all (benchmarks/system_fmu_memory.py --fuzz N runs more)
+SEQUENCES = 200  # per FMU: 12 FMUs, 2,400 sequences in all (benchmarks/system_fmu_memory.py --fuzz N runs more)
 # Python's own allocations are not the subject (and its arenas would be reported as leaks);
 # an undefined-behaviour report stops the host, so that it cannot pass unseen.
 SANITIZER_ENVIRONMENT = {"ASAN_OPTIONS": "detect_leaks=0:abort_on_error=0:exitcode=99",
@@ -46,7 +49,7 @@ def fuzzer(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def sanitized_binaries(tmp_path_factory) -> dict[str, Path]:
-    """The front library and the system FMU's binary built with the sanitizers."""
+    """The front library and the system FMUs' binary built with the sanitizers."""
     from cosim.export.front import compile_front
     from cosim.export.system_fmu import compile_system
 
@@ -60,7 +63,7 @@ def unpacked(fmu: Path, folder: Path, binaries: dict[str, Path]) -> Path:
         archive.extractall(folder)
     for binary in folder.rglob("binaries/linux64/*.so"):
         if binary.name != "pythonfmu-export.so":
-            shutil.copy2(binaries["system" if binary.stem == "ActiveSuspensionSystem" else "front"], binary)
+            shutil.copy2(binaries["system" if binary.stem in SYSTEM_FUZZ else "front"], binary)
     for binary in folder.rglob("*.so"):
         binary.chmod(0o755)
     return folder
@@ -73,12 +76,13 @@ def fuzz_plan(fmu: Path, folder: Path) -> list[str]:
     variables = {v.name: v for v in description.modelVariables}
     plan = [f"fmu {folder} {description.coSimulation.modelIdentifier} {description.guid}",
             f"states {int(bool(description.coSimulation.canGetAndSetFMUstate))}", "step 0.001"]
-    if fmu == SYSTEM_FMU:
-        plan += [f"input {variables['road.input'].valueReference}",
-                 f"input-derivative {variables['road.input'].valueReference}",
-                 f"parameter {variables['innerStepSize'].valueReference} 0.001",
-                 f"output-derivative {variables['plant.body.z'].valueReference}"]
-        plan += [f"output {variables[name].valueReference}" for name in ("plant.body.a", "plant.wheel.z", "road.z")]
+    if fmu.stem in SYSTEM_FUZZ:
+        derivative, outputs = SYSTEM_FUZZ[fmu.stem]
+        for road in (v for v in variables.values() if v.causality == "input"):
+            plan += [f"input {road.valueReference}", f"input-derivative {road.valueReference}"]
+        plan += [f"parameter {variables['innerStepSize'].valueReference} 0.001",
+                 f"output-derivative {variables[derivative].valueReference}"]
+        plan += [f"output {variables[name].valueReference}" for name in outputs]
         return plan
     derivatives = (folder / "resources" / "derivatives.txt").read_text().splitlines()
     for line in derivatives:
@@ -102,7 +106,7 @@ def statuses(output: str) -> dict[str, list[int]]:
     return {m[1]: [int(n) for n in m[2].split()] for m in re.finditer(r"^call (\S+) ((?:\d+ ?){5})$", output, re.M)}
 
 
-@pytest.mark.parametrize("model", [*MODELS, "ActiveSuspensionSystem"])
+@pytest.mark.parametrize("model", [*MODELS, *SYSTEM_FUZZ])
 def test_random_call_sequences_get_the_state_machines_statuses_without_a_sanitizer_report(
         built, fuzzer, sanitized_binaries, tmp_path, model):
     fmu = FMUS / f"{model}.fmu"
@@ -356,9 +360,10 @@ def _call_fmu(lines, i):  # "call KIND FMU N ...": an FMU index the plan does no
     ("column", lambda lines, i: "column 100000 " + " ".join(lines[i].split()[2:]), "the slot in the row"),
     ("bind", lambda lines, i: "bind 99999 " + " ".join(lines[i].split()[2:]), "among its variables"),
     ("width", lambda lines, i: "", "comes before the width"),
-    ("road", lambda lines, i: "road 1 2 3", "expected five row slots"),
+    ("road", lambda lines, i: " ".join(lines[i].split()[:4]), "expected five row slots after the input"),
+    ("road", lambda lines, i: "road 1 " + " ".join(lines[i].split()[2:]), "the input one of the system's"),
     ("jacobi", lambda lines, i: "gauss 1", "unknown record"),
-], ids=["fmu-index", "slot", "system-vr", "no-width", "short-road", "unknown"])
+], ids=["fmu-index", "slot", "system-vr", "no-width", "short-road", "road-not-an-input", "unknown"])
 def test_a_plan_the_reader_cannot_take_is_an_error_naming_its_line(built, tmp_path, record, edit, problem):
     """The plan reader checks every count and index: an edited plan is fmi2Error at
     fmi2ExitInitializationMode, with the file and line, and the host lives."""

@@ -2,9 +2,10 @@
 
 ``suspension build`` writes ``fmus/<Model>.fmu`` for each component,
 ``fmus/ActiveSuspension.ssp``: SystemStructure.ssd (bound to ``passive``) and one variant
-SSD per configuration at the root, FMUs and .ssv files under ``resources/``, and
-``fmus/ActiveSuspensionSystem.fmu``, the whole system as one FMU (cosim.export.system_fmu). Every file is
-written to a temporary name and renamed when complete, so an interrupted build never
+SSD per configuration at the root, FMUs and .ssv files under ``resources/``,
+``fmus/ActiveSuspensionSystem.fmu``, the quarter car's system as one FMU, and
+``fmus/ActiveSuspensionFullCar.fmu``, the whole car as one FMU (cosim.export.system_fmu). Every
+file is written to a temporary name and renamed when complete, so an interrupted build never
 leaves a half-written archive.
 
 An FMU is exchanged on its own, so each one carries everything of the project it runs,
@@ -53,7 +54,8 @@ from cosim.export.front import (EXPORT_LIBRARY, EXPORT_SOURCE, FRONT_HEADERS, FR
                                 compile_front, interpreter_record)
 from cosim.export.standalone import (ROOT, Runtime, is_elf, oldest_glibc, python_runtime, runtime_text,
                                      with_system_libraries)
-from cosim.export.system_fmu import MODEL as SYSTEM_MODEL, SOURCES as SYSTEM_SOURCES, build_system_fmu
+from cosim.export.system_fmu import SOURCES as SYSTEM_SOURCES, build_system_fmu
+from cosim.export.system_plan import SYSTEMS
 from cosim.errors import ConfigurationError
 from cosim.files import atomic_output
 from cosim.paths import SSP_NAME, built_folder, ssp_sources
@@ -372,14 +374,17 @@ def build_all(destination: Path | None = None, progress=print, python: str | Non
             fmus.append(build_fmu(component, destination, front, interpreter, progress))
     progress(f"packing {destination / SSP_NAME}")
     ssp = pack_ssp(fmus, destination, source)
-    progress(f"building {destination / SYSTEM_MODEL}.fmu, the whole system as one FMU")
-    system = build_system_fmu(ssp, destination)
+    systems = []
+    for kind in SYSTEMS:
+        progress(f"building {destination / kind.model}.fmu, {'the whole car' if kind.full_car else 'the system'} "
+                 "as one FMU")
+        systems.append(build_system_fmu(ssp, destination, kind))
     progress(f"writing the FMI cross-check files under {destination / 'cross-check'}")
     for fmu in fmus:
         write_cross_check(fmu, destination / "cross-check", __version__)
     progress(f"the master's step engine: {compiled_engine()}")  # compiled once here: a run needs no compiler
     _write_dependencies(dependencies, source, progress)
-    return [*fmus, ssp, system]
+    return [*fmus, ssp, *systems]
 
 
 STANDALONE_FOLDER = "standalone"

@@ -10,9 +10,10 @@
  * (instance.variable), and initialises them as the master does. A communication step of the host
  * is done as whole inner steps (innerStepSize) by the compiled step engine
  * (cosim/runtime/engine.c): the master's calls, in the master's order, on the master's row. The
- * road is the RoadProfile FMU, or (road.source = external) the input road.input, taken over the
- * communication step as its Taylor polynomial when the host sets its derivatives
- * (fmi2SetRealInputDerivatives), held when it does not.
+ * road is the road FMU (RoadProfile, or the whole car's TwoTrackRoad), or (road.source = external)
+ * the system's inputs, one for each of the road's elevations (road.input; road.fl.input, ...),
+ * each taken over the communication step as its Taylor polynomial when the host sets its
+ * derivatives (fmi2SetRealInputDerivatives), held when it does not.
  *
  * FMI 2.0's state machine (fmu_runtime/front/fmi2_states.h) checks every call. The parameters:
  * every value the host sets overrides the configuration's, whatever it is (its start value too);
@@ -47,7 +48,7 @@ typedef struct {
     fmi2CallbackFunctions host;
     int state;
     Variables variables;
-    int configuration, coupling, inner_step_vr, road_source, road_input; /* value references of its own */
+    int configuration, coupling, inner_step_vr, road_source; /* value references of its own */
     /* every variable's value, by value reference: the host's where set[vr], else its start */
     double *reals;
     int *integers, *booleans, *set;
@@ -76,7 +77,7 @@ typedef struct {
     double start, inner_step, time;
     long step; /* inner steps done */
     int external;
-    double road_rate, road_second; /* the external road's derivatives, as the host set them */
+    double *rates, *seconds; /* each input's first and second derivatives as the host set them, by value reference */
 } System;
 
 /* -- messages --------------------------------------------------------------------------------- */
@@ -145,9 +146,9 @@ static void start_values(System *s) {
 }
 
 static int own_variables(System *s, char *error, size_t size) {
-    const char *names[] = {"configuration", "coupling", "innerStepSize", "road.source", "road.input"};
-    int *references[] = {&s->configuration, &s->coupling, &s->inner_step_vr, &s->road_source, &s->road_input};
-    for (int i = 0; i < 5; i++)
+    const char *names[] = {"configuration", "coupling", "innerStepSize", "road.source"};
+    int *references[] = {&s->configuration, &s->coupling, &s->inner_step_vr, &s->road_source};
+    for (int i = 0; i < 4; i++)
         if ((*references[i] = find_variable(&s->variables, names[i])) < 0) {
             snprintf(error, size, "resources/variables.txt has no variable %s", names[i]);
             return -1;
@@ -158,7 +159,9 @@ static int own_variables(System *s, char *error, size_t size) {
     s->booleans = calloc(count, sizeof *s->booleans);
     s->set = calloc(count, sizeof *s->set);
     s->strings = calloc(count, sizeof *s->strings);
-    if (!s->reals || !s->integers || !s->booleans || !s->set || !s->strings) {
+    s->rates = calloc(count, sizeof *s->rates);
+    s->seconds = calloc(count, sizeof *s->seconds);
+    if (!s->reals || !s->integers || !s->booleans || !s->set || !s->strings || !s->rates || !s->seconds) {
         snprintf(error, size, "out of memory");
         return -1;
     }
@@ -169,6 +172,7 @@ static int own_variables(System *s, char *error, size_t size) {
 static void free_values(System *s) {
     for (int vr = 0; s->strings && vr < s->variables.count; vr++) free(s->strings[vr]);
     free(s->reals); free(s->integers); free(s->booleans); free(s->set); free(s->strings);
+    free(s->rates); free(s->seconds);
     s->reals = NULL; s->integers = NULL; s->booleans = NULL; s->set = NULL; s->strings = NULL;
     free_variables(&s->variables);
 }
@@ -230,6 +234,31 @@ static const char *configured(System *s, int vr) {
     if (!plan_matches(s) && (s->state != STATE_INITIALIZATION_MODE || current_plan(s))) return NULL;
     const Binding *binding = binding_of(s, vr);
     return binding && binding->setting >= 0 ? s->plan.settings[binding->setting].value : NULL;
+}
+
+/* The value in effect of the Real parameter vr: the host's, else the configuration's. */
+static double real_in_effect(System *s, int vr) {
+    const char *text = configured(s, vr);
+    return text ? strtod(text, NULL) : s->reals[vr];
+}
+
+/* The value of a parameter that follows others (the whole car's road wheelbase and tracks: the
+   plan's follow records), when it follows them now: the host set one of its sources and not it.
+   NAN otherwise (the plan's value, derived by the build from the configuration's, stands). */
+static double followed(System *s, int vr) {
+    if (s->set[vr] || (!plan_matches(s) && (s->state != STATE_INITIALIZATION_MODE || current_plan(s)))) return NAN;
+    for (int f = 0; f < s->plan.follow_count; f++) {
+        const Follow *follow = &s->plan.follows[f];
+        if (follow->target != vr) continue;
+        int moved = 0;
+        double sum = 0.0;
+        for (int i = 0; i < follow->count; i++) {
+            moved |= s->set[follow->sources[i]];
+            sum += real_in_effect(s, follow->sources[i]);
+        }
+        return moved ? sum : NAN;
+    }
+    return NAN;
 }
 
 static const Column *column_of(const System *s, fmi2ValueReference vr) {
@@ -349,6 +378,18 @@ static int set_parameters(System *s) {
             return -1;
         }
     }
+    for (int f = 0; f < s->plan.follow_count; f++) {  /* the road's geometry where the car's moved */
+        const Follow *follow = &s->plan.follows[f];
+        const Binding *binding = binding_of(s, follow->target);
+        double value = followed(s, follow->target);
+        Inner *inner = binding ? &s->plan.inner[binding->inner] : NULL;
+        if (inner && inner->component && !isnan(value) &&
+            failed(inner, inner->setReal(inner->component, &binding->inner_vr, 1, &value))) {
+            say(s, fmi2Error, "%s = %g (following the car's) was refused by %s", s->variables.names[follow->target],
+                value, inner->name);
+            return -1;
+        }
+    }
     for (int vr = 0; vr < s->variables.count; vr++) {  /* a parameter of an FMU this configuration lacks */
         const char *name = s->variables.names[vr];
         if (s->set[vr] && s->variables.causality[vr] == 'p' && strchr(name, '.') && vr != s->road_source &&
@@ -374,14 +415,32 @@ static fmi2Status failed_call(System *s, const Stop *stop) {
     return fmi2Error;
 }
 
-/* The external road over the step from the communication point: its value and derivatives s seconds in. */
+/* The external road over the step from the communication point: each of its inputs' value and
+   derivatives s seconds in. */
 static void road_at(System *s, double *row, double seconds) {
     if (!s->external) return;
-    double value = s->reals[s->road_input] + seconds * (s->road_rate + 0.5 * seconds * s->road_second);
-    double rate = s->road_rate + seconds * s->road_second;
-    double values[5] = {value, rate, s->road_second, rate, s->road_second};
-    for (int i = 0; i < 5; i++)
-        if (s->plan.road[i] > 0) row[s->plan.road[i]] = values[i];
+    for (int r = 0; r < s->plan.road_count; r++) {
+        const Road *road = &s->plan.roads[r];
+        double first = s->rates[road->input], second = s->seconds[road->input];
+        double value = s->reals[road->input] + seconds * (first + 0.5 * seconds * second);
+        double rate = first + seconds * second;
+        double values[5] = {value, rate, second, rate, second};
+        for (int i = 0; i < 5; i++)
+            if (road->slot[i] > 0) row[road->slot[i]] = values[i];
+    }
+}
+
+/* The derivative of order 1 or 2 of the external road's output in row slot `slot`: of the
+   polynomial of the input that stands for it (z: the rate and the second derivative; v: the
+   second derivative, then 0; a: 0). */
+static double road_derivative(const System *s, long slot, int order) {
+    for (int r = 0; r < s->plan.road_count; r++) {
+        const Road *road = &s->plan.roads[r];
+        double first = s->rates[road->input], second = s->seconds[road->input];
+        if (slot == road->slot[0]) return order == 1 ? first : second;
+        if (slot == road->slot[3]) return order == 1 ? second : 0.0;
+    }
+    return 0.0;
 }
 
 /* The schedule for the engine: the loaded FMUs (all but an external road) and their calls. */
@@ -730,7 +789,8 @@ fmi2Status fmi2Reset(fmi2Component c) {
     s->start = s->time = s->inner_step = 0.0;
     s->step = 0;
     s->external = s->dirty = 0;
-    s->road_rate = s->road_second = 0.0;
+    memset(s->rates, 0, s->variables.count * sizeof *s->rates);
+    memset(s->seconds, 0, s->variables.count * sizeof *s->seconds);
     return settle(s, fmi2OK, STATE_INSTANTIATED);
 }
 
@@ -778,8 +838,8 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
             const Column *column = s->row ? column_of(s, vr[i]) : NULL;
             value[i] = column ? s->row[column->slot] : NAN;
         } else {
-            const char *text = configured(s, vr[i]);
-            value[i] = text ? strtod(text, NULL) : s->reals[vr[i]];
+            double follows = followed(s, (int)vr[i]);
+            value[i] = isnan(follows) ? real_in_effect(s, (int)vr[i]) : follows;
         }
     }
     return settle(s, fmi2OK, s->state);
@@ -869,13 +929,18 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
         return settle(s, fmi2Error, s->state);
     }
     for (size_t i = 0; i < n; i++) {
-        if ((int)vr[i] != s->road_input || order[i] < 1 || order[i] > 2) {
-            say(s, fmi2Error, "value reference %u, order %d: the system's only input with derivatives is road.input "
-                "(orders 1 and 2)", vr[i], order[i]);
+        if (vr[i] >= (fmi2ValueReference)s->variables.count || s->variables.causality[vr[i]] != 'i' || order[i] < 1 ||
+            order[i] > 2) {
+            char inputs[2048] = "";
+            for (int v = 0; v < s->variables.count; v++)
+                if (s->variables.causality[v] == 'i' && strlen(inputs) + strlen(s->variables.names[v]) + 8 < sizeof inputs)
+                    strcat(strcat(inputs, *inputs ? ", " : ""), s->variables.names[v]);
+            say(s, fmi2Error, "value reference %u, order %d: the system's inputs with derivatives are %s (orders 1 and "
+                "2)", vr[i], order[i], inputs);
             return settle(s, fmi2Error, s->state);
         }
-        if (order[i] == 1) s->road_rate = value[i];
-        else s->road_second = value[i];
+        if (order[i] == 1) s->rates[vr[i]] = value[i];
+        else s->seconds[vr[i]] = value[i];
         s->stale = 1;
     }
     return settle(s, fmi2OK, s->state);
@@ -892,7 +957,7 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
         const Column *column = s->loaded ? column_of(s, vr[i]) : NULL;
         Inner *inner = column ? &s->plan.inner[column->inner] : NULL;
         if (inner && !inner->component && s->external && (order[i] == 1 || order[i] == 2)) {
-            value[i] = order[i] == 1 ? s->road_rate : s->road_second;  /* the external road: its polynomial */
+            value[i] = road_derivative(s, column->slot, order[i]);  /* the external road: its polynomial */
             continue;
         }
         if (inner && inner->broken) {

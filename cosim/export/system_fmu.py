@@ -1,6 +1,7 @@
-"""``fmus/ActiveSuspensionSystem.fmu``: the whole system as one FMI 2.0 co-simulation FMU.
+"""``fmus/ActiveSuspensionSystem.fmu`` and ``fmus/ActiveSuspensionFullCar.fmu``: the quarter car's
+system and the whole car, each as one FMI 2.0 co-simulation FMU.
 
-Most FMI tools import FMUs, not SSPs, and couple FMUs with held inputs. This FMU carries the
+Most FMI tools import FMUs, not SSPs, and couple FMUs with held inputs. Each FMU carries the
 coupling of the master inside: its binary is ``system_fmu.c`` (the FMI layer) and ``system_plan.c``
 (the plan reader) with the compiled step engine
 (``cosim/runtime/engine.c``), and its resources hold the component FMUs, unpacked
@@ -8,6 +9,11 @@ coupling of the master inside: its binary is ``system_fmu.c`` (the FMI layer) an
 for every configuration and coupling (cosim.export.system_plan). Its parameters choose the
 configuration, the coupling, the inner step and the road (internal or external), and override any
 component parameter as ``instance.variable``; its outputs are every component output.
+
+The whole car is a second FMU, not more configurations of the first (cosim.export.system_plan's
+SYSTEMS): its variables are other ones (four corners, four road inputs, ten FMUs' parameters), so
+that one FMU for both would show a quarter-car user a hundred variables that are not theirs and
+carry the ten FMUs where two would do.
 """
 
 from __future__ import annotations
@@ -20,8 +26,8 @@ from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree.ElementTree import Element, SubElement, tostring
 
-from cosim.export.system_plan import (INNER_STEP, TYPE_CODES, SystemVariable, carried, models_of, plans,
-                                      system_variables, value_text)
+from cosim.export.system_plan import (INNER_STEP, QUARTER_CAR, TYPE_CODES, SystemKind, SystemVariable, carried,
+                                      models_of, plans, system_variables, value_text)
 from cosim.files import atomic_output
 from cosim.paths import SYSTEM_MODEL
 from cosim.export.front import FRONT_FOLDER
@@ -36,11 +42,12 @@ MODEL = SYSTEM_MODEL
 SOURCES = tuple(Path(__file__).with_name(name) for name in ("system_fmu.c", "system_plan.c", "system_plan.h"))
 
 
-def compile_system(destination: Path, flags: tuple[str, ...] = ()) -> Path:
-    """The system FMU's binary: its FMI layer, its plan reader and the step engine (``flags``: more of
-    the compiler's, such as the tests' sanitizers)."""
+def compile_system(destination: Path, flags: tuple[str, ...] = (), model: str = MODEL) -> Path:
+    """A system FMU's binary, ``model``.so: its FMI layer, its plan reader and the step engine
+    (``flags``: more of the compiler's, such as the tests' sanitizers). Both system FMUs run the
+    same binary: what they run is in their resources."""
     return compile_library([*(path for path in SOURCES if path.suffix == ".c"), ENGINE_SOURCE],
-                           destination / f"{MODEL}.so", "the system FMU", includes=[HEADER.parent, FRONT_FOLDER],
+                           destination / f"{model}.so", "the system FMU", includes=[HEADER.parent, FRONT_FOLDER],
                            flags=flags, libraries=["dl", "m"])
 
 
@@ -51,21 +58,21 @@ def _start_text(variable: SystemVariable) -> str:
     return value_text(variable.kind, variable.start)
 
 
-def model_description(variables: list[SystemVariable], configurations: list[str]) -> str:
-    """modelDescription.xml of the system FMU."""
+def model_description(variables: list[SystemVariable], configurations: list[str],
+                      kind: SystemKind = QUARTER_CAR) -> str:
+    """modelDescription.xml of a system FMU."""
     root = Element("fmiModelDescription", {
-        "fmiVersion": "2.0", "modelName": MODEL, "guid": f"{{{uuid.uuid4()}}}",
-        "description": "The active suspension's road, quarter car, actuator and controller as one FMU, coupled inside "
-                       "as the project's master couples them (default taylor2); the configuration, the coupling, the "
-                       "inner step and the road are parameters, and so is every component parameter as "
-                       "instance.variable. Its component FMUs need a Python on the target, as the default FMUs do "
-                       f"(configurations: {', '.join(configurations)})",
+        "fmiVersion": "2.0", "modelName": kind.model, "guid": f"{{{uuid.uuid4()}}}",
+        "description": f"{kind.summary}, coupled inside as the project's master couples them (default taylor2); the "
+                       "configuration, the coupling, the inner step and the road are parameters, and so is every "
+                       "component parameter as instance.variable. Its component FMUs need a Python on the target, as "
+                       f"the default FMUs do (configurations: {', '.join(configurations)})",
         "author": "active-suspension", "license": "MIT", "version": __version__,
         "generationTool": f"active-suspension {__version__}",
         "generationDateAndTime": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
         "variableNamingConvention": "flat", "numberOfEventIndicators": "0"})
     SubElement(root, "CoSimulation", {
-        "modelIdentifier": MODEL, "needsExecutionTool": "true", "canHandleVariableCommunicationStepSize": "true",
+        "modelIdentifier": kind.model, "needsExecutionTool": "true", "canHandleVariableCommunicationStepSize": "true",
         "canInterpolateInputs": "true", "maxOutputDerivativeOrder": "2", "canRunAsynchronuously": "false",
         "canBeInstantiatedOnlyOncePerProcess": "false", "canNotUseMemoryManagementFunctions": "true",
         "canGetAndSetFMUstate": "false", "canSerializeFMUstate": "false"})
@@ -103,19 +110,19 @@ def variables_text(variables: list[SystemVariable]) -> str:
                    for reference, v in enumerate(variables))
 
 
-def build_system_fmu(ssp: Path, destination: Path) -> Path:
-    """Write ``destination/ActiveSuspensionSystem.fmu`` from the built SSP ``ssp`` and its FMUs."""
-    target = destination / f"{MODEL}.fmu"
+def build_system_fmu(ssp: Path, destination: Path, kind: SystemKind = QUARTER_CAR) -> Path:
+    """Write ``destination/<kind.model>.fmu`` from the built SSP ``ssp`` and its FMUs."""
+    target = destination / f"{kind.model}.fmu"
     with load_system(ssp) as system, tempfile.TemporaryDirectory(prefix="suspension_system_") as staging:
-        variables = system_variables(system)
-        models = models_of(system)
+        variables = system_variables(system, kind)
+        models = models_of(system, kind)
         folders = {model: f"fmus/{model}" for model in models}
-        binary = compile_system(Path(staging))
+        binary = compile_system(Path(staging), model=kind.model)
         with atomic_output(target) as partial, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
-            fmu.writestr("modelDescription.xml", model_description(variables, carried(system)))
-            fmu.write(binary, f"binaries/linux64/{MODEL}.so")
+            fmu.writestr("modelDescription.xml", model_description(variables, carried(system, kind), kind))
+            fmu.write(binary, f"binaries/linux64/{kind.model}.so")
             fmu.writestr("resources/variables.txt", variables_text(variables))
-            for name, text in plans(system, variables, folders).items():
+            for name, text in plans(system, variables, folders, kind).items():
                 fmu.writestr(name, text)
             for model, path in models.items():
                 with zipfile.ZipFile(path) as inner:

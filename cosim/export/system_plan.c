@@ -224,6 +224,19 @@ static const char *read_record(Plan *plan, const Variables *variables, char *lin
         binding->inner_vr = (unsigned)b;
         binding->setting = -1;
         plan->binding_count++;
+    } else if (!strcmp(record, "follow")) {
+        Follow *follow = &plan->follows[plan->follow_count];
+        if (integer(&line, 0, variables->count - 1, &a) || variables->causality[a] != 'p' || variables->kinds[a] != 'R')
+            return "expected follow SYSTEM_VR SOURCE_VR..., a Real parameter the sum of others";
+        follow->target = (int)a;
+        while (!nothing_left(line)) {
+            if (follow->count == MAX_FOLLOWED || integer(&line, 0, variables->count - 1, &b) ||
+                variables->causality[b] != 'p' || variables->kinds[b] != 'R' || b == a)
+                return "expected up to four sources, each another Real parameter";
+            follow->sources[follow->count++] = (int)b;
+        }
+        if (!follow->count) return "expected the sources of the sum";
+        plan->follow_count++;
     } else if (!strcmp(record, "width")) {
         if (plan->width || integer(&line, 2, MAX_VALUES, &plan->width) || !nothing_left(line))
             return "expected one width of 2 or more";
@@ -231,10 +244,17 @@ static const char *read_record(Plan *plan, const Variables *variables, char *lin
         if (!plan->width) return "comes before the width";
         if (!strcmp(record, "call")) return read_call(plan, line, &plan->calls[plan->call_count++]);
         if (!strcmp(record, "road")) {
+            Road *road = &plan->roads[plan->road_count];
+            if (integer(&line, 0, variables->count - 1, &a) || variables->causality[a] != 'i')
+                return "expected road INPUT_VR and five row slots, the input one of the system's";
+            road->input = (int)a;
             for (int i = 0; i < 5; i++)
-                if (integer(&line, -1, plan->width - 1, &plan->road[i]) || !plan->road[i])
-                    return "expected five row slots (-1: none)";
-            return nothing_left(line) ? NULL : "expected five row slots";
+                if (integer(&line, -1, plan->width - 1, &road->slot[i]) || !road->slot[i])
+                    return "expected five row slots after the input (-1: none)";
+            for (int r = 0; r < plan->road_count; r++)
+                if (plan->roads[r].input == road->input) return "a second road record for one input";
+            plan->road_count++;
+            return nothing_left(line) ? NULL : "expected five row slots after the input";
         }
         Column *column = &plan->columns[plan->column_count];
         if (integer(&line, 1, plan->width - 1, &column->slot) || integer(&line, 0, variables->count - 1, &a) ||
@@ -255,7 +275,6 @@ static const char *read_record(Plan *plan, const Variables *variables, char *lin
 int read_plan(const char *path, const Variables *variables, Plan *plan, char *error, size_t size) {
     memset(plan, 0, sizeof *plan);
     plan->road_inner = -1;
-    for (int i = 0; i < 5; i++) plan->road[i] = -1;
     char *text = read_text(path);
     if (!text) {
         snprintf(error, size, "cannot read %s", path);
@@ -267,7 +286,10 @@ int read_plan(const char *path, const Variables *variables, Plan *plan, char *er
     plan->bindings = calloc(lines, sizeof *plan->bindings);
     plan->columns = calloc(lines, sizeof *plan->columns);
     plan->calls = calloc(lines, sizeof *plan->calls);
-    if (!plan->inner || !plan->settings || !plan->bindings || !plan->columns || !plan->calls)
+    plan->roads = calloc(lines, sizeof *plan->roads);
+    plan->follows = calloc(lines, sizeof *plan->follows);
+    if (!plan->inner || !plan->settings || !plan->bindings || !plan->columns || !plan->calls || !plan->roads ||
+        !plan->follows)
         status = problem(error, size, path, 0, "out of memory");
     char *cursor = text, *line;
     while (!status && (line = next_line(&cursor))) {
@@ -299,6 +321,8 @@ void free_plan(Plan *plan) {
     free(plan->bindings);
     free(plan->columns);
     free(plan->calls);
+    free(plan->roads);
+    free(plan->follows);
     memset(plan, 0, sizeof *plan);
     plan->road_inner = -1;
 }

@@ -51,6 +51,12 @@ typedef struct Inner {
 typedef struct { int inner; char kind; unsigned vr; char *value; } Setting;   /* param: a configuration's value */
 typedef struct { int vr, inner, setting; char kind; unsigned inner_vr; } Binding; /* bind; setting: its param or -1 */
 typedef struct { long slot; int vr, inner; unsigned inner_vr; } Column;       /* column */
+/* road: a system input that stands for the road's output at a wheel when the road is external; its
+   row slots z, der(z), der(der(z)), v, a (-1: none) */
+typedef struct { int input; long slot[5]; } Road;
+/* follow: a Real parameter that is the sum of others in effect unless the host sets it */
+#define MAX_FOLLOWED 4
+typedef struct { int target, sources[MAX_FOLLOWED], count; } Follow;
 
 typedef struct {
     Inner *inner;
@@ -63,7 +69,11 @@ typedef struct {
     int column_count;
     Call *calls;
     int call_count;
-    long width, road[5]; /* road slots: z, der(z), der(der(z)), v, a (-1: none) */
+    Road *roads;
+    int road_count;
+    Follow *follows;
+    int follow_count;
+    long width;
     int jacobi;
 } Plan;
 

@@ -10,17 +10,26 @@ A plan, ``resources/plans/<configuration>/<coupling>.txt``, one record a line::
     param INSTANCE R|I|B|S VR VALUE                every parameter's value in the configuration (its
                                                    SSV's, else the FMU's start)
     bind SYSTEM_VR INSTANCE R|I|B|S VR             a system parameter that sets an FMU's
+    follow SYSTEM_VR SOURCE_VR...                  a Real parameter that is the sum of others in
+                                                   effect unless the host sets it (the whole car's
+                                                   road geometry, cosim.runtime.parameters)
     width N                                        the row: time, then the columns
     column SLOT SYSTEM_VR INSTANCE VR              a system output: its row slot and its FMU variable
     jacobi 0|1
     call KIND INSTANCE N VR... ORDER... SLOT...    one call of a communication point (0 get,
                                                    1 set, 2 get derivatives, 3 set derivatives)
-    road Z DZ DDZ V A                              the road's slots, filled from the system's
-                                                   input when the road is external (-1: none)
+    road INPUT_VR Z DZ DDZ V A                     a road output's slots, filled from the
+                                                   system's input INPUT_VR when the road is
+                                                   external (-1: none); one for each input
 
-The system FMU's variables (:func:`system_variables`) are the same for every configuration: its
-own parameters, the external road's input, every output and every parameter of every component
-FMU any configuration runs, as ``instance.variable``, each with a value reference of its own.
+There are two system FMUs (:data:`SYSTEMS`): the quarter car's, ``ActiveSuspensionSystem.fmu``,
+with the configurations of ``SystemStructure.ssd``'s instances and one road input
+(``road.input``), and the whole car's, ``ActiveSuspensionFullCar.fmu``, with every configuration
+whose plant is the FullCar (four corner controllers or a central one) and four road inputs
+(``road.fl.input``, ...). Each FMU's variables (:func:`system_variables`) are the same for each of
+its configurations: its own parameters, the external road's inputs, every output and every
+parameter of every component FMU any of its configurations runs, as ``instance.variable``, each
+with a value reference of its own.
 """
 
 from __future__ import annotations
@@ -29,18 +38,43 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from cosim.runtime.parameters import resolve_parameters
+from cosim.paths import FULL_CAR_SYSTEM_MODEL, SYSTEM_MODEL
+from cosim.runtime.full_car_instances import PLANT
+from cosim.runtime.parameters import resolve_parameters, road_follows_the_car
 from cosim.runtime.schedule import (EXCHANGED_ORDER, GET, GET_DERIVATIVES, SET, SET_DERIVATIVES, base_name,
                                     derivative_order, per_instance, propagation_schedule)
 from cosim.runtime.system import System
 from cosim.runtime.couplings import COUPLINGS
 from fmu_runtime.declarations import derivative_name
 
-DEFAULT_CONFIGURATION = "thesis-ch4-optimised"
 INNER_STEP = 1e-3  # s: the default inner step
 ROAD_SOURCES = ("internal", "external")
 _KIND = {GET: 0, SET: 1, GET_DERIVATIVES: 2, SET_DERIVATIVES: 3}  # as engine.c numbers them
 TYPE_CODES = {"Real": "R", "Integer": "I", "Boolean": "B", "String": "S"}  # as system_fmu.c reads them
+
+
+@dataclass(frozen=True)
+class SystemKind:
+    """One system FMU: which configurations it carries and what it says of itself."""
+
+    model: str  # its model identifier, and its file's name
+    default: str  # its default configuration
+    road_wheels: tuple[str, ...]  # the road's outputs per wheel: "" for RoadProfile's z, "fl." for TwoTrackRoad's fl.z
+    summary: str  # what it is, for its model description
+    full_car: bool  # carries the configurations whose plant is the FullCar (else SystemStructure.ssd's)
+
+    def road_inputs(self) -> list[tuple[str, str]]:
+        """(the system's input, the road output it stands for) for each wheel."""
+        return [(f"road.{wheel}input", f"{wheel}z") for wheel in self.road_wheels]
+
+
+QUARTER_CAR = SystemKind(SYSTEM_MODEL, "thesis-ch4-optimised", ("",),
+                         "The active suspension's road, quarter car, actuator and controller as one FMU", False)
+FULL_CAR = SystemKind(FULL_CAR_SYSTEM_MODEL, "full-car-thesis-ch4-optimised", ("fl.", "fr.", "rl.", "rr."),
+                      "The whole car as one FMU: its two-track road, the FullCar, and an actuator and a controller "
+                      "at each corner (or a central VehicleController)", True)
+SYSTEMS = (QUARTER_CAR, FULL_CAR)
+DEFAULT_CONFIGURATION = QUARTER_CAR.default
 
 
 @dataclass(frozen=True)
@@ -57,26 +91,32 @@ class SystemVariable:
     variable: str = ""  # the component's variable
 
 
-def system_variables(system: System) -> list[SystemVariable]:
+def system_variables(system: System, kind: SystemKind = QUARTER_CAR) -> list[SystemVariable]:
     """The system FMU's variables, value reference = position: its own parameters, the road's
-    input, then every component output and parameter of any configuration (start values those of
-    DEFAULT_CONFIGURATION where it has the variable, else the FMU's own)."""
+    inputs, then every component output and parameter of any configuration it carries (start values
+    those of its default configuration where it has the variable, else the FMU's own)."""
+    configurations = carried(system, kind)
+    road = system.for_configuration(kind.default).components["road"]
+    inputs = [SystemVariable(name, "input", "Real", 0.0, "m",
+                             f"Road elevation under the {output[:-2] or 'wheel'} wheel (road.{output}) when road.source "
+                             "= external, with its first two derivatives through fmi2SetRealInputDerivatives (held "
+                             "where none are set)") for name, output in kind.road_inputs() if output in road.variables]
     own = [
-        SystemVariable("configuration", "parameter", "String", DEFAULT_CONFIGURATION,
-                       description="Configuration of the SSP to run: " + ", ".join(carried(system))),
+        SystemVariable("configuration", "parameter", "String", kind.default,
+                       description="Configuration of the SSP to run: " + ", ".join(configurations)),
         SystemVariable("coupling", "parameter", "String", "taylor2",
                        description="Coupling of the inner FMUs: " + ", ".join(COUPLINGS)),
         SystemVariable("innerStepSize", "parameter", "Real", INNER_STEP, "s",
                        "Inner communication step; a communication step must be a whole number of them"),
         SystemVariable("road.source", "parameter", "String", "internal",
-                       description="internal: the RoadProfile FMU and its road.* parameters; external: the input "
-                                   "road.input, with its derivatives where the host sets them"),
-        SystemVariable("road.input", "input", "Real", 0.0, "m", "Road elevation (x0) when road.source = external, "
-                       "with its first two derivatives through fmi2SetRealInputDerivatives (held where none are set)"),
+                       description=f"internal: the {road.model} FMU and its road.* parameters; external: the "
+                                   f"input{'s' if len(inputs) > 1 else ''} {', '.join(v.name for v in inputs)}, with "
+                                   "derivatives where the host sets them"),
+        *inputs,
     ]
-    defaults = resolve_parameters(system.for_configuration(DEFAULT_CONFIGURATION), DEFAULT_CONFIGURATION)
+    defaults = resolve_parameters(system.for_configuration(kind.default), kind.default)
     outputs, parameters = {}, {}
-    for variant in (system.for_configuration(c) for c in carried(system)):
+    for variant in (system.for_configuration(c) for c in configurations):
         for component in variant.components.values():
             for name, variable in component.variables.items():
                 qualified = f"{component.name}.{name}"
@@ -130,6 +170,10 @@ def plan_text(system: System, configuration: str, coupling: str, variables: list
         if declared.causality == "parameter" and component and declared.variable in component.variables:
             variable = component.variables[declared.variable]
             lines.append(f"bind {reference} {declared.instance} {TYPE_CODES[variable.type]} {variable.valueReference}")
+    reference_of = {v.name: reference for reference, v in enumerate(variables)}
+    for name, sources in road_follows_the_car(system, configuration).items():
+        lines.append(f"follow {reference_of['road.' + name]} "
+                     + " ".join(str(reference_of[f"{PLANT}.{source}"]) for source in sources))
     lines.append(f"width {len(columns) + 1}")
     slot = {name: i + 1 for i, name in enumerate(columns)}
     for reference, declared in enumerate(variables):
@@ -146,8 +190,13 @@ def plan_text(system: System, configuration: str, coupling: str, variables: list
         slots = [str(int(s)) for s in operation.slots]
         lines.append(f"call {_KIND[operation.kind]} {order.index(operation.instance)} {len(names)} "
                      f"{' '.join(vrs)} {' '.join(orders)} {' '.join(slots)}")
-    road = [slot.get(f"road.{name}", -1) for name in ("z", derivative_name("z"), derivative_name("z", 2), "v", "a")]
-    lines.append("road " + " ".join(str(s) for s in road))
+    inputs = {v.name: reference for reference, v in enumerate(variables) if v.causality == "input"}
+    for name, reference in inputs.items():
+        wheel = name[len("road."):-len("input")]  # "" or "fl."
+        z = f"{wheel}z"
+        road = [slot.get(f"road.{n}", -1) for n in (z, derivative_name(z), derivative_name(z, 2), f"{wheel}v",
+                                                    f"{wheel}a")]
+        lines.append(f"road {reference} " + " ".join(str(s) for s in road))
     return "\n".join(lines) + "\n"
 
 
@@ -162,24 +211,28 @@ def value_text(kind: str, value: Any) -> str:
     return str(value)
 
 
-def plans(system: System, variables: list[SystemVariable], folders: dict[str, str]) -> dict[str, str]:
+def plans(system: System, variables: list[SystemVariable], folders: dict[str, str],
+          kind: SystemKind = QUARTER_CAR) -> dict[str, str]:
     """Every plan, by its name in the FMU (``resources/plans/<configuration>/<coupling>.txt``)."""
     return {f"resources/plans/{configuration}/{coupling}.txt": plan_text(system, configuration, coupling, variables,
                                                                         folders)
-            for configuration in carried(system) for coupling in COUPLINGS}
+            for configuration in carried(system, kind) for coupling in COUPLINGS}
 
 
-def carried(system: System) -> list[str]:
-    """The configurations the system FMU carries: the quarter car's, those with the instances of
-    SystemStructure.ssd (the whole car's, cosim.export.full_car, are another system)."""
+def carried(system: System, kind: SystemKind = QUARTER_CAR) -> list[str]:
+    """The configurations a system FMU carries: the quarter car's, those with the instances of
+    SystemStructure.ssd; the whole car's, those whose plant is the FullCar (cosim.export.full_car)."""
+    if kind.full_car:
+        return [c for c in system.configurations
+                if getattr(system.for_configuration(c).components.get(PLANT), "model", None) == "FullCar"]
     instances = set(system.for_configuration(None).components)
     return [c for c in system.configurations if set(system.for_configuration(c).components) == instances]
 
 
-def models_of(system: System) -> dict[str, Path]:
-    """Every model a carried configuration runs, with its FMU file."""
+def models_of(system: System, kind: SystemKind = QUARTER_CAR) -> dict[str, Path]:
+    """Every model a configuration of ``kind`` runs, with its FMU file."""
     found = {}
-    for variant in (system.for_configuration(c) for c in carried(system)):
+    for variant in (system.for_configuration(c) for c in carried(system, kind)):
         for component in variant.components.values():
             found.setdefault(component.model, component.fmu_path)
     return found

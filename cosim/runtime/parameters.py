@@ -56,7 +56,20 @@ def resolve_parameters(system: System, configuration: str | None = None,
     return values
 
 
-ROAD_GEOMETRY = ("wheelbase", "track.front", "track.rear")  # the two-track road's parameters that are the car's geometry
+# the two-track road's parameters that are the car's geometry: each the sum of these of the FullCar's
+ROAD_FOLLOWS = {"wheelbase": ("cg.front", "cg.rear"), "track.front": ("track.front",), "track.rear": ("track.rear",)}
+ROAD_GEOMETRY = tuple(ROAD_FOLLOWS)
+
+
+def road_follows_the_car(system: System, configuration: str | None) -> dict[str, tuple[str, ...]]:
+    """The road's geometry parameters that follow the car in ``configuration`` (its parameter set
+    does not give them), each with the car's parameters whose sum it is: {} but for the whole car."""
+    system = system.for_configuration(configuration)
+    road, plant = system.components.get(ROAD), system.components.get(PLANT)
+    if road is None or plant is None or plant.model != "FullCar" or road.model != "TwoTrackRoad":
+        return {}
+    given = system.configuration_values(configuration).get(ROAD, {})
+    return {name: sources for name, sources in ROAD_FOLLOWS.items() if name not in given}
 
 
 def _road_follows_the_car(system: System, values: dict[str, dict[str, Any]]) -> None:
@@ -68,8 +81,7 @@ def _road_follows_the_car(system: System, values: dict[str, dict[str, Any]]) -> 
     if road is None or plant is None or plant.model != "FullCar" or road.model != "TwoTrackRoad":
         return
     car = instance_values(system, qualified({PLANT: values.get(PLANT, {})}), PLANT)
-    derived = {"wheelbase": float(car["cg.front"]) + float(car["cg.rear"]),
-               "track.front": float(car["track.front"]), "track.rear": float(car["track.rear"])}
+    derived = {name: sum(float(car[source]) for source in sources) for name, sources in ROAD_FOLLOWS.items()}
     given = values.setdefault(ROAD, {})
     for name, value in derived.items():
         given.setdefault(name, value)
