@@ -11,11 +11,13 @@ from fmpy.util import read_csv, read_ref_opt_file
 from conftest import FMUS, MODELS
 
 from cosim import __version__
-from cosim.export.cross_check import folder
+from cosim.export.cross_check import SYSTEM_OUTPUTS, folder
 
 
-@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("model", [*MODELS, *SYSTEM_OUTPUTS])
 def test_cross_check_files_are_valid_and_reproduced(built, model):
+    """Each component FMU's and each system FMU's (whose reference is the master's run of its
+    default configuration, in-process), reproduced by fmpy.simulate_fmu to 1e-9 of each peak."""
     directory = folder(FMUS / "cross-check", model, __version__)
     assert validate_test_fmu(str(directory)) == []
     options = read_ref_opt_file(str(directory / f"{model}_ref.opt"))

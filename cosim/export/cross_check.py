@@ -11,6 +11,11 @@ computed by the FMU's own Python slave run in-process (no FMU binary, no importe
 every parameter at its default, recorded as importers record: an output at t_k+1 is read
 after the step, before the inputs of t_k+1 are set. CSVs follow the cross-check rules: a header of quoted
 names, ``time`` first, comma-separated numbers.
+
+The system FMUs (cosim.export.system_fmu) have no inputs of their own in their default
+configuration (the road is inside): their reference is the master's default coupling of that
+configuration, run in-process on the SSP's FMUs (:func:`write_system`), of the outputs in
+:data:`SYSTEM_OUTPUTS` (every output of the whole car would pass the 1 MB the rules allow).
 """
 
 from __future__ import annotations
@@ -119,6 +124,41 @@ def write(fmu: Path, root: Path, version: str) -> Path:
     _write_text(target / "ReadMe.md", f"# {model}\n\nBuilt by `suspension build` (pythonfmu). Reference: the FMU's "
                                       "Python slave run in-process with default parameters and the inputs of "
                                       f"`{model}_in.csv` held over each {STEP:g} s step.\n")
+    return target
+
+
+# the outputs each system FMU's reference records: the car's motion, its corners, the actuators and the road
+SYSTEM_OUTPUTS = {
+    "ActiveSuspensionSystem": ("plant.body.a", "plant.body.z", "plant.wheel.z", "plant.suspension.deflection",
+                               "plant.tire.force", "actuator.force", "controller.current", "road.z"),
+    "ActiveSuspensionFullCar": ("plant.heave.a", "plant.heave.z", "plant.pitch.acceleration", "plant.pitch.angle",
+                                "plant.roll.acceleration", "plant.roll.angle",
+                                *(f"plant.{c}.{q}" for c in CORNERS for q in ("body.a", "wheel.z", "tire.force")),
+                                *(f"actuator_{c}.force" for c in CORNERS), *(f"road.{c}.z" for c in CORNERS)),
+}
+
+
+def write_system(fmu: Path, ssp: Path, root: Path, version: str, configuration: str) -> Path:
+    """Write the cross-check folder of the system FMU ``fmu`` (built from ``ssp``), whose default
+    configuration is ``configuration``; return it."""
+    from cosim.runtime.master import simulate
+    from cosim.runtime.system import load_system
+
+    model = fmu.stem
+    target = folder(root, model, version)
+    target.mkdir(parents=True, exist_ok=True)
+    names = SYSTEM_OUTPUTS[model]
+    with load_system(ssp) as system:
+        result = simulate(system, configuration, stop_time=STOP, step_size=STEP, start_time=START)
+    shutil.copy2(fmu, target / fmu.name)
+    write_csv(target / f"{model}_ref.csv", ["time", *names],
+              np.column_stack([result["time"], *(result[name] for name in names)]), quote_names=True)
+    _write_text(target / f"{model}_ref.opt",
+                f"StepSize,{STEP!r}\nStartTime,{START!r}\nStopTime,{STOP!r}\nRelTol,1e-4\n")
+    _write_text(target / "ReadMe.md", f"# {model}\n\nBuilt by `suspension build`. Reference: the project's master "
+                                      f"(its default coupling, taylor2, at {STEP:g} s) run in-process on the SSP's "
+                                      f"component FMUs, configuration `{configuration}` (the FMU's default), "
+                                      "every other parameter at its default.\n")
     return target
 
 

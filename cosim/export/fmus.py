@@ -47,7 +47,7 @@ import pythonfmu
 from lxml import etree
 
 from cosim.export.components import COMPONENTS, MODELS, ComponentBuild, PROJECT_PACKAGES, package_folder, slave_class
-from cosim.export.cross_check import write as write_cross_check
+from cosim.export.cross_check import write as write_cross_check, write_system as write_system_cross_check
 from cosim.export.dependencies import build_inputs, write_rule
 from cosim.export.full_car import full_car_configurations, full_car_parameter_sets, full_car_ssd
 from cosim.export.front import (EXPORT_LIBRARY, EXPORT_SOURCE, FRONT_HEADERS, FRONT_SOURCES, INTERPRETER_QUERY,
@@ -382,6 +382,8 @@ def build_all(destination: Path | None = None, progress=print, python: str | Non
     progress(f"writing the FMI cross-check files under {destination / 'cross-check'}")
     for fmu in fmus:
         write_cross_check(fmu, destination / "cross-check", __version__)
+    for kind, fmu in zip(SYSTEMS, systems):
+        write_system_cross_check(fmu, ssp, destination / "cross-check", __version__, kind.default)
     progress(f"the master's step engine: {compiled_engine()}")  # compiled once here: a run needs no compiler
     _write_dependencies(dependencies, source, progress)
     return [*fmus, ssp, *systems]
