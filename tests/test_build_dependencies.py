@@ -14,6 +14,7 @@ import pytest
 from conftest import FMUS, REPOSITORY
 
 STAMP = FMUS / ".built"
+SYSTEM_MODELS = {"ActiveSuspensionSystem", "ActiveSuspensionFullCar"}  # their binary: the system FMUs' sources
 RULE = FMUS / ".built.d"
 
 
@@ -66,9 +67,11 @@ def _sources_of_what_was_built() -> set:
             elif name == "binaries/linux64/pythonfmu-export.so":
                 found.add(pythonfmu_folder / "resources" / "binaries" / "linux64" / "libpythonfmu-export.so")
             elif name == f"binaries/linux64/{fmu.stem}.so":
-                found.update(front if fmu.stem != "ActiveSuspensionSystem" else
+                found.update(front if fmu.stem not in SYSTEM_MODELS else
                              [*REPOSITORY.glob("cosim/export/system_*.[ch]"), REPOSITORY / "cosim/runtime/engine.c",
-                              REPOSITORY / "cosim/runtime/engine.h", REPOSITORY / "fmu_runtime/front/fmi2_states.h"])
+                              REPOSITORY / "cosim/runtime/engine.h",
+                              *(REPOSITORY / "fmu_runtime/front" / n for n in ("fmi2_states.h", "runtime.h",
+                                                                                "interpreter.c", "text.c"))])
     with zipfile.ZipFile(FMUS / "ActiveSuspension.ssp") as ssp:
         for name in ssp.namelist():
             source = REPOSITORY / "ssp" / Path(name).relative_to("resources") if name.startswith("resources/") \

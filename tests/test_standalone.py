@@ -199,6 +199,69 @@ def test_fmpy_validates_each_standalone_fmu_and_it_says_what_it_needs(standalone
     assert fmu.stat().st_size < SIZE_LIMIT, f"{model}: {fmu.stat().st_size / 1e6:.1f} MB"
 
 
+# each standalone system FMU and the configurations it is run on where there is no Python
+SYSTEM_RUNS = {"ActiveSuspensionSystem": ("thesis-ch4-optimised", "skyhook-comfort"),
+               "ActiveSuspensionFullCar": ("full-car-thesis-ch4-optimised", "full-car-lqr", "full-car-hydraulic")}
+
+
+def _system_plan(fmu: Path, configuration: str, outputs) -> list[str]:
+    from fmpy import read_model_description
+
+    vr = {v.name: v.valueReference for v in read_model_description(str(fmu)).modelVariables}
+    return [f"fmu sys {fmu}", f"string sys {vr['configuration']} {configuration}", "step 0.001", "stop 1.0",
+            *(f"output sys {vr[name]}" for name in outputs)]
+
+
+@pytest.mark.parametrize("model", SYSTEM_RUNS)
+def test_each_standalone_system_fmu_runs_where_there_is_no_python(system, c_host, no_python, standalone, tmp_path,
+                                                                  model):
+    """Issue 38: the system FMUs in their standalone flavour carry one Python for all their
+    component FMUs (which carry none): in the C host, every Python of the machine hidden, each
+    equals the master's default coupling of the default FMUs to 1e-12 of each output's peak."""
+    from cosim.export.cross_check import SYSTEM_OUTPUTS
+
+    outputs = SYSTEM_OUTPUTS[model]
+    for configuration in SYSTEM_RUNS[model]:
+        done, result = run_host(c_host, _system_plan(standalone / f"{model}.fmu", configuration, outputs), tmp_path,
+                                BARE, no_python)
+        assert done.returncode == 0, (configuration, done.stderr[-3000:])
+        master = simulate(system, configuration, stop_time=1.0, step_size=1e-3)
+        assert_within_peak(result, np.column_stack([master["time"], *(master[n] for n in outputs)]), 1e-12,
+                           f"{model} {configuration}", ["time", *outputs])
+
+
+@pytest.mark.parametrize("model", SYSTEM_RUNS)
+def test_a_standalone_system_fmu_carries_one_python_and_says_so(standalone, model):
+    from fmpy.validation import validate_fmu
+
+    fmu = standalone / f"{model}.fmu"
+    assert validate_fmu(str(fmu)) == []
+    with zipfile.ZipFile(fmu) as archive:
+        description = archive.read("modelDescription.xml").decode()
+        names = archive.namelist()
+    assert 'needsExecutionTool="false"' in description
+    assert re.search(r"Standalone: carries CPython 3\.\d+\.\d+ and numpy.*glibc 2\.\d+ or newer, one Python for all",
+                     description)
+    runtimes = [name for name in names if re.search(r"python/lib/libpython3\.\d+\.so", name)]
+    assert runtimes == [n for n in runtimes if n.startswith("resources/python/")] and len(runtimes) == 1, runtimes
+    assert fmu.stat().st_size < SIZE_LIMIT, f"{model}: {fmu.stat().st_size / 1e6:.1f} MB"
+
+
+def test_the_standalone_whole_car_in_a_clean_python_is_the_default_one_bit_for_bit(built, clean_python, standalone,
+                                                                                   tmp_path):
+    """fmpy in a Python that has never seen the project: the standalone whole car joins the host's
+    Python (its own is not loaded) and equals the default whole-car FMU bit for bit."""
+    from conftest import FMUS
+    from cosim.export.cross_check import SYSTEM_OUTPUTS
+
+    model = "ActiveSuspensionFullCar"
+    runs = [[label, str(fmu), None, 0.5, 1e-3, {"configuration": "full-car-lqr"}]
+            for label, fmu in (("standalone", standalone / f"{model}.fmu"), ("default", FMUS / f"{model}.fmu"))]
+    results = run_script(clean_python, {"simulate": runs, "outputs": list(SYSTEM_OUTPUTS[model])}, tmp_path)
+    assert np.array_equal(results["standalone"], results["default"])
+    assert not any("resources/python" in str(p) for p in results["libpythons"]), results["libpythons"]
+
+
 def test_the_default_fmus_keep_needing_a_python(built):
     from conftest import FMUS
 

@@ -38,7 +38,6 @@ import sys
 import tempfile
 import zipfile
 from copy import deepcopy
-from importlib import import_module
 from pathlib import Path, PurePosixPath
 from xml.dom.minidom import parseString
 from xml.etree.ElementTree import tostring
@@ -52,8 +51,7 @@ from cosim.export.dependencies import build_inputs, write_rule
 from cosim.export.full_car import full_car_configurations, full_car_parameter_sets, full_car_ssd
 from cosim.export.front import (EXPORT_LIBRARY, EXPORT_SOURCE, FRONT_HEADERS, FRONT_SOURCES, INTERPRETER_QUERY,
                                 compile_front, interpreter_record)
-from cosim.export.standalone import (ROOT, Runtime, is_elf, oldest_glibc, python_runtime, runtime_text,
-                                     with_system_libraries)
+from cosim.export.standalone import Runtime, carried_runtime, python_runtime
 from cosim.export.system_fmu import SOURCES as SYSTEM_SOURCES, build_system_fmu
 from cosim.export.system_plan import SYSTEMS
 from cosim.errors import ConfigurationError
@@ -222,7 +220,7 @@ def build_fmu(component: ComponentBuild, destination: Path, front: Path | None =
         front = front or compile_front(staging)
         carried, texts, standalone = {}, {}, ""
         if runtime is not None:
-            carried, texts, standalone = _carried_runtime(component, runtime, front)
+            carried, texts, standalone = carried_runtime(component.requirements, runtime, [front, EXPORT_SOURCE])
             interpreter = STANDALONE_INTERPRETER
         interpreter = interpreter or interpreter_record(sys.executable, component.requirements, warn=progress)
         wrapper = slave_class(component)
@@ -254,24 +252,6 @@ def build_fmu(component: ComponentBuild, destination: Path, front: Path | None =
 # A standalone FMU's interpreter.txt: no interpreter of the build machine, the runtime it carries
 STANDALONE_INTERPRETER = "bundled=resources/python\n"
 
-
-def _carried_runtime(component: ComponentBuild, runtime: Runtime, front: Path) -> tuple[dict, dict, str]:
-    """(files, texts, the description's note) of the Python runtime a standalone FMU carries: the
-    runtime with the packages the component needs and the libraries all of it needs."""
-    packages = {}
-    for name in component.requirements:
-        folder = Path(import_module(name).__file__).parent
-        packages[name] = folder
-        if (folder.parent / f"{name}.libs").is_dir():  # the wheel's own shared libraries (auditwheel)
-            packages[f"{name}.libs"] = folder.parent / f"{name}.libs"
-    packed = with_system_libraries(runtime.with_packages(packages))
-    texts = {**packed.texts, f"{ROOT}/runtime.txt": runtime_text(packed)}
-    elf = [path for path in packed.files.values() if path.suffix != ".py" and is_elf(path)]
-    glibc = oldest_glibc([front, EXPORT_SOURCE, *elf])
-    carries = " and ".join([f"CPython {runtime.release}", *component.requirements])
-    note = (f"Standalone: carries {carries} in resources/python, needs no Python on the target; "
-            f"linux64, glibc {glibc} or newer")
-    return packed.files, texts, note
 
 def pack_ssp(fmu_paths: list[Path], destination: Path, source: Path | None = None) -> Path:
     """Zip the SSDs, the configurations (.ssv files) and the FMUs into ``destination/ActiveSuspension.ssp``
@@ -393,7 +373,8 @@ STANDALONE_FOLDER = "standalone"
 
 
 def _build_standalone(destination: Path, source: Path, progress, dependencies: str | None) -> list[Path]:
-    """Every FMU in its standalone flavour, and the SSP of them, into ``destination``."""
+    """Every FMU in its standalone flavour, the SSP of them and the two system FMUs, each carrying
+    one Python, into ``destination``."""
     destination.mkdir(parents=True, exist_ok=True)
     fmus = []
     with tempfile.TemporaryDirectory(prefix="suspension_standalone_") as staging:
@@ -405,10 +386,16 @@ def _build_standalone(destination: Path, source: Path, progress, dependencies: s
             progress(f"building {destination / component.model}.fmu")
             fmus.append(build_fmu(component, destination, front, progress=progress, runtime=runtime))
             progress(f"  {fmus[-1].stat().st_size / 1e6:.1f} MB")
-    progress(f"packing {destination / SSP_NAME}")
-    ssp = pack_ssp(fmus, destination, source)
+        progress(f"packing {destination / SSP_NAME}")
+        ssp = pack_ssp(fmus, destination, source)
+        systems = []
+        for kind in SYSTEMS:
+            progress(f"building {destination / kind.model}.fmu, {'the whole car' if kind.full_car else 'the system'} "
+                     "as one FMU that carries one Python")
+            systems.append(build_system_fmu(ssp, destination, kind, runtime, front))
+            progress(f"  {systems[-1].stat().st_size / 1e6:.1f} MB")
     _write_dependencies(dependencies, source, progress)
-    return [*fmus, ssp]
+    return [*fmus, ssp, *systems]
 
 
 def _write_dependencies(target: str | None, source: Path, progress) -> None:

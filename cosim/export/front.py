@@ -1,7 +1,7 @@
 """What runs an FMU's Python: the front library each FMU has as its binary, and the interpreter
 recorded for a host without Python (``resources/interpreter.txt``).
 
-The front library (``fmu_runtime/front/``: ``front.c``, ``interpreter.c``, ``direct.c``) is compiled
+The front library (``fmu_runtime/front/``: ``front.c``, ``interpreter.c``, ``direct.c``, ``text.c``) is compiled
 here with the system's C compiler against fmpy's FMI 2.0 headers; beside it goes pythonfmu's export
 library. The interpreter's
 record is what the interpreter itself answers to ``fmu_runtime/front/interpreter_query.py``.
@@ -21,8 +21,10 @@ from cosim.export.components import package_folder
 from cosim.runtime.compiler import compile_library
 
 FRONT_FOLDER = package_folder("fmu_runtime") / "front"
-FRONT_SOURCES = tuple(FRONT_FOLDER / name for name in ("front.c", "interpreter.c", "direct.c"))
-FRONT_HEADERS = (FRONT_FOLDER / "front.h", FRONT_FOLDER / "fmi2_states.h")  # fmi2_states.h: the system FMU's too
+FRONT_SOURCES = tuple(FRONT_FOLDER / name for name in ("front.c", "interpreter.c", "direct.c", "text.c"))
+# fmi2_states.h and runtime.h (with interpreter.c and text.c): the system FMUs' too
+FRONT_HEADERS = (FRONT_FOLDER / "front.h", FRONT_FOLDER / "fmi2_states.h", FRONT_FOLDER / "runtime.h")
+RUNTIME_SOURCES = tuple(FRONT_FOLDER / name for name in ("interpreter.c", "text.c"))
 INTERPRETER_QUERY = FRONT_FOLDER / "interpreter_query.py"
 EXPORT_LIBRARY = "pythonfmu-export.so"
 EXPORT_SOURCE = Path(pythonfmu.__file__).parent / "resources" / "binaries" / "linux64" / "libpythonfmu-export.so"

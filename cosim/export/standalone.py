@@ -34,6 +34,7 @@ import shutil
 import subprocess
 import sysconfig
 from dataclasses import dataclass, field
+from importlib import import_module
 from pathlib import Path
 
 from cosim.errors import ConfigurationError
@@ -237,3 +238,24 @@ def oldest_glibc(binaries: list[Path]) -> str:
         for major, minor in re.findall(r"Name: GLIBC_(\d+)\.(\d+)", output):
             newest = max(newest, (int(major), int(minor)))
     return f"{newest[0]}.{newest[1]}"
+
+
+def carried_runtime(requirements: tuple[str, ...], runtime: Runtime,
+                    binaries: list[Path]) -> tuple[dict[str, Path], dict[str, str], str]:
+    """(files, texts, the model description's note) of the Python a standalone FMU carries under
+    ROOT: ``runtime`` with the packages ``requirements`` names and the libraries all of it needs;
+    ``binaries``, the FMU's own (front library, export library, system FMU), count for its glibc."""
+    packages = {}
+    for name in requirements:
+        folder = Path(import_module(name).__file__).parent
+        packages[name] = folder
+        if (folder.parent / f"{name}.libs").is_dir():  # the wheel's own shared libraries (auditwheel)
+            packages[f"{name}.libs"] = folder.parent / f"{name}.libs"
+    packed = with_system_libraries(runtime.with_packages(packages))
+    texts = {**packed.texts, f"{ROOT}/runtime.txt": runtime_text(packed)}
+    elf = [path for path in packed.files.values() if path.suffix != ".py" and is_elf(path)]
+    glibc = oldest_glibc([*binaries, *elf])
+    carries = " and ".join([f"CPython {runtime.release}", *requirements])
+    note = (f"Standalone: carries {carries} in resources/python, needs no Python on the target; "
+            f"linux64, glibc {glibc} or newer")
+    return packed.files, texts, note

@@ -15,6 +15,10 @@
  * each taken over the communication step as its Taylor polynomial when the host sets its
  * derivatives (fmi2SetRealInputDerivatives), held when it does not.
  *
+ * A standalone system FMU carries one Python (resources/python, as a standalone component FMU
+ * does): fmi2Instantiate starts it, or joins the one running, through the front library's own
+ * interpreter.c, before any inner FMU is loaded; the inner FMUs, which carry none, then run in it.
+ *
  * FMI 2.0's state machine (fmu_runtime/front/fmi2_states.h) checks every call. The parameters:
  * every value the host sets overrides the configuration's, whatever it is (its start value too);
  * `configuration` picks the parameter set of the rest; fmi2Get* of a parameter returns the value
@@ -41,6 +45,7 @@
 #include "engine.h"
 #include "fmi2Functions.h"
 #include "fmi2_states.h"
+#include "runtime.h"
 #include "system_plan.h"
 
 typedef struct {
@@ -636,6 +641,9 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
         snprintf(path, sizeof path, "%s/variables.txt", s->resources);
         if (!read_variables(path, &s->variables, error, sizeof error)) own_variables(s, error, sizeof error);
     }
+    snprintf(path, sizeof path, "%s/python/runtime.txt", s->resources);
+    if (!error[0] && !access(path, R_OK) && ensure_python(s->resources, error, sizeof error) == fmi2OK)
+        error[0] = '\0';  /* a standalone system FMU: its Python started (or joined) for the inner FMUs */
     if (error[0]) {
         say(s, fmi2Fatal, "cannot instantiate: %s", error);
         free_values(s);

@@ -30,7 +30,9 @@ from cosim.export.system_plan import (INNER_STEP, QUARTER_CAR, TYPE_CODES, Syste
                                       models_of, plans, system_variables, value_text)
 from cosim.files import atomic_output
 from cosim.paths import SYSTEM_MODEL
-from cosim.export.front import FRONT_FOLDER
+from cosim.export.components import component_of
+from cosim.export.front import EXPORT_SOURCE, FRONT_FOLDER, RUNTIME_SOURCES
+from cosim.export.standalone import ROOT, Runtime, carried_runtime
 from cosim.runtime.compiler import compile_library
 from cosim.runtime.engine import HEADER, SOURCE as ENGINE_SOURCE
 from cosim.runtime.system import load_system
@@ -46,7 +48,7 @@ def compile_system(destination: Path, flags: tuple[str, ...] = (), model: str = 
     """A system FMU's binary, ``model``.so: its FMI layer, its plan reader and the step engine
     (``flags``: more of the compiler's, such as the tests' sanitizers). Both system FMUs run the
     same binary: what they run is in their resources."""
-    return compile_library([*(path for path in SOURCES if path.suffix == ".c"), ENGINE_SOURCE],
+    return compile_library([*(path for path in SOURCES if path.suffix == ".c"), ENGINE_SOURCE, *RUNTIME_SOURCES],
                            destination / f"{model}.so", "the system FMU", includes=[HEADER.parent, FRONT_FOLDER],
                            flags=flags, libraries=["dl", "m"])
 
@@ -59,20 +61,22 @@ def _start_text(variable: SystemVariable) -> str:
 
 
 def model_description(variables: list[SystemVariable], configurations: list[str],
-                      kind: SystemKind = QUARTER_CAR) -> str:
-    """modelDescription.xml of a system FMU."""
+                      kind: SystemKind = QUARTER_CAR, standalone: str = "") -> str:
+    """modelDescription.xml of a system FMU; a standalone one (``standalone``: what it carries)
+    needs no execution tool."""
+    needs = (f"{standalone}, one Python for all its component FMUs" if standalone else
+             "Its component FMUs need a Python on the target, as the default FMUs do")
     root = Element("fmiModelDescription", {
         "fmiVersion": "2.0", "modelName": kind.model, "guid": f"{{{uuid.uuid4()}}}",
         "description": f"{kind.summary}, coupled inside as the project's master couples them (default taylor2); the "
                        "configuration, the coupling, the inner step and the road are parameters, and so is every "
-                       "component parameter as instance.variable. Its component FMUs need a Python on the target, as "
-                       f"the default FMUs do (configurations: {', '.join(configurations)})",
+                       f"component parameter as instance.variable. {needs} (configurations: {', '.join(configurations)})",
         "author": "active-suspension", "license": "MIT", "version": __version__,
         "generationTool": f"active-suspension {__version__}",
         "generationDateAndTime": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
         "variableNamingConvention": "flat", "numberOfEventIndicators": "0"})
     SubElement(root, "CoSimulation", {
-        "modelIdentifier": kind.model, "needsExecutionTool": "true", "canHandleVariableCommunicationStepSize": "true",
+        "modelIdentifier": kind.model, "needsExecutionTool": "false" if standalone else "true", "canHandleVariableCommunicationStepSize": "true",
         "canInterpolateInputs": "true", "maxOutputDerivativeOrder": "2", "canRunAsynchronuously": "false",
         "canBeInstantiatedOnlyOncePerProcess": "false", "canNotUseMemoryManagementFunctions": "true",
         "canGetAndSetFMUstate": "false", "canSerializeFMUstate": "false"})
@@ -110,23 +114,36 @@ def variables_text(variables: list[SystemVariable]) -> str:
                    for reference, v in enumerate(variables))
 
 
-def build_system_fmu(ssp: Path, destination: Path, kind: SystemKind = QUARTER_CAR) -> Path:
-    """Write ``destination/<kind.model>.fmu`` from the built SSP ``ssp`` and its FMUs."""
+def build_system_fmu(ssp: Path, destination: Path, kind: SystemKind = QUARTER_CAR, runtime: Runtime | None = None,
+                     front: Path | None = None) -> Path:
+    """Write ``destination/<kind.model>.fmu`` from the built SSP ``ssp`` and its FMUs. With
+    ``runtime`` (cosim.export.standalone; ``ssp`` then the standalone SSP, its FMUs' front library
+    ``front``) the FMU is standalone: it carries that Python once, with the packages every
+    component needs, and its component FMUs without theirs."""
     target = destination / f"{kind.model}.fmu"
     with load_system(ssp) as system, tempfile.TemporaryDirectory(prefix="suspension_system_") as staging:
         variables = system_variables(system, kind)
         models = models_of(system, kind)
         folders = {model: f"fmus/{model}" for model in models}
         binary = compile_system(Path(staging), model=kind.model)
+        files, texts, standalone = {}, {}, ""
+        if runtime is not None:
+            requirements = tuple(sorted({name for model in models for name in component_of(model).requirements}))
+            files, texts, standalone = carried_runtime(requirements, runtime,
+                                                       [binary, *([front] if front else []), EXPORT_SOURCE])
         with atomic_output(target) as partial, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
-            fmu.writestr("modelDescription.xml", model_description(variables, carried(system, kind), kind))
+            fmu.writestr("modelDescription.xml", model_description(variables, carried(system, kind), kind, standalone))
             fmu.write(binary, f"binaries/linux64/{kind.model}.so")
+            for name, path in files.items():
+                fmu.write(path, name)
+            for name, text in texts.items():
+                fmu.writestr(name, text)
             fmu.writestr("resources/variables.txt", variables_text(variables))
             for name, text in plans(system, variables, folders, kind).items():
                 fmu.writestr(name, text)
             for model, path in models.items():
                 with zipfile.ZipFile(path) as inner:
-                    for entry in inner.infolist():
-                        if not entry.is_dir():
+                    for entry in inner.infolist():  # a standalone component's own Python stays out: one is carried
+                        if not entry.is_dir() and not entry.filename.startswith(f"{ROOT}/"):
                             fmu.writestr(f"resources/{folders[model]}/{entry.filename}", inner.read(entry))
     return target

@@ -10,24 +10,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "runtime.h"
 #include "system_plan.h"
 
 #define MAX_VALUES 100000 /* variables of one call, row slots: far above any plan the build writes */
-
-static char *read_text(const char *path) {
-    FILE *file = fopen(path, "rb");
-    if (!file) return NULL;
-    char *text = NULL;
-    long size = fseek(file, 0, SEEK_END) ? -1 : ftell(file);
-    if (size >= 0 && !fseek(file, 0, SEEK_SET) && (text = malloc((size_t)size + 1))) {
-        if (fread(text, 1, (size_t)size, file) != (size_t)size) {
-            free(text);
-            text = NULL;
-        } else text[size] = '\0';
-    }
-    fclose(file);
-    return text;
-}
 
 /* The next line of *cursor (cut out in place), or NULL at the end. */
 static char *next_line(char **cursor) {
@@ -86,7 +72,7 @@ static int type_code(char kind) { return kind && strchr("RIBS", kind) != NULL; }
 
 int read_variables(const char *path, Variables *variables, char *error, size_t size) {
     memset(variables, 0, sizeof *variables);
-    char *text = read_text(path);
+    char *text = read_file(path);
     if (!text) {
         snprintf(error, size, "cannot read %s", path);
         return -1;
@@ -275,7 +261,7 @@ static const char *read_record(Plan *plan, const Variables *variables, char *lin
 int read_plan(const char *path, const Variables *variables, Plan *plan, char *error, size_t size) {
     memset(plan, 0, sizeof *plan);
     plan->road_inner = -1;
-    char *text = read_text(path);
+    char *text = read_file(path);
     if (!text) {
         snprintf(error, size, "cannot read %s", path);
         return -1;

@@ -88,10 +88,6 @@ static size_t input_count, output_count;
 
 /* -- small helpers ------------------------------------------------------------------------- */
 
-void copy_text(char *target, size_t size, const char *source) {
-    snprintf(target, size, "%s", source ? source : "");
-}
-
 void log_message(const Instance *self, fmi2Status status, const char *message) {
     if (!self || !self->logger) return;
     const char *category = status == fmi2Fatal ? "logStatusFatal" : "logStatusError";
@@ -135,24 +131,6 @@ static void relay(fmi2ComponentEnvironment environment, fmi2String instance, fmi
     else self->logger(self->environment, instance, status, category, text);
 }
 
-char *read_file(const char *path) {
-    FILE *file = fopen(path, "rb");
-    if (!file) return NULL;
-    size_t size = 0, capacity = 4096;
-    char *text = malloc(capacity);
-    size_t count;
-    while (text && (count = fread(text + size, 1, capacity - size - 1, file)) > 0) {
-        size += count;
-        if (capacity - size < 2) {
-            char *grown = realloc(text, capacity *= 2);
-            if (!grown) { free(text); text = NULL; }
-            else text = grown;
-        }
-    }
-    fclose(file);
-    if (text) text[size] = '\0';
-    return text;
-}
 
 /* The folders of this FMU, from the path of this library: binaries/linux64/<model>.so. */
 static int locate(char *error, size_t size) {

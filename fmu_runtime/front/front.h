@@ -7,6 +7,7 @@
  *   found on the machine; and, when one runs already, what this FMU carries put on its path.
  *   "Why did my FMU not find Python" is answered there.
  * - direct.c: the calls of every communication step made straight into the model's Python.
+ * - text.c: text helpers (runtime.h, with interpreter.c's entry points: the system FMUs' too).
  *
  * Everything here is hidden (the library is compiled with -fvisibility=hidden): a host that loads
  * several FMUs with RTLD_GLOBAL must not bind one FMU's front to another's.
@@ -18,6 +19,7 @@
 #include <stddef.h>
 
 #include "fmi2Functions.h"
+#include "runtime.h"
 
 #define MESSAGE_SIZE 4096
 #define PREPARED 24 /* call sites remembered per instance and direction */
@@ -58,15 +60,7 @@ typedef struct {
 enum { HOST_INTERRUPT = 1, HOST_EXIT = 2 };
 
 /* front.c */
-void copy_text(char *target, size_t size, const char *source);
-char *read_file(const char *path);
 void log_message(const Instance *self, fmi2Status status, const char *message);
-
-/* interpreter.c: 0, or the status (fmi2Error, fmi2Fatal) with the reason in error. */
-fmi2Status ensure_python(const char *resources, char *error, size_t size);
-/* interpreter.c: 1 if that Python is the host's own, 0 if an FMU started it (no host code to
-   give a KeyboardInterrupt or SystemExit back to: they are the model's failure). */
-int python_is_the_hosts(void);
 
 /* direct.c: direct_get and direct_set return 0, -1 (not plain: the export library serves the call)
    or INTERRUPTED (the host's Ctrl-C or SystemExit: the call ends, see direct.c's pending). */
