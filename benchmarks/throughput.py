@@ -14,6 +14,9 @@
         (g) on fmus/ActiveSuspensionSystem.fmu (the master's taylor2 coupling inside, 1 ms inner
         steps), each from a bare environment, timed by the host around its stepping loop (loading
         the FMUs and starting their Python are not counted)
+    (h) libcosim's error-controlled master, ECCO (a power bond at each actuator; tolerance 1e-3,
+        steps from 0.1 ms), over at most 1 s: its own steps, their number and cost, its real-time
+        factor (cosim.runtime.libcosim.run_ecco; benchmarks/work_precision.py sets its error beside)
 
 Prints microseconds per step (the best of --repeat interleaved runs), the ratios the
 performance issues aim at, and the real-time factor.
@@ -238,6 +241,31 @@ def monolithic(steps: int) -> float:
     return per_step(time.perf_counter() - start, steps)
 
 
+ECCO_TOLERANCE, ECCO_SMALLEST = 1e-3, 1e-4
+
+
+def ecco(configuration: str, stop_time: float) -> tuple[int, float]:
+    """(h): libcosim's ECCO on ``configuration`` over ``stop_time``: (steps, wall seconds)."""
+    from cosim.runtime.libcosim import run_ecco
+    from cosim.runtime.system import load_system
+
+    with load_system(SSP) as system:
+        watched = "plant.body.a" if configuration == CONFIGURATION else "plant.heave.a"
+        run = run_ecco(system, configuration, stop_time, ECCO_TOLERANCE, [watched], min_step=ECCO_SMALLEST)
+    return run.steps, run.seconds
+
+
+def print_ecco(configuration: str, stop_time: float, reference: float, label: str) -> None:
+    """(h)'s lines: ECCO's steps, their cost, and its cost per simulated second against ``reference``'s
+    (µs per 1 ms step of the row named ``label``)."""
+    stop = min(stop_time, 1.0)
+    steps, seconds = ecco(configuration, stop)
+    print(f"\n(h) libcosim's ECCO (tolerance {ECCO_TOLERANCE:g}, steps from {ECCO_SMALLEST * 1e3:g} ms), {stop:g} s: "
+          f"{steps / stop:,.0f} steps per simulated second, {seconds / steps * 1e6:.1f} us per step, "
+          f"{stop / seconds:.2f} x real time")
+    print(f"(h) / {label}, per simulated second = {seconds / stop / (reference * 1e-6 / STEP):.1f}")
+
+
 def full_car(steps: int, coupling: str, repeat: int) -> None:
     """The whole car's ten FMUs: the master (its coupling and Jacobi), libcosim and ecos on the same variant SSD."""
     from cosim.analysis.importers import variant_ssp
@@ -266,6 +294,7 @@ def full_car(steps: int, coupling: str, repeat: int) -> None:
     print(f"\nreal time = {STEP * 1e6 / ours:.1f} x   (aim >= 8)")
     for label in ("libcosim, same SSD", "ecos, same SSD, every core", "ecos, same SSD, one core"):
         print(f"{label} / master = {figures[label] / ours:.2f}")
+    print_ecco(FULL_CAR, steps * STEP, ours, "the master")
 
 
 def main() -> None:
@@ -325,6 +354,7 @@ def main() -> None:
     print(f"(e) / (a'), (e') / (a')  = {ecos_default / jacobi:.2f}, {ecos_pinned / jacobi:.2f}   (aim >= 2)")
     print(f"(c) / (a)              = {c / a:.1f}   (aim >= 8)")
     print(f"real time              = {STEP * 1e6 / a:.1f} x   (aim >= 25)")
+    print_ecco(CONFIGURATION, arguments.stop_time, a, "(a)")
 
 
 if __name__ == "__main__":

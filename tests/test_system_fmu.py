@@ -241,6 +241,13 @@ def test_fmucontainer_holds_the_inputs_and_the_system_fmu_keeps_the_masters_accu
     assert np.max(np.abs(carried.body_acceleration - ours["plant.body.a"])) <= 1e-12 * peak
     assert container.error > 1.0  # held inputs at 1 ms: more than the peak itself off (182 % measured)
     assert carried.error < 0.005  # the master's accuracy (0.25 % measured)
+    # libcosim's ECCO went to its smallest step at the road step and kept it (whatever its tolerance,
+    # benchmarks/work_precision.py): it is then held inputs at that step, within 5 % of their error
+    ecco = next(row for row in rows if "ECCO" in row.way)
+    assert ecco.communication_step == pytest.approx(1e-4, rel=1e-6), ecco.communication_step
+    at_its_step = simulate(system, DEFAULT_CONFIGURATION, stop_time=STOP, step_size=1e-4, coupling="jacobi")
+    held_error = np.max(np.abs(at_its_step["plant.body.a"] - fine)) / peak
+    assert ecco.error == pytest.approx(held_error, rel=0.05), (ecco.error, held_error)
 
 
 def test_the_system_fmus_output_derivatives_are_its_inner_fmus(c_host, masters, tmp_path):

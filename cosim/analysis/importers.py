@@ -10,7 +10,11 @@ configuration and set beside the master's default coupling:
   (``fmucontainer``), run by fmpy; fmucontainer 2.0 does not read the SSD's parameter bindings
   (``.ssv``), so the configuration's values are given to it as start values, as its user would;
 - ``fmus/ActiveSuspensionSystem.fmu``, which carries the master's coupling inside, run by fmpy at
-  communication steps of 1 ms and 10 ms (1 ms inner steps).
+  communication steps of 1 ms and 10 ms (1 ms inner steps);
+- the four FMUs in libcosim's error-controlled master, ECCO, the strongest peer an FMI user can
+  pick instead of held inputs (a power bond at the actuator, tolerance :data:`ECCO_TOLERANCE`,
+  steps from :data:`ECCO_SMALLEST`; cosim.runtime.libcosim.run_ecco): its error at its own
+  steps, its communication step the median of them, its cost its run's alone.
 
 Each row's error is the largest difference of the body acceleration from the master's at 0.1 ms,
 as a fraction of that run's peak; its cost is the wall time per millisecond simulated, in the
@@ -32,6 +36,7 @@ from fmpy import read_model_description, simulate_fmu
 
 from cosim.paths import SYSTEM_MODEL
 from cosim.runtime.archive import safe_extract
+from cosim.runtime.libcosim import run_ecco
 from cosim.runtime.master import simulate
 from cosim.runtime.parameters import resolve_parameters
 from cosim.runtime.schedule import DEFAULT_COUPLING
@@ -42,6 +47,7 @@ STEP = 1e-3  # s: the tools' communication step
 STOP_TIME = 3.0  # s: the SSD's default experiment, the thesis's step response
 SHORT_TIME = 0.1  # s: the short run whose time, less than a whole run's, leaves the cost of the steps
 WATCHED = "plant.body.a"
+ECCO_TOLERANCE, ECCO_SMALLEST = 1e-3, 1e-4  # ECCO's tolerance, and its smallest step [s] (its own default)
 _CONTAINER_LOGGER = "fmu_manipulation_toolbox"
 
 
@@ -118,7 +124,7 @@ class ToolComparison:
     """The ways of running one configuration, and the reference they are held to."""
 
     configuration: str
-    rows: list[ToolRun]  # held inputs, the container, the system FMU at 1 ms and 10 ms, this master
+    rows: list[ToolRun]  # held inputs, the container, the system FMU at 1 ms and 10 ms, this master, ECCO
     reference: np.ndarray  # m/s2: the master's body acceleration at 0.1 ms, at 1 ms intervals
 
 
@@ -132,7 +138,7 @@ def system_defaults(fmu: Path) -> tuple[str, float]:
 def tool_runs(ssp: Path, configuration: str | None = None, stop_time: float = STOP_TIME,
               report=print) -> ToolComparison:
     """Every way of running ``configuration`` (by default the system FMU's): held inputs, the
-    container, the system FMU at 1 ms and 10 ms, this master; against the master at 0.1 ms."""
+    container, the system FMU at 1 ms and 10 ms, this master, ECCO; against the master at 0.1 ms."""
     ssp = Path(ssp)
     system_fmu = ssp.with_name(f"{SYSTEM_MODEL}.fmu")
     if not system_fmu.is_file():
@@ -177,7 +183,22 @@ def tool_runs(ssp: Path, configuration: str | None = None, stop_time: float = ST
         carried = [row(f"the system FMU, {inner_step * 1e3:g} ms inner steps", "fmpy", step,
                        lambda stop, step=step: run_fmu(carrier, stop, step, WATCHED, {"configuration": configuration}))
                    for step in (STEP, 10 * inner_step)]
-    return ToolComparison(configuration, [held, contained, *carried, ours], fine[::round(STEP / FINE_STEP)])
+        report(f"importers: the four FMUs in libcosim's ECCO, tolerance {ECCO_TOLERANCE:g}")
+        ecco = run_ecco(system, configuration, stop_time, ECCO_TOLERANCE, [WATCHED], min_step=ECCO_SMALLEST)
+        values = ecco.values[WATCHED]
+        grid = np.arange(round(stop_time / STEP) + 1) * STEP
+        error = float(np.max(np.abs(values - np.interp(ecco.times, grid_fine(fine), fine)))) / peak
+        steps = float(np.median(np.diff(ecco.times)))  # the first sample is the start
+        controlled = ToolRun(f"the four FMUs in ECCO (tolerance {ECCO_TOLERANCE:g}, power bond)", "libcosim", steps,
+                             error, ecco.seconds / (stop_time * 1e3) * 1e6,
+                             np.interp(grid, ecco.times, values))
+    return ToolComparison(configuration, [held, contained, *carried, ours, controlled],
+                          fine[::round(STEP / FINE_STEP)])
+
+
+def grid_fine(fine: np.ndarray) -> np.ndarray:
+    """The times of the reference's points [s]."""
+    return np.arange(fine.size) * FINE_STEP
 
 
 def _master(system: System, configuration: str, stop_time: float, step: float, coupling: str):

@@ -29,6 +29,8 @@ import numpy as np
 
 from cosim.export.components import component_of, slave_class
 from cosim.files import atomic_output, write_csv
+from cosim.runtime.master import simulate
+from cosim.runtime.system import load_system
 from plant.full_car import CORNERS
 
 START, STOP, STEP = 0.0, 2.0, 1e-3
@@ -141,9 +143,6 @@ SYSTEM_OUTPUTS = {
 def write_system(fmu: Path, ssp: Path, root: Path, version: str, configuration: str) -> Path:
     """Write the cross-check folder of the system FMU ``fmu`` (built from ``ssp``), whose default
     configuration is ``configuration``; return it."""
-    from cosim.runtime.master import simulate
-    from cosim.runtime.system import load_system
-
     model = fmu.stem
     target = folder(root, model, version)
     target.mkdir(parents=True, exist_ok=True)

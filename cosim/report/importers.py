@@ -20,7 +20,7 @@ def importers_section(ssp: Path, out_dir: Path) -> list[str]:
     print("report: the system in other tools")
     comparison = tool_runs(ssp)
     save_figure(plot_importers(comparison), out_dir / FIGURE)
-    held, container, system, system_coarse, master = comparison.rows
+    held, container, system, system_coarse, master, ecco = comparison.rows
     agreement, inside = (_agreement(a.body_acceleration, b.body_acceleration)
                          for a, b in ((held, container), (system, master)))
     return [
@@ -41,6 +41,11 @@ def importers_section(ssp: Path, out_dir: Path) -> list[str]:
         f"{held.error / system.error:.0f} times less than held inputs at the same step; its body acceleration "
         f"equals this master's own {inside}. At {system_coarse.communication_step * 1e3:g} ms "
         f"communication steps (the same inner steps, seen at fewer points) it is {100 * system_coarse.error:.2g} %.",
+        "",
+        f"libcosim's error-controlled master, ECCO (a power bond at the actuator, force and stroke velocity), "
+        f"took steps of {ecco.communication_step * 1e3:.3g} ms (the median) and is {100 * ecco.error:.2g} % off, "
+        f"{ecco.error / system.error:.2g} times the system FMU's error at {ecco.cost / system.cost:.2g} times its "
+        "cost (`benchmarks/work_precision.py` runs it at other tolerances and steps).",
         "",
         f"![Body acceleration in other tools]({FIGURE})",
         "",

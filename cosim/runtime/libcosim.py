@@ -1,4 +1,5 @@
-"""Run the SSP in libcosim (the Open Simulation Platform's engine, ``pip install libcosimpy``).
+"""Run the SSP in libcosim (the Open Simulation Platform's engine, ``pip install libcosimpy``):
+its fixed-step master (:func:`run_libcosim`), and its error-controlled one, ECCO (:func:`run_ecco`).
 
 libcosim reads the archive with its own SSP loader: the unpacked archive's
 ``<configuration>.ssd`` (one variant SSD per configuration, see cosim.export.fmus) is handed
@@ -12,14 +13,19 @@ from __future__ import annotations
 
 import shutil
 import tempfile
+import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
 from cosim.errors import ConfigurationError, SimulationError
-from cosim.runtime.master import communication_steps
-from cosim.runtime.results import Result
 from cosim.runtime.archive import safe_extract
+from cosim.runtime.master import communication_steps
+from cosim.runtime.parameters import resolve_parameters
+from cosim.runtime.results import Result
+from cosim.runtime.system import System
 
 _NANOSECONDS = 1_000_000_000
 
@@ -72,3 +78,106 @@ def run_libcosim(ssp: str | Path, configuration: str, stop_time: float, step_siz
     finally:
         execution = None  # the last reference: libcosim unloads the FMUs before their folder goes
         shutil.rmtree(directory, ignore_errors=True)
+
+
+# ECCO's steps [s]: it starts at STEP and stays within these bounds (EccoParams' defaults, 10 ms
+# and 0.1 ms to 0.1 s, are for slower systems: the suspension's wheel hop is at 10 Hz)
+ECCO_STEP, ECCO_MIN_STEP, ECCO_MAX_STEP = 1e-4, 1e-5, 1e-2
+
+
+@dataclass(frozen=True)
+class EccoRun:
+    """One run of libcosim's error-controlled master: the watched outputs at the end of each step."""
+
+    times: np.ndarray  # s
+    values: dict[str, np.ndarray]  # instance.variable -> its value at each of times
+    steps: int
+    seconds: float  # wall time of the run, loading the FMUs not counted
+
+
+def power_bonds(system: System) -> list[tuple[str, str, str, str, str, str]]:
+    """ECCO's power bonds of ``system``: for each actuator (an instance with a ``force`` output and a
+    ``stroke.velocity`` input) wired to the plant, (actuator, force, stroke.velocity, plant, the
+    plant's suspension velocity output that feeds the stroke, the plant's force input that the force
+    feeds): force times velocity is the power the actuator puts into the wheel station."""
+    feeds = {c.target: c.source for c in system.connections}
+    bonds = []
+    for connection in system.connections:
+        (actuator, output), (plant, force_input) = connection.source, connection.target
+        velocity = feeds.get((actuator, "stroke.velocity"))
+        if output == "force" and velocity and velocity[0] == plant:
+            bonds.append((actuator, "force", "stroke.velocity", plant, velocity[1], force_input))
+    return bonds
+
+
+def run_ecco(system: System, configuration: str, stop_time: float, tolerance: float,
+             watched: Sequence[str], min_step: float = ECCO_MIN_STEP) -> EccoRun:
+    """Co-simulate ``configuration`` in libcosim with ECCO (Sadjina and Pedersen, "Energy
+    conservation and coupling error reduction in non-iterative co-simulations", Engineering with
+    Computers 36, 2020) at absolute and relative ``tolerance``, its steps from ``min_step`` [s] to
+    ECCO_MAX_STEP, a power bond at each actuator (:func:`power_bonds`); the ``watched`` outputs at
+    every step's end.
+
+    Raises:
+        ConfigurationError: libcosimpy is not installed, or the system has no actuator to bond.
+        SimulationError: libcosim failed to run.
+    """
+    try:
+        from libcosimpy.CosimAlgorithm import CosimAlgorithm, EccoParams
+        from libcosimpy.CosimEnums import CosimVariableType
+        from libcosimpy.CosimExecution import CosimExecution
+        from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+        from libcosimpy.CosimObserver import CosimObserver
+        from libcosimpy.CosimSlave import CosimLocalSlave
+    except ImportError:
+        raise ConfigurationError("libcosim is not installed: pip install 'libcosimpy>=0.0.6,<0.1'") from None
+    variant = system.for_configuration(configuration)
+    bonds = power_bonds(variant)
+    if not bonds:
+        raise ConfigurationError(f"{configuration}: no actuator wired to the plant, nothing for ECCO to bond")
+    log_output_level(CosimLogLevel.ERROR)
+    algorithm = CosimAlgorithm.create_ecco_algorithm(EccoParams(
+        step_size=max(ECCO_STEP, min_step), min_step_size=min_step, max_step_size=ECCO_MAX_STEP,
+        abs_tolerance=tolerance, rel_tolerance=tolerance))
+    execution = CosimExecution.from_algorithm(algorithm)
+    index = {name: execution.add_local_slave(CosimLocalSlave(fmu_path=str(component.fmu_path), instance_name=name))
+             for name, component in variant.components.items()}
+
+    def reference(instance: str, name: str) -> int:
+        return variant.components[instance].variables[name].valueReference
+
+    setters = {"Real": (execution.real_initial_value, float), "Integer": (execution.integer_initial_value, int),
+               "Boolean": (execution.boolean_initial_value, bool), "String": (execution.string_initial_value, str)}
+    for instance, values in resolve_parameters(variant, configuration).items():
+        for name, value in values.items():
+            setter, kind = setters[variant.components[instance].variables[name].type]
+            setter(index[instance], reference(instance, name), kind(value))
+    for connection in variant.connections:
+        execution.connect_real_variables(index[connection.source[0]], reference(*connection.source),
+                                         index[connection.target[0]], reference(*connection.target))
+    for actuator, force, stroke, plant, velocity, force_input in bonds:
+        algorithm.add_power_bond(index[actuator], reference(actuator, force), reference(actuator, stroke),
+                                 index[plant], reference(plant, velocity), reference(plant, force_input))
+    execution.add_observer(CosimObserver.create_last_value())  # ECCO reads the bonds' inputs: all exposed
+    series = CosimObserver.create_time_series(buffer_size=_SERIES)
+    execution.add_observer(series)
+    pairs = [name.split(".", 1) for name in watched]
+    for instance, name in pairs:
+        series.start_time_series(index[instance], reference(instance, name), CosimVariableType.REAL)
+    start = time.perf_counter()
+    if not execution.simulate_until(round(stop_time * _NANOSECONDS)):
+        raise SimulationError(f"libcosim's ECCO failed to run {configuration} to t = {stop_time:g} s")
+    seconds = time.perf_counter() - start
+    values, times = {}, None
+    for (instance, name), qualified in zip(pairs, watched):
+        nanoseconds, steps, samples = series.time_series_real_samples(index[instance], reference(instance, name), 0,
+                                                                      _SERIES)
+        times = np.asarray(nanoseconds, dtype=float) / _NANOSECONDS
+        values[qualified] = np.asarray(samples, dtype=float)
+    if times is None or times.size >= _SERIES:
+        raise SimulationError(f"ECCO took {_SERIES} steps or more: past what is recorded")
+    execution = algorithm = None  # libcosim unloads the FMUs here
+    return EccoRun(times, values, int(times.size), seconds)
+
+
+_SERIES = 4_000_000  # samples a time series keeps: past any run of ECCO_MIN_STEP over 30 s
