@@ -12,8 +12,8 @@ component parameter as ``instance.variable``; its outputs are every component ou
 
 The whole car is a second FMU, not more configurations of the first (cosim.export.system_plan's
 SYSTEMS): its variables are other ones (four corners, four road inputs, ten FMUs' parameters), so
-that one FMU for both would show a quarter-car user a hundred variables that are not theirs and
-carry the ten FMUs where two would do.
+that one FMU for both would show a quarter-car user hundreds of variables that are not theirs and
+carry ten FMUs where four do.
 """
 
 from __future__ import annotations

@@ -22,9 +22,10 @@ def plot_work_precision(studies: list[Study]) -> Figure:
                 continue
             axes.loglog([p.cost for p in chosen], [100 * p.error for p in chosen], marker=marker, color=color,
                         linestyle="-" if way != "ECCO" else "none", label=way)
-            for p in chosen:
-                axes.annotate(p.setting.split(",")[0] if way != "ECCO" else p.setting.replace("tolerance ", "tol "),
-                              (p.cost, 100 * p.error), fontsize=6, xytext=(3, 3), textcoords="offset points")
+            for i, p in enumerate(chosen):  # ECCO's points of one step lie on one another: their labels apart
+                label = p.setting.replace("tolerance ", "tol ").replace(", steps from ", ", from ")
+                axes.annotate(label, (p.cost, 100 * p.error), fontsize=6, textcoords="offset points",
+                              xytext=(3, 3 - 9 * (i % 2)) if way == "ECCO" else (3, 3))
         axes.set_xlabel("cost [s of wall time per simulated second]")
         axes.set_ylabel(f"error of {VEHICLES[vehicle].watched} [% of peak]")
         axes.set_title(f"{VEHICLES[vehicle].label}, {study.configuration}, {study.stop_time:g} s", fontsize=9)
