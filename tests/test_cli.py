@@ -235,3 +235,15 @@ def test_help_imports_neither_numpy_nor_fmpy_nor_the_runtime():
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert int(done.stderr.split()[-1]) >= 15, done.stderr  # every sub-command (and design's laws) was asked
+
+
+def test_the_version_is_the_changelogs_newest(tmp_path):
+    """``suspension --version`` prints the package's version, the one CHANGELOG.md records newest."""
+    import re
+
+    from fmu_runtime import __version__
+
+    done = subprocess.run([str(CLI), "--version"], capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    assert done.returncode == 0 and done.stdout.strip() == f"suspension {__version__}", done.stdout + done.stderr
+    newest = re.search(r"^## \[([^\]]+)\]", (REPOSITORY / "CHANGELOG.md").read_text(), re.M)
+    assert newest and newest[1] == __version__, newest

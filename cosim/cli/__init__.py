@@ -16,6 +16,7 @@ import sys
 from cosim.cli import (build, chapter5, describe, design, frequency_response, optimise, report, simulate,
                        size_actuator, step_response, sweep, tradeoff, validate)
 from cosim.errors import SuspensionError
+from fmu_runtime import __version__
 
 # The optional analysis stack (pyproject's extra "analysis"): a command that needs a missing part says so.
 ANALYSIS_STACK = ("matplotlib", "control", "dask", "distributed", "pyarrow", "slycot")
@@ -27,6 +28,8 @@ COMMANDS = (build, validate, simulate, step_response, describe, frequency_respon
 def make_parser() -> argparse.ArgumentParser:
     """The parser of every sub-command."""
     parser = argparse.ArgumentParser(prog="suspension", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"suspension {__version__}",
+                        help="print the version (CHANGELOG.md's newest) and exit")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for module in COMMANDS:
         module.add_parser(commands)
