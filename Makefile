@@ -1,5 +1,6 @@
 # make run: set up .venv, build the FMUs and the SSP, co-simulate the thesis results into out/report.md.
 # make test: the same set-up, then the whole test suite on the built FMUs.
+# make docs: the documentation site into site/ (make docs-serve: served at http://127.0.0.1:8000).
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -8,7 +9,7 @@ BUILT := fmus/.built
 
 STANDALONE := fmus/standalone/.built
 
-.PHONY: run test build standalone clean
+.PHONY: run test build standalone docs docs-serve clean
 
 run: $(BUILT)
 	$(BIN)/suspension report --out-dir out
@@ -20,7 +21,7 @@ build: $(BUILT)
 
 $(INSTALLED): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[analysis,test]'
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[analysis,test,docs]'
 	touch $@
 
 # The build writes $(BUILT).d, the rule of $(BUILT) over every file it read (cosim/export/dependencies.py).
@@ -39,5 +40,12 @@ $(STANDALONE): $(INSTALLED)
 
 -include $(STANDALONE).d
 
+# The documentation site (docs/, mkdocs.yml) into site/; the suite builds it too (tests/test_docs.py)
+docs: $(INSTALLED)
+	$(BIN)/mkdocs build --strict --site-dir site
+
+docs-serve: $(INSTALLED)
+	$(BIN)/mkdocs serve
+
 clean:
-	rm -rf fmus out
+	rm -rf fmus out site

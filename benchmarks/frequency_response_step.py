@@ -3,7 +3,7 @@
 Prints, per configuration and communication step, the largest |difference| in dB between
 co-simulated (sine dwell on the built FMUs) and analytic |X2/X0| and |X1/X0| at the given
 frequencies (default: 30, 50, 70 and 100 rad/s, where the coupling error is largest below
-100 rad/s), and the wall time. The README's table of the frequency-response default step
+100 rad/s), and the wall time. The table of the frequency-response default step (docs/thesis.md)
 comes from this script.
 
     .venv/bin/python benchmarks/frequency_response_step.py \

@@ -1,4 +1,4 @@
-"""The ``suspension`` command and the README's Python example, as a user runs them."""
+"""The ``suspension`` command, as a user runs it (the README's and the site's examples: test_docs.py)."""
 
 from __future__ import annotations
 
@@ -61,18 +61,6 @@ def test_the_console_script_runs(built, tmp_path):
     failed = subprocess.run([str(CLI), "simulate", "--ssp", str(tmp_path / "missing.ssp")], capture_output=True,
                             text=True, cwd=tmp_path)
     assert failed.returncode == 2 and failed.stderr.startswith("error: no SSP file at ") and not failed.stdout
-
-
-def test_readme_python_example_runs(built, tmp_path, monkeypatch):
-    readme = (REPOSITORY / "README.md").read_text()
-    example = re.search(r"```python\n(.*?)```", readme, re.S).group(1)
-    (tmp_path / "fmus").symlink_to(REPOSITORY / "fmus")
-    monkeypatch.chdir(tmp_path)
-    namespace = {}
-    exec(compile(example, "README.md", "exec"), namespace)
-    assert namespace["result"]["plant.body.a"].size == 1001
-    assert (tmp_path / "result.csv").is_file()
-    assert (tmp_path / "result.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_validate_exit_status_counts_the_problems_of_a_broken_ssp(built, tmp_path):
@@ -239,8 +227,6 @@ def test_help_imports_neither_numpy_nor_fmpy_nor_the_runtime():
 
 def test_the_version_is_the_changelogs_newest(tmp_path):
     """``suspension --version`` prints the package's version, the one CHANGELOG.md records newest."""
-    import re
-
     from fmu_runtime import __version__
 
     done = subprocess.run([str(CLI), "--version"], capture_output=True, text=True, timeout=60, cwd=tmp_path)

@@ -45,7 +45,7 @@ from cosim.errors import ConfigurationError
 from cosim.runtime.master import simulate
 
 
-# Search bounds in thesis units, and why (see the README's "Gain optimisation").
+# Search bounds in thesis units, and why (see docs/thesis.md, "Gain optimisation").
 BOUNDS = {
     "tau": (0.001, 0.05),  # s: below 1 ms the neglected solenoid and valve dynamics (ch. III) would matter
     "C1": (0.0, 1000.0),  # lb s/ft: C1 = A^2 / (L + Cp) cannot be negative

@@ -89,13 +89,20 @@ def _peaks(result: Result, static: np.ndarray) -> dict[str, float]:
     return peaks
 
 
+# of the largest value of a quantity over the report's runs: below it, a value is the rounding of one that
+# is zero by symmetry (the hump's roll: 1e-14 of the bump's), shown and drawn as 0
+ROUNDING = 1e-9
+
+
 def _peak_table(peaks: dict) -> list[str]:
     labels = list(next(iter(peaks.values())))
+    largest = {k: max(abs(values[k]) for values in peaks.values()) for k in labels}
     lines = ["| road | configuration | " + " | ".join(label if label.startswith("time") else f"peak {label}"
                                                           for label in labels) + " |",
              "|---|---|" + "---|" * len(labels)]
     for (scenario, configuration), values in peaks.items():
-        lines.append(f"| {scenario} | {configuration} | " + " | ".join(f"{values[k]:.3g}" for k in labels) + " |")
+        shown = [0.0 if abs(values[k]) <= ROUNDING * largest[k] else values[k] for k in labels]
+        lines.append(f"| {scenario} | {configuration} | " + " | ".join(f"{v:.3g}" for v in shown) + " |")
     return lines
 
 
@@ -143,12 +150,14 @@ def _modes_table(models: dict[str, FullCarLinearModel]) -> list[str]:
 def plot_body(results: dict) -> Figure:
     figure = Figure(figsize=(10, 8), layout="constrained")
     axes = figure.subplots(3, len(SCENARIOS), sharex=True, squeeze=False)
+    largest = {name: max(float(np.max(np.abs(result[name]))) for result in results.values()) for name, _, _ in _PEAKS}
     for column, scenario in enumerate(SCENARIOS):
         for row, (name, scale, label) in enumerate(_PEAKS[:3]):
             axis = axes[row, column]
             for configuration in SHOWN:
                 result = results[(scenario.name, configuration)]
-                axis.plot(result["time"], result[name] * scale, label=configuration.removeprefix("full-car-"))
+                values = np.where(np.abs(result[name]) <= ROUNDING * largest[name], 0.0, result[name])
+                axis.plot(result["time"], values * scale, label=configuration.removeprefix("full-car-"))
             axis.set_ylabel(label)
             axis.grid(True, alpha=0.3)
         axes[0, column].set_title(scenario.title, fontsize="medium")
