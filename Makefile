@@ -41,10 +41,10 @@ $(STANDALONE): $(INSTALLED)
 -include $(STANDALONE).d
 
 # The documentation site (docs/, mkdocs.yml) into site/; the suite builds it too (tests/test_docs.py)
-docs: $(INSTALLED)
+docs: $(BUILT)
 	$(BIN)/mkdocs build --strict --site-dir site
 
-docs-serve: $(INSTALLED)
+docs-serve: $(BUILT)
 	$(BIN)/mkdocs serve
 
 clean:

@@ -24,6 +24,8 @@ nav:
   - Reliability: reliability.md
   - Developing: developing.md
   - Python API: api.md
+hooks:
+  - cosim/report/site_figures.py
 plugins:
   - search
   - mkdocstrings:

@@ -35,7 +35,7 @@ LAYERS = {"fmu_runtime": 0, "plant": 1, "actuator": 1, "controller": 1, "cosim.e
           "cosim.report": 6, "cosim.cli": 7}
 # The only dependencies imported inside functions, outside the CLI's handlers: heavy and
 # needed by one feature each (LTI models, parallel sweeps, Parquet, libcosim, the report's container FMU).
-OPTIONAL = ("control", "distributed", "dask", "pyarrow", "libcosimpy", "fmu_manipulation_toolbox")
+OPTIONAL = ("control", "distributed", "dask", "pyarrow", "libcosimpy", "fmu_manipulation_toolbox", "mkdocs")
 
 
 def module_name(root: Path, path: Path) -> str:

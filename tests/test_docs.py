@@ -92,7 +92,7 @@ def test_every_example_runs(built, example, tmp_path):
     assert done.returncode == 0, f"{example}:\n{example.code}\n{done.stdout[-2000:]}\n{done.stderr[-3000:]}"
 
 
-def test_the_site_builds_with_no_broken_link(tmp_path):
+def test_the_site_builds_with_no_broken_link(built, tmp_path):
     """mkdocs build --strict: a broken link, a page outside the navigation or a docstring that
     mkdocstrings cannot render fails it (the docs extra, which make test installs)."""
     mkdocs = Path(sys.executable).with_name("mkdocs")
@@ -104,6 +104,9 @@ def test_the_site_builds_with_no_broken_link(tmp_path):
     built = {p.relative_to(tmp_path / "site").as_posix() for p in (tmp_path / "site").rglob("index.html")}
     assert {"index.html", "whole-car/index.html", "other-tools/index.html", "api/index.html"} <= built, sorted(built)
     assert "cosim.runtime.master.simulate" in (tmp_path / "site" / "api" / "index.html").read_text()
+    figure = tmp_path / "site" / "figures" / "step-response.png"  # drawn by the build from the FMUs
+    assert figure.read_bytes()[:4] == b"\x89PNG" and 'src="figures/step-response.png"' in (
+        tmp_path / "site" / "index.html").read_text()
 
 
 def _copy_of_the_project(target: Path) -> Path:
