@@ -302,6 +302,44 @@ def assert_within_peak(got, expected, tolerance: float, label: str, names=None) 
     assert error[worst] < tolerance, f"{label}: {column} off by {error[worst]:.2e} of its peak"
 
 
+def libcosim_rows(fmu: Path, configuration: str, step: float, stop: float, names: list[str]):
+    """A system FMU of ``configuration`` in libcosim's fixed-step master: ``names`` after each step."""
+    import numpy as np
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    execution = CosimExecution.from_step_size(step_size=round(step * 1e9))
+    slave = execution.add_local_slave(local_slave=CosimLocalSlave(fmu_path=str(fmu), instance_name="system"))
+    vr = references(fmu)
+    execution.string_initial_value(slave, vr["configuration"], configuration)
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    rows = []
+    for _ in range(round(stop / step)):
+        execution.step(1)
+        rows.append(observer.last_real_values(slave, [vr[name] for name in names]))
+    return np.array(rows)
+
+
+def ecos_rows(ecos, fmu: Path, configuration: str, step: float, stop: float, names: list[str]):
+    """A system FMU of ``configuration`` in ecos (the ``ecos`` fixture's module): ``names`` at the
+    start and after each step."""
+    import numpy as np
+
+    structure = ecos.EcosSimulationStructure()
+    structure.add_model("system", str(fmu))
+    structure.add_parameter_set("chosen", {"system::configuration": configuration})
+    rows = []
+    with ecos.EcosSimulation(structure=structure, step_size=step) as simulation:
+        simulation.init(parameter_set="chosen")
+        rows.append([simulation.get_real(f"system::{name}") for name in names])
+        for _ in range(round(stop / step)):
+            simulation.step()
+            rows.append([simulation.get_real(f"system::{name}") for name in names])
+    return np.array(rows)
+
+
 @pytest.fixture(scope="module")
 def faulty_fmu(built, tmp_path_factory) -> Path:
     """The controller FMU of tests/faults/faulty_controller_fmu.py (a fault of fault.kind from

@@ -17,7 +17,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from conftest import FMUS, assert_within_peak, run_host, run_script
+from conftest import FMUS, assert_within_peak, ecos_rows, libcosim_rows, run_host, run_script
 from cosim import simulate
 from cosim.export.system_plan import FULL_CAR, carried
 
@@ -93,40 +93,15 @@ def test_in_a_clean_python_fmpy_runs_the_whole_car_fmu_as_the_master(clean_pytho
 
 @pytest.mark.parametrize("configuration", [FULL_CAR.default, "full-car-modal-skyhook"])
 def test_libcosim_runs_the_whole_car_fmu_as_the_master(masters, configuration):
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy.CosimSlave import CosimLocalSlave
-
-    step = 1e-2
-    execution = CosimExecution.from_step_size(step_size=round(step * 1e9))
-    slave = execution.add_local_slave(local_slave=CosimLocalSlave(fmu_path=str(FULL_CAR_FMU), instance_name="car"))
-    vr = references()
-    execution.string_initial_value(slave, vr["configuration"], configuration)
-    observer = CosimObserver.create_last_value()
-    execution.add_observer(observer)
-    rows = []
-    for _ in range(round(STOP / step)):
-        execution.step(1)
-        rows.append(observer.last_real_values(slave, [vr[name] for name in OUTPUTS]))
-    assert_within_peak(np.array(rows), expected(masters[configuration], 10)[1:, 1:], 1e-12,
-                       f"libcosim, {configuration}", OUTPUTS)
+    rows = libcosim_rows(FULL_CAR_FMU, configuration, 1e-2, STOP, OUTPUTS)
+    assert_within_peak(rows, expected(masters[configuration], 10)[1:, 1:], 1e-12, f"libcosim, {configuration}",
+                       OUTPUTS)
 
 
 @pytest.mark.parametrize("configuration", [FULL_CAR.default, "full-car-lqr"])
 def test_ecos_runs_the_whole_car_fmu_as_the_master(ecos, masters, configuration):
-    step = 1e-2
-    structure = ecos.EcosSimulationStructure()
-    structure.add_model("car", str(FULL_CAR_FMU))
-    structure.add_parameter_set("chosen", {"car::configuration": configuration})
-    rows = []
-    with ecos.EcosSimulation(structure=structure, step_size=step) as simulation:
-        simulation.init(parameter_set="chosen")
-        rows.append([simulation.get_real(f"car::{name}") for name in OUTPUTS])
-        for _ in range(round(STOP / step)):
-            simulation.step()
-            rows.append([simulation.get_real(f"car::{name}") for name in OUTPUTS])
-    assert_within_peak(np.array(rows), expected(masters[configuration], 10)[:, 1:], 1e-12,
-                       f"ecos, {configuration}", OUTPUTS)
+    rows = ecos_rows(ecos, FULL_CAR_FMU, configuration, 1e-2, STOP, OUTPUTS)
+    assert_within_peak(rows, expected(masters[configuration], 10)[:, 1:], 1e-12, f"ecos, {configuration}", OUTPUTS)
 
 
 def test_a_moved_centre_of_gravity_moves_the_road_inside_the_fmu(c_host, system, tmp_path):

@@ -174,8 +174,11 @@ def test_standalone_fmus_in_a_clean_python_load_no_second_interpreter(built, cle
     assert not PROJECT_MODULES & set(results["modules"])
 
 
-@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("model", [*MODELS, "ActiveSuspensionSystem", "ActiveSuspensionFullCar"])
 def test_fmpy_validates_each_standalone_fmu_and_it_says_what_it_needs(standalone, model):
+    """Each standalone FMU, the system FMUs too: valid, needing no tool, saying what it carries, with
+    nothing of the build machine in any file, under the size aim; a system FMU carries one Python
+    for all its component FMUs (issue 38), at its own resources/python."""
     from fmpy.validation import validate_fmu
 
     fmu = standalone / f"{model}.fmu"
@@ -184,8 +187,12 @@ def test_fmpy_validates_each_standalone_fmu_and_it_says_what_it_needs(standalone
         description = archive.read("modelDescription.xml").decode()
         texts = {name: archive.read(name).decode() for name in archive.namelist()
                  if name.endswith(".txt") and name.startswith("resources/") and "/python/lib/" not in name}
+        runtimes = [name for name in archive.namelist() if re.search(r"python/lib/libpython3\.\d+\.so", name)]
     assert 'needsExecutionTool="false"' in description
     assert re.search(r"Standalone: carries CPython 3\.\d+\.\d+.*linux64, glibc 2\.\d+ or newer", description)
+    assert runtimes == ["resources/python/lib/" + Path(runtimes[0]).name], runtimes  # one, the FMU's own
+    if model in SYSTEM_RUNS:
+        assert "one Python for all its component FMUs" in description
     from cosim.export.standalone import SYSTEM_PREFIXES
 
     prefixes = [p for p in (sys.base_prefix, sys.prefix) if p.rstrip("/") not in SYSTEM_PREFIXES]  # /usr: everyone's
@@ -228,23 +235,6 @@ def test_each_standalone_system_fmu_runs_where_there_is_no_python(system, c_host
         master = simulate(system, configuration, stop_time=1.0, step_size=1e-3)
         assert_within_peak(result, np.column_stack([master["time"], *(master[n] for n in outputs)]), 1e-12,
                            f"{model} {configuration}", ["time", *outputs])
-
-
-@pytest.mark.parametrize("model", SYSTEM_RUNS)
-def test_a_standalone_system_fmu_carries_one_python_and_says_so(standalone, model):
-    from fmpy.validation import validate_fmu
-
-    fmu = standalone / f"{model}.fmu"
-    assert validate_fmu(str(fmu)) == []
-    with zipfile.ZipFile(fmu) as archive:
-        description = archive.read("modelDescription.xml").decode()
-        names = archive.namelist()
-    assert 'needsExecutionTool="false"' in description
-    assert re.search(r"Standalone: carries CPython 3\.\d+\.\d+ and numpy.*glibc 2\.\d+ or newer, one Python for all",
-                     description)
-    runtimes = [name for name in names if re.search(r"python/lib/libpython3\.\d+\.so", name)]
-    assert runtimes == [n for n in runtimes if n.startswith("resources/python/")] and len(runtimes) == 1, runtimes
-    assert fmu.stat().st_size < SIZE_LIMIT, f"{model}: {fmu.stat().st_size / 1e6:.1f} MB"
 
 
 def test_the_standalone_whole_car_in_a_clean_python_is_the_default_one_bit_for_bit(built, clean_python, standalone,

@@ -18,7 +18,8 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from conftest import FMUS, SSP, assert_within_peak, run_host, run_script, with_controller
+from conftest import (FMUS, SSP, assert_within_peak, ecos_rows, libcosim_rows, run_host, run_script,
+                      with_controller)
 from cosim import simulate
 from cosim.export.system_plan import DEFAULT_CONFIGURATION
 
@@ -81,39 +82,16 @@ def test_in_a_clean_python_fmpy_runs_the_system_fmu_as_the_master(built, clean_p
 @pytest.mark.parametrize("configuration", CONFIGURATIONS)
 @pytest.mark.parametrize("step", STEPS)
 def test_libcosim_runs_the_system_fmu_as_the_master(built, masters, configuration, step):
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy.CosimSlave import CosimLocalSlave
-
-    execution = CosimExecution.from_step_size(step_size=round(step * 1e9))
-    local = CosimLocalSlave(fmu_path=str(SYSTEM_FMU), instance_name="system")
-    slave = execution.add_local_slave(local_slave=local)
-    vr = references()
-    execution.string_initial_value(slave, vr["configuration"], configuration)
-    observer = CosimObserver.create_last_value()
-    execution.add_observer(observer)
-    rows = []
-    for _ in range(round(STOP / step)):
-        execution.step(1)
-        rows.append(observer.last_real_values(slave, [vr[name] for name in OUTPUTS]))
-    assert_within_peak(np.array(rows), expected(masters[configuration, 1e-3], round(step / 1e-3))[1:, 1:], 1e-12,
+    rows = libcosim_rows(SYSTEM_FMU, configuration, step, STOP, OUTPUTS)
+    assert_within_peak(rows, expected(masters[configuration, 1e-3], round(step / 1e-3))[1:, 1:], 1e-12,
                        f"libcosim, {configuration} at {step} s", OUTPUTS)
 
 
 @pytest.mark.parametrize("configuration", CONFIGURATIONS)
 @pytest.mark.parametrize("step", STEPS)
 def test_ecos_runs_the_system_fmu_as_the_master(built, ecos, masters, configuration, step):
-    structure = ecos.EcosSimulationStructure()
-    structure.add_model("system", str(SYSTEM_FMU))
-    structure.add_parameter_set("chosen", {"system::configuration": configuration})
-    rows = []
-    with ecos.EcosSimulation(structure=structure, step_size=step) as simulation:
-        simulation.init(parameter_set="chosen")
-        rows.append([simulation.get_real(f"system::{name}") for name in OUTPUTS])
-        for _ in range(round(STOP / step)):
-            simulation.step()
-            rows.append([simulation.get_real(f"system::{name}") for name in OUTPUTS])
-    assert_within_peak(np.array(rows), expected(masters[configuration, 1e-3], round(step / 1e-3))[:, 1:], 1e-12,
+    rows = ecos_rows(ecos, SYSTEM_FMU, configuration, step, STOP, OUTPUTS)
+    assert_within_peak(rows, expected(masters[configuration, 1e-3], round(step / 1e-3))[:, 1:], 1e-12,
                        f"ecos, {configuration} at {step} s", OUTPUTS)
 
 

@@ -354,11 +354,7 @@ def build_all(destination: Path | None = None, progress=print, python: str | Non
             fmus.append(build_fmu(component, destination, front, interpreter, progress))
     progress(f"packing {destination / SSP_NAME}")
     ssp = pack_ssp(fmus, destination, source)
-    systems = []
-    for kind in SYSTEMS:
-        progress(f"building {destination / kind.model}.fmu, {'the whole car' if kind.full_car else 'the system'} "
-                 "as one FMU")
-        systems.append(build_system_fmu(ssp, destination, kind))
+    systems = _build_systems(ssp, destination, progress)
     progress(f"writing the FMI cross-check files under {destination / 'cross-check'}")
     for fmu in fmus:
         write_cross_check(fmu, destination / "cross-check", __version__)
@@ -367,6 +363,20 @@ def build_all(destination: Path | None = None, progress=print, python: str | Non
     progress(f"the master's step engine: {compiled_engine()}")  # compiled once here: a run needs no compiler
     _write_dependencies(dependencies, source, progress)
     return [*fmus, ssp, *systems]
+
+
+def _build_systems(ssp: Path, destination: Path, progress, runtime: Runtime | None = None,
+                   front: Path | None = None) -> list[Path]:
+    """Both system FMUs (cosim.export.system_plan's SYSTEMS) of the SSP ``ssp`` into ``destination``;
+    standalone ones, each carrying ``runtime`` once, with ``runtime``."""
+    systems = []
+    for kind in SYSTEMS:
+        carrying = " that carries one Python" if runtime is not None else ""
+        progress(f"building {destination / kind.model}.fmu, {'the whole car' if kind.full_car else 'the system'} "
+                 f"as one FMU{carrying}")
+        systems.append(build_system_fmu(ssp, destination, kind, runtime, front))
+        progress(f"  {systems[-1].stat().st_size / 1e6:.1f} MB")
+    return systems
 
 
 STANDALONE_FOLDER = "standalone"
@@ -388,12 +398,7 @@ def _build_standalone(destination: Path, source: Path, progress, dependencies: s
             progress(f"  {fmus[-1].stat().st_size / 1e6:.1f} MB")
         progress(f"packing {destination / SSP_NAME}")
         ssp = pack_ssp(fmus, destination, source)
-        systems = []
-        for kind in SYSTEMS:
-            progress(f"building {destination / kind.model}.fmu, {'the whole car' if kind.full_car else 'the system'} "
-                     "as one FMU that carries one Python")
-            systems.append(build_system_fmu(ssp, destination, kind, runtime, front))
-            progress(f"  {systems[-1].stat().st_size / 1e6:.1f} MB")
+        systems = _build_systems(ssp, destination, progress, runtime, front)
     _write_dependencies(dependencies, source, progress)
     return [*fmus, ssp, *systems]
 
