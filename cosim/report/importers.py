@@ -44,7 +44,7 @@ def importers_section(ssp: Path, out_dir: Path) -> list[str]:
         "",
         f"libcosim's error-controlled master, ECCO (a power bond at the actuator, force and stroke velocity), "
         f"took steps of {ecco.communication_step * 1e3:.3g} ms (the median) and is {100 * ecco.error:.2g} % off, "
-        f"{ecco.error / system.error:.2g} times the system FMU's error at {ecco.cost / system.cost:.2g} times its "
+        f"{ecco.error / system.error:.3g} times the system FMU's error at {ecco.cost / system.cost:.3g} times its "
         "cost (`benchmarks/work_precision.py` runs it at other tolerances and steps).",
         "",
         f"![Body acceleration in other tools]({FIGURE})",
