@@ -61,12 +61,17 @@ ROAD_FOLLOWS = {"wheelbase": ("cg.front", "cg.rear"), "track.front": ("track.fro
 ROAD_GEOMETRY = tuple(ROAD_FOLLOWS)
 
 
+def _is_the_whole_car(system: System) -> bool:
+    """Whether ``system`` (one configuration's) is the FullCar on the TwoTrackRoad."""
+    road, plant = system.components.get(ROAD), system.components.get(PLANT)
+    return road is not None and plant is not None and plant.model == "FullCar" and road.model == "TwoTrackRoad"
+
+
 def road_follows_the_car(system: System, configuration: str | None) -> dict[str, tuple[str, ...]]:
     """The road's geometry parameters that follow the car in ``configuration`` (its parameter set
     does not give them), each with the car's parameters whose sum it is: {} but for the whole car."""
     system = system.for_configuration(configuration)
-    road, plant = system.components.get(ROAD), system.components.get(PLANT)
-    if road is None or plant is None or plant.model != "FullCar" or road.model != "TwoTrackRoad":
+    if not _is_the_whole_car(system):
         return {}
     given = system.configuration_values(configuration).get(ROAD, {})
     return {name: sources for name, sources in ROAD_FOLLOWS.items() if name not in given}
@@ -77,8 +82,7 @@ def _road_follows_the_car(system: System, values: dict[str, dict[str, Any]]) -> 
     (track.front, track.rear) from the car's parameters in effect, unless its parameter set or an
     override gives them: a car whose centre of gravity moves keeps its rear wheels on the front
     wheels' road, and each axle's wheels run where its track puts them."""
-    road, plant = system.components.get(ROAD), system.components.get(PLANT)
-    if road is None or plant is None or plant.model != "FullCar" or road.model != "TwoTrackRoad":
+    if not _is_the_whole_car(system):
         return
     car = instance_values(system, qualified({PLANT: values.get(PLANT, {})}), PLANT)
     derived = {name: sum(float(car[source]) for source in sources) for name, sources in ROAD_FOLLOWS.items()}
