@@ -153,7 +153,7 @@ static void start_values(System *s) {
 static int own_variables(System *s, char *error, size_t size) {
     const char *names[] = {"configuration", "coupling", "innerStepSize", "road.source"};
     int *references[] = {&s->configuration, &s->coupling, &s->inner_step_vr, &s->road_source};
-    for (int i = 0; i < 4; i++)
+    for (size_t i = 0; i < sizeof names / sizeof *names; i++)
         if ((*references[i] = find_variable(&s->variables, names[i])) < 0) {
             snprintf(error, size, "resources/variables.txt has no variable %s", names[i]);
             return -1;
@@ -229,14 +229,19 @@ static const Binding *binding_of(const System *s, int vr) {
     return NULL;
 }
 
+/* Whether the plan read is the one in effect: it is read anew in initialization mode, where the
+   configuration may change; later it is the plan that runs. */
+static int plan_in_effect(System *s) {
+    return plan_matches(s) || (s->state == STATE_INITIALIZATION_MODE && !current_plan(s));
+}
+
 /* The value in effect of the parameter vr, as text, when it is the configuration's (not set by
-   the host; a component parameter of the plan); NULL otherwise. The plan is read anew in
-   initialization mode, where the configuration may change; later it is the plan that runs. */
+   the host; a component parameter of the plan in effect); NULL otherwise. */
 static const char *configured(System *s, int vr) {
     if (s->set[vr] || s->variables.causality[vr] != 'p' || !strchr(s->variables.names[vr], '.') ||
         vr == s->road_source)
         return NULL;
-    if (!plan_matches(s) && (s->state != STATE_INITIALIZATION_MODE || current_plan(s))) return NULL;
+    if (!plan_in_effect(s)) return NULL;
     const Binding *binding = binding_of(s, vr);
     return binding && binding->setting >= 0 ? s->plan.settings[binding->setting].value : NULL;
 }
@@ -251,7 +256,7 @@ static double real_in_effect(System *s, int vr) {
    plan's follow records), when it follows them now: the host set one of its sources and not it.
    NAN otherwise (the plan's value, derived by the build from the configuration's, stands). */
 static double followed(System *s, int vr) {
-    if (s->set[vr] || (!plan_matches(s) && (s->state != STATE_INITIALIZATION_MODE || current_plan(s)))) return NAN;
+    if (s->set[vr] || !plan_in_effect(s)) return NAN;
     for (int f = 0; f < s->plan.follow_count; f++) {
         const Follow *follow = &s->plan.follows[f];
         if (follow->target != vr) continue;

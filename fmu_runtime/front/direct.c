@@ -221,7 +221,7 @@ static int raise_in_host(void *argument) {
    that calls through ctypes.CDLL (fmpy), which does not look for one. Pending calls run in the main
    thread only: in another thread, or without one, the exception is restored in place. An
    interrupt that only pythonfmu's message told of (relay: the export library cleared it) is a new
-   KeyboardInterrupt. Neither is ever swallowed. */
+   KeyboardInterrupt. Neither is ever swallowed. Nothing to give back: nothing done. */
 void give_back(Instance *self) {
     int kind = self->host_exit;
     self->host_exit = 0;

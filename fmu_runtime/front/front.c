@@ -100,7 +100,8 @@ void log_message(const Instance *self, fmi2Status status, const char *message) {
 /* The log categories of pythonfmu's model descriptions; logAll stands for every one. */
 static const char *const LOG_CATEGORIES[] = {"logStatusWarning", "logStatusDiscard", "logStatusError",
                                              "logStatusFatal", "logAll"};
-enum { LOG_CATEGORY_COUNT = sizeof LOG_CATEGORIES / sizeof *LOG_CATEGORIES, EVERY_CATEGORY = (1u << 5) - 1 };
+enum { LOG_CATEGORY_COUNT = sizeof LOG_CATEGORIES / sizeof *LOG_CATEGORIES,
+       EVERY_CATEGORY = (1u << LOG_CATEGORY_COUNT) - 1 };
 
 static int category_index(const char *category) {
     for (int i = 0; category && i < LOG_CATEGORY_COUNT; i++)
@@ -130,7 +131,6 @@ static void relay(fmi2ComponentEnvironment environment, fmi2String instance, fmi
     if (strchr(text, '%')) self->logger(self->environment, instance, status, category, "%s", text);
     else self->logger(self->environment, instance, status, category, text);
 }
-
 
 /* The folders of this FMU, from the path of this library: binaries/linux64/<model>.so. */
 static int locate(char *error, size_t size) {
@@ -207,7 +207,7 @@ static fmi2Status forwarded(Instance *self, fmi2Status status) {
         self->inner_released = 1;
         release_slave(self);
     }
-    if (self->host_exit) give_back(self);  /* the host's Ctrl-C, which pythonfmu took for a failure */
+    give_back(self);  /* the host's Ctrl-C, if pythonfmu took one for a failure */
     return status;
 }
 
@@ -384,7 +384,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     }
     pthread_mutex_unlock(&load_lock);
     if (!self->inner) {
-        if (self->host_exit) give_back(self);
+        give_back(self);
         free(self);
         return NULL;
     }
@@ -423,10 +423,11 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const 
     for (size_t i = 0; i < n; i++) {
         int index = category_index(categories[i]);
         if (index < 0) {
-            char message[MESSAGE_SIZE];
+            char known[256] = "", message[MESSAGE_SIZE];
+            for (int k = 0; k < LOG_CATEGORY_COUNT; k++)
+                strcat(strcat(known, k ? ", " : ""), LOG_CATEGORIES[k]);
             snprintf(message, sizeof message, "%s: fmi2SetDebugLogging: unknown log category \"%.200s\" (the "
-                     "model description's: logStatusWarning, logStatusDiscard, logStatusError, logStatusFatal, "
-                     "logAll)", self->name, categories[i] ? categories[i] : "(null)");
+                     "model description's: %s)", self->name, categories[i] ? categories[i] : "(null)", known);
             log_message(self, fmi2Error, message);
             return settle(self, fmi2Error, self->state);
         }
