@@ -86,6 +86,7 @@ def _outputs(wheel: str) -> tuple[Variable, ...]:
 
 
 OUTPUTS = tuple(v for wheel, _, _ in WHEELS for v in _outputs(wheel))
+_WHEEL_INDEX = {wheel: i for i, (wheel, _, _) in enumerate(WHEELS)}  # line() runs at every evaluation
 # the order TwoTrackRoad.outputs computes them in: per wheel z, v, a and the next two derivatives
 _OUTPUT_NAMES = tuple(name for wheel, _, _ in WHEELS for name in (
     f"{wheel}.z", f"{wheel}.v", f"{wheel}.a", f"der({wheel}.a)", f"der(der({wheel}.a))"))
@@ -237,7 +238,7 @@ class TwoTrackRoad:
         distance ``s`` [m] and its first four derivatives in s (an array not to be written to).
         Every profile but the random one is the same across a track: the lines of one side are one."""
         p, tolerance = self.parameters, self._tolerance
-        index = [w for w, _, _ in WHEELS].index(wheel)
+        index = _WHEEL_INDEX[wheel]
         side = WHEELS[index][1]
         if s < -tolerance or p.profile == "flat":
             return _LEVEL

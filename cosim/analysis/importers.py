@@ -30,6 +30,7 @@ import time
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 from fmpy import read_model_description, simulate_fmu
@@ -147,28 +148,23 @@ def tool_runs(ssp: Path, configuration: str | None = None, stop_time: float = ST
     configuration = configuration or default
 
     def row(way, host, step, run) -> ToolRun:
-        """The row of ``run(stop) -> (values, seconds)``: its error, and its cost per simulated
-        millisecond as a run's time less a short run's (loading and instantiating the FMUs, the
-        same in both, not counted), each the faster of two (the first may warm up)."""
-        (values, seconds), (_, again) = run(stop_time), run(stop_time)
-        seconds = min(seconds, again)
-        short = min(run(SHORT_TIME)[1] for _ in range(2))
+        """The row of ``run(stop) -> (values, seconds)``: its error, and its cost (run_cost) per
+        simulated millisecond."""
+        values, cost = run_cost(run, stop_time)
         reference = fine[::round(step / FINE_STEP)]
         if values.size != reference.size:
             raise RuntimeError(f"{way}: {values.size} communication points where {reference.size} were expected")
         error = float(np.max(np.abs(values - reference))) / peak
-        # a shared machine can make the short run the slower: the whole run's cost then, loading included
-        cost = (seconds - short) / ((stop_time - SHORT_TIME) * 1e3) if seconds > short else seconds / (stop_time * 1e3)
-        return ToolRun(way, host, step, error, cost * 1e6, values)
+        return ToolRun(way, host, step, error, cost * 1e3, values)
 
     with tempfile.TemporaryDirectory(prefix="importers-") as scratch, load_system(ssp) as system:
         scratch = Path(scratch)
         report(f"importers: the master at {FINE_STEP * 1e3:g} ms, {configuration}")
-        fine, _ = _master(system, configuration, stop_time, FINE_STEP, DEFAULT_COUPLING)
+        fine, _ = master_run(system, configuration, stop_time, FINE_STEP, DEFAULT_COUPLING)
         peak = float(np.max(np.abs(fine)))
 
         def master(coupling):
-            return lambda stop: _master(system, configuration, stop, STEP, coupling)
+            return lambda stop: master_run(system, configuration, stop, STEP, coupling)
 
         held, ours = (row(way, f"this master, --coupling {coupling}", STEP, master(coupling))
                       for coupling, way in (("jacobi", "the four FMUs, inputs held (Jacobi)"),
@@ -201,10 +197,27 @@ def grid_fine(fine: np.ndarray) -> np.ndarray:
     return np.arange(fine.size) * FINE_STEP
 
 
-def _master(system: System, configuration: str, stop_time: float, step: float, coupling: str):
+def run_cost(run: Callable[[float], tuple], stop_time: float, whole_runs: int = 2,
+             short_time: float = SHORT_TIME) -> tuple:
+    """``run(stop) -> (values, seconds)``: the first whole run's values, and the cost of its steps
+    in wall seconds per simulated second, the faster of ``whole_runs`` runs to ``stop_time`` (the
+    first may warm up) less the faster of two to ``short_time`` (loading and instantiating the
+    FMUs, the same in both, not counted). A shared machine can make the short run the slower: the
+    whole run's cost then, loading included."""
+    runs = [run(stop_time) for _ in range(whole_runs)]
+    seconds = min(s for _, s in runs)
+    short = min(run(short_time)[1] for _ in range(2))
+    cost = (seconds - short) / (stop_time - short_time) if seconds > short else seconds / stop_time
+    return runs[0][0], cost
+
+
+def master_run(system: System, configuration: str, stop_time: float, step: float, coupling: str,
+               watched: str = WATCHED) -> tuple[np.ndarray, float]:
+    """This master's run of ``configuration``: ``watched`` at each communication point from t = 0,
+    and the run's wall time in seconds."""
     start = time.perf_counter()
     result = simulate(system, configuration, stop_time=stop_time, step_size=step, coupling=coupling)
-    return np.asarray(result[WATCHED], dtype=float), time.perf_counter() - start
+    return np.asarray(result[watched], dtype=float), time.perf_counter() - start
 
 
 def _unpacked(fmu: Path, scratch: Path) -> Path:

@@ -23,14 +23,12 @@ prints the points and draws them.
 from __future__ import annotations
 
 import tempfile
-import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
-from cosim.analysis.importers import run_fmu, system_defaults
+from cosim.analysis.importers import master_run, run_cost, run_fmu, system_defaults
 from cosim.paths import FULL_CAR_SYSTEM_MODEL, SYSTEM_MODEL
 from cosim.runtime.archive import safe_extract
 from cosim.runtime.libcosim import run_ecco
@@ -71,21 +69,6 @@ class Point:
     detail: str = ""  # ECCO: the steps it took (smallest, median, largest)
 
 
-def _timed(run: Callable[[float], object], stop_time: float) -> tuple[object, float]:
-    """``run(stop_time)``'s result and its cost per simulated second: its wall time less a short
-    run's (the faster of two), over the time between."""
-    start = time.perf_counter()
-    result = run(stop_time)
-    whole = time.perf_counter() - start
-    short = []
-    for _ in range(2):
-        start = time.perf_counter()
-        run(SHORT)
-        short.append(time.perf_counter() - start)
-    cost = (whole - min(short)) / (stop_time - SHORT) if whole > min(short) else whole / stop_time
-    return result, cost
-
-
 @dataclass(frozen=True)
 class Study:
     """One vehicle's points."""
@@ -114,23 +97,21 @@ def work_precision(ssp: Path, vehicle: str, stop_time: float = 0.5, report=print
         def error(at: np.ndarray, values: np.ndarray) -> float:
             return float(np.max(np.abs(values - np.interp(at, times, reference)))) / peak
 
-        def master(coupling: str, step: float) -> Callable[[float], object]:
-            return lambda stop: simulate(system, configuration, stop_time=stop, step_size=step,
-                                         coupling=coupling)
-
         for way, coupling, steps in (("held inputs", "jacobi", HELD_STEPS),
                                      ("this master", DEFAULT_COUPLING, MASTER_STEPS)):
             for step in steps:
                 report(f"work-precision, {vehicle}: {way} at {step * 1e3:g} ms")
-                result, cost = _timed(master(coupling, step), stop_time)
+                values, cost = run_cost(lambda stop: master_run(system, configuration, stop, step, coupling,
+                                                                chosen.watched), stop_time, 1, SHORT)
                 points.append(Point(way, f"{step * 1e3:g} ms", 1.0 / step, cost,
-                                    error(np.asarray(result["time"]), np.asarray(result[chosen.watched]))))
+                                    error(np.arange(values.size) * step, values)))
         folder = Path(scratch) / chosen.system_fmu
         safe_extract(system_fmu, folder)
         for inner in MASTER_STEPS:
             report(f"work-precision, {vehicle}: {chosen.system_fmu}.fmu in fmpy, {inner * 1e3:g} ms inner steps")
             start = {"configuration": configuration, "innerStepSize": inner}
-            (values, _), cost = _timed(lambda stop: run_fmu(folder, stop, FMU_STEP, chosen.watched, start), stop_time)
+            values, cost = run_cost(lambda stop: run_fmu(folder, stop, FMU_STEP, chosen.watched, start), stop_time, 1,
+                                    SHORT)
             at = np.arange(values.size) * FMU_STEP
             points.append(Point("the system FMU", f"{inner * 1e3:g} ms inner", 1.0 / inner, cost, error(at, values)))
         for tolerance, smallest in ECCO_SETTINGS:

@@ -70,13 +70,15 @@ def model_description(variables: list[SystemVariable], configurations: list[str]
         "fmiVersion": "2.0", "modelName": kind.model, "guid": f"{{{uuid.uuid4()}}}",
         "description": f"{kind.summary}, coupled inside as the project's master couples them (default taylor2); the "
                        "configuration, the coupling, the inner step and the road are parameters, and so is every "
-                       f"component parameter as instance.variable. {needs} (configurations: {', '.join(configurations)})",
+                       f"component parameter as instance.variable. {needs} (configurations: "
+                       f"{', '.join(configurations)})",
         "author": "active-suspension", "license": "MIT", "version": __version__,
         "generationTool": f"active-suspension {__version__}",
         "generationDateAndTime": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
         "variableNamingConvention": "flat", "numberOfEventIndicators": "0"})
     SubElement(root, "CoSimulation", {
-        "modelIdentifier": kind.model, "needsExecutionTool": "false" if standalone else "true", "canHandleVariableCommunicationStepSize": "true",
+        "modelIdentifier": kind.model, "needsExecutionTool": "false" if standalone else "true",
+        "canHandleVariableCommunicationStepSize": "true",
         "canInterpolateInputs": "true", "maxOutputDerivativeOrder": "2", "canRunAsynchronuously": "false",
         "canBeInstantiatedOnlyOncePerProcess": "false", "canNotUseMemoryManagementFunctions": "true",
         "canGetAndSetFMUstate": "false", "canSerializeFMUstate": "false"})

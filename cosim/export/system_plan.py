@@ -64,8 +64,9 @@ class SystemKind:
     full_car: bool  # carries the configurations whose plant is the FullCar (else SystemStructure.ssd's)
 
     def road_inputs(self) -> list[tuple[str, str]]:
-        """(the system's input, the road output it stands for) for each wheel."""
-        return [(f"road.{wheel}input", f"{wheel}z") for wheel in self.road_wheels]
+        """(the system's input, the road's prefix of its wheel: "" or "fl.") for each wheel; the input
+        stands for the road's ``<prefix>z``, with ``<prefix>v`` and ``<prefix>a``."""
+        return [(f"road.{wheel}input", wheel) for wheel in self.road_wheels]
 
 
 QUARTER_CAR = SystemKind(SYSTEM_MODEL, "thesis-ch4-optimised", ("",),
@@ -98,9 +99,10 @@ def system_variables(system: System, kind: SystemKind = QUARTER_CAR) -> list[Sys
     configurations = carried(system, kind)
     road = system.for_configuration(kind.default).components["road"]
     inputs = [SystemVariable(name, "input", "Real", 0.0, "m",
-                             f"Road elevation under the {output[:-2] or 'wheel'} wheel (road.{output}) when road.source "
+                             f"Road elevation under the {wheel[:-1] or 'wheel'} wheel (road.{wheel}z) when road.source "
                              "= external, with its first two derivatives through fmi2SetRealInputDerivatives (held "
-                             "where none are set)") for name, output in kind.road_inputs() if output in road.variables]
+                             "where none are set)")
+              for name, wheel in kind.road_inputs() if f"{wheel}z" in road.variables]
     own = [
         SystemVariable("configuration", "parameter", "String", kind.default,
                        description="Configuration of the SSP to run: " + ", ".join(configurations)),
@@ -143,7 +145,7 @@ def _start(variable) -> Any:
 
 
 def plan_text(system: System, configuration: str, coupling: str, variables: list[SystemVariable],
-              folders: dict[str, str]) -> str:
+              folders: dict[str, str], kind: SystemKind = QUARTER_CAR) -> str:
     """The plan of ``configuration`` under ``coupling`` (see the module's description); ``folders``:
     the folder of each model's unpacked FMU, relative to the system FMU's resources."""
     variant = system.for_configuration(configuration)
@@ -190,13 +192,12 @@ def plan_text(system: System, configuration: str, coupling: str, variables: list
         slots = [str(int(s)) for s in operation.slots]
         lines.append(f"call {_KIND[operation.kind]} {order.index(operation.instance)} {len(names)} "
                      f"{' '.join(vrs)} {' '.join(orders)} {' '.join(slots)}")
-    inputs = {v.name: reference for reference, v in enumerate(variables) if v.causality == "input"}
-    for name, reference in inputs.items():
-        wheel = name[len("road."):-len("input")]  # "" or "fl."
-        z = f"{wheel}z"
-        road = [slot.get(f"road.{n}", -1) for n in (z, derivative_name(z), derivative_name(z, 2), f"{wheel}v",
-                                                    f"{wheel}a")]
-        lines.append(f"road {reference} " + " ".join(str(s) for s in road))
+    for name, wheel in kind.road_inputs():
+        if name in reference_of:
+            z = f"{wheel}z"
+            road = [slot.get(f"road.{n}", -1) for n in (z, derivative_name(z), derivative_name(z, 2), f"{wheel}v",
+                                                        f"{wheel}a")]
+            lines.append(f"road {reference_of[name]} " + " ".join(str(s) for s in road))
     return "\n".join(lines) + "\n"
 
 
@@ -215,7 +216,7 @@ def plans(system: System, variables: list[SystemVariable], folders: dict[str, st
           kind: SystemKind = QUARTER_CAR) -> dict[str, str]:
     """Every plan, by its name in the FMU (``resources/plans/<configuration>/<coupling>.txt``)."""
     return {f"resources/plans/{configuration}/{coupling}.txt": plan_text(system, configuration, coupling, variables,
-                                                                        folders)
+                                                                        folders, kind)
             for configuration in carried(system, kind) for coupling in COUPLINGS}
 
 

@@ -80,9 +80,10 @@ def run_libcosim(ssp: str | Path, configuration: str, stop_time: float, step_siz
         shutil.rmtree(directory, ignore_errors=True)
 
 
-# ECCO's steps [s]: it starts at STEP and stays within these bounds (EccoParams' defaults, 10 ms
+# ECCO's steps [s]: it starts at ECCO_STEP and stays within these bounds (EccoParams' defaults, 10 ms
 # and 0.1 ms to 0.1 s, are for slower systems: the suspension's wheel hop is at 10 Hz)
 ECCO_STEP, ECCO_MIN_STEP, ECCO_MAX_STEP = 1e-4, 1e-5, 1e-2
+_SERIES = 4_000_000  # samples a time series keeps: past any run of ECCO_MIN_STEP over 30 s
 
 
 @dataclass(frozen=True)
@@ -178,6 +179,3 @@ def run_ecco(system: System, configuration: str, stop_time: float, tolerance: fl
         raise SimulationError(f"ECCO took {_SERIES} steps or more: past what is recorded")
     execution = algorithm = None  # libcosim unloads the FMUs here
     return EccoRun(times, values, int(times.size), seconds)
-
-
-_SERIES = 4_000_000  # samples a time series keeps: past any run of ECCO_MIN_STEP over 30 s
