@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import faulthandler
 import io
 import json
 import os
@@ -10,6 +11,7 @@ import re
 import shutil
 import subprocess
 import sys
+import tempfile
 import venv
 import zipfile
 from importlib import metadata
@@ -26,6 +28,40 @@ SSP = FMUS / "ActiveSuspension.ssp"
 CLI = Path(sys.executable).parent / "suspension"
 
 sys.path.insert(0, str(Path(__file__).parent))  # for tests/reference.py
+
+
+# -- what a crashed test process said ---------------------------------------------------------
+# A test process (an xdist worker) that dies of a signal prints faulthandler's report on its
+# standard error, long before the summary; a CI that keeps the output's tail loses its head,
+# which names the signal and the thread that met it. Each process also writes the report to a
+# file of its own, and the summary repeats any that were written.
+_CRASHES = "SUSPENSION_TEST_CRASH_REPORTS"
+
+
+def pytest_configure(config):
+    if not hasattr(config, "workerinput"):  # the controller (or a run without xdist)
+        os.environ.setdefault(_CRASHES, tempfile.mkdtemp(prefix="suspension-test-crashes-"))
+
+
+@pytest.hookimpl(trylast=True)  # after pytest's own faulthandler plugin, which writes to stderr
+def pytest_sessionstart(session):
+    folder = os.environ.get(_CRASHES)
+    if folder and os.path.isdir(folder):
+        name = getattr(session.config, "workerinput", {}).get("workerid", "main")
+        session.config._crash_report = open(Path(folder) / f"{name}-{os.getpid()}.txt", "w")
+        faulthandler.enable(file=session.config._crash_report, all_threads=True)
+
+
+def pytest_terminal_summary(terminalreporter, config):
+    folder = os.environ.get(_CRASHES)
+    if hasattr(config, "workerinput") or not folder or not os.path.isdir(folder):
+        return
+    for report in sorted(Path(folder).glob("*.txt")):
+        lines = report.read_text(errors="replace").splitlines()
+        if lines:
+            terminalreporter.section(f"a test process crashed ({report.stem}): faulthandler's report, its head")
+            terminalreporter.write_line("\n".join(lines[:30]))
+    shutil.rmtree(folder, ignore_errors=True)
 
 
 def run_cli(*arguments, cwd) -> subprocess.CompletedProcess:
