@@ -104,7 +104,11 @@ def cluster(built, tmp_path_factory):
 
 
 def _cli(*arguments, cwd: Path) -> str:
-    completed = run_cli(*arguments, cwd=cwd)
+    """What ``suspension ARGUMENTS`` printed, run as a user runs it: a process of its own (the
+    study's client), which prints faulthandler's traceback if it dies of a signal, rather than the
+    test process that many modules' runs have used."""
+    completed = subprocess.run([str(CLI), *arguments], cwd=cwd, capture_output=True, text=True, timeout=900,
+                               env={**os.environ, "PYTHONFAULTHANDLER": "1"})
     assert completed.returncode == 0, completed.stderr
     return completed.stdout
 
