@@ -237,6 +237,35 @@ def test_each_standalone_system_fmu_runs_where_there_is_no_python(system, c_host
                            f"{model} {configuration}", ["time", *outputs])
 
 
+@pytest.mark.parametrize("first", ["FeedbackController", "RoadProfile"])
+def test_a_standalone_system_fmu_joins_the_python_another_standalone_fmu_started(system, c_host, standalone,
+                                                                                 tmp_path, first):
+    """One C process, no Python and no C compiler on the machine: a standalone component FMU (a
+    controller, whose runtime carries no numpy, or the road, whose runtime does) is instantiated
+    first and starts the Python it carries; the standalone whole-car system FMU, loaded after it,
+    runs its ten inner FMUs in that Python (its own packages, numpy among them, at the end of the
+    path) and equals the master's default coupling to 1e-12 of each output's peak."""
+    from cosim.export.cross_check import SYSTEM_OUTPUTS
+
+    needs_namespaces()
+    folders, files = every_python()
+    compilers = [Path(p) for p in {shutil.which(n) for n in ("gcc", "cc", "g++", "c++", "clang")} if p]
+    compilers += [p for p in Path("/usr/bin").glob("*-linux-gnu-gcc*")]
+    wrapper = hiding(folders, [*files, *compilers])
+    probe = subprocess.run([*wrapper, "sh", "-c", "gcc --version || cc --version || echo NONE"], capture_output=True,
+                           text=True, env=BARE)
+    assert "NONE" in probe.stdout, probe.stdout + probe.stderr  # no compiler runs there
+    model, configuration = "ActiveSuspensionFullCar", "full-car-thesis-ch4-optimised"
+    outputs = SYSTEM_OUTPUTS[model]
+    plan = [f"fmu first {standalone / f'{first}.fmu'}",
+            *_system_plan(standalone / f"{model}.fmu", configuration, outputs)]
+    done, result = run_host(c_host, plan, tmp_path, BARE, wrapper)
+    assert done.returncode == 0, done.stderr[-3000:]
+    master = simulate(system, configuration, stop_time=1.0, step_size=1e-3)
+    assert_within_peak(result, np.column_stack([master["time"], *(master[n] for n in outputs)]), 1e-12,
+                       f"{first} then {model}", ["time", *outputs])
+
+
 def test_the_standalone_whole_car_in_a_clean_python_is_the_default_one_bit_for_bit(built, clean_python, standalone,
                                                                                    tmp_path):
     """fmpy in a Python that has never seen the project: the standalone whole car joins the host's
