@@ -75,14 +75,17 @@ SYSTEM_IN_FMPY = """
 import sys
 from fmpy import simulate_fmu
 print("stepping", file=sys.stderr, flush=True)
-simulate_fmu(sys.argv[1], stop_time=900.0, step_size=1e-3, output=["plant.body.a"])
+simulate_fmu(sys.argv[1], stop_time=900.0, step_size=1e-3, output=[sys.argv[2]])
 print("RUN-FINISHED", file=sys.stderr)
 """
 
 
-def test_ctrl_c_stops_the_system_fmu_in_fmpy(built, tmp_path):
-    done, latency = interrupted([sys.executable, "-c", SYSTEM_IN_FMPY, str(FMUS / "ActiveSuspensionSystem.fmu")],
-                                tmp_path, "stepping")
+@pytest.mark.parametrize("model", ["ActiveSuspensionSystem", "ActiveSuspensionFullCar"])
+def test_ctrl_c_stops_the_system_fmu_in_fmpy(built, tmp_path, model):
+    from cosim.export.cross_check import SYSTEM_OUTPUTS
+
+    done, latency = interrupted([sys.executable, "-c", SYSTEM_IN_FMPY, str(FMUS / f"{model}.fmu"),
+                                 SYSTEM_OUTPUTS[model][0]], tmp_path, "stepping")
     assert done.returncode != 0 and "KeyboardInterrupt" in done.stderr, done.stderr[-3000:]
     assert "RUN-FINISHED" not in done.stderr
     assert latency < LATE, latency
