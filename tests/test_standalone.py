@@ -22,7 +22,8 @@ import numpy as np
 import pytest
 
 from conftest import (BARE, MODELS, PROJECT_MODULES, REPOSITORY, TOLERANCE, assert_within_peak, configuration_plan,
-                      cross_check_plan, every_python, hiding, jacobi_plan, needs_namespaces, run_host, run_script)
+                      cross_check_plan, every_python, hiding, jacobi_plan, needs_namespaces, references, run_host,
+                      run_script)
 from cosim import simulate
 
 SIZE_LIMIT = 40e6  # bytes: the aim for an FMU that needs only numpy
@@ -311,14 +312,16 @@ from cosim.export.fmus import build_fmu
 from cosim.export.front import compile_front
 from cosim.export.standalone import python_runtime
 staging = Path(tempfile.mkdtemp())
-component = next(c for c in COMPONENTS if c.model == sys.argv[2])
-print(build_fmu(component, Path(sys.argv[1]), compile_front(staging), progress=print, runtime=python_runtime(staging)))
+front, runtime = compile_front(staging), python_runtime(staging)
+for model in sys.argv[2:]:
+    component = next(c for c in COMPONENTS if c.model == model)
+    print(build_fmu(component, Path(sys.argv[1]), front, progress=print, runtime=runtime))
 """
 
 
 @pytest.fixture(scope="module")
 def debian_standalone(tmp_path_factory) -> Path:
-    """The standalone QuarterCar built by Debian's own /usr/bin/python3 (prefix /usr, shorter than
+    """The folder of the standalone QuarterCar and TwoTrackRoad built by Debian's own /usr/bin/python3 (prefix /usr, shorter than
     "$ORIGIN", and a shared libpython under /usr/lib): from a venv of it with the build's packages
     at the build's versions. python3-venv (its ensurepip) is installed with apt-get where the venv
     cannot be made: the test is about the distribution's interpreter, as a Debian user has it."""
@@ -335,11 +338,12 @@ def debian_standalone(tmp_path_factory) -> Path:
     pip_install(root / "bin" / "pip", *(f"{name}=={metadata.version(name)}" for name in
                                         ("numpy", "fmpy", "pythonfmu", "lxml", "scipy", "tqdm")))
     destination = root.parent / "fmus"
-    done = subprocess.run([str(root / "bin" / "python"), "-c", BUILD_ONE, str(destination), "QuarterCar"],
+    done = subprocess.run([str(root / "bin" / "python"), "-c", BUILD_ONE, str(destination), "QuarterCar",
+                           "TwoTrackRoad"],
                           capture_output=True, text=True, timeout=600, cwd=root.parent,
                           env={**BARE, "PYTHONPATH": str(REPOSITORY)})
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-3000:]
-    return destination / "QuarterCar.fmu"
+    return destination
 
 
 def test_a_standalone_fmu_built_by_debians_python_runs_where_there_is_no_python(c_host, debian_standalone, tmp_path):
@@ -348,13 +352,42 @@ def test_a_standalone_fmu_built_by_debians_python_runs_where_there_is_no_python(
     library sets PYTHONHOME; the binaries' search paths name only system folders) and no edit
     changes a file's length."""
     needs_namespaces()
-    with zipfile.ZipFile(debian_standalone) as fmu:
+    fmu_path = debian_standalone / "QuarterCar.fmu"
+    with zipfile.ZipFile(fmu_path) as fmu:
         description = fmu.read("modelDescription.xml").decode()
         runtime = fmu.read("resources/python/runtime.txt").decode()
     assert "version=3.11" in runtime and re.search(r"carries CPython 3\.11\.\d+", description), runtime
     folders, files = every_python()
-    wrapper = hiding([*folders, debian_standalone.parent.parent / "venv"], files)
-    plan, expected, columns = cross_check_plan("QuarterCar", debian_standalone)
+    wrapper = hiding([*folders, debian_standalone.parent / "venv"], files)
+    plan, expected, columns = cross_check_plan("QuarterCar", fmu_path)
     done, result = run_host(c_host, plan, tmp_path, BARE, wrapper)
     assert done.returncode == 0, done.stderr[-3000:]
     assert_within_peak(result, expected, TOLERANCE, "QuarterCar built by Debian's Python", columns)
+
+
+def test_the_whole_cars_road_built_by_debians_python_draws_the_rear_track_as_the_builds(c_host, debian_standalone,
+                                                                                       standalone, tmp_path):
+    """The whole car's road (TwoTrackRoad) built by Debian's Python, run where there is no Python,
+    on its ISO 8608 road with a rear track of its own (1.0 m behind 1.522 m: the rear lines drawn
+    given the front ones), equals the same FMU built by the build's Python and run likewise, to
+    1e-12 of each output's peak; and its rear lines are not those of equal tracks."""
+    needs_namespaces()
+    folders, files = every_python()
+    wrapper = hiding([*folders, debian_standalone.parent / "venv"], files)
+    names = [f"{wheel}.{kind}" for wheel in ("fl", "fr", "rl", "rr") for kind in ("z", "v", "a")]
+
+    def run(fmu: Path, rear: float, name: str):
+        vr = references(fmu)
+        plan = [f"fmu road {fmu}", f"string road {vr['profile']} iso8608", f"real road {vr['track.rear']} {rear!r}",
+                "step 0.001", "stop 2.0", *(f"output road {vr[n]}" for n in names)]
+        (tmp_path / name).mkdir()
+        done, result = run_host(c_host, plan, tmp_path / name, BARE, wrapper)
+        assert done.returncode == 0, (name, done.stderr[-3000:])
+        return result
+
+    debian = run(debian_standalone / "TwoTrackRoad.fmu", 1.0, "debian")
+    build = run(standalone / "TwoTrackRoad.fmu", 1.0, "build")
+    assert_within_peak(debian, build, 1e-12, "TwoTrackRoad built by Debian's Python", ["time", *names])
+    equal_tracks = run(standalone / "TwoTrackRoad.fmu", 1.522, "equal-tracks")
+    rear = [1 + names.index(n) for n in ("rl.z", "rr.z")]
+    assert np.max(np.abs(build[:, rear] - equal_tracks[:, rear])) > 1e-3 * np.max(np.abs(equal_tracks[:, rear]))
