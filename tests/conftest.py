@@ -39,8 +39,8 @@ _CRASHES = "SUSPENSION_TEST_CRASH_REPORTS"
 
 
 def pytest_configure(config):
-    if not hasattr(config, "workerinput"):  # the controller (or a run without xdist)
-        os.environ.setdefault(_CRASHES, tempfile.mkdtemp(prefix="suspension-test-crashes-"))
+    if not hasattr(config, "workerinput") and _CRASHES not in os.environ:  # the controller, or a run without xdist
+        config._crash_reports = os.environ[_CRASHES] = tempfile.mkdtemp(prefix="suspension-test-crashes-")
 
 
 @pytest.hookimpl(trylast=True)  # after pytest's own faulthandler plugin, which writes to stderr
@@ -53,8 +53,8 @@ def pytest_sessionstart(session):
 
 
 def pytest_terminal_summary(terminalreporter, config):
-    folder = os.environ.get(_CRASHES)
-    if hasattr(config, "workerinput") or not folder or not os.path.isdir(folder):
+    folder = getattr(config, "_crash_reports", None)  # only the session that made the folder reads it
+    if not folder or not os.path.isdir(folder):
         return
     for report in sorted(Path(folder).glob("*.txt")):
         lines = report.read_text(errors="replace").splitlines()
