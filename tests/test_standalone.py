@@ -304,7 +304,7 @@ def test_the_standalone_ssp_runs_its_configurations(system, standalone, configur
 
 
 DEBIAN = Path("/usr/bin/python3")
-BUILD_ONE = """
+BUILD_STANDALONE = """
 import sys, tempfile
 from pathlib import Path
 from cosim.export.components import COMPONENTS
@@ -321,10 +321,11 @@ for model in sys.argv[2:]:
 
 @pytest.fixture(scope="module")
 def debian_standalone(tmp_path_factory) -> Path:
-    """The folder of the standalone QuarterCar and TwoTrackRoad built by Debian's own /usr/bin/python3 (prefix /usr, shorter than
-    "$ORIGIN", and a shared libpython under /usr/lib): from a venv of it with the build's packages
-    at the build's versions. python3-venv (its ensurepip) is installed with apt-get where the venv
-    cannot be made: the test is about the distribution's interpreter, as a Debian user has it."""
+    """The folder of the standalone QuarterCar and TwoTrackRoad built by Debian's own
+    /usr/bin/python3 (prefix /usr, shorter than "$ORIGIN", and a shared libpython under /usr/lib):
+    from a venv of it with the build's packages at the build's versions. python3-venv (its
+    ensurepip) is installed with apt-get where the venv cannot be made: the test is about the
+    distribution's interpreter, as a Debian user has it."""
     from importlib import metadata
 
     from conftest import apt_install, pip_install
@@ -338,7 +339,7 @@ def debian_standalone(tmp_path_factory) -> Path:
     pip_install(root / "bin" / "pip", *(f"{name}=={metadata.version(name)}" for name in
                                         ("numpy", "fmpy", "pythonfmu", "lxml", "scipy", "tqdm")))
     destination = root.parent / "fmus"
-    done = subprocess.run([str(root / "bin" / "python"), "-c", BUILD_ONE, str(destination), "QuarterCar",
+    done = subprocess.run([str(root / "bin" / "python"), "-c", BUILD_STANDALONE, str(destination), "QuarterCar",
                            "TwoTrackRoad"],
                           capture_output=True, text=True, timeout=600, cwd=root.parent,
                           env={**BARE, "PYTHONPATH": str(REPOSITORY)})
