@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import ctypes
 import re
+import tempfile
 
 import numpy as np
 import pytest
@@ -171,29 +172,30 @@ def _messages(fmu, logging_on: bool, debug_logging=()) -> tuple[list[tuple[int, 
     callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(libc.calloc)
     callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(libc.free)
     addLoggerProxy(ctypes.byref(callbacks))
-    slave = FMU2Slave(guid=description.guid, unzipDirectory=extract(str(fmu)),
-                      modelIdentifier=description.coSimulation.modelIdentifier, instanceName="chatty")
-    slave.instantiate(loggingOn=logging_on, callbacks=callbacks)
-    statuses = []
-    for on, names in debug_logging:
-        array = (ctypes.c_char_p * max(len(names), 1))(*[n.encode() for n in names])
-        try:
-            statuses.append(slave.fmi2SetDebugLogging(slave.component, on, len(names), array))
-        except FMICallException as error:
-            statuses.append(error.status)
-    if any(statuses):  # after fmi2Error only fmi2Reset and fmi2FreeInstance are left
+    with tempfile.TemporaryDirectory(prefix="chatty-") as unpacked:  # the FMU unpacked, and removed after
+        slave = FMU2Slave(guid=description.guid, unzipDirectory=extract(str(fmu), unpacked),
+                          modelIdentifier=description.coSimulation.modelIdentifier, instanceName="chatty")
+        slave.instantiate(loggingOn=logging_on, callbacks=callbacks)
+        statuses = []
+        for on, names in debug_logging:
+            array = (ctypes.c_char_p * max(len(names), 1))(*[n.encode() for n in names])
+            try:
+                statuses.append(slave.fmi2SetDebugLogging(slave.component, on, len(names), array))
+            except FMICallException as error:
+                statuses.append(error.status)
+        if any(statuses):  # after fmi2Error only fmi2Reset and fmi2FreeInstance are left
+            slave.freeInstance()
+            return seen, statuses
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.setString([refs["fault.kind"]], ["chatty"])
+        slave.setReal([refs["fault.time"]], [0.0])
+        slave.exitInitializationMode()
+        slave.doStep(0.0, 1e-3)
+        slave.doStep(1e-3, 1e-3)
+        slave.terminate()
         slave.freeInstance()
         return seen, statuses
-    slave.setupExperiment(startTime=0.0)
-    slave.enterInitializationMode()
-    slave.setString([refs["fault.kind"]], ["chatty"])
-    slave.setReal([refs["fault.time"]], [0.0])
-    slave.exitInitializationMode()
-    slave.doStep(0.0, 1e-3)
-    slave.doStep(1e-3, 1e-3)
-    slave.terminate()
-    slave.freeInstance()
-    return seen, statuses
 
 
 def _kinds(seen: list[tuple[int, str]]) -> list[str]:

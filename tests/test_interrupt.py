@@ -72,10 +72,11 @@ def test_ctrl_c_stops_a_sweep_on_a_local_cluster_and_says_what_had_finished(buil
 
 
 SYSTEM_IN_FMPY = """
-import sys
-from fmpy import simulate_fmu
+import os, sys
+from fmpy import extract, simulate_fmu
+unpacked = extract(sys.argv[1], os.path.abspath("unpacked"))  # in the test's folder: fmpy's would outlive Ctrl-C
 print("stepping", file=sys.stderr, flush=True)
-simulate_fmu(sys.argv[1], stop_time=900.0, step_size=1e-3, output=[sys.argv[2]])
+simulate_fmu(unpacked, stop_time=900.0, step_size=1e-3, output=[sys.argv[2]])
 print("RUN-FINISHED", file=sys.stderr)
 """
 
@@ -133,14 +134,14 @@ def test_a_keyboard_interrupt_reaches_a_host_that_ignores_sigint(faulty_ssp, tmp
 # not look for an exception left set, so the front has the host's Python raise it as its next
 # bytecode runs (Py_AddPendingCall)
 FMPY_IGNORING_SIGINT = """
-import signal, sys
+import os, signal, sys
 signal.signal(signal.SIGINT, signal.SIG_IGN)
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 fmu, kind = sys.argv[1], sys.argv[2]
 description = read_model_description(fmu)
 refs = {v.name: v.valueReference for v in description.modelVariables}
-slave = FMU2Slave(guid=description.guid, unzipDirectory=extract(fmu), modelIdentifier=
+slave = FMU2Slave(guid=description.guid, unzipDirectory=extract(fmu, os.path.abspath("unpacked")), modelIdentifier=
                   description.coSimulation.modelIdentifier, instanceName="controller")
 slave.instantiate()
 slave.setupExperiment(startTime=0.0)
