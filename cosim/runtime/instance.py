@@ -11,6 +11,7 @@ import ctypes
 import itertools
 import shutil
 import tempfile
+import threading
 from ctypes import byref
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -45,6 +46,12 @@ class FmuFailure(SuspensionError, RuntimeError):
 # environment than its own is routed by the instance name it reports, among the live instances.
 _ROUTES: dict[int, "FmuInstance"] = {}
 _NUMBERS = itertools.count(1)
+# pythonfmu 0.7's finalizePythonInterpreter resets its library's Python state without a lock, while
+# its fmi2Instantiate makes that state anew under its own: the two in two threads at once (two runs
+# of one system, a Dask worker's threads) race on one shared_ptr and corrupt the heap (a test
+# process died of it in fmi2GetReal, later). Instantiating and freeing take this lock in turn;
+# reentrant, since a pool collected mid-instantiation frees its instances in the same thread.
+_LIFECYCLE = threading.RLock()
 
 
 def _is_reason(status: int, text: str) -> bool:
@@ -121,11 +128,13 @@ class FmuInstance:
         self._fatal = False
         self._library = None  # the FMU's library as ctypes.PyDLL, for the per-step calls
         try:
-            self._fmu = self._call("loading the FMU", FMU2Slave, guid=component.model_description.guid,
-                                   unzipDirectory=str(self._unzipped()),
-                                   modelIdentifier=component.model_description.coSimulation.modelIdentifier,
-                                   instanceName=component.name)
-            self._call("fmi2Instantiate", self._fmu.instantiate, callbacks=self._callbacks, loggingOn=True)
+            unzipped = self._unzipped()
+            with _LIFECYCLE:
+                self._fmu = self._call("loading the FMU", FMU2Slave, guid=component.model_description.guid,
+                                       unzipDirectory=str(unzipped),
+                                       modelIdentifier=component.model_description.coSimulation.modelIdentifier,
+                                       instanceName=component.name)
+                self._call("fmi2Instantiate", self._fmu.instantiate, callbacks=self._callbacks, loggingOn=True)
         except BaseException:
             _ROUTES.pop(self._environment, None)
             raise
@@ -332,20 +341,21 @@ class FmuInstance:
         if not self._alive:
             return
         self._alive = False
-        try:
-            release_library_state(self._fmu)
-        except Exception:  # freeing is best effort once the run has failed
-            pass
-        if self._fatal:
-            _ROUTES.pop(self._environment, None)
-            return
-        try:
-            if self._usable:
-                self._fmu.terminate()
-        except Exception:  # terminating a broken FMU must not mask the original error
-            pass
-        try:
-            self._fmu.freeInstance()
-        except Exception:  # idem
-            pass
+        with _LIFECYCLE:  # not beside another thread's fmi2Instantiate (see _LIFECYCLE)
+            try:
+                release_library_state(self._fmu)
+            except Exception:  # freeing is best effort once the run has failed
+                pass
+            if self._fatal:
+                _ROUTES.pop(self._environment, None)
+                return
+            try:
+                if self._usable:
+                    self._fmu.terminate()
+            except Exception:  # terminating a broken FMU must not mask the original error
+                pass
+            try:
+                self._fmu.freeInstance()
+            except Exception:  # idem
+                pass
         _ROUTES.pop(self._environment, None)
