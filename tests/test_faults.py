@@ -223,3 +223,50 @@ def test_the_front_filters_the_models_log_as_the_host_asks(faulty_fmu):
     assert statuses == [3]  # fmi2Error
     assert any('unknown log category "logStatusWarnings"' in text and "logStatusWarning," in text
                for _, text in seen), seen
+
+
+_KEPT_AFTER_FMPY = """
+import gc, sys
+from fmpy import simulate_fmu
+from cosim import load_system, simulate
+from cosim.errors import SuspensionError
+ssp, road = sys.argv[1:3]
+with load_system(ssp) as system:
+    simulate(system, "thesis-ch4-initial", stop_time=0.01)  # its FMUs are kept for the next run
+    simulate_fmu(road, stop_time=0.01, step_size=1e-3, logger=lambda *message: None)  # fmpy's logger, then gone
+    gc.collect()
+    for overrides in ({"plant.body.mass": -5.0}, {"road.profile": "csv", "road.file": "100%-missing.csv"}):
+        try:
+            simulate(system, "thesis-ch4-initial", overrides, stop_time=0.01)
+        except SuspensionError as error:
+            print(error)
+"""
+
+
+@pytest.mark.parametrize("engine", ["compiled", "none"])
+def test_kept_fmus_log_their_errors_after_fmpy_ran_another_fmu_in_the_process(built, tmp_path, engine):
+    """fmpy's logger proxy keeps one logger for the whole process: that of the FMU fmpy instantiated
+    last. One fmpy.simulate_fmu between two runs of a system left it pointing at a logger gone with
+    that FMU, and the kept FMUs of the next run logged their error through it: the process died of a
+    segmentation fault in fmi2GetReal (the test process that ran two runs in threads died so, in a
+    suite run), or the message was lost. Both runs' errors now arrive whole, the '%' in one too,
+    with the engine's formatting logger, and without the engine (no compiler, an empty cache) with
+    fmpy's proxy pointed back at the master at every reset. In a child process: a crash fails this
+    test only."""
+    import os
+    import subprocess
+    import sys
+
+    from conftest import FMUS
+
+    environment = dict(os.environ)
+    if engine == "none":
+        environment.update(CC=str(tmp_path / "no-compiler"), XDG_CACHE_HOME=str(tmp_path / "empty-cache"))
+    done = subprocess.run([sys.executable, "-c", _KEPT_AFTER_FMPY, str(SSP), str(FMUS / "RoadProfile.fmu")],
+                          capture_output=True, text=True, timeout=300, cwd=tmp_path, env=environment)
+    assert done.returncode == 0, f"exit status {done.returncode}:\n{done.stderr[-3000:]}"
+    lines = done.stdout.splitlines()
+    assert len(lines) == 2, done.stdout
+    assert lines[0].startswith("plant.body.mass = -5.0: expected a finite number in (0, inf) kg"), lines[0]
+    assert lines[1].startswith("road.file = '100%-missing.csv': expected a CSV file"), lines[1]
+    assert ("no C compiler" in done.stderr) == (engine == "none"), done.stderr

@@ -58,7 +58,7 @@ from cosim.errors import ConfigurationError
 from cosim.files import atomic_output
 from cosim.paths import SSP_NAME, built_folder, ssp_sources
 from cosim.runtime.configurations import COMPONENT_CHOICES, component_choices
-from cosim.runtime.engine import HEADER, SOURCE as ENGINE_SOURCE, compiled as compiled_engine
+from cosim.runtime.engine import HEADER, LOGGER_SOURCE, SOURCE as ENGINE_SOURCE, compiled as compiled_engine
 from cosim.runtime.system import BUILT_GUID
 from fmu_runtime import __version__
 from fmu_runtime.declarations import DERIVATIVE_ORDER, INPUT, derivative_name
@@ -66,7 +66,7 @@ from fmu_runtime.declarations import DERIVATIVE_ORDER, INPUT, derivative_name
 # pythonfmu's modules that run inside an FMU.
 PYTHONFMU_RUNTIME = ("_version", "default_experiment", "enums", "fmi2slave", "logmsg", "osutil", "variables")
 FIXED_INPUTS = (*FRONT_SOURCES, *FRONT_HEADERS, INTERPRETER_QUERY, EXPORT_SOURCE, *SYSTEM_SOURCES, ENGINE_SOURCE,
-                HEADER)  # read by every build, besides the sources
+                HEADER, LOGGER_SOURCE)  # read by every build, besides the sources
 MODEL_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True, "canInterpolateInputs": True}
 
 

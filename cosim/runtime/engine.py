@@ -8,8 +8,9 @@ its status and what the FMU logged; or a non-finite value at a communication poi
 engine runs the very calls of the propagation schedule in the same order on the same rows, so
 its results equal the Python loop's bit for bit (tests/test_engine.py).
 
-The library is compiled (cosim.runtime.compiler) into the user's cache folder
-(``$XDG_CACHE_HOME`` or ``~/.cache``, ``active-suspension/``), under a name of the source's digest,
+The same library carries the logger the master gives the FMUs (``host_logger.c``, see
+cosim.runtime.instance). The library is compiled (cosim.runtime.compiler) into the user's cache
+folder (``$XDG_CACHE_HOME`` or ``~/.cache``, ``active-suspension/``), under a name of the source's digest,
 the machine and the compiler, once: ``suspension build`` (``make``) compiles it with the FMUs, so
 that a run needs no compiler. An engine of this source and machine built by another compiler is
 taken as it is. Where there is none and no compiler either, :func:`library` is None and the master
@@ -36,6 +37,7 @@ from cosim.runtime.schedule import GET, GET_DERIVATIVES, SET, SET_DERIVATIVES, O
 
 SOURCE = Path(__file__).with_name("engine.c")
 HEADER = SOURCE.with_suffix(".h")
+LOGGER_SOURCE = SOURCE.with_name("host_logger.c")  # the FMUs' logger, in the same library (see its file)
 CHUNK = 1000  # steps per call into the engine: about 0.1 s, for progress and Ctrl-C
 _KINDS = {GET: 0, SET: 1, GET_DERIVATIVES: 2, SET_DERIVATIVES: 3}
 _FUNCTIONS = {GET: "fmi2GetReal", SET: "fmi2SetReal", GET_DERIVATIVES: "fmi2GetRealOutputDerivatives",
@@ -76,7 +78,8 @@ def compiled(build: bool = True) -> Path | None:
     Raises:
         ConfigurationError: if the source does not compile.
     """
-    digest = hashlib.sha256(SOURCE.read_bytes() + HEADER.read_bytes() + " ".join(FLAGS).encode()).hexdigest()[:16]
+    digest = hashlib.sha256(SOURCE.read_bytes() + HEADER.read_bytes() + LOGGER_SOURCE.read_bytes()
+                            + " ".join(FLAGS).encode()).hexdigest()[:16]
     folder = _cache_folder()
     target = folder / f"engine-{digest}-{machine_tag()}-{Path(compiler()).name}.so"
     if target.is_file():
@@ -90,7 +93,8 @@ def compiled(build: bool = True) -> Path | None:
     handle, partial = tempfile.mkstemp(dir=folder, prefix=".engine-", suffix=".so")
     os.close(handle)
     try:
-        compile_library([SOURCE], Path(partial), "the master's step engine", flags=[EXPORT], libraries=["m"])
+        compile_library([SOURCE, LOGGER_SOURCE], Path(partial), "the master's step engine", flags=[EXPORT],
+                        libraries=["m"])
         os.replace(partial, target)
     finally:
         if os.path.exists(partial):
@@ -117,6 +121,18 @@ def library() -> ctypes.PyDLL | None:
                            c_long, c_long, c_double, c_double, POINTER(_Stop)]
     engine.run.restype = c_int
     return engine
+
+
+def logger_address(router) -> int | None:
+    """The address of the library's ``log_message`` (host_logger.c), which formats an FMU's message
+    and passes its text to ``router``, a ctypes logger that lives as long as the process (the
+    library keeps no other); None where there is no library."""
+    engine = library()
+    if engine is None:
+        return None
+    engine.set_logger.argtypes, engine.set_logger.restype = [c_void_p], None
+    engine.set_logger(ctypes.cast(router, c_void_p))
+    return ctypes.cast(engine.log_message, c_void_p).value
 
 
 def _array(kind, values):

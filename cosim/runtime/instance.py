@@ -3,11 +3,18 @@
 Every FMI call that fails raises :class:`FmuFailure`, whose message carries the
 instance, the FMI function, the status and what the FMU logged about it. An instance
 that returned fmi2Error or fmi2Fatal is not called again, except to be freed.
+
+Every instance logs through one logger of the master's own, which formats FMI's printf-style
+messages in C (cosim/runtime/host_logger.c, in the engine's library), not through fmpy's
+formatting proxy: that keeps one logger for the whole process, whichever fmpy instantiated last,
+and calls it after it is gone. Without the engine's library, fmpy's proxy is pointed back at the
+master whenever an instance is made or reset.
 """
 
 from __future__ import annotations
 
 import ctypes
+import functools
 import itertools
 import shutil
 import tempfile
@@ -47,10 +54,10 @@ class FmuFailure(SuspensionError, RuntimeError):
 _ROUTES: dict[int, "FmuInstance"] = {}
 _NUMBERS = itertools.count(1)
 # pythonfmu 0.7's finalizePythonInterpreter resets its library's Python state without a lock, while
-# its fmi2Instantiate makes that state anew under its own: the two in two threads at once (two runs
-# of one system, a Dask worker's threads) race on one shared_ptr and corrupt the heap (a test
-# process died of it in fmi2GetReal, later). Instantiating and freeing take this lock in turn;
-# reentrant, since a pool collected mid-instantiation frees its instances in the same thread.
+# its fmi2Instantiate makes that state anew under its own (read in its source): the two in two
+# threads at once (two runs of one system, a Dask worker's threads) would race on one shared_ptr.
+# Instantiating and freeing take this lock in turn; reentrant, since a pool collected
+# mid-instantiation frees its instances in the same thread.
 _LIFECYCLE = threading.RLock()
 
 
@@ -73,21 +80,41 @@ def _route_log_message(environment, instance, status, category, message):
         target.errors.value += 1
 
 
-_LOGGER = fmi2CallbackLoggerTYPE(_route_log_message)  # one function for all: fmpy's proxy keeps one
+_ROUTER = fmi2CallbackLoggerTYPE(_route_log_message)  # the one router of every instance's messages
 _ALLOCATE = fmi2CallbackAllocateMemoryTYPE(calloc)
 _FREE = fmi2CallbackFreeMemoryTYPE(free)
 
 
+@functools.cache
+def _formatting_logger() -> fmi2CallbackLoggerTYPE | None:
+    """The logger the FMUs get: the engine library's (cosim/runtime/host_logger.c), which formats each
+    message (FMI's logger is variadic) and hands the text to _ROUTER; None without that library."""
+    from cosim.runtime.engine import logger_address  # the engine's module imports this one
+
+    address = logger_address(_ROUTER)
+    return None if address is None else fmi2CallbackLoggerTYPE(address)
+
+
+def _arm_fmpy_proxy() -> None:
+    """Without the engine library, fmpy's formatting proxy, pointed at _ROUTER. That proxy keeps one
+    logger for the whole process, that of whatever fmpy instantiated last, and calls it after it is
+    gone: pointed back here whenever an instance is made or reset, before it can log."""
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = _ROUTER
+    addLoggerProxy(byref(callbacks))
+
+
 def _make_callbacks(environment: int) -> fmi2CallbackFunctions:
     callbacks = fmi2CallbackFunctions()
-    callbacks.logger = _LOGGER
+    logger = _formatting_logger()
+    if logger is None:  # fmpy's proxy, pointed at _ROUTER
+        callbacks.logger = _ROUTER
+        addLoggerProxy(byref(callbacks))
+    else:
+        callbacks.logger = logger
     callbacks.allocateMemory = _ALLOCATE
     callbacks.freeMemory = _FREE
     callbacks.componentEnvironment = environment
-    try:
-        addLoggerProxy(byref(callbacks))
-    except ImportError:  # without fmpy's proxy, printf-style messages arrive unformatted
-        pass
     return callbacks
 
 
@@ -143,6 +170,8 @@ class FmuInstance:
     def reset(self) -> None:
         """Return to the instantiated state (fmi2Reset): default parameters, as new."""
         self.messages.clear()
+        if _formatting_logger() is None:
+            _arm_fmpy_proxy()
         self._call("fmi2Reset", self._fmu.reset)
 
     def _unzipped(self):

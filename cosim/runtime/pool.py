@@ -10,6 +10,7 @@ the system is collected (while the interpreter is still healthy, see
 
 from __future__ import annotations
 
+import threading
 import weakref
 
 from cosim.runtime.instance import FmuFailure, FmuInstance
@@ -23,29 +24,35 @@ class InstancePool:
 
     def __init__(self):
         self._kept: dict[str, list[FmuInstance]] = {}
+        self._lock = threading.Lock()  # runs in several threads take and give back at once
         self.notices: set[str] = set()
 
     def acquire(self, component: Component) -> FmuInstance:
         """An instance of ``component``: a kept one, reset, or a new one."""
-        kept = self._kept.get(component.name, [])
-        while kept:
-            instance = kept.pop()
+        while True:
+            with self._lock:
+                kept = self._kept.get(component.name)
+                instance = kept.pop() if kept else None
+            if instance is None:
+                return FmuInstance(component)
             try:
                 instance.reset()
                 return instance
             except FmuFailure:
                 instance.free()
-        return FmuInstance(component)
 
     def release(self, instance: FmuInstance) -> None:
         """Keep ``instance`` for the next run."""
-        self._kept.setdefault(instance.name, []).append(instance)
+        with self._lock:
+            self._kept.setdefault(instance.name, []).append(instance)
 
     def close(self) -> None:
         """Free every kept instance."""
-        for instances in self._kept.values():
-            while instances:
-                instances.pop().free()
+        with self._lock:
+            instances = [instance for kept in self._kept.values() for instance in kept]
+            self._kept.clear()
+        for instance in instances:
+            instance.free()
 
 
 def pool_of(system: System) -> InstancePool:
