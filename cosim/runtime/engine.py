@@ -31,8 +31,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from cosim.errors import SuspensionError
 from cosim.runtime.compiler import FLAGS, compile_library, compiler, have_compiler, machine_tag
-from cosim.runtime.instance import FmuFailure
 from cosim.runtime.schedule import GET, GET_DERIVATIVES, SET, SET_DERIVATIVES, Operation, base_name, derivative_order
 
 SOURCE = Path(__file__).with_name("engine.c")
@@ -208,6 +208,6 @@ def raise_failure(prepared: Prepared, stop: _Stop, marks: list[int], time: float
     status = stop.status if stop.status > 1 else None
     try:
         instance.fail_after(function, status, marks[stop.fmu], f"{time:.6g} s" if stop.call < 0 else "")
-    except FmuFailure as failure:
+    except SuspensionError as failure:  # its FmuFailure (cosim.runtime.instance imports this module)
         failure.completed = stop.step  # rows 0..step are whole: the step from t_step or the point after failed
         raise

@@ -32,6 +32,7 @@ from fmpy.logging import addLoggerProxy
 
 from cosim.errors import SuspensionError
 from cosim.runtime.archive import safe_extract
+from cosim.runtime.engine import logger_address
 
 _STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
 
@@ -89,8 +90,6 @@ _FREE = fmi2CallbackFreeMemoryTYPE(free)
 def _formatting_logger() -> fmi2CallbackLoggerTYPE | None:
     """The logger the FMUs get: the engine library's (cosim/runtime/host_logger.c), which formats each
     message (FMI's logger is variadic) and hands the text to _ROUTER; None without that library."""
-    from cosim.runtime.engine import logger_address  # the engine's module imports this one
-
     address = logger_address(_ROUTER)
     return None if address is None else fmi2CallbackLoggerTYPE(address)
 
