@@ -10,13 +10,16 @@ FILE.incomplete.csv, never FILE.csv, and exits with status 2.
 from __future__ import annotations
 
 import ctypes
+import os
 import re
+import subprocess
+import sys
 import tempfile
 
 import numpy as np
 import pytest
 
-from conftest import SSP, run_cli, with_controller
+from conftest import FMUS, SSP, run_cli, with_controller
 from cosim import load_system, simulate
 from cosim.errors import SimulationError
 from cosim.runtime.instance import FmuInstance
@@ -253,12 +256,6 @@ def test_kept_fmus_log_their_errors_after_fmpy_ran_another_fmu_in_the_process(bu
     with the engine's formatting logger, and without the engine (no compiler, an empty cache) with
     fmpy's proxy pointed back at the master at every reset. In a child process: a crash fails this
     test only."""
-    import os
-    import subprocess
-    import sys
-
-    from conftest import FMUS
-
     environment = dict(os.environ)
     if engine == "none":
         environment.update(CC=str(tmp_path / "no-compiler"), XDG_CACHE_HOME=str(tmp_path / "empty-cache"))
