@@ -10,9 +10,9 @@ its results equal the Python loop's bit for bit (tests/test_engine.py).
 
 The same library carries the logger the master gives the FMUs (``host_logger.c``, see
 cosim.runtime.instance). The library is compiled (cosim.runtime.compiler) into the user's cache
-folder (``$XDG_CACHE_HOME`` or ``~/.cache``, ``active-suspension/``), under a name of the source's digest,
-the machine and the compiler, once: ``suspension build`` (``make``) compiles it with the FMUs, so
-that a run needs no compiler. An engine of this source and machine built by another compiler is
+folder (``$XDG_CACHE_HOME`` or ``~/.cache``, ``active-suspension/``), under a name of the sources'
+digest, the machine and the compiler, once: ``suspension build`` (``make``) compiles it with the
+FMUs, so that a run needs no compiler. An engine of this source and machine built by another compiler is
 taken as it is. Where there is none and no compiler either, :func:`library` is None and the master
 steps in Python (its results the same, bit for bit; slower), and says so once.
 """
