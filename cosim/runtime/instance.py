@@ -94,11 +94,11 @@ def _formatting_logger() -> fmi2CallbackLoggerTYPE | None:
     return None if address is None else fmi2CallbackLoggerTYPE(address)
 
 
-def _arm_fmpy_proxy() -> None:
-    """Without the engine library, fmpy's formatting proxy, pointed at _ROUTER. That proxy keeps one
-    logger for the whole process, that of whatever fmpy instantiated last, and calls it after it is
-    gone: pointed back here whenever an instance is made or reset, before it can log."""
-    callbacks = fmi2CallbackFunctions()
+def _arm_fmpy_proxy(callbacks: fmi2CallbackFunctions) -> None:
+    """Without the engine library, fmpy's formatting proxy as the logger of ``callbacks``, pointed at
+    _ROUTER. That proxy keeps one logger for the whole process, that of whatever fmpy instantiated
+    last, and calls it after it is gone: pointed back here whenever an instance is made or reset,
+    before it can log."""
     callbacks.logger = _ROUTER
     addLoggerProxy(byref(callbacks))
 
@@ -106,9 +106,8 @@ def _arm_fmpy_proxy() -> None:
 def _make_callbacks(environment: int) -> fmi2CallbackFunctions:
     callbacks = fmi2CallbackFunctions()
     logger = _formatting_logger()
-    if logger is None:  # fmpy's proxy, pointed at _ROUTER
-        callbacks.logger = _ROUTER
-        addLoggerProxy(byref(callbacks))
+    if logger is None:
+        _arm_fmpy_proxy(callbacks)
     else:
         callbacks.logger = logger
     callbacks.allocateMemory = _ALLOCATE
@@ -170,7 +169,7 @@ class FmuInstance:
         """Return to the instantiated state (fmi2Reset): default parameters, as new."""
         self.messages.clear()
         if _formatting_logger() is None:
-            _arm_fmpy_proxy()
+            _arm_fmpy_proxy(fmi2CallbackFunctions())
         self._call("fmi2Reset", self._fmu.reset)
 
     def _unzipped(self):
