@@ -201,6 +201,15 @@ def hiding(folders=(), files=()) -> list[str]:
     return ["unshare", "-m", "sh", "-c", " && ".join([*mounts, 'exec "$@"']), "hiding"]
 
 
+def c_compilers() -> list[Path]:
+    """The C and C++ compilers of this machine (gcc and its cross-named and versioned files, cc,
+    c89, c99, g++, c++, clang), for ``hiding``'s files: a machine without a compiler."""
+    found = {shutil.which(name) for name in ("gcc", "cc", "c89", "c99", "g++", "c++", "clang")} - {None}
+    found |= {str(path) for pattern in ("gcc*", "*-linux-gnu-gcc*", "c89*", "c99*")
+              for path in Path("/usr/bin").glob(pattern)}
+    return sorted(map(Path, found))
+
+
 def the_build() -> list[Path]:
     """The folders of the build's interpreter, to hide for "another machine": the project's venv,
     and its base interpreter's prefix unless that is a distribution's (``/usr``: the system the

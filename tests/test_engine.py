@@ -82,13 +82,11 @@ def test_simulate_runs_on_a_machine_without_a_compiler(built, tmp_path):
     numbers to the last digit."""
     import os
     import subprocess
-    from glob import glob
 
-    from conftest import CLI, SSP, hiding, needs_namespaces
+    from conftest import CLI, SSP, c_compilers, hiding, needs_namespaces
 
     needs_namespaces()
-    compilers = [path for pattern in ("/usr/bin/gcc*", "/usr/bin/cc", "/usr/bin/x86_64-linux-gnu-gcc*",
-                                      "/usr/bin/c89*", "/usr/bin/c99*") for path in glob(pattern)]
+    compilers = c_compilers()
     environment = {key: value for key, value in os.environ.items() if key != "CC"}
     runs = {}
     for label, cache in (("compiled", None), ("python", tmp_path / "empty-cache")):

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import itertools
 import re
-import shutil
 import subprocess
 import sys
 import zipfile
@@ -21,9 +20,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import (BARE, MODELS, PROJECT_MODULES, REPOSITORY, TOLERANCE, assert_within_peak, configuration_plan,
-                      cross_check_plan, every_python, hiding, jacobi_plan, needs_namespaces, references, run_host,
-                      run_script)
+from conftest import (BARE, MODELS, PROJECT_MODULES, REPOSITORY, TOLERANCE, assert_within_peak, c_compilers,
+                      configuration_plan, cross_check_plan, every_python, hiding, jacobi_plan, needs_namespaces,
+                      references, run_host, run_script)
 from cosim import simulate
 
 SIZE_LIMIT = 40e6  # bytes: the aim for an FMU that needs only numpy
@@ -250,9 +249,7 @@ def test_a_standalone_system_fmu_joins_the_python_another_standalone_fmu_started
 
     needs_namespaces()
     folders, files = every_python()
-    compilers = [Path(p) for p in {shutil.which(n) for n in ("gcc", "cc", "g++", "c++", "clang")} if p]
-    compilers += [p for p in Path("/usr/bin").glob("*-linux-gnu-gcc*")]
-    wrapper = hiding(folders, [*files, *compilers])
+    wrapper = hiding(folders, [*files, *c_compilers()])
     probe = subprocess.run([*wrapper, "sh", "-c", "gcc --version || cc --version || echo NONE"], capture_output=True,
                            text=True, env=BARE)
     assert "NONE" in probe.stdout, probe.stdout + probe.stderr  # no compiler runs there
