@@ -179,6 +179,20 @@ class LinearActuator:
             force, elapsed = limit, elapsed + max(crossing, 1e-15)
         self.force = min(max(force, p.force_min), p.force_max)
 
+    def affine_mode(self) -> int | None:
+        """0 while the outputs are affine in the force and the inputs (one gain for both current
+        signs, the force strictly inside its limits, so resting on none), else None."""
+        p = self.parameters
+        return 0 if not self._asymmetric and p.force_min < self.force < p.force_max else None
+
+    def free_outputs(self, force: float, current: float, stroke_velocity: float, current_rates: tuple[float, float],
+                     velocity_rates: tuple[float, float]) -> dict[str, float]:
+        """:meth:`outputs` of a force that rests on no limit, with the one gain (``affine_mode`` 0), for ``force``."""
+        p = self.parameters
+        gain = p.gain_for(1.0)
+        return self._free(force, -p.damping * stroke_velocity + gain * current,
+                          -p.damping * velocity_rates[0] + gain * current_rates[0])
+
     def values(self) -> dict[str, float]:
         """The force alone, for a master that reads no derivative outputs."""
         return {"force": self.force}
@@ -188,14 +202,19 @@ class LinearActuator:
                 velocity_rates: tuple[float, float] = (0.0, 0.0)) -> dict[str, float]:
         """The force [N], a state with no direct feed-through, and its first two derivatives
         for the given inputs."""
-        p, tau = self.parameters, self.parameters.time_constant
+        p = self.parameters
         gain = p.gain_for(current if current != 0.0 else current_rates[0])
         target = -p.damping * stroke_velocity + gain * current
         target_rate = -p.damping * velocity_rates[0] + gain * current_rates[0]
         if _resting_limit(self.force, (target, target_rate, 0.0), p.force_min, p.force_max) is not None:
             return {"force": self.force, "der(force)": 0.0, "der(der(force))": 0.0}
-        rate = (target - self.force) / tau
-        return {"force": self.force, "der(force)": rate, "der(der(force))": (target_rate - rate) / tau}
+        return self._free(self.force, target, target_rate)
+
+    def _free(self, force: float, target: float, target_rate: float) -> dict[str, float]:
+        """The outputs of ``force`` resting on no limit, for the target u and its rate."""
+        tau = self.parameters.time_constant
+        rate = (target - force) / tau
+        return {"force": force, "der(force)": rate, "der(der(force))": (target_rate - rate) / tau}
 
 
 def _resting_limit(force: float, target: tuple, force_min: float, force_max: float) -> float | None:

@@ -13,3 +13,15 @@ class LinearActuatorFmu(ActuatorFmu):
 
     def create_model(self, parameters):
         return LinearActuator(parameters)
+
+    def output_mode(self):
+        return self.model.affine_mode()
+
+    def output_state(self):
+        return (self.model.force,)
+
+    def outputs_at(self, state, inputs):
+        v = inputs
+        return self.model.free_outputs(state[0], v["current"], v["stroke.velocity"],
+                                       (v["der(current)"], v["der(der(current))"]),
+                                       (v["der(stroke.velocity)"], v["der(der(stroke.velocity))"]))

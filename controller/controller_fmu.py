@@ -25,6 +25,9 @@ class ControllerFmu(DeclaredSlave):
     def advance(self, time, step_size):
         pass  # a static law: nothing to integrate
 
+    def output_mode(self):  # a linear law (sensor_gains) is affine, with no state
+        return None if self.model.sensor_gains() is None else 0
+
     def evaluate_outputs(self):
         return {"current": self.model.current(*_SENSOR_VALUES(self.input_values))}
 

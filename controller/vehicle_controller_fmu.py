@@ -43,6 +43,9 @@ class VehicleControllerFmu(DeclaredSlave):
     def advance(self, time, step_size):
         pass  # a static law: nothing to integrate
 
+    def output_mode(self):  # linear in the sensors, with no state
+        return 0
+
     def evaluate_outputs(self):
         return dict(zip(CURRENTS, self.model.currents(_VALUES(self.input_values))))
 

@@ -83,6 +83,11 @@ class DeclaredSlave(Fmi2Slave):
     inputs: tuple[Variable, ...] = ()
     outputs: tuple[Variable, ...] = ()
     description = ""
+    _affine_outputs = False  # the class's outputs may be evaluated by the front (set per subclass)
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        cls._affine_outputs = _declares_affine_outputs(cls)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -100,6 +105,7 @@ class DeclaredSlave(Fmi2Slave):
         self._parameters_changed = True
         self._initialized = False
         self._output_cache: Dict[str, float] | None = None
+        self._affine_rows: Dict[int, tuple] = {}  # output_map's rows of each mode, for the current model
         self._real_getters: Dict[int, Any] = {}
         self._real_setters: Dict[int, Any] = {}
         self._output_names: Dict[int, str] = {}
@@ -132,6 +138,29 @@ class DeclaredSlave(Fmi2Slave):
         component whose evaluate_outputs gives them all). Called only when a derivative output
         is read, so that a master that exchanges none never pays for them."""
         return self.evaluate_outputs()
+
+    # Optional: the outputs as an affine map, which the front library then evaluates in C (no
+    # entry into Python for a get; see output_map). A component whose outputs are, in its current
+    # mode, affine in its state and inputs says which mode (output_mode) and implements outputs_at.
+
+    def output_mode(self) -> int | None:
+        """The current mode (a small integer) in which every output is an affine function of
+        output_state() and the inputs, or None where they are not (the default)."""
+        return None
+
+    def output_state(self) -> tuple:
+        """The state the outputs' affine map acts on, as floats (none for a static law)."""
+        return ()
+
+    def outputs_at(self, state: tuple, inputs: Dict[str, float]) -> Dict[str, float]:
+        """Every output, as evaluate_all gives them, for ``state`` (as output_state) and ``inputs``
+        in place of the model's own, in the current mode; by default evaluate_all on ``inputs``
+        (a static law, whose state is empty)."""
+        kept, self.input_values = self.input_values, inputs
+        try:
+            return self.evaluate_all()
+        finally:
+            self.input_values = kept
 
     # -- FMI life cycle -------------------------------------------------------------------
     #
@@ -209,6 +238,57 @@ class DeclaredSlave(Fmi2Slave):
 
     # The front library's direct calls: for each list of value references a call site uses, a
     # function made once that reads (or writes) them, without a lookup per variable and call.
+
+    def step_for_front(self, current_time: float, step_size: float):
+        """do_step for the front library: False where it refused; else (mode, *state) of
+        output_mode and output_state when the outputs are affine after the step, True otherwise."""
+        if not self.do_step(current_time, step_size):
+            return False
+        mode = self.output_mode() if self._affine_outputs else None
+        return True if mode is None else (mode, *self.output_state())
+
+    def output_map(self):
+        """The outputs as the affine map of the current mode, for the front library to evaluate in C:
+        (mode, state, input references, input values, output references, rows), each row the
+        coefficients of one output on [state, inputs, 1], rows concatenated; None where the
+        outputs are not affine now (output_mode) or the parameters are invalid."""
+        try:
+            if not self._affine_outputs or not self._ensure_model():
+                return None
+            mode = self.output_mode()
+            if mode is None:
+                return None
+            if not self._real_getters:
+                self._index_reals()
+            rows = self._affine_rows.get(mode)
+            if rows is None:
+                rows = self._affine_rows[mode] = self._probed_rows()
+            inputs = tuple(self._input_names)
+            return (mode, tuple(self.output_state()), inputs,
+                    tuple(self.input_values[self._input_names[vr]] for vr in inputs), *rows)
+        except Exception as error:  # a bug: logged, then raised for pythonfmu to report
+            self._log_exception(error)
+            raise
+
+    def _probed_rows(self) -> tuple[tuple[int, ...], tuple[float, ...]]:
+        """(output references, rows) of the current mode's affine map on [state, inputs, 1], probed:
+        the outputs at zero give the constant, and at each unit vector of state and inputs, less the
+        constant, the column of that coordinate."""
+        inputs = [self._input_names[vr] for vr in self._input_names]
+        states = len(self.output_state())
+        size = states + len(inputs)
+
+        def at(z):
+            return self.outputs_at(tuple(z[:states]), dict(zip(inputs, z[states:])))
+
+        constant = at([0.0] * size)
+        columns = [at([1.0 if i == j else 0.0 for i in range(size)]) for j in range(size)]
+        outputs = tuple(vr for vr, name in self._output_names.items() if name in constant)
+        rows = []
+        for vr in outputs:
+            name = self._output_names[vr]
+            rows += [float(column[name]) - float(constant[name]) for column in columns] + [float(constant[name])]
+        return outputs, tuple(rows)
 
     def prepared_reader(self, vrs) -> Callable[[], tuple] | None:
         """A function of no argument that returns the values of the outputs ``vrs`` as a
@@ -336,6 +416,7 @@ class DeclaredSlave(Fmi2Slave):
         if self._parameters_changed:
             self._parameters_changed = False
             self._output_cache = None
+            self._affine_rows = {}
             self.model, self._rejection = None, ""
             try:
                 parameters = from_fmi_values(self.parameters_class, self.parameter_values, self.instance_name)
@@ -455,6 +536,19 @@ class DeclaredSlave(Fmi2Slave):
             SubElement(outputs, "Unknown", attributes)
             SubElement(initial, "Unknown", {"index": str(index[declaration.name])})
         return structure
+
+
+def _declares_affine_outputs(cls) -> bool:
+    """Whether the output_mode that ``cls`` has is its own, or a base's whose output evaluation it
+    keeps: a subclass that evaluates its outputs its own way (evaluate_outputs, evaluate_all or
+    outputs_at) and says no mode of its own has them evaluated in Python, as it wrote them."""
+    for klass in cls.__mro__:
+        names = vars(klass)
+        if "output_mode" in names:
+            return klass is not DeclaredSlave
+        if {"evaluate_outputs", "evaluate_all", "outputs_at"} & names.keys():
+            return False
+    return False
 
 
 def _unit_definitions(units: list[str]) -> Element:

@@ -292,14 +292,17 @@ class FullCar:
         """Every output (SI) for the current state and the given inputs and input derivatives."""
         return self.outputs_with(self.input_vector(road, force, road_rates, force_rates))
 
-    def outputs_with(self, inputs: np.ndarray) -> dict[str, float]:
-        """:meth:`outputs` for the 24 inputs in INPUT_ORDER. The state's part is computed once per
-        state and contact mode (a master reads the outputs up to three times per step)."""
+    def outputs_with(self, inputs: np.ndarray, state: np.ndarray | None = None) -> dict[str, float]:
+        """:meth:`outputs` for the 24 inputs in INPUT_ORDER (and ``state`` in place of the car's own,
+        if given). The state's part is computed once per state and contact mode (a master reads the
+        outputs up to three times per step)."""
         contact = self.contact_at(inputs[:4])
         of_state, of_inputs, constant = self._output_maps(contact)
-        held = self._of_state.get(contact)
+        held = None if state is not None else self._of_state.get(contact)
         if held is None:
-            held = self._of_state[contact] = of_state @ self.x + constant
+            held = of_state @ (self.x if state is None else state) + constant
+            if state is None:
+                self._of_state[contact] = held
         values = held + of_inputs @ inputs
         if self.liftoff:
             values[_TIRE_FORCES] = np.maximum(values[_TIRE_FORCES], -self._loads)

@@ -35,3 +35,12 @@ class FullCarFmu(DeclaredSlave):
 
     def evaluate_outputs(self):
         return self.model.outputs_with(self._inputs())
+
+    def output_mode(self):  # linear with the four tires always on the road
+        return None if self.model.liftoff else 0
+
+    def output_state(self):
+        return tuple(self.model.x.tolist())
+
+    def outputs_at(self, state, inputs):
+        return self.model.outputs_with(np.array(_READ(inputs), dtype=float), np.array(state, dtype=float))

@@ -286,9 +286,15 @@ class QuarterCar:
                 return x
         return self._propagate(x, coefficients, remaining, cache=False)
 
-    def values(self, road_z: float, force: float) -> dict[str, float]:
-        """The outputs other than the derivative outputs, for the current state and inputs."""
-        x1, v1, x2, v2 = self._x
+    @property
+    def coordinates(self) -> tuple[float, float, float, float]:
+        """The state (x1, x1', x2, x2') as plain floats."""
+        return self._x
+
+    def values(self, road_z: float, force: float, state: tuple | None = None) -> dict[str, float]:
+        """The outputs other than the derivative outputs, for the current state (or ``state``,
+        as :attr:`coordinates`) and inputs."""
+        x1, v1, x2, v2 = self._x if state is None else state
         suspension = self._spring * (x1 - x2) + self._damper * (v1 - v2)
         tire = self._tire * (road_z - x1)
         contact = 1.0
@@ -301,12 +307,12 @@ class QuarterCar:
                 "tire.force": tire, "tire.contact": contact}
 
     def outputs(self, road_z: float, force: float, road_rates: tuple[float, float] = (0.0, 0.0),
-                force_rates: tuple[float, float] = (0.0, 0.0)) -> dict[str, float]:
-        """All outputs (SI) for the current state and the given inputs and input derivatives:
-        :meth:`values`, and the first and second time derivatives of the accelerations and the
-        stroke velocity (airborne, the tire force is constant)."""
-        out = self.values(road_z, force)
-        _, v1, _, v2 = self._x
+                force_rates: tuple[float, float] = (0.0, 0.0), state: tuple | None = None) -> dict[str, float]:
+        """All outputs (SI) for the current state (or ``state``) and the given inputs and input
+        derivatives: :meth:`values`, and the first and second time derivatives of the accelerations
+        and the stroke velocity (airborne, the tire force is constant)."""
+        out = self.values(road_z, force, state)
+        _, v1, _, v2 = self._x if state is None else state
         (road_rate, road_second), (force_rate, force_second) = road_rates, force_rates
         m1, m2, k1, k2, b = self._wheel_mass, self._body_mass, self._tire, self._spring, self._damper
         a1, a2, contact = out["wheel.a"], out["body.a"], out["tire.contact"]

@@ -29,6 +29,15 @@ class QuarterCarFmu(DeclaredSlave):
         return self.model.values(v["road.z"], v["actuator.force"])
 
     def evaluate_all(self):
-        v = self.input_values
+        return self.outputs_at(None, self.input_values)
+
+    def output_mode(self):  # linear with the tire always on the road
+        return None if self.model.liftoff else 0
+
+    def output_state(self):
+        return self.model.coordinates
+
+    def outputs_at(self, state, inputs):
+        v = inputs
         return self.model.outputs(v["road.z"], v["actuator.force"], (v["der(road.z)"], v["der(der(road.z))"]),
-                                  (v["der(actuator.force)"], v["der(der(actuator.force))"]))
+                                  (v["der(actuator.force)"], v["der(der(actuator.force))"]), state)

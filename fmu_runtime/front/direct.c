@@ -10,9 +10,17 @@
  * message logged); a step that raised is fmi2Fatal; do_step returning False is fmi2Discard with
  * fmi2Terminated true. SUSPENSION_FMU_DIRECT=0 sends every call through the export library (for
  * comparison).
+ *
+ * Where the model's outputs are, in its current mode, an affine map of its state and inputs (a linear
+ * plant in contact, a linear law, a lag inside its limits), the model hands the map over once per mode
+ * (output_map: the rows of every output on z = [state, inputs, 1]), and a get of mapped outputs is
+ * answered here from z, with no entry into Python: the sets keep z's inputs (as they set the model's),
+ * each step gives back the state with the mode (step_for_front), and a new mode, a restored FMU state or
+ * a reset has the map asked for again. A non-finite z goes to the model, which says what is wrong.
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
+#include <math.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -57,7 +65,7 @@ static struct {
     void (*Err_Restore)(PyObject *, PyObject *, PyObject *);
     PyObject **KeyboardInterrupt, **SystemExit; /* the variables PyExc_KeyboardInterrupt, PyExc_SystemExit */
     void (*DecRef)(PyObject *);
-    PyObject *None;
+    PyObject *None, *True;
     int ready;   /* the C API is here: what give_back needs */
     int direct;  /* and the direct calls are made */
 } py;
@@ -92,7 +100,7 @@ void load_python_api(const char *resources) {
     PY(KeyboardInterrupt, "PyExc_KeyboardInterrupt") PY(SystemExit, "PyExc_SystemExit")
     PY(Dict_SetItem, "PyDict_SetItem") PY(Object_SetAttr, "PyObject_SetAttr")
     PY(Unicode_InternFromString, "PyUnicode_InternFromString")
-    PY(DecRef, "Py_DecRef") PY(None, "_Py_NoneStruct")
+    PY(DecRef, "Py_DecRef") PY(None, "_Py_NoneStruct") PY(True, "_Py_TrueStruct")
     py.ready = 1;
     const char *direct = getenv("SUSPENSION_FMU_DIRECT");
     if (direct && !strcmp(direct, "0")) return;
@@ -119,6 +127,7 @@ static void forget_prepared(Prepared *prepared, int *count) {
 }
 
 void release_slave(Instance *self) {
+    forget_map(self, 0);
     if (!py.ready || !self->get_real) return;
     int gil = py.GILState_Ensure();
     forget_prepared(self->readers, &self->reader_count);
@@ -145,7 +154,7 @@ void take_slave(Instance *self) {
         slave = NULL;  /* kept */
         self->get_real = py.Object_GetAttrString(self->slave, "get_real");
         self->set_real = py.Object_GetAttrString(self->slave, "set_real");
-        self->do_step = py.Object_GetAttrString(self->slave, "do_step");
+        self->do_step = py.Object_GetAttrString(self->slave, "step_for_front");
         self->log_queue = py.Object_GetAttrString(self->slave, "log_queue");
     }
     if (!self->get_real || !self->set_real || !self->do_step || !self->log_queue) {
@@ -283,9 +292,141 @@ static int finished(Instance *self, int status, int *logged, int gil) {
     return status;
 }
 
+/* -- the outputs' affine map ------------------------------------------------------------------- */
+
+void forget_map(Instance *self, int wanted) {
+    OutputMap *map = &self->map;
+    free(map->z);
+    free(map->rows);
+    free(map->input_at);
+    free(map->output_at);
+    memset(map, 0, sizeof *map);
+    map->wanted = wanted;
+}
+
+static int as_doubles(PyObject *tuple, size_t n, double *into) {
+    if (!tuple || py.Tuple_Size(tuple) != (ssize_t)n) return -1;
+    for (size_t i = 0; i < n; i++) into[i] = py.Float_AsDouble(py.Tuple_GetItem(tuple, (ssize_t)i));
+    return py.Err_Occurred() ? -1 : 0;
+}
+
+/* An index table by value reference: table[vr[i]] = i. */
+static int *indexed(PyObject *references, size_t n, size_t size) {
+    int *table = malloc(size * sizeof *table);
+    for (size_t i = 0; table && i < size; i++) table[i] = -1;
+    for (size_t i = 0; table && i < n; i++)
+        table[(size_t)py.Float_AsDouble(py.Tuple_GetItem(references, (ssize_t)i))] = (int)i;
+    return table;
+}
+
+static size_t largest_reference(PyObject *references) {
+    size_t largest = 0;
+    for (ssize_t i = 0; i < py.Tuple_Size(references); i++) {
+        double vr = py.Float_AsDouble(py.Tuple_GetItem(references, i));
+        if (vr > (double)largest) largest = (size_t)vr;
+    }
+    return largest;
+}
+
+/* The model's map of its current mode (GIL held): (mode, state, input references, input values,
+   output references, rows), or None. A malformed one is taken as none. */
+static void fetch_map(Instance *self) {
+    forget_map(self, 0);
+    PyObject *answer = py.Object_CallMethod(self->slave, "output_map", NULL);
+    OutputMap *map = &self->map;
+    if (answer && answer != py.None && py.Tuple_Size(answer) == 6) {
+        PyObject *state = py.Tuple_GetItem(answer, 1), *inputs = py.Tuple_GetItem(answer, 2);
+        PyObject *values = py.Tuple_GetItem(answer, 3), *outputs = py.Tuple_GetItem(answer, 4);
+        PyObject *rows = py.Tuple_GetItem(answer, 5);
+        map->mode = (long)py.Float_AsDouble(py.Tuple_GetItem(answer, 0));
+        map->states = (size_t)py.Tuple_Size(state);
+        map->inputs = (size_t)py.Tuple_Size(inputs);
+        map->outputs = (size_t)py.Tuple_Size(outputs);
+        map->width = map->states + map->inputs + 1;
+        size_t in = largest_reference(inputs), out = largest_reference(outputs);
+        map->references = (in > out ? in : out) + 1;
+        map->z = malloc(map->width * sizeof *map->z);
+        map->rows = malloc((map->outputs ? map->outputs : 1) * map->width * sizeof *map->rows);
+        map->input_at = indexed(inputs, map->inputs, map->references);
+        map->output_at = indexed(outputs, map->outputs, map->references);
+        int whole = map->z && map->rows && map->input_at && map->output_at && !py.Err_Occurred() &&
+                    py.Tuple_Size(values) == (ssize_t)map->inputs &&
+                    !as_doubles(state, map->states, map->z) &&
+                    !as_doubles(values, map->inputs, map->z + map->states) &&
+                    !as_doubles(rows, map->outputs * map->width, map->rows);
+        if (whole) {
+            map->z[map->width - 1] = 1.0;
+            map->active = 1;
+        } else {
+            forget_map(self, 0);
+        }
+    }
+    if (answer) py.DecRef(answer);
+}
+
+/* The outputs vr from the map, if it holds and has every one of them: 1 (value written), else 0. */
+static int mapped_get(Instance *self, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
+    const OutputMap *map = &self->map;
+    if (!map->active) return 0;
+    for (size_t i = 0; i < n; i++)
+        if (vr[i] >= map->references || map->output_at[vr[i]] < 0) return 0;
+    for (size_t j = 0; j < map->width; j++)
+        if (!isfinite(map->z[j])) return 0;  /* the model says what is wrong */
+    for (size_t i = 0; i < n; i++) {
+        const double *row = map->rows + (size_t)map->output_at[vr[i]] * map->width;
+        double sum = 0.0;
+        for (size_t j = 0; j < map->width; j++)
+            if (row[j] != 0.0) sum += row[j] * map->z[j];
+        value[i] = sum;
+    }
+    return 1;
+}
+
+/* The inputs vr, set in the model, into z too; a reference the map does not have ends it. */
+static void mapped_set(Instance *self, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
+    OutputMap *map = &self->map;
+    if (!map->active) return;
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] >= map->references || map->input_at[vr[i]] < 0) {
+            forget_map(self, 1);
+            return;
+        }
+        map->z[map->states + (size_t)map->input_at[vr[i]]] = value[i];
+    }
+}
+
+/* What step_for_front gave back besides False: True (no map now) or (mode, *state). */
+static void mapped_step(Instance *self, PyObject *result) {
+    OutputMap *map = &self->map;
+    if (result == py.True || py.Tuple_Size(result) < 1) {  /* True: the outputs are not affine now */
+        forget_map(self, 0);
+        return;
+    }
+    long mode = (long)py.Float_AsDouble(py.Tuple_GetItem(result, 0));
+    if (!map->active || mode != map->mode || py.Tuple_Size(result) != (ssize_t)map->states + 1) {
+        forget_map(self, 1);
+        return;
+    }
+    for (size_t j = 0; j < map->states; j++)
+        map->z[j] = py.Float_AsDouble(py.Tuple_GetItem(result, (ssize_t)j + 1));
+    if (py.Err_Occurred()) {
+        py.Err_Clear();
+        forget_map(self, 1);
+    }
+}
+
 /* The outputs vr in Python; -1 (nothing written, no error left) when it did not go plainly. */
 int direct_get(Instance *self, const fmi2ValueReference vr[], size_t n, fmi2Real value[], int *logged) {
+    if (mapped_get(self, vr, n, value)) {
+        *logged = 0;
+        return 0;
+    }
     int gil = py.GILState_Ensure(), status = -1;
+    if (self->map.wanted) {
+        fetch_map(self);
+        if (pending(self) == INTERRUPTED) return finished(self, status, logged, gil);
+        if (mapped_get(self, vr, n, value)) return finished(self, 0, logged, gil);
+    }
     PyObject *reader = prepared(self, self->readers, &self->reader_count, "prepared_reader", vr, n);
     if (reader) {
         PyObject *result = py.Object_CallFunctionObjArgs(reader, NULL);
@@ -325,19 +466,22 @@ int direct_set(Instance *self, const fmi2ValueReference vr[], size_t n, const fm
             if (!py.output_cache) py.output_cache = py.Unicode_InternFromString("_output_cache");
             status = py.output_cache ? py.Object_SetAttr(self->slave, py.output_cache, py.None) : -1;
         }
+        if (!status) mapped_set(self, vr, n, value);
     } else {
         PyObject *values = py.List_New((ssize_t)n), *references = values ? reference_list(vr, n) : NULL;
         for (size_t i = 0; references && i < n; i++)
             py.List_SetItem(values, (ssize_t)i, py.Float_FromDouble(value[i]));
         PyObject *result = references ? py.Object_CallFunctionObjArgs(self->set_real, references, values, NULL) : NULL;
         if (result) { status = 0; py.DecRef(result); }
+        if (self->map.active) forget_map(self, 1);  /* not plain inputs: the model's own answer next */
         if (references) py.DecRef(references);
         if (values) py.DecRef(values);
     }
     return finished(self, status, logged, gil);
 }
 
-/* do_step(t, h) in Python, as pythonfmu's fmi2DoStep: True is fmi2OK, False fmi2Discard with
+/* step_for_front(t, h) in Python, as pythonfmu's fmi2DoStep: True (or the mode and state for the
+   outputs' map) is fmi2OK, False fmi2Discard with
    fmi2Terminated; an exception (which the model has logged) fmi2Fatal; the host's interrupt
    (see pending) fmi2Error. */
 fmi2Status direct_step(Instance *self, fmi2Real time, fmi2Real step, int *logged) {
@@ -345,6 +489,8 @@ fmi2Status direct_step(Instance *self, fmi2Real time, fmi2Real step, int *logged
     PyObject *start = py.Float_FromDouble(time), *size = py.Float_FromDouble(step);
     PyObject *result = start && size ? py.Object_CallFunctionObjArgs(self->do_step, start, size, NULL) : NULL;
     int done = result ? py.Object_IsTrue(result) : -1;
+    if (done == 1) mapped_step(self, result);
+    else forget_map(self, 0);
     if (result) py.DecRef(result);
     if (start) py.DecRef(start);
     if (size) py.DecRef(size);

@@ -238,7 +238,10 @@ static fmi2Status get_real(Instance *self, const fmi2ValueReference vr[], size_t
 static fmi2Status set_real(Instance *self, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
     int logged = 0, outcome = self->set_real ? direct_set(self, vr, n, value, &logged) : -1;
     if (outcome == INTERRUPTED) return interrupted(self, "fmi2SetReal");
-    if (outcome) return forwarded(self, api.setReal(self->inner, vr, n, value));
+    if (outcome) {  /* the export library sets them: the outputs' map no longer knows every input */
+        forget_map(self, self->map.active || self->map.wanted);
+        return forwarded(self, api.setReal(self->inner, vr, n, value));
+    }
     return logged ? pass_on_messages(self, fmi2OK) : fmi2OK;
 }
 
@@ -402,6 +405,7 @@ void fmi2FreeInstance(fmi2Component c) {
     Instance *self = c;
     if (!self) return;
     release_slave(self);
+    forget_map(self, 0);
     if (!self->inner_released) api.freeInstance(self->inner);
     free(self);
     pthread_mutex_lock(&load_lock);
@@ -451,7 +455,9 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     BEGIN(fmi2ExitInitializationMode)
-    return settle(self, forwarded(self, api.exitInitializationMode(self->inner)), STATE_STEP_COMPLETE);
+    fmi2Status status = forwarded(self, api.exitInitializationMode(self->inner));
+    if (status <= fmi2Warning) forget_map(self, 1);  /* the outputs' map, asked for at the first get */
+    return settle(self, status, STATE_STEP_COMPLETE);
 }
 
 fmi2Status fmi2Terminate(fmi2Component c) {
@@ -550,7 +556,8 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     Saved *saved = state;
     if (!saved || !saved->inner) return settle(self, fmi2Error, self->state);
     fmi2Status status = forwarded(self, api.setFMUstate(self->inner, saved->inner));
-    if (status <= fmi2Warning) {
+    if (status <= fmi2Warning) {  /* the model's state is another: its outputs' map is asked for again */
+        forget_map(self, !(saved->machine.state & (STATE_INSTANTIATED | STATE_INITIALIZATION_MODE)));
         self->stepped = saved->machine.stepped;
         self->last_successful = saved->machine.last_successful;
         self->terminated = saved->machine.terminated;

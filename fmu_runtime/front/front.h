@@ -32,6 +32,19 @@ typedef struct {
     void *call;
 } Prepared;
 
+/* The model's outputs as an affine map of z = [state, inputs, 1] in its current mode (the model's
+   output_map, direct.c): while it holds, a get of mapped outputs is answered here, with no entry into
+   Python. The state comes back from each fmi2DoStep, the inputs from each fmi2SetReal. */
+typedef struct {
+    int active;                   /* the map holds for the model's current state and inputs */
+    int wanted;                   /* ask the model for a map at the next get (after a mode change) */
+    long mode;                    /* the model's output_mode of the map */
+    size_t states, inputs, outputs, width;  /* width = states + inputs + 1 */
+    double *z, *rows;             /* z; rows: outputs x width, in output_vr's order */
+    int *input_at, *output_at;    /* by value reference (up to references): z's or rows' index, -1 none */
+    size_t references;
+} OutputMap;
+
 /* One instance: pythonfmu's component, its FMI state and what the front needs to log for it. */
 typedef struct {
     fmi2Component inner;
@@ -55,6 +68,7 @@ typedef struct {
     void *exit[3];             /* the exception kept: type, value, traceback */
     unsigned categories;       /* the host's debug logging (fmi2Instantiate, fmi2SetDebugLogging): a bit for
                                   each of front.c's LOG_CATEGORIES it is on in */
+    OutputMap map;
 } Instance;
 
 enum { HOST_INTERRUPT = 1, HOST_EXIT = 2 };
@@ -71,6 +85,7 @@ void release_slave(Instance *self);
 int direct_get(Instance *self, const fmi2ValueReference vr[], size_t n, fmi2Real value[], int *logged);
 int direct_set(Instance *self, const fmi2ValueReference vr[], size_t n, const fmi2Real value[], int *logged);
 fmi2Status direct_step(Instance *self, fmi2Real time, fmi2Real step, int *logged);
+void forget_map(Instance *self, int wanted);  /* the map no longer holds; ask for one at the next get? */
 void give_back(Instance *self);
 
 #endif
