@@ -1,0 +1,62 @@
+"""The outputs' affine map (fmu_runtime/front/direct.c, DeclaredSlave.output_map) against the models'
+own evaluation in Python.
+
+A linear component hands its FMU's front library the rows of its outputs on [state, inputs, 1] once
+per mode, and the front answers a get of them in C. The reference is the same FMUs with every call
+through pythonfmu's export library (SUSPENSION_FMU_DIRECT=0: the front makes no direct call and
+keeps no map), in a process of its own, which evaluates every output with the model's own Python
+formulas. The two differ by the rounding of another order of the same sums, so the results agree to
+1e-12 of each column's peak (issue 39), over configurations that stay in one mode and some that
+change it: the lag resting on its limits and leaving them (cancellation with saturation), a
+current that changes sign under asymmetric gains and the semi-active law (no map for them), the
+tire leaving the road (no map in the air).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from cosim import simulate
+
+CONFIGURATIONS = ("thesis-ch4-optimised", "lqr-balanced", "skyhook-semi-active", "thesis-ch5-asymmetric",
+                  "thesis-ch5-cancellation-bump", "full-car-thesis-ch4-optimised", "full-car-modal-skyhook",
+                  "full-car-lqr")
+STOP = 1.5  # s
+TOLERANCE = 1e-12  # of each column's peak
+
+PYTHON_EVALUATION = """
+import json, sys
+import numpy as np
+from cosim import load_system, simulate
+ssp, stop, folder = sys.argv[1], float(sys.argv[2]), sys.argv[3]
+with load_system(ssp) as system:
+    for configuration in json.loads(sys.argv[4]):
+        np.save(f"{folder}/{configuration}.npy", simulate(system, configuration, stop_time=stop).data)
+"""
+
+
+@pytest.fixture(scope="module")
+def python_evaluation(system, tmp_path_factory):
+    """Each configuration's results with every output evaluated by the model's Python."""
+    folder = tmp_path_factory.mktemp("python_evaluation")
+    environment = {**os.environ, "SUSPENSION_FMU_DIRECT": "0"}
+    subprocess.run([sys.executable, "-c", PYTHON_EVALUATION, str(system.path), str(STOP), str(folder),
+                    json.dumps(CONFIGURATIONS)], check=True, env=environment, timeout=900)
+    return {configuration: np.load(folder / f"{configuration}.npy") for configuration in CONFIGURATIONS}
+
+
+@pytest.mark.parametrize("configuration", CONFIGURATIONS)
+def test_outputs_of_the_map_are_the_models_to_1e_12(system, python_evaluation, configuration):
+    got = simulate(system, configuration, stop_time=STOP)
+    expected = python_evaluation[configuration]
+    assert got.data.shape == expected.shape
+    peak = np.maximum(np.abs(expected).max(axis=0), np.finfo(float).tiny)
+    error = np.abs(got.data - expected).max(axis=0) / peak
+    worst = int(error.argmax())
+    assert error[worst] <= TOLERANCE, f"{got.columns[worst]}: {error[worst]:.3g} of its peak"
