@@ -20,7 +20,8 @@
 
 Prints microseconds per step (the best of --repeat interleaved runs), the ratios the
 performance issues aim at, and the real-time factor.
-With --system full-car: the whole car (ten FMUs) in the master, libcosim and ecos instead.
+With --system full-car: the whole car (ten FMUs) in the master, libcosim and ecos instead, and the
+quarter car's master beside it (the ratio of their steps).
 Run:  .venv/bin/python benchmarks/throughput.py [--stop-time 10] [--repeat 3] [--coupling gauss-seidel]
       [--system full-car]
 """
@@ -275,6 +276,7 @@ def full_car(steps: int, coupling: str, repeat: int) -> None:
         variant = variant_ssp(SSP, FULL_CAR, folder / "variant")
         measures = {
             f"master, {coupling}": lambda: master(SSP, steps, coupling, FULL_CAR),
+            f"master, {coupling}, the quarter car": lambda: master(SSP, steps, coupling),
             "master, --coupling jacobi": lambda: master(SSP, steps, "jacobi", FULL_CAR),
             "libcosim, same SSD": lambda: libcosim(steps, folder, FULL_CAR),
             "ecos, same SSD, every core": lambda: ecos(steps, variant, False, FULL_CAR),
@@ -291,7 +293,9 @@ def full_car(steps: int, coupling: str, repeat: int) -> None:
     for label, value in figures.items():
         print(f"{label:46s} {value:9.1f} {STEP * 1e6 / value:12.1f}")
     ours = figures[f"master, {coupling}"]
-    print(f"\nreal time = {STEP * 1e6 / ours:.1f} x   (aim >= 8)")
+    print(f"\nreal time = {STEP * 1e6 / ours:.1f} x   (aim >= 10)")
+    print(f"whole car / quarter car, per step = {ours / figures[f'master, {coupling}, the quarter car']:.2f}   "
+          "(aim <= 2.5)")
     for label in ("libcosim, same SSD", "ecos, same SSD, every core", "ecos, same SSD, one core"):
         print(f"{label} / master = {figures[label] / ours:.2f}")
     print_ecco(FULL_CAR, steps * STEP, ours, "the master")
@@ -349,9 +353,12 @@ def main() -> None:
                                          "(b) FMI-call floor (null FMUs, bare calls)"))
     c = figures["(c) libcosim, same SSD"]
     ecos_default, ecos_pinned = figures["(e) ecos, same SSD, every core"], figures["(e') ecos, same SSD, one core"]
+    system_fmu = figures["(g) C host, the system FMU"]
     print(f"\n(a) / (b)              = {a / b:.2f}   (aim <= 1.2)")
-    print(f"(a) / (e), (a) / (e')  = {a / ecos_default:.2f}, {a / ecos_pinned:.2f}   (aim <= 1)")
-    print(f"(e) / (a'), (e') / (a')  = {ecos_default / jacobi:.2f}, {ecos_pinned / jacobi:.2f}   (aim >= 2)")
+    print(f"(a) / (e), (a) / (e')  = {a / ecos_default:.2f}, {a / ecos_pinned:.2f}   (aim: (a) / (e') <= 1)")
+    print(f"(e) / (a'), (e') / (a')  = {ecos_default / jacobi:.2f}, {ecos_pinned / jacobi:.2f}   "
+          "(aim: (e') / (a') >= 2)")
+    print(f"(g) / (a)              = {system_fmu / a:.2f}   (aim <= 1: the system FMU no dearer than the master)")
     print(f"(c) / (a)              = {c / a:.1f}   (aim >= 8)")
     print(f"real time              = {STEP * 1e6 / a:.1f} x   (aim >= 25)")
     print_ecco(CONFIGURATION, arguments.stop_time, a, "(a)")
