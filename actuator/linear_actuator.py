@@ -100,17 +100,10 @@ class LinearActuator:
             return
         p, tau = self.parameters, self.parameters.time_constant
         if not self._asymmetric:  # one quadratic target: the closed form unless a limit is within reach
-            gain, damping = p.gain_for(1.0), p.damping
-            u0, u1, u2 = (gain * current - damping * stroke_velocity, gain * current_rates[0] - damping * velocity_rates[0],
-                          gain * current_rates[1] - damping * velocity_rates[1])
-            p0, p1 = u0 - tau * u1 + tau * tau * u2, u1 - tau * u2
-            start, h = self.force - p0, step_size
+            start, p0, p1, u2 = self._particular(self.force, current, stroke_velocity, current_rates, velocity_rates)
+            h = step_size
             if abs(start) + abs(p0) + h * (abs(p1) + 0.5 * h * abs(u2)) < min(p.force_max, -p.force_min):
-                decay = self._decay.get(step_size)
-                if decay is None:
-                    decay = math.exp(-step_size / tau)
-                    self._decay = {step_size: decay}
-                self.force = p0 + h * (p1 + 0.5 * h * u2) + start * decay
+                self.force = self.free_step(self.force, current, stroke_velocity, current_rates, velocity_rates, h)
                 return
         i, y = (current, *current_rates), (stroke_velocity, *velocity_rates)
         cuts = sorted(_roots(i, step_size)) if self._asymmetric else []
@@ -123,6 +116,36 @@ class LinearActuator:
                 damping = self.parameters.damping
                 self._lag(tuple(gain * a - damping * b for a, b in zip(ii, yy)), end - begin)
             begin = end
+
+    def _particular(self, force: float, current: float, stroke_velocity: float, current_rates: tuple[float, float],
+                    velocity_rates: tuple[float, float]) -> tuple[float, float, float, float]:
+        """(F(0) - P(0), P(0), P'(0), u'') of the one gain's quadratic target u: P = u - tau u' + tau^2 u''."""
+        p, tau = self.parameters, self.parameters.time_constant
+        gain, damping = p.gain_for(1.0), p.damping
+        u0, u1, u2 = (gain * current - damping * stroke_velocity, gain * current_rates[0] - damping * velocity_rates[0],
+                      gain * current_rates[1] - damping * velocity_rates[1])
+        p0, p1 = u0 - tau * u1 + tau * tau * u2, u1 - tau * u2
+        return force - p0, p0, p1, u2
+
+    def free_step(self, force: float, current: float, stroke_velocity: float, current_rates: tuple[float, float],
+                  velocity_rates: tuple[float, float], step_size: float) -> float:
+        """The force after ``step_size`` from ``force`` with the one gain and no limit reached: the lag's
+        closed form for the quadratic target, P(h) + (F(0) - P(0)) exp(-h / tau)."""
+        start, p0, p1, u2 = self._particular(force, current, stroke_velocity, current_rates, velocity_rates)
+        decay = self._decay.get(step_size)
+        if decay is None:
+            decay = math.exp(-step_size / self.parameters.time_constant)
+            self._decay = {step_size: decay}
+        h = step_size
+        return p0 + h * (p1 + 0.5 * h * u2) + start * decay
+
+    def free_step_terms(self, force: float, current: float, stroke_velocity: float, current_rates: tuple[float, float],
+                        velocity_rates: tuple[float, float], step_size: float) -> tuple[float, float, float, float]:
+        """The terms whose absolute values bound the force over a free step (:meth:`step`'s test that no
+        limit is within reach: their sum below the nearer limit's magnitude)."""
+        start, p0, p1, u2 = self._particular(force, current, stroke_velocity, current_rates, velocity_rates)
+        h = step_size
+        return start, p0, h * p1, 0.5 * h * h * u2
 
     def _lag(self, target: tuple[float, float, float], duration: float) -> None:
         """The saturated lag over ``duration`` for the quadratic ``target`` (coefficients)."""

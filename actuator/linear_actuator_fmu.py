@@ -20,8 +20,22 @@ class LinearActuatorFmu(ActuatorFmu):
     def output_state(self):
         return (self.model.force,)
 
+    def set_output_state(self, state):
+        self.model.force = float(state[0])
+
     def outputs_at(self, state, inputs):
-        v = inputs
-        return self.model.free_outputs(state[0], v["current"], v["stroke.velocity"],
-                                       (v["der(current)"], v["der(der(current))"]),
-                                       (v["der(stroke.velocity)"], v["der(der(stroke.velocity))"]))
+        return self.model.free_outputs(state[0], *_arguments(inputs))
+
+    def step_at(self, state, inputs, step_size):
+        return (self.model.free_step(state[0], *_arguments(inputs), step_size),)
+
+    def step_guard(self, step_size):
+        p = self.model.parameters
+        return (lambda state, inputs: self.model.free_step_terms(state[0], *_arguments(inputs), step_size),
+                min(p.force_max, -p.force_min))
+
+
+def _arguments(v) -> tuple:
+    """current, stroke velocity and their rates from the inputs, as the core takes them."""
+    return (v["current"], v["stroke.velocity"], (v["der(current)"], v["der(der(current))"]),
+            (v["der(stroke.velocity)"], v["der(der(stroke.velocity))"]))

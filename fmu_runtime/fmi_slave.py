@@ -52,6 +52,7 @@ _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String
 # right after pythonfmu's fmi2Instantiate or fmi2Reset in the same thread, to call the slave's
 # Python directly.
 _LATEST = threading.local()
+_AFFINE_MAPS: Dict[tuple, Any] = {}  # DeclaredSlave._remembered's rows of every class, parameters and mode
 
 
 def _forget_repeated_path(resources) -> None:
@@ -105,7 +106,7 @@ class DeclaredSlave(Fmi2Slave):
         self._parameters_changed = True
         self._initialized = False
         self._output_cache: Dict[str, float] | None = None
-        self._affine_rows: Dict[int, tuple] = {}  # output_map's rows of each mode, for the current model
+        self._affine_rows: Dict[tuple, tuple] = {}  # _remembered's, for a model of unhashable parameters
         self._real_getters: Dict[int, Any] = {}
         self._real_setters: Dict[int, Any] = {}
         self._output_names: Dict[int, str] = {}
@@ -151,6 +152,20 @@ class DeclaredSlave(Fmi2Slave):
     def output_state(self) -> tuple:
         """The state the outputs' affine map acts on, as floats (none for a static law)."""
         return ()
+
+    def set_output_state(self, state: tuple) -> None:
+        """Set the model's state from ``state`` (as output_state gives it); a static law has none."""
+
+    def step_at(self, state: tuple, inputs: Dict[str, float], step_size: float) -> tuple | None:
+        """output_state after a step of ``step_size`` from ``state`` with ``inputs`` (as outputs_at), in
+        the current mode, without changing the model; None where the step is not affine in state and
+        inputs (the default for a model with a state; a static law's is its empty state)."""
+        return None if self.output_state() else ()
+
+    def step_guard(self, step_size: float) -> tuple[Callable, float] | None:
+        """(terms, bound): the step of step_at holds while the sum of the absolute values of
+        ``terms(state, inputs)``, each affine in them, is below ``bound``; None: it always holds."""
+        return None
 
     def outputs_at(self, state: tuple, inputs: Dict[str, float]) -> Dict[str, float]:
         """Every output, as evaluate_all gives them, for ``state`` (as output_state) and ``inputs``
@@ -260,9 +275,7 @@ class DeclaredSlave(Fmi2Slave):
                 return None
             if not self._real_getters:
                 self._index_reals()
-            rows = self._affine_rows.get(mode)
-            if rows is None:
-                rows = self._affine_rows[mode] = self._probed_rows()
+            rows = self._remembered(("outputs", mode), self._probed_rows)
             inputs = tuple(self._input_names)
             return (mode, tuple(self.output_state()), inputs,
                     tuple(self.input_values[self._input_names[vr]] for vr in inputs), *rows)
@@ -270,24 +283,92 @@ class DeclaredSlave(Fmi2Slave):
             self._log_exception(error)
             raise
 
-    def _probed_rows(self) -> tuple[tuple[int, ...], tuple[float, ...]]:
-        """(output references, rows) of the current mode's affine map on [state, inputs, 1], probed:
-        the outputs at zero give the constant, and at each unit vector of state and inputs, less the
-        constant, the column of that coordinate."""
-        inputs = [self._input_names[vr] for vr in self._input_names]
+    def step_map(self, step_size: float):
+        """The step of the current mode as an affine map, for the front library to step in C:
+        (rows, guard rows, bound), each row on [state, inputs, 1] (output_map's): the state after the
+        step is rows z while the sum of |guard row . z| is below bound; None where the step is not
+        affine (step_at)."""
+        try:
+            if not self._affine_outputs or self.model is None or self.output_mode() is None:
+                return None
+            inputs = [self._input_names[vr] for vr in self._input_names]
+            saved = dict(self.input_values)
+            model_state = self.output_state()
+            try:
+                if self.step_at(model_state, saved, step_size) is None:
+                    return None
+
+                def probed():
+                    rows = self._probe(lambda x, v: self.step_at(x, v, step_size), inputs)
+                    guard = self.step_guard(step_size)
+                    guard_rows = () if guard is None else self._probe(guard[0], inputs)
+                    return tuple(rows), tuple(guard_rows), math.inf if guard is None else float(guard[1])
+
+                return self._remembered(("step", self.output_mode(), step_size), probed)
+            finally:
+                self.set_output_state(model_state)
+        except Exception as error:  # a bug: logged, then raised for pythonfmu to report
+            self._log_exception(error)
+            raise
+
+    def resume_from_front(self, state: tuple | None, time: float | None, inputs: tuple | None) -> None:
+        """The state and time the front library stepped to in C, and the inputs it was given (in
+        output_map's order), the model's again (None: unchanged)."""
+        if state is not None:
+            self.set_output_state(state)
+            self.time = time
+        if inputs is not None:
+            names, values = self._input_names, self.input_values
+            for vr, value in zip(names, inputs):
+                values[names[vr]] = value
+        self._output_cache = None
+
+    def _remembered(self, key: tuple, make: Callable):
+        """``make()``, kept for the model's parameters (a frozen dataclass) and ``key`` across the
+        slaves of this class (fmi2Reset makes a new one, whose run would probe the same rows again);
+        for this model alone where its parameters are not hashable."""
+        parameters = getattr(self.model, "parameters", None)
+        shared = (type(self), parameters, *key)
+        try:
+            found = _AFFINE_MAPS.get(shared) if parameters is not None else self._affine_rows.get(key)
+        except TypeError:  # parameters that cannot be hashed
+            parameters, found = None, self._affine_rows.get(key)
+        if found is None:
+            found = make()
+            if parameters is None:
+                self._affine_rows[key] = found
+            else:
+                if len(_AFFINE_MAPS) >= 64:
+                    _AFFINE_MAPS.clear()
+                _AFFINE_MAPS[shared] = found
+        return found
+
+    def _probe(self, function: Callable, inputs: list[str]) -> list[float]:
+        """The rows, concatenated, of ``function(state, inputs)``, a tuple of values affine in the
+        state and inputs, on [state, inputs, 1]: its value at zero is the constant, and at each unit
+        vector, less the constant, the column of that coordinate."""
         states = len(self.output_state())
         size = states + len(inputs)
 
         def at(z):
-            return self.outputs_at(tuple(z[:states]), dict(zip(inputs, z[states:])))
+            return function(tuple(z[:states]), dict(zip(inputs, z[states:])))
 
         constant = at([0.0] * size)
         columns = [at([1.0 if i == j else 0.0 for i in range(size)]) for j in range(size)]
-        outputs = tuple(vr for vr, name in self._output_names.items() if name in constant)
         rows = []
-        for vr in outputs:
-            name = self._output_names[vr]
-            rows += [float(column[name]) - float(constant[name]) for column in columns] + [float(constant[name])]
+        for i, base in enumerate(constant):
+            rows += [float(column[i]) - float(base) for column in columns] + [float(base)]
+        return rows
+
+    def _probed_rows(self) -> tuple[tuple[int, ...], tuple[float, ...]]:
+        """(output references, rows) of the current mode's affine map of the outputs on [state,
+        inputs, 1] (see _probe)."""
+        inputs = [self._input_names[vr] for vr in self._input_names]
+        names = self.outputs_at(self.output_state(), dict(self.input_values))
+        outputs = tuple(vr for vr, name in self._output_names.items() if name in names)
+        chosen = [self._output_names[vr] for vr in outputs]
+        pick = itemgetter(*chosen) if len(chosen) > 1 else (lambda values, key=chosen[0]: (values[key],))
+        rows = self._probe(lambda x, v: pick(self.outputs_at(x, v)), inputs)
         return outputs, tuple(rows)
 
     def prepared_reader(self, vrs) -> Callable[[], tuple] | None:
@@ -540,13 +621,14 @@ class DeclaredSlave(Fmi2Slave):
 
 def _declares_affine_outputs(cls) -> bool:
     """Whether the output_mode that ``cls`` has is its own, or a base's whose output evaluation it
-    keeps: a subclass that evaluates its outputs its own way (evaluate_outputs, evaluate_all or
-    outputs_at) and says no mode of its own has them evaluated in Python, as it wrote them."""
+    keeps: a subclass that evaluates its outputs or steps its own way (evaluate_outputs, evaluate_all,
+    outputs_at, advance or do_step) and says no mode of its own is evaluated and stepped in Python,
+    as it wrote them."""
     for klass in cls.__mro__:
         names = vars(klass)
         if "output_mode" in names:
             return klass is not DeclaredSlave
-        if {"evaluate_outputs", "evaluate_all", "outputs_at"} & names.keys():
+        if {"evaluate_outputs", "evaluate_all", "outputs_at", "advance", "do_step"} & names.keys():
             return False
     return False
 

@@ -283,10 +283,15 @@ class FullCar:
         c = self.coefficients(inputs)
         self._of_state.clear()
         if not self.liftoff:  # one exact step in contact, its transition kept by LocatedSteps
-            self.x = self._located.propagate(self.contact, self.x, c, step_size)
+            self.x = self.stepped(self.x, inputs, step_size)
             return
         self.contact = self.contact_at(inputs[:4])  # a road jump at the communication point acts at once
         self.contact, self.x = self._located.step(self.contact, self.x, c, step_size)
+
+    def stepped(self, x: np.ndarray, inputs: np.ndarray, step_size: float) -> np.ndarray:
+        """The state after an exact step from ``x`` in the current contact mode, without lift-off
+        (nothing changes in the car), for the 24 inputs in INPUT_ORDER."""
+        return self._located.propagate(self.contact, x, self.coefficients(inputs), step_size)
 
     def outputs(self, road, force, road_rates=(None, None), force_rates=(None, None)) -> dict[str, float]:
         """Every output (SI) for the current state and the given inputs and input derivatives."""

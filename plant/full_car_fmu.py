@@ -42,5 +42,12 @@ class FullCarFmu(DeclaredSlave):
     def output_state(self):
         return tuple(self.model.x.tolist())
 
+    def set_output_state(self, state):
+        self.model.set_state({"state": list(state), "contact": list(self.model.contact)})
+
+    def step_at(self, state, inputs, step_size):
+        inputs = np.array(_READ(inputs), dtype=float)
+        return tuple(self.model.stepped(np.array(state, dtype=float), inputs, step_size).tolist())
+
     def outputs_at(self, state, inputs):
         return self.model.outputs_with(np.array(_READ(inputs), dtype=float), np.array(state, dtype=float))

@@ -37,6 +37,19 @@ class QuarterCarFmu(DeclaredSlave):
     def output_state(self):
         return self.model.coordinates
 
+    def set_output_state(self, state):
+        self.model.state = state
+
+    def step_at(self, state, inputs, step_size):
+        model, kept, v = self.model, self.model.coordinates, inputs
+        model.state = state
+        try:
+            model.step(v["road.z"], v["actuator.force"], step_size, (v["der(road.z)"], v["der(der(road.z))"]),
+                       (v["der(actuator.force)"], v["der(der(actuator.force))"]))
+            return model.coordinates
+        finally:
+            model.state = kept
+
     def outputs_at(self, state, inputs):
         v = inputs
         return self.model.outputs(v["road.z"], v["actuator.force"], (v["der(road.z)"], v["der(der(road.z))"]),

@@ -37,6 +37,8 @@ static struct {
     int (*GILState_Ensure)(void);
     void (*GILState_Release)(int);
     PyObject *(*List_New)(ssize_t);
+    PyObject *(*Tuple_New)(ssize_t);
+    int (*Tuple_SetItem)(PyObject *, ssize_t, PyObject *);
     int (*List_SetItem)(PyObject *, ssize_t, PyObject *);
     PyObject *(*List_GetItem)(PyObject *, ssize_t);
     ssize_t (*List_Size)(PyObject *);
@@ -72,6 +74,7 @@ static struct {
 static char runtime_module[512];  /* <package>.fmu_runtime.fmi_slave of this FMU */
 
 static int pending(Instance *self);
+static void clear_map(OutputMap *map, int wanted);
 
 /* Whether the host's Python handles SIGINT (its handler installed): only then does PyErr_SetInterrupt
    raise KeyboardInterrupt in it; a process started in the background of a shell ignores SIGINT. */
@@ -87,7 +90,7 @@ static int sigint_is_pythons(void) {
 void load_python_api(const char *resources) {
     PY(GILState_Ensure, "PyGILState_Ensure") PY(GILState_Release, "PyGILState_Release")
     PY(List_New, "PyList_New") PY(List_SetItem, "PyList_SetItem") PY(List_GetItem, "PyList_GetItem")
-    PY(List_Size, "PyList_Size") PY(Long_FromUnsignedLong, "PyLong_FromUnsignedLong")
+    PY(List_Size, "PyList_Size") PY(Tuple_New, "PyTuple_New") PY(Tuple_SetItem, "PyTuple_SetItem") PY(Long_FromUnsignedLong, "PyLong_FromUnsignedLong")
     PY(Tuple_GetItem, "PyTuple_GetItem") PY(Tuple_Size, "PyTuple_Size") PY(Object_CallMethod, "PyObject_CallMethod")
     PY(Object_IsTrue, "PyObject_IsTrue")
     PY(Float_FromDouble, "PyFloat_FromDouble") PY(Float_AsDouble, "PyFloat_AsDouble")
@@ -127,7 +130,7 @@ static void forget_prepared(Prepared *prepared, int *count) {
 }
 
 void release_slave(Instance *self) {
-    forget_map(self, 0);
+    clear_map(&self->map, 0);
     if (!py.ready || !self->get_real) return;
     int gil = py.GILState_Ensure();
     forget_prepared(self->readers, &self->reader_count);
@@ -294,14 +297,51 @@ static int finished(Instance *self, int status, int *logged, int gil) {
 
 /* -- the outputs' affine map ------------------------------------------------------------------- */
 
-void forget_map(Instance *self, int wanted) {
-    OutputMap *map = &self->map;
+static void clear_map(OutputMap *map, int wanted) {
     free(map->z);
     free(map->rows);
     free(map->input_at);
     free(map->output_at);
+    free(map->step_rows);
+    free(map->guard_rows);
     memset(map, 0, sizeof *map);
     map->wanted = wanted;
+}
+
+static PyObject *doubles(const double *values, size_t n) {
+    PyObject *tuple = py.Tuple_New((ssize_t)n);
+    for (size_t j = 0; tuple && j < n; j++) py.Tuple_SetItem(tuple, (ssize_t)j, py.Float_FromDouble(values[j]));
+    return tuple;
+}
+
+/* GIL held: the model takes the state and time the front stepped to, and the inputs set in z only
+   (resume_from_front; None for what is not behind). */
+static void catch_up_held(Instance *self) {
+    OutputMap *map = &self->map;
+    if (!map->behind && !map->inputs_behind) return;
+    PyObject *state = map->behind ? doubles(map->z, map->states) : NULL;
+    PyObject *time = map->behind ? py.Float_FromDouble(map->time) : NULL;
+    PyObject *inputs = map->inputs_behind ? doubles(map->z + map->states, map->inputs) : NULL;
+    PyObject *result = py.Object_CallMethod(self->slave, "resume_from_front", "(OOO)", state ? state : py.None,
+                                            time ? time : py.None, inputs ? inputs : py.None);
+    map->behind = map->inputs_behind = 0;
+    if (result) py.DecRef(result);
+    if (state) py.DecRef(state);
+    if (time) py.DecRef(time);
+    if (inputs) py.DecRef(inputs);
+    pending(self);  /* the host's interrupt, kept for the call's end; a failure of the model's is logged */
+}
+
+void catch_up(Instance *self) {
+    if ((!self->map.behind && !self->map.inputs_behind) || !self->slave) return;
+    int gil = py.GILState_Ensure();
+    catch_up_held(self);
+    py.GILState_Release(gil);
+}
+
+void forget_map(Instance *self, int wanted) {
+    catch_up(self);
+    clear_map(&self->map, wanted);
 }
 
 static int as_doubles(PyObject *tuple, size_t n, double *into) {
@@ -331,7 +371,8 @@ static size_t largest_reference(PyObject *references) {
 /* The model's map of its current mode (GIL held): (mode, state, input references, input values,
    output references, rows), or None. A malformed one is taken as none. */
 static void fetch_map(Instance *self) {
-    forget_map(self, 0);
+    catch_up_held(self);
+    clear_map(&self->map, 0);
     PyObject *answer = py.Object_CallMethod(self->slave, "output_map", NULL);
     OutputMap *map = &self->map;
     if (answer && answer != py.None && py.Tuple_Size(answer) == 6) {
@@ -358,10 +399,71 @@ static void fetch_map(Instance *self) {
             map->z[map->width - 1] = 1.0;
             map->active = 1;
         } else {
-            forget_map(self, 0);
+            clear_map(map, 0);
         }
     }
     if (answer) py.DecRef(answer);
+}
+
+/* The model's step map for step size h (GIL held, the model caught up): (rows, guard rows, bound),
+   or None (its Python steps). Asked once per mode and step size. */
+static void fetch_step(Instance *self, double h) {
+    OutputMap *map = &self->map;
+    free(map->step_rows);
+    free(map->guard_rows);
+    map->step_rows = map->guard_rows = NULL;
+    map->steps = 0;
+    map->step_known = 1;
+    map->step_size = h;
+    PyObject *size = py.Float_FromDouble(h);
+    PyObject *answer = size ? py.Object_CallMethod(self->slave, "step_map", "(O)", size) : NULL;
+    if (answer && answer != py.None && py.Tuple_Size(answer) == 3) {
+        PyObject *rows = py.Tuple_GetItem(answer, 0), *guards = py.Tuple_GetItem(answer, 1);
+        ssize_t n = py.Tuple_Size(rows), g = py.Tuple_Size(guards);
+        map->guards = (size_t)g / map->width;
+        map->bound = py.Float_AsDouble(py.Tuple_GetItem(answer, 2));
+        map->step_rows = malloc((map->states ? map->states : 1) * map->width * sizeof *map->step_rows);
+        map->guard_rows = malloc((map->guards ? map->guards : 1) * map->width * sizeof *map->guard_rows);
+        map->steps = map->step_rows && map->guard_rows && n == (ssize_t)(map->states * map->width) &&
+                     g == (ssize_t)(map->guards * map->width) && !py.Err_Occurred() &&
+                     !as_doubles(rows, (size_t)n, map->step_rows) && !as_doubles(guards, (size_t)g, map->guard_rows);
+    }
+    if (answer) py.DecRef(answer);
+    if (size) py.DecRef(size);
+}
+
+/* row . z, the products summed with Neumaier's compensation: the sums of a plant's derivative outputs
+   cancel much (stiff coefficients on a small state), and the model's own evaluation rounds once a term. */
+static double dot(const double *row, const double *z, size_t width) {
+    double sum = 0.0, lost = 0.0;
+    for (size_t j = 0; j < width; j++) {
+        if (row[j] == 0.0) continue;
+        double term = row[j] * z[j], next = sum + term;
+        lost += fabs(sum) >= fabs(term) ? (sum - next) + term : (term - next) + sum;
+        sum = next;
+    }
+    return sum + lost;
+}
+
+static int all_finite(const double *z, size_t width) {
+    for (size_t j = 0; j < width; j++)
+        if (!isfinite(z[j])) return 0;
+    return 1;
+}
+
+/* A step of h from t in C, where the map has the step of h and its guard holds: 1, else 0. */
+static int mapped_step_in_c(Instance *self, double t, double h) {
+    OutputMap *map = &self->map;
+    if (!map->active || !map->steps || map->step_size != h || !all_finite(map->z, map->width)) return 0;
+    double reach = 0.0, next[64];
+    if (map->states > sizeof next / sizeof *next) return 0;
+    for (size_t i = 0; i < map->guards; i++) reach += fabs(dot(map->guard_rows + i * map->width, map->z, map->width));
+    if (!(reach < map->bound)) return 0;
+    for (size_t i = 0; i < map->states; i++) next[i] = dot(map->step_rows + i * map->width, map->z, map->width);
+    memcpy(map->z, next, map->states * sizeof *next);
+    map->behind = 1;
+    map->time = t + h;
+    return 1;
 }
 
 /* The outputs vr from the map, if it holds and has every one of them: 1 (value written), else 0. */
@@ -370,29 +472,22 @@ static int mapped_get(Instance *self, const fmi2ValueReference vr[], size_t n, f
     if (!map->active) return 0;
     for (size_t i = 0; i < n; i++)
         if (vr[i] >= map->references || map->output_at[vr[i]] < 0) return 0;
-    for (size_t j = 0; j < map->width; j++)
-        if (!isfinite(map->z[j])) return 0;  /* the model says what is wrong */
-    for (size_t i = 0; i < n; i++) {
-        const double *row = map->rows + (size_t)map->output_at[vr[i]] * map->width;
-        double sum = 0.0;
-        for (size_t j = 0; j < map->width; j++)
-            if (row[j] != 0.0) sum += row[j] * map->z[j];
-        value[i] = sum;
-    }
+    if (!all_finite(map->z, map->width)) return 0;  /* the model says what is wrong */
+    for (size_t i = 0; i < n; i++) value[i] = dot(map->rows + (size_t)map->output_at[vr[i]] * map->width, map->z,
+                                                  map->width);
     return 1;
 }
 
-/* The inputs vr, set in the model, into z too; a reference the map does not have ends it. */
-static void mapped_set(Instance *self, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
+/* The inputs vr into z alone, if the map holds and has every one of them (the model takes them when
+   it next runs): 1, else 0. */
+static int mapped_set(Instance *self, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
     OutputMap *map = &self->map;
-    if (!map->active) return;
-    for (size_t i = 0; i < n; i++) {
-        if (vr[i] >= map->references || map->input_at[vr[i]] < 0) {
-            forget_map(self, 1);
-            return;
-        }
-        map->z[map->states + (size_t)map->input_at[vr[i]]] = value[i];
-    }
+    if (!map->active) return 0;
+    for (size_t i = 0; i < n; i++)
+        if (vr[i] >= map->references || map->input_at[vr[i]] < 0) return 0;
+    for (size_t i = 0; i < n; i++) map->z[map->states + (size_t)map->input_at[vr[i]]] = value[i];
+    map->inputs_behind = 1;
+    return 1;
 }
 
 /* What step_for_front gave back besides False: True (no map now) or (mode, *state). */
@@ -427,6 +522,7 @@ int direct_get(Instance *self, const fmi2ValueReference vr[], size_t n, fmi2Real
         if (pending(self) == INTERRUPTED) return finished(self, status, logged, gil);
         if (mapped_get(self, vr, n, value)) return finished(self, 0, logged, gil);
     }
+    catch_up_held(self);
     PyObject *reader = prepared(self, self->readers, &self->reader_count, "prepared_reader", vr, n);
     if (reader) {
         PyObject *result = py.Object_CallFunctionObjArgs(reader, NULL);
@@ -452,6 +548,11 @@ int direct_get(Instance *self, const fmi2ValueReference vr[], size_t n, fmi2Real
    keys, the model's output cache then cleared (no Python frame: these are most of a step's calls);
    without a prepared writer, through the model's set_real. */
 int direct_set(Instance *self, const fmi2ValueReference vr[], size_t n, const fmi2Real value[], int *logged) {
+    if (mapped_set(self, vr, n, value)) {
+        *logged = 0;
+        return 0;
+    }
+    if (self->map.active) forget_map(self, 1);  /* not all the map's inputs: the model's own answers next */
     int gil = py.GILState_Ensure(), status = -1;
     PyObject *writer = prepared(self, self->writers, &self->writer_count, "prepared_writer", vr, n);
     if (writer && py.Tuple_Size(writer) == 2) {
@@ -466,14 +567,13 @@ int direct_set(Instance *self, const fmi2ValueReference vr[], size_t n, const fm
             if (!py.output_cache) py.output_cache = py.Unicode_InternFromString("_output_cache");
             status = py.output_cache ? py.Object_SetAttr(self->slave, py.output_cache, py.None) : -1;
         }
-        if (!status) mapped_set(self, vr, n, value);
     } else {
+        catch_up_held(self);
         PyObject *values = py.List_New((ssize_t)n), *references = values ? reference_list(vr, n) : NULL;
         for (size_t i = 0; references && i < n; i++)
             py.List_SetItem(values, (ssize_t)i, py.Float_FromDouble(value[i]));
         PyObject *result = references ? py.Object_CallFunctionObjArgs(self->set_real, references, values, NULL) : NULL;
         if (result) { status = 0; py.DecRef(result); }
-        if (self->map.active) forget_map(self, 1);  /* not plain inputs: the model's own answer next */
         if (references) py.DecRef(references);
         if (values) py.DecRef(values);
     }
@@ -485,7 +585,23 @@ int direct_set(Instance *self, const fmi2ValueReference vr[], size_t n, const fm
    fmi2Terminated; an exception (which the model has logged) fmi2Fatal; the host's interrupt
    (see pending) fmi2Error. */
 fmi2Status direct_step(Instance *self, fmi2Real time, fmi2Real step, int *logged) {
+    OutputMap *map = &self->map;
+    if (map->wanted || (map->active && !(map->step_known && map->step_size == step))) {
+        int gil = py.GILState_Ensure();
+        if (map->wanted) fetch_map(self);
+        if (map->active && !pending(self)) fetch_step(self, step);
+        int raised = pending(self);
+        py.GILState_Release(gil);
+        if (raised == INTERRUPTED) return fmi2Error;
+    }
+    if (mapped_step_in_c(self, time, step)) {
+        *logged = 0;
+        self->stepped = 1;
+        self->last_successful = time + step;
+        return fmi2OK;
+    }
     int gil = py.GILState_Ensure();
+    catch_up_held(self);
     PyObject *start = py.Float_FromDouble(time), *size = py.Float_FromDouble(step);
     PyObject *result = start && size ? py.Object_CallFunctionObjArgs(self->do_step, start, size, NULL) : NULL;
     int done = result ? py.Object_IsTrue(result) : -1;

@@ -332,9 +332,13 @@ static Instance *allowed(fmi2Component c, const char *function, int mask) {
     return NULL;
 }
 
-#define BEGIN(function) \
+/* A call of `function` on the instance c, legal in its state; the model's Python first catches up with
+   what the front stepped in C (catching), except in the calls of every step, which see to it. */
+#define BEGIN_AS(function, catching) \
     Instance *self = allowed(c, #function, MASK_##function); \
-    if (!self) return fmi2Error;
+    if (!self) return fmi2Error; \
+    if (catching) catch_up(self);
+#define BEGIN(function) BEGIN_AS(function, 1)
 
 /* A status function's answer needs somewhere to go. */
 #define STATUS_BEGIN(function) \
@@ -483,13 +487,14 @@ static fmi2Status arrays(Instance *self, const char *function, size_t n, const v
     return fmi2Error;
 }
 
-#define VALUES(function, call)                                                          \
-    BEGIN(function)                                                                     \
+#define VALUES_AS(function, catching, call)                                             \
+    BEGIN_AS(function, catching)                                                        \
     if (arrays(self, #function, n, vr, value)) return settle(self, fmi2Error, self->state); \
     return settle(self, call, self->state);
+#define VALUES(function, call) VALUES_AS(function, 1, call)
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
-    VALUES(fmi2GetReal, get_real(self, vr, n, value))
+    VALUES_AS(fmi2GetReal, 0, get_real(self, vr, n, value))
 }
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer value[]) {
     VALUES(fmi2GetInteger, forwarded(self, api.getInteger(self->inner, vr, n, value)))
@@ -501,7 +506,7 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     VALUES(fmi2GetString, forwarded(self, api.getString(self->inner, vr, n, value)))
 }
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
-    VALUES(fmi2SetReal, set_real(self, vr, n, value))
+    VALUES_AS(fmi2SetReal, 0, set_real(self, vr, n, value))
 }
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer value[]) {
     VALUES(fmi2SetInteger, forwarded(self, api.setInteger(self->inner, vr, n, value)))
@@ -656,14 +661,14 @@ static fmi2Status derivatives(Instance *self, const char *function, int input, c
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                        const fmi2Integer order[], const fmi2Real value[]) {
-    BEGIN(fmi2SetRealInputDerivatives)
+    BEGIN_AS(fmi2SetRealInputDerivatives, 0)
     return settle(self, derivatives(self, "fmi2SetRealInputDerivatives", 1, vr, n, order, (fmi2Real *)value),
                   self->state);
 }
 
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                         const fmi2Integer order[], fmi2Real value[]) {
-    BEGIN(fmi2GetRealOutputDerivatives)
+    BEGIN_AS(fmi2GetRealOutputDerivatives, 0)
     return settle(self, derivatives(self, "fmi2GetRealOutputDerivatives", 0, vr, n, order, value), self->state);
 }
 
@@ -671,7 +676,7 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
-    BEGIN(fmi2DoStep)
+    BEGIN_AS(fmi2DoStep, 0)
     if (!self->do_step)
     {
         fmi2Status status = forwarded(self, api.doStep(self->inner, currentCommunicationPoint, communicationStepSize,

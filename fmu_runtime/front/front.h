@@ -34,7 +34,9 @@ typedef struct {
 
 /* The model's outputs as an affine map of z = [state, inputs, 1] in its current mode (the model's
    output_map, direct.c): while it holds, a get of mapped outputs is answered here, with no entry into
-   Python. The state comes back from each fmi2DoStep, the inputs from each fmi2SetReal. */
+   Python. The state comes back from each fmi2DoStep, the inputs from each fmi2SetReal; where the model's
+   step is affine too, the front steps in C and keeps the inputs set, and the model catches up before
+   its Python next runs. */
 typedef struct {
     int active;                   /* the map holds for the model's current state and inputs */
     int wanted;                   /* ask the model for a map at the next get (after a mode change) */
@@ -43,6 +45,14 @@ typedef struct {
     double *z, *rows;             /* z; rows: outputs x width, in output_vr's order */
     int *input_at, *output_at;    /* by value reference (up to references): z's or rows' index, -1 none */
     size_t references;
+    /* the step of the mode as an affine map (the model's step_map) for step_size: the state after it is
+       step_rows z while the sum of |guard_rows z| is below bound; step_known: step_size was asked */
+    int step_known, steps;
+    double step_size, bound, *step_rows, *guard_rows;
+    size_t guards;
+    int behind;                   /* the front stepped in C: the model's state and time are z's, time */
+    int inputs_behind;            /* inputs were set in z only: the model's are z's */
+    double time;
 } OutputMap;
 
 /* One instance: pythonfmu's component, its FMI state and what the front needs to log for it. */
@@ -86,6 +96,7 @@ int direct_get(Instance *self, const fmi2ValueReference vr[], size_t n, fmi2Real
 int direct_set(Instance *self, const fmi2ValueReference vr[], size_t n, const fmi2Real value[], int *logged);
 fmi2Status direct_step(Instance *self, fmi2Real time, fmi2Real step, int *logged);
 void forget_map(Instance *self, int wanted);  /* the map no longer holds; ask for one at the next get? */
+void catch_up(Instance *self);  /* the state and time the front stepped to in C, into the model's Python */
 void give_back(Instance *self);
 
 #endif
