@@ -21,6 +21,7 @@ import sys
 
 import numpy as np
 import pytest
+from fmpy.fmi1 import FMICallException
 
 from cosim import simulate
 
@@ -60,3 +61,44 @@ def test_outputs_of_the_map_are_the_models_to_1e_12(system, python_evaluation, c
     error = np.abs(got.data - expected).max(axis=0) / peak
     worst = int(error.argmax())
     assert error[worst] <= TOLERANCE, f"{got.columns[worst]}: {error[worst]:.3g} of its peak"
+
+
+def test_the_model_catches_up_with_what_the_front_did_in_c(built, tmp_path):
+    """The quarter car under fmpy, its outputs read and its steps taken in C (the map holds), against
+    its Python core stepped alongside: the outputs agree to 1e-12 of their peak; an input set in C
+    alone reads back through the model's Python; a NaN input set in C alone is refused by the model's
+    step, naming the input."""
+    from plant.quarter_car import QuarterCar, QuarterCarParameters
+    from test_fmus import Driven
+
+    messages = []
+    driven = Driven("QuarterCar", tmp_path, "plant", messages=messages)
+    core = QuarterCar(QuarterCarParameters())
+    names = ("body.a", "wheel.a", "body.z", "tire.force")
+    body_a = driven.references["body.a"]
+    derivative = [driven.references["road.z"], driven.references["actuator.force"]]
+    got, expected = [], []
+    try:
+        for k in range(300):
+            road, force = 0.05 * np.sin(0.05 * k), 800.0 * np.cos(0.11 * k)
+            rates = (0.05 * 0.05e3 * np.cos(0.05 * k), -800.0 * 0.11e3 * np.sin(0.11 * k))
+            driven.set(road__z=road, actuator__force=force)
+            driven.fmu.setRealInputDerivatives(derivative, [1, 1], list(rates))
+            got.append(driven.get(*names) + driven.fmu.getRealOutputDerivatives([body_a] * 2, [1, 2]))
+            outputs = core.outputs(road, force, (rates[0], 0.0), (rates[1], 0.0))
+            expected.append([outputs[n] for n in (*names, "der(body.a)", "der(der(body.a))")])
+            driven.fmu.doStep(k * 1e-3, 1e-3)
+            core.step(road, force, 1e-3, (rates[0], 0.0), (rates[1], 0.0))
+        got, expected = np.array(got), np.array(expected)
+        error = np.abs(got - expected).max(axis=0) / np.abs(expected).max(axis=0)
+        assert error.max() <= TOLERANCE, dict(zip((*names, "der(body.a)", "der(der(body.a))"), error))
+        driven.set(actuator__force=123.5)
+        assert driven.get("actuator.force") == [123.5]
+        driven.set(road__z=float("nan"))
+        with pytest.raises(FMICallException) as refused:
+            driven.fmu.doStep(0.3, 1e-3)
+        assert refused.value.status == 2  # fmi2Discard
+        assert any("road.z = nan" in text for _, text in messages), messages
+    finally:
+        driven.fmu.terminate()
+        driven.fmu.freeInstance()

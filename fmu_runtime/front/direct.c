@@ -4,7 +4,8 @@
  * fmi2GetReal, fmi2SetReal, the two derivative functions and fmi2DoStep go to the model's Python
  * through the Python C API, which spares pythonfmu's per-call work (about 1 us of 2): a get or set
  * to a function the model prepared for that call site (prepared_reader; a set into the dictionary
- * and keys that prepared_writer gives, without a Python frame), a step to its do_step.
+ * and keys that prepared_writer gives, without a Python frame), a step to its step_for_front (its
+ * do_step, which also gives back the outputs' mode and state).
  * Whatever is not plain goes the way pythonfmu goes: a get or set that raised is cleared and
  * repeated through the export library, which reports it as pythonfmu does (fmi2Fatal, its
  * message logged); a step that raised is fmi2Fatal; do_step returning False is fmi2Discard with
@@ -13,10 +14,15 @@
  *
  * Where the model's outputs are, in its current mode, an affine map of its state and inputs (a linear
  * plant in contact, a linear law, a lag inside its limits), the model hands the map over once per mode
- * (output_map: the rows of every output on z = [state, inputs, 1]), and a get of mapped outputs is
- * answered here from z, with no entry into Python: the sets keep z's inputs (as they set the model's),
- * each step gives back the state with the mode (step_for_front), and a new mode, a restored FMU state or
- * a reset has the map asked for again. A non-finite z goes to the model, which says what is wrong.
+ * (output_map: the rows of every output on z = [state, inputs, 1]), and the calls of a step enter no
+ * Python while it holds: a get of mapped outputs is answered from z, a set of mapped inputs goes into
+ * z, and where the model's step is affine too (step_map: its rows on z, and the guard of its mode,
+ * as the lag's "no limit within reach") fmi2DoStep steps z's state in C. The model's Python catches
+ * up (resume_from_front) before it next runs: a get or set the map does not serve, a step it does not
+ * take (the guard fails: the model steps, and says its mode), any other FMI call. A new mode, a
+ * restored FMU state, a reset have the map asked for again. A non-finite z goes to the model, which
+ * says what is wrong. The sums are compensated: the results differ from the model's own evaluation
+ * in rounding only (tests/test_output_map.py: within 1e-12 of each output's peak).
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
@@ -587,12 +593,17 @@ int direct_set(Instance *self, const fmi2ValueReference vr[], size_t n, const fm
 fmi2Status direct_step(Instance *self, fmi2Real time, fmi2Real step, int *logged) {
     OutputMap *map = &self->map;
     if (map->wanted || (map->active && !(map->step_known && map->step_size == step))) {
-        int gil = py.GILState_Ensure();
-        if (map->wanted) fetch_map(self);
-        if (map->active && !pending(self)) fetch_step(self, step);
-        int raised = pending(self);
+        int gil = py.GILState_Ensure(), raised = 0;
+        if (map->wanted) {
+            fetch_map(self);
+            raised = pending(self);
+        }
+        if (raised != INTERRUPTED && map->active) {
+            fetch_step(self, step);
+            raised = pending(self);
+        }
         py.GILState_Release(gil);
-        if (raised == INTERRUPTED) return fmi2Error;
+        if (raised == INTERRUPTED || self->host_exit) return fmi2Error;  /* the host's interrupt, at once */
     }
     if (mapped_step_in_c(self, time, step)) {
         *logged = 0;
