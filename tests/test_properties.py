@@ -78,6 +78,8 @@ def test_the_plant_fmu_agrees_with_its_core(plant, seed):
     rng = np.random.default_rng(seed)
     with tempfile.TemporaryDirectory() as folder:
         fmu = Driven("QuarterCar", Path(folder), "plant", values, booleans={"tire.liftoff": liftoff})
+        visible = [n for n in OUTPUT_NAMES if not n.startswith("der(")]
+        got, expected = [], []
         try:
             for k in range(60):
                 road, force = rng.normal(0, 0.05), rng.normal(0, 2000.0)
@@ -85,15 +87,19 @@ def test_the_plant_fmu_agrees_with_its_core(plant, seed):
                 fmu.set(road__z=road, actuator__force=force)
                 fmu.set_derivatives({("road.z", 1): rates[0][0], ("road.z", 2): rates[0][1],
                                      ("actuator.force", 1): rates[1][0], ("actuator.force", 2): rates[1][1]})
-                expected = core.outputs(road, force, *rates)
-                visible = [n for n in OUTPUT_NAMES if not n.startswith("der(")]
-                assert np.allclose(fmu.get(*visible), [expected[n] for n in visible], rtol=1e-12, atol=1e-12)
-                assert np.allclose(fmu.get_derivatives(("wheel.a", 1), ("body.a", 2)),
-                                   [expected["der(wheel.a)"], expected["der(der(body.a))"]], rtol=1e-12, atol=1e-12)
+                outputs = core.outputs(road, force, *rates)
+                got.append(fmu.get(*visible) + fmu.get_derivatives(("wheel.a", 1), ("body.a", 2)))
+                expected.append([outputs[n] for n in (*visible, "der(wheel.a)", "der(der(body.a))")])
                 fmu.fmu.doStep(k * 1e-3, 1e-3)
                 core.step(road, force, 1e-3, *rates)
         finally:
             fmu.close()
+    # to 1e-12 of each output's peak: in contact the FMU evaluates its outputs and steps as affine maps
+    # in C (tests/test_output_map.py), whose sums round otherwise than the core's formulas; with a stiff
+    # tire under a displaced wheel they cancel terms some thousand times the result
+    got, expected = np.array(got), np.array(expected)
+    peak = np.maximum(np.abs(expected).max(axis=0), 1e-300)
+    assert (np.abs(got - expected).max(axis=0) <= 1e-12 * peak).all()
 
 
 @SETTINGS
