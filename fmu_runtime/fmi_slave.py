@@ -153,6 +153,22 @@ class DeclaredSlave(Fmi2Slave):
         """The state the outputs' affine map acts on, as floats (none for a static law)."""
         return ()
 
+    # A component whose outputs depend on no input (a road: a function of time) takes its outputs at
+    # the current time as the state of their map, the identity: each step hands them to the front
+    # with the mode, and the gets of a step enter no Python (output_state = outputs_as_state,
+    # outputs_at = outputs_of_state).
+
+    def outputs_as_state(self) -> tuple:
+        """Every output at the current time, in the order of ``outputs``, as an output_state."""
+        cache = self._output_cache
+        if cache is None or len(cache) < len(self.outputs):
+            cache = self._output_cache = self.evaluate_all()
+        return tuple(cache[d.name] for d in self.outputs)
+
+    def outputs_of_state(self, state: tuple) -> Dict[str, float]:
+        """The outputs of an outputs_as_state."""
+        return dict(zip((d.name for d in self.outputs), state))
+
     def set_output_state(self, state: tuple) -> None:
         """Set the model's state from ``state`` (as output_state gives it); a static law has none."""
 

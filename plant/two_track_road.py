@@ -65,8 +65,7 @@ PROFILES = ("flat", "bump", "pothole", "hump", "step", "sine", "iso8608", "csv")
 SIDES = ("left", "right")
 WHEELS = (("fl", "left", True), ("fr", "right", True), ("rl", "left", False), ("rr", "right", False))
 _ORDERS = 5  # the elevation and four derivatives
-_LEVEL = np.zeros(_ORDERS)  # a track where it is level
-_LEVEL.flags.writeable = False
+_LEVEL = (0.0,) * _ORDERS  # a track where it is level
 # of the distances: a wheel this close to the road's start or an event's end (up to the rounding of
 # speed (t - time) - wheelbase, which differs between hosts' clocks) is on the road or still on the event,
 # so that every host sees a step or a bump's end at the same communication point
@@ -217,6 +216,7 @@ class TwoTrackRoad:
     def __init__(self, parameters: TwoTrackRoadParameters, resources: str | None = None):
         self.parameters = p = parameters
         self._scale = np.tile(p.speed ** np.arange(_ORDERS), len(WHEELS))  # d^k/dt^k = speed^k d^k/ds^k
+        self._powers = tuple(self._scale[:_ORDERS].tolist())
         self._tolerance = _TOLERANCE * max(1.0, p.wheelbase, p.length)
         if p.profile == "iso8608":
             n, amplitudes, phases = track_lines(p)
@@ -233,10 +233,11 @@ class TwoTrackRoad:
                                           for problem in error.problems]) from None
                 self._csv[side] = (abscissa * (1.0 if by_distance else p.speed), elevation)
 
-    def line(self, wheel: str, s: float) -> np.ndarray:
+    def line(self, wheel: str, s: float):
         """The elevation [m] of the road line under ``wheel`` (``fl``, ``fr``, ``rl``, ``rr``) at
-        distance ``s`` [m] and its first four derivatives in s (an array not to be written to).
-        Every profile but the random one is the same across a track: the lines of one side are one."""
+        distance ``s`` [m] and its first four derivatives in s (a sequence of five; plain floats but
+        for the random and CSV profiles, whose is an array not to be written to). Every profile but the
+        random one is the same across a track: the lines of one side are one."""
         p, tolerance = self.parameters, self._tolerance
         index = _WHEEL_INDEX[wheel]
         side = WHEELS[index][1]
@@ -244,12 +245,12 @@ class TwoTrackRoad:
             return _LEVEL
         s = max(s, 0.0)
         if p.profile == "step":
-            return np.array([p.height, 0.0, 0.0, 0.0, 0.0])
+            return (p.height, 0.0, 0.0, 0.0, 0.0)
         if p.profile == "sine":
             k = p.frequency / p.speed  # rad/m
             angle = k * s + (p.sine_phase if side == "right" else 0.0)
             c, si = math.cos(angle), math.sin(angle)
-            return p.height * np.array([si, k * c, -k ** 2 * si, -k ** 3 * c, k ** 4 * si])
+            return tuple(p.height * v for v in (si, k * c, -k ** 2 * si, -k ** 3 * c, k ** 4 * si))
         if p.profile in ("bump", "pothole", "hump"):
             if s > p.length + tolerance or (p.profile != "hump" and side != p.side):
                 return _LEVEL
@@ -257,8 +258,7 @@ class TwoTrackRoad:
             half = 0.5 * p.height * (-1.0 if p.profile == "pothole" else 1.0)
             w = 2.0 * math.pi / p.length
             c, si = math.cos(w * s), math.sin(w * s)
-            return np.array([half * (1.0 - c), half * w * si, half * w ** 2 * c, -half * w ** 3 * si,
-                             -half * w ** 4 * c])
+            return (half * (1.0 - c), half * w * si, half * w ** 2 * c, -half * w ** 3 * si, -half * w ** 4 * c)
         if p.profile == "iso8608":
             axle = index // 2
             return self._random_axle(s, axle)[index % 2]
@@ -304,6 +304,7 @@ class TwoTrackRoad:
             values = np.concatenate([_LEVEL if axles[i // 2] is None else axles[i // 2][i % 2]
                                      for i in range(len(WHEELS))]) * self._scale
             return dict(zip(_OUTPUT_NAMES, values.tolist()))
-        values = np.concatenate([self.line(wheel, front if is_front else front - p.wheelbase)
-                                 for wheel, _, is_front in WHEELS]) * self._scale
-        return dict(zip(_OUTPUT_NAMES, values.tolist()))
+        powers = self._powers  # in plain floats: NumPy costs more than it saves on 4 x 5 numbers
+        return dict(zip(_OUTPUT_NAMES, [float(v) * w for wheel, _, is_front in WHEELS
+                                        for v, w in zip(self.line(wheel, front if is_front else front - p.wheelbase),
+                                                        powers)]))

@@ -23,3 +23,12 @@ class TwoTrackRoadFmu(DeclaredSlave):
 
     def evaluate_outputs(self):
         return self.model.outputs(self.time)
+
+    def output_mode(self):  # a function of time alone: its outputs are the state of their map
+        return 0
+
+    def output_state(self):
+        return self.outputs_as_state()
+
+    def outputs_at(self, state, inputs):
+        return self.outputs_of_state(state)

@@ -303,13 +303,49 @@ static int finished(Instance *self, int status, int *logged, int gil) {
 
 /* -- the outputs' affine map ------------------------------------------------------------------- */
 
+static void free_rows(Rows *rows) {
+    free(rows->start);
+    free(rows->column);
+    free(rows->value);
+    memset(rows, 0, sizeof *rows);
+}
+
+/* rows x width coefficients from a tuple of floats (GIL held), their nonzeros kept: 0, or -1 (none kept). */
+static int read_rows(Rows *rows, PyObject *tuple, size_t count, size_t width) {
+    free_rows(rows);
+    if (py.Tuple_Size(tuple) != (ssize_t)(count * width)) return -1;
+    size_t nonzero = 0;
+    for (ssize_t k = 0; k < (ssize_t)(count * width); k++) nonzero += py.Float_AsDouble(py.Tuple_GetItem(tuple, k)) != 0.0;
+    rows->start = malloc((count + 1) * sizeof *rows->start);
+    rows->column = malloc((nonzero ? nonzero : 1) * sizeof *rows->column);
+    rows->value = malloc((nonzero ? nonzero : 1) * sizeof *rows->value);
+    if (!rows->start || !rows->column || !rows->value || py.Err_Occurred()) {
+        free_rows(rows);
+        return -1;
+    }
+    size_t at = 0;
+    for (size_t i = 0; i < count; i++) {
+        rows->start[i] = at;
+        for (size_t j = 0; j < width; j++) {
+            double value = py.Float_AsDouble(py.Tuple_GetItem(tuple, (ssize_t)(i * width + j)));
+            if (value != 0.0) {
+                rows->column[at] = (unsigned)j;
+                rows->value[at++] = value;
+            }
+        }
+    }
+    rows->start[count] = at;
+    rows->rows = count;
+    return 0;
+}
+
 static void clear_map(OutputMap *map, int wanted) {
     free(map->z);
-    free(map->rows);
     free(map->input_at);
     free(map->output_at);
-    free(map->step_rows);
-    free(map->guard_rows);
+    free_rows(&map->rows);
+    free_rows(&map->step_rows);
+    free_rows(&map->guard_rows);
     memset(map, 0, sizeof *map);
     map->wanted = wanted;
 }
@@ -393,14 +429,13 @@ static void fetch_map(Instance *self) {
         size_t in = largest_reference(inputs), out = largest_reference(outputs);
         map->references = (in > out ? in : out) + 1;
         map->z = malloc(map->width * sizeof *map->z);
-        map->rows = malloc((map->outputs ? map->outputs : 1) * map->width * sizeof *map->rows);
         map->input_at = indexed(inputs, map->inputs, map->references);
         map->output_at = indexed(outputs, map->outputs, map->references);
-        int whole = map->z && map->rows && map->input_at && map->output_at && !py.Err_Occurred() &&
+        int whole = map->z && map->input_at && map->output_at && !py.Err_Occurred() &&
                     py.Tuple_Size(values) == (ssize_t)map->inputs &&
                     !as_doubles(state, map->states, map->z) &&
                     !as_doubles(values, map->inputs, map->z + map->states) &&
-                    !as_doubles(rows, map->outputs * map->width, map->rows);
+                    !read_rows(&map->rows, rows, map->outputs, map->width);
         if (whole) {
             map->z[map->width - 1] = 1.0;
             map->active = 1;
@@ -415,36 +450,31 @@ static void fetch_map(Instance *self) {
    or None (its Python steps). Asked once per mode and step size. */
 static void fetch_step(Instance *self, double h) {
     OutputMap *map = &self->map;
-    free(map->step_rows);
-    free(map->guard_rows);
-    map->step_rows = map->guard_rows = NULL;
+    free_rows(&map->step_rows);
+    free_rows(&map->guard_rows);
     map->steps = 0;
     map->step_known = 1;
     map->step_size = h;
     PyObject *size = py.Float_FromDouble(h);
     PyObject *answer = size ? py.Object_CallMethod(self->slave, "step_map", "(O)", size) : NULL;
     if (answer && answer != py.None && py.Tuple_Size(answer) == 3) {
-        PyObject *rows = py.Tuple_GetItem(answer, 0), *guards = py.Tuple_GetItem(answer, 1);
-        ssize_t n = py.Tuple_Size(rows), g = py.Tuple_Size(guards);
-        map->guards = (size_t)g / map->width;
+        PyObject *guards = py.Tuple_GetItem(answer, 1);
         map->bound = py.Float_AsDouble(py.Tuple_GetItem(answer, 2));
-        map->step_rows = malloc((map->states ? map->states : 1) * map->width * sizeof *map->step_rows);
-        map->guard_rows = malloc((map->guards ? map->guards : 1) * map->width * sizeof *map->guard_rows);
-        map->steps = map->step_rows && map->guard_rows && n == (ssize_t)(map->states * map->width) &&
-                     g == (ssize_t)(map->guards * map->width) && !py.Err_Occurred() &&
-                     !as_doubles(rows, (size_t)n, map->step_rows) && !as_doubles(guards, (size_t)g, map->guard_rows);
+        map->steps = !py.Err_Occurred() &&
+                     !read_rows(&map->step_rows, py.Tuple_GetItem(answer, 0), map->states, map->width) &&
+                     !read_rows(&map->guard_rows, guards, (size_t)py.Tuple_Size(guards) / map->width, map->width);
     }
     if (answer) py.DecRef(answer);
     if (size) py.DecRef(size);
 }
 
-/* row . z, the products summed with Neumaier's compensation: the sums of a plant's derivative outputs
-   cancel much (stiff coefficients on a small state), and the model's own evaluation rounds once a term. */
-static double dot(const double *row, const double *z, size_t width) {
+/* Row i of rows . z, the products summed with Neumaier's compensation: the sums of a plant's derivative
+   outputs cancel much (stiff coefficients on a small state), and the model's own evaluation rounds once
+   a term. */
+static double dot(const Rows *rows, size_t i, const double *z) {
     double sum = 0.0, lost = 0.0;
-    for (size_t j = 0; j < width; j++) {
-        if (row[j] == 0.0) continue;
-        double term = row[j] * z[j], next = sum + term;
+    for (size_t k = rows->start[i]; k < rows->start[i + 1]; k++) {
+        double term = rows->value[k] * z[rows->column[k]], next = sum + term;
         lost += fabs(sum) >= fabs(term) ? (sum - next) + term : (term - next) + sum;
         sum = next;
     }
@@ -463,9 +493,9 @@ static int mapped_step_in_c(Instance *self, double t, double h) {
     if (!map->active || !map->steps || map->step_size != h || !all_finite(map->z, map->width)) return 0;
     double reach = 0.0, next[64];
     if (map->states > sizeof next / sizeof *next) return 0;
-    for (size_t i = 0; i < map->guards; i++) reach += fabs(dot(map->guard_rows + i * map->width, map->z, map->width));
+    for (size_t i = 0; i < map->guard_rows.rows; i++) reach += fabs(dot(&map->guard_rows, i, map->z));
     if (!(reach < map->bound)) return 0;
-    for (size_t i = 0; i < map->states; i++) next[i] = dot(map->step_rows + i * map->width, map->z, map->width);
+    for (size_t i = 0; i < map->states; i++) next[i] = dot(&map->step_rows, i, map->z);
     memcpy(map->z, next, map->states * sizeof *next);
     map->behind = 1;
     map->time = t + h;
@@ -479,8 +509,7 @@ static int mapped_get(Instance *self, const fmi2ValueReference vr[], size_t n, f
     for (size_t i = 0; i < n; i++)
         if (vr[i] >= map->references || map->output_at[vr[i]] < 0) return 0;
     if (!all_finite(map->z, map->width)) return 0;  /* the model says what is wrong */
-    for (size_t i = 0; i < n; i++) value[i] = dot(map->rows + (size_t)map->output_at[vr[i]] * map->width, map->z,
-                                                  map->width);
+    for (size_t i = 0; i < n; i++) value[i] = dot(&map->rows, (size_t)map->output_at[vr[i]], map->z);
     return 1;
 }
 

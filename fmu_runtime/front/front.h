@@ -37,19 +37,27 @@ typedef struct {
    Python. The state comes back from each fmi2DoStep, the inputs from each fmi2SetReal; where the model's
    step is affine too, the front steps in C and keeps the inputs set, and the model catches up before
    its Python next runs. */
+/* Rows on z, their nonzero coefficients only (a plant's are about a third nonzero). */
+typedef struct {
+    size_t rows, *start;  /* row i: start[i] .. start[i + 1] - 1 */
+    unsigned *column;
+    double *value;
+} Rows;
+
 typedef struct {
     int active;                   /* the map holds for the model's current state and inputs */
     int wanted;                   /* ask the model for a map at the next get (after a mode change) */
     long mode;                    /* the model's output_mode of the map */
     size_t states, inputs, outputs, width;  /* width = states + inputs + 1 */
-    double *z, *rows;             /* z; rows: outputs x width, in output_vr's order */
+    double *z;                    /* [state, inputs, 1] */
+    Rows rows;                    /* of the outputs, in the order of the model's output references */
     int *input_at, *output_at;    /* by value reference (up to references): z's or rows' index, -1 none */
     size_t references;
     /* the step of the mode as an affine map (the model's step_map) for step_size: the state after it is
        step_rows z while the sum of |guard_rows z| is below bound; step_known: step_size was asked */
     int step_known, steps;
-    double step_size, bound, *step_rows, *guard_rows;
-    size_t guards;
+    double step_size, bound;
+    Rows step_rows, guard_rows;
     int behind;                   /* the front stepped in C: the model's state and time are z's, time */
     int inputs_behind;            /* inputs were set in z only: the model's are z's */
     double time;
