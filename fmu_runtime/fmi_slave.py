@@ -636,10 +636,10 @@ class DeclaredSlave(Fmi2Slave):
 
 
 def _declares_affine_outputs(cls) -> bool:
-    """Whether the output_mode that ``cls`` has is its own, or a base's whose output evaluation it
+    """Whether the output_mode that ``cls`` has is its own, or a base's whose evaluation and step it
     keeps: a subclass that evaluates its outputs or steps its own way (evaluate_outputs, evaluate_all,
-    outputs_at, advance or do_step) and says no mode of its own is evaluated and stepped in Python,
-    as it wrote them."""
+    outputs_at, advance or do_step) without an output_mode of its own is evaluated and stepped in
+    Python, as it wrote them (the front's maps would bypass its code)."""
     for klass in cls.__mro__:
         names = vars(klass)
         if "output_mode" in names:

@@ -13,7 +13,8 @@
  * comparison).
  *
  * Where the model's outputs are, in its current mode, an affine map of its state and inputs (a linear
- * plant in contact, a linear law, a lag inside its limits), the model hands the map over once per mode
+ * plant in contact, a linear law, a lag inside its limits; a road, whose outputs at the step's end are
+ * the state of an identity map), the model hands the map over once per mode
  * (output_map: the rows of every output on z = [state, inputs, 1]), and the calls of a step enter no
  * Python while it holds: a get of mapped outputs is answered from z, a set of mapped inputs goes into
  * z, and where the model's step is affine too (step_map: its rows on z, and the guard of its mode,

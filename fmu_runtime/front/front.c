@@ -408,8 +408,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 void fmi2FreeInstance(fmi2Component c) {
     Instance *self = c;
     if (!self) return;
-    release_slave(self);
-    forget_map(self, 0);
+    release_slave(self);  /* the outputs' map too, with no catching up: the model goes */
     if (!self->inner_released) api.freeInstance(self->inner);
     free(self);
     pthread_mutex_lock(&load_lock);
