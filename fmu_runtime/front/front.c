@@ -85,6 +85,8 @@ static int live_instances;
 static char resources[PATH_MAX], binaries[PATH_MAX];  /* the FMU's folders */
 static Derivatives *inputs, *outputs;
 static size_t input_count, output_count;
+static long *input_at, *output_at;  /* by value reference (below references): the table's entry, -1 none */
+static size_t references;
 
 /* -- small helpers ------------------------------------------------------------------------- */
 
@@ -185,17 +187,26 @@ static int read_derivatives(char *error, size_t size) {
         if (!strcmp(kind, "input")) inputs[input_count++] = entry;
         else if (!strcmp(kind, "output")) outputs[output_count++] = entry;
     }
+    free(input_at);
+    free(output_at);
+    references = 1;
+    for (size_t i = 0; i < input_count; i++) references = inputs[i].reference >= references ? inputs[i].reference + 1 : references;
+    for (size_t i = 0; i < output_count; i++) references = outputs[i].reference >= references ? outputs[i].reference + 1 : references;
+    input_at = malloc(references * sizeof *input_at);
+    output_at = malloc(references * sizeof *output_at);
+    if (!input_at || !output_at) status = -1;
+    for (size_t r = 0; !status && r < references; r++) input_at[r] = output_at[r] = -1;
+    for (size_t i = 0; !status && i < input_count; i++) input_at[inputs[i].reference] = (long)i;
+    for (size_t i = 0; !status && i < output_count; i++) output_at[outputs[i].reference] = (long)i;
     if (status) snprintf(error, size, "out of memory reading %s", path);
     free(text);
     return status;
 }
 
-static fmi2ValueReference derivative_reference(const Derivatives *table, size_t count, fmi2ValueReference reference,
-                                               fmi2Integer order) {
-    if (order < 1 || order > MAX_ORDER) return NO_REFERENCE;
-    for (size_t i = 0; i < count; i++)
-        if (table[i].reference == reference) return table[i].derivative[order - 1];
-    return NO_REFERENCE;
+static fmi2ValueReference derivative_reference(const Derivatives *table, const long *at,
+                                               fmi2ValueReference reference, fmi2Integer order) {
+    if (order < 1 || order > MAX_ORDER || reference >= references || at[reference] < 0) return NO_REFERENCE;
+    return table[at[reference]].derivative[order - 1];
 }
 
 /* -- the export library's calls ------------------------------------------------------------ */
@@ -315,6 +326,8 @@ __attribute__((destructor)) static void unload(void) {
     if (export_handle) dlclose(export_handle);
     free(inputs);
     free(outputs);
+    free(input_at);
+    free(output_at);
 }
 
 /* -- the state machine ---------------------------------------------------------------------- */
@@ -626,11 +639,11 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 /* -- the derivative interface ------------------------------------------------------------------ */
 
 /* The derivative variables of vr[i] of order[i], or fmi2Error with the culprit logged. */
-static fmi2Status map_derivatives(Instance *self, const char *function, const Derivatives *table, size_t count,
+static fmi2Status map_derivatives(Instance *self, const char *function, const Derivatives *table, const long *at,
                                   const char *kind, const fmi2ValueReference vr[], size_t n,
                                   const fmi2Integer order[], fmi2ValueReference mapped[]) {
     for (size_t i = 0; i < n; i++) {
-        mapped[i] = derivative_reference(table, count, vr[i], order[i]);
+        mapped[i] = derivative_reference(table, at, vr[i], order[i]);
         if (mapped[i] == NO_REFERENCE) {
             char message[512];
             snprintf(message, sizeof message,
@@ -650,8 +663,8 @@ static fmi2Status derivatives(Instance *self, const char *function, int input, c
     if (n && (!vr || !order || !value)) return arrays(self, function, n, NULL, NULL);
     fmi2ValueReference local[64], *mapped = n <= 64 ? local : malloc(n * sizeof *mapped);
     if (!mapped) return fmi2Error;
-    fmi2Status status = input ? map_derivatives(self, function, inputs, input_count, "an input", vr, n, order, mapped)
-                              : map_derivatives(self, function, outputs, output_count, "an output", vr, n, order,
+    fmi2Status status = input ? map_derivatives(self, function, inputs, input_at, "an input", vr, n, order, mapped)
+                              : map_derivatives(self, function, outputs, output_at, "an output", vr, n, order,
                                                 mapped);
     if (status == fmi2OK) status = input ? set_real(self, mapped, n, value) : get_real(self, mapped, n, value);
     if (mapped != local) free(mapped);
