@@ -8,7 +8,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
-from conftest import FMUS, MODELS
+from conftest import FMUS, MODELS, assert_within_peak
 from cosim.runtime.instance import release_library_state
 
 _SENSORS = ("wheel.z", "wheel.v", "wheel.a", "body.z", "body.v", "body.a")
@@ -191,6 +191,17 @@ def test_quarter_car_fmu_agrees_with_its_core(built, tmp_path):
 
     core = QuarterCar(QuarterCarParameters())
     fmu = Driven("QuarterCar", tmp_path, "plant")
+    visible = [n for n in OUTPUT_NAMES if not n.startswith("der(")]
+    # every output's first two derivatives: other outputs, or the core's derivative outputs
+    derivatives = {("wheel.z", 1): "wheel.v", ("wheel.z", 2): "wheel.a", ("wheel.v", 1): "wheel.a",
+                   ("wheel.v", 2): "der(wheel.a)", ("wheel.a", 1): "der(wheel.a)",
+                   ("wheel.a", 2): "der(der(wheel.a))", ("body.z", 1): "body.v", ("body.z", 2): "body.a",
+                   ("body.v", 1): "body.a", ("body.v", 2): "der(body.a)", ("body.a", 1): "der(body.a)",
+                   ("body.a", 2): "der(der(body.a))", ("suspension.deflection", 1): "suspension.velocity",
+                   ("suspension.deflection", 2): "der(suspension.velocity)",
+                   ("suspension.velocity", 1): "der(suspension.velocity)",
+                   ("suspension.velocity", 2): "der(der(suspension.velocity))"}
+    got, expected = [], []
     try:
         rng = np.random.default_rng(7)
         for k in range(300):
@@ -199,24 +210,17 @@ def test_quarter_car_fmu_agrees_with_its_core(built, tmp_path):
             fmu.set(road__z=road, actuator__force=force)
             fmu.set_derivatives({("road.z", 1): road_rates[0], ("road.z", 2): road_rates[1],
                                  ("actuator.force", 1): force_rates[0], ("actuator.force", 2): force_rates[1]})
-            expected = core.outputs(road, force, road_rates, force_rates)
-            visible = [n for n in OUTPUT_NAMES if not n.startswith("der(")]
-            assert np.allclose(fmu.get(*visible), [expected[n] for n in visible], rtol=1e-12, atol=1e-15)
-            # every output's first two derivatives: other outputs, or the core's derivative outputs
-            derivatives = {("wheel.z", 1): "wheel.v", ("wheel.z", 2): "wheel.a", ("wheel.v", 1): "wheel.a",
-                           ("wheel.v", 2): "der(wheel.a)", ("wheel.a", 1): "der(wheel.a)",
-                           ("wheel.a", 2): "der(der(wheel.a))", ("body.z", 1): "body.v", ("body.z", 2): "body.a",
-                           ("body.v", 1): "body.a", ("body.v", 2): "der(body.a)", ("body.a", 1): "der(body.a)",
-                           ("body.a", 2): "der(der(body.a))", ("suspension.deflection", 1): "suspension.velocity",
-                           ("suspension.deflection", 2): "der(suspension.velocity)",
-                           ("suspension.velocity", 1): "der(suspension.velocity)",
-                           ("suspension.velocity", 2): "der(der(suspension.velocity))"}
-            assert np.allclose(fmu.get_derivatives(*derivatives), [expected[n] for n in derivatives.values()],
-                               rtol=1e-12, atol=1e-15)
+            outputs = core.outputs(road, force, road_rates, force_rates)
+            got.append(fmu.get(*visible) + fmu.get_derivatives(*derivatives))
+            expected.append([outputs[n] for n in (*visible, *derivatives.values())])
             fmu.fmu.doStep(k * 1e-3, 1e-3)
             core.step(road, force, 1e-3, road_rates, force_rates)
     finally:
         fmu.close()
+    # to 1e-12 of each output's peak: in contact the FMU evaluates and steps its model as affine maps
+    # in C (tests/test_output_map.py), whose sums round otherwise than the core's formulas
+    assert_within_peak(np.array(got), np.array(expected), 1e-12, "QuarterCar",
+                       [*visible, *(f"{n} (order {o})" for n, o in derivatives)])
 
 
 def test_actuator_and_controller_fmus_agree_with_their_cores(built, tmp_path):
@@ -230,6 +234,7 @@ def test_actuator_and_controller_fmus_agree_with_their_cores(built, tmp_path):
         deflection=14156.0))
     actuator_fmu = Driven("LinearActuator", tmp_path, "act")
     controller_fmu = Driven("FeedbackController", tmp_path, "ctl", gains)
+    got, expected = [], []
     try:
         rng = np.random.default_rng(3)
         for k in range(200):
@@ -239,22 +244,27 @@ def test_actuator_and_controller_fmus_agree_with_their_cores(built, tmp_path):
             actuator_fmu.set_derivatives({("current", 1): current_rates[0], ("current", 2): current_rates[1],
                                           ("stroke.velocity", 1): velocity_rates[0],
                                           ("stroke.velocity", 2): velocity_rates[1]})
-            expected = actuator.outputs(current, velocity, current_rates, velocity_rates)
-            assert actuator_fmu.get_derivatives(("force", 1), ("force", 2)) == pytest.approx(
-                [expected["der(force)"], expected["der(der(force))"]], rel=1e-12)
+            outputs = actuator.outputs(current, velocity, current_rates, velocity_rates)
+            row = actuator_fmu.get_derivatives(("force", 1), ("force", 2))
+            reference = [outputs["der(force)"], outputs["der(der(force))"]]
             actuator_fmu.fmu.doStep(k * 1e-3, 1e-3)
             actuator.step(current, velocity, 1e-3, current_rates, velocity_rates)
-            assert actuator_fmu.get("force")[0] == pytest.approx(actuator.force, rel=1e-12, abs=1e-12)
+            row += actuator_fmu.get("force")
+            reference.append(actuator.force)
             sensors = rng.normal(0, 1.0, 6)
             controller_fmu.set(**{n.replace(".", "__"): s for n, s in zip(_SENSORS, sensors)})
             rates = rng.normal(0, 1.0, (2, 6))
             controller_fmu.set_derivatives({(n, k + 1): rates[k, i] for k in range(2) for i, n in enumerate(_SENSORS)})
-            assert controller_fmu.get("current")[0] == pytest.approx(controller.current(*sensors), rel=1e-12, abs=1e-18)
-            assert controller_fmu.get_derivatives(("current", 1), ("current", 2)) == pytest.approx(
-                [controller.current(*rates[0]), controller.current(*rates[1])], rel=1e-12, abs=1e-18)
+            row += controller_fmu.get("current") + controller_fmu.get_derivatives(("current", 1), ("current", 2))
+            reference += [controller.current(*sensors), controller.current(*rates[0]), controller.current(*rates[1])]
+            got.append(row)
+            expected.append(reference)
     finally:
         actuator_fmu.close()
         controller_fmu.close()
+    # to 1e-12 of each output's peak, as the quarter car's
+    assert_within_peak(np.array(got), np.array(expected), 1e-12, "LinearActuator and FeedbackController",
+                       ["der(force)", "der(der(force))", "force", "current", "der(current)", "der(der(current))"])
 
 
 def test_a_derivative_the_fmu_does_not_provide_is_an_error_naming_it(built, tmp_path):

@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
+from conftest import assert_within_peak
 from cosim import simulate
 
 CONFIGURATIONS = ("thesis-ch4-optimised", "lqr-balanced", "skyhook-semi-active", "thesis-ch5-asymmetric",
@@ -55,12 +56,7 @@ def python_evaluation(system, tmp_path_factory):
 @pytest.mark.parametrize("configuration", CONFIGURATIONS)
 def test_outputs_of_the_map_are_the_models_to_1e_12(system, python_evaluation, configuration):
     got = simulate(system, configuration, stop_time=STOP)
-    expected = python_evaluation[configuration]
-    assert got.data.shape == expected.shape
-    peak = np.maximum(np.abs(expected).max(axis=0), np.finfo(float).tiny)
-    error = np.abs(got.data - expected).max(axis=0) / peak
-    worst = int(error.argmax())
-    assert error[worst] <= TOLERANCE, f"{got.columns[worst]}: {error[worst]:.3g} of its peak"
+    assert_within_peak(got.data, python_evaluation[configuration], TOLERANCE, configuration, got.columns)
 
 
 def test_the_model_catches_up_with_what_the_front_did_in_c(built, tmp_path):
@@ -89,9 +85,8 @@ def test_the_model_catches_up_with_what_the_front_did_in_c(built, tmp_path):
             expected.append([outputs[n] for n in (*names, "der(body.a)", "der(der(body.a))")])
             driven.fmu.doStep(k * 1e-3, 1e-3)
             core.step(road, force, 1e-3, (rates[0], 0.0), (rates[1], 0.0))
-        got, expected = np.array(got), np.array(expected)
-        error = np.abs(got - expected).max(axis=0) / np.abs(expected).max(axis=0)
-        assert error.max() <= TOLERANCE, dict(zip((*names, "der(body.a)", "der(der(body.a))"), error))
+        assert_within_peak(np.array(got), np.array(expected), TOLERANCE, "QuarterCar",
+                           [*names, "der(body.a)", "der(der(body.a))"])
         driven.set(actuator__force=123.5)
         assert driven.get("actuator.force") == [123.5]
         driven.set(road__z=float("nan"))

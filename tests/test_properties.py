@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from actuator.linear_actuator import LinearActuator, LinearActuatorParameters
 from cosim import simulate
 from plant.quarter_car import OUTPUT_NAMES, QuarterCar, QuarterCarParameters
+from conftest import assert_within_peak
 from test_fmus import Driven
 
 SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -97,9 +98,8 @@ def test_the_plant_fmu_agrees_with_its_core(plant, seed):
     # to 1e-12 of each output's peak: in contact the FMU evaluates its outputs and steps as affine maps
     # in C (tests/test_output_map.py), whose sums round otherwise than the core's formulas; with a stiff
     # tire under a displaced wheel they cancel terms some thousand times the result
-    got, expected = np.array(got), np.array(expected)
-    peak = np.maximum(np.abs(expected).max(axis=0), 1e-300)
-    assert (np.abs(got - expected).max(axis=0) <= 1e-12 * peak).all()
+    assert_within_peak(np.array(got), np.array(expected), 1e-12, "QuarterCar",
+                       [*visible, "der(wheel.a)", "der(der(body.a))"])
 
 
 @SETTINGS
