@@ -18,8 +18,9 @@
         steps from 0.1 ms), over at most 1 s: its own steps, their number and cost, its real-time
         factor (cosim.runtime.libcosim.run_ecco; benchmarks/work_precision.py sets its error beside)
 
-Prints microseconds per step (the best of --repeat interleaved runs), the ratios the
-performance issues aim at, and the real-time factor.
+Prints microseconds per step (the best of --repeat interleaved runs; of the master, its steps:
+a run less a short one, as the other engines' stepping alone is timed, its set-up printed
+apart), the ratios the performance issues aim at, and the real-time factor.
 With --system full-car: the whole car (ten FMUs) in the master, libcosim and ecos instead, and the
 quarter car's master beside it (the ratio of their steps).
 Run:  .venv/bin/python benchmarks/throughput.py [--stop-time 10] [--repeat 3] [--coupling gauss-seidel]
@@ -29,6 +30,7 @@ Run:  .venv/bin/python benchmarks/throughput.py [--stop-time 10] [--repeat 3] [-
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import shutil
 import subprocess
@@ -105,14 +107,28 @@ def per_step(seconds: float, steps: int) -> float:
     return seconds / steps * 1e6
 
 
+SHORT = 10  # steps of the short run whose time, a run's set-up, the master's figures leave out
+
+
 def master(ssp: Path, steps: int, coupling: str, configuration: str = CONFIGURATION) -> float:
+    """µs per step of the master's steps: a run of ``steps`` less a run of SHORT steps, so that its
+    set-up (the FMUs' reset and initialisation, the result table; SETUP keeps it) is not counted, as
+    the other engines' stepping alone is timed."""
     from cosim import load_system, simulate
 
     with load_system(ssp) as system:
         simulate(system, configuration, stop_time=0.05, step_size=STEP, coupling=coupling)  # warm-up
-        start = time.perf_counter()
-        simulate(system, configuration, stop_time=steps * STEP, step_size=STEP, coupling=coupling)
-        return per_step(time.perf_counter() - start, steps)
+        times = []
+        for count in (SHORT, steps):
+            start = time.perf_counter()
+            simulate(system, configuration, stop_time=count * STEP, step_size=STEP, coupling=coupling)
+            times.append(time.perf_counter() - start)
+        key = (configuration, coupling, ssp.name)
+        SETUP[key] = min(SETUP.get(key, math.inf), times[0])
+        return per_step(times[1] - times[0], steps - SHORT)
+
+
+SETUP: dict[tuple, float] = {}  # (configuration, coupling, SSP): the fastest short run's seconds
 
 
 def call_floor(null_ssp: Path, steps: int, coupling: str) -> float:
@@ -256,6 +272,14 @@ def ecco(configuration: str, stop_time: float) -> tuple[int, float]:
     return run.steps, run.seconds
 
 
+def print_setup() -> None:
+    """The master's set-up per run (SETUP), which its figures above leave out."""
+    for (configuration, coupling, ssp), seconds in SETUP.items():
+        if ssp == SSP.name:
+            print(f"the master's set-up of a run ({configuration}, {coupling}; a run of {SHORT} steps): "
+                  f"{seconds * 1e3:.1f} ms")
+
+
 def print_ecco(configuration: str, stop_time: float, reference: float, label: str) -> None:
     """(h)'s lines: ECCO's steps, their cost, and its cost per simulated second against ``reference``'s
     (µs per 1 ms step of the row named ``label``)."""
@@ -298,6 +322,7 @@ def full_car(steps: int, coupling: str, repeat: int) -> None:
           "(aim <= 2.5)")
     for label in ("libcosim, same SSD", "ecos, same SSD, every core", "ecos, same SSD, one core"):
         print(f"{label} / master = {figures[label] / ours:.2f}")
+    print_setup()
     print_ecco(FULL_CAR, steps * STEP, ours, "the master")
 
 
@@ -361,6 +386,7 @@ def main() -> None:
     print(f"(g) / (a)              = {system_fmu / a:.2f}   (aim <= 1: the system FMU no dearer than the master)")
     print(f"(c) / (a)              = {c / a:.1f}   (aim >= 8)")
     print(f"real time              = {STEP * 1e6 / a:.1f} x   (aim >= 25)")
+    print_setup()
     print_ecco(CONFIGURATION, arguments.stop_time, a, "(a)")
 
 
