@@ -28,7 +28,8 @@
  * At each point the inputs and derivatives are set, then (Jacobi) every FMU steps, then
  * every output is read; initialization iterates "set every input, get every output" as
  * often as there are FMUs, as libcosim and the project's master (--coupling jacobi) do.
- * With FMI_HOST_TIMING set, it writes the stepping loop's time to the standard error.
+ * With FMI_HOST_TIMING set, it writes the stepping loop's time to the standard error, and keeps the
+ * rows in memory until the loop ends (formatting them is not timed; a run that fails writes none).
  * The exit status is 0 when every call succeeded, 1 when an FMI call failed (its message
  * is on the standard error: the host itself never fails on a broken FMU), 2 for a bad plan.
  */
@@ -375,11 +376,21 @@ int main(int argc, char **argv) {
     for (int i = 0; i < output_count; i++) fprintf(result, ",%s.%u.%d", fmus[outputs[i].fmu].name, outputs[i].vr, outputs[i].order);
     fprintf(result, "\n");
     struct timespec started, ended;
+    /* timed: the rows are kept in memory and written after the loop (formatting them is no part of
+       the stepping: the project's master keeps its rows as numbers too) */
+    double *kept = getenv("FMI_HOST_TIMING") ? malloc((size_t)(steps + 1) * (size_t)(output_count + 1) * sizeof *kept)
+                                             : NULL;
     clock_gettime(CLOCK_MONOTONIC, &started);
     for (long k = 0;; k++) {
-        fprintf(result, "%.17g", k * step);
-        for (int i = 0; i < output_count; i++) fprintf(result, ",%.17g", recorded[i]);
-        fprintf(result, "\n");
+        if (kept) {
+            double *row = kept + (size_t)k * (size_t)(output_count + 1);
+            row[0] = k * step;
+            memcpy(row + 1, recorded, (size_t)output_count * sizeof *recorded);
+        } else {
+            fprintf(result, "%.17g", k * step);
+            for (int i = 0; i < output_count; i++) fprintf(result, ",%.17g", recorded[i]);
+            fprintf(result, "\n");
+        }
         if (k == steps) break;
         memcpy(previous, values, sizeof values);
         for (int f = 0; f < fmu_count; f++) if (set_inputs(f, previous, (int)k)) return 1;
@@ -387,6 +398,13 @@ int main(int argc, char **argv) {
         for (int f = 0; f < fmu_count; f++) if (get_outputs(f, values, recorded, 1)) return 1;
     }
     clock_gettime(CLOCK_MONOTONIC, &ended);
+    for (long k = 0; kept && k <= steps; k++) {
+        const double *row = kept + (size_t)k * (size_t)(output_count + 1);
+        fprintf(result, "%.17g", row[0]);
+        for (int i = 0; i < output_count; i++) fprintf(result, ",%.17g", row[i + 1]);
+        fprintf(result, "\n");
+    }
+    free(kept);
     fclose(result);
     if (getenv("FMI_HOST_TIMING"))  /* for benchmarks/throughput.py: the stepping loop's own time */
         fprintf(stderr, "stepping: %ld steps in %.9f s\n", steps,
