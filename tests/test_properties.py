@@ -113,6 +113,7 @@ def test_the_actuator_fmu_agrees_with_its_core(tau, damping, gains, limit, seed)
     rng = np.random.default_rng(seed)
     with tempfile.TemporaryDirectory() as folder:
         fmu = Driven("LinearActuator", Path(folder), "act", parameters)
+        got, expected = [], []
         try:
             for k in range(60):
                 current, velocity = rng.normal(0, 1e-3), rng.normal(0, 0.3)
@@ -122,8 +123,11 @@ def test_the_actuator_fmu_agrees_with_its_core(tau, damping, gains, limit, seed)
                                      ("stroke.velocity", 1): rates[1][0], ("stroke.velocity", 2): rates[1][1]})
                 fmu.fmu.doStep(k * 1e-3, 1e-3)
                 core.step(current, velocity, 1e-3, *rates)
-                assert fmu.get("force")[0] == np.float64(core.force) or abs(fmu.get("force")[0] - core.force) <= \
-                    1e-12 * max(1.0, abs(core.force))
+                got.append(fmu.get("force"))
+                expected.append([core.force])
                 assert -0.7 * limit <= core.force <= limit
         finally:
             fmu.close()
+    # to 1e-12 of the force's peak: with one gain the FMU steps the lag inside its limits as an affine
+    # map in C (tests/test_output_map.py), whose sums round otherwise than the core's closed form
+    assert_within_peak(np.array(got), np.array(expected), 1e-12, "LinearActuator", ["force"])
