@@ -84,11 +84,12 @@ class DeclaredSlave(Fmi2Slave):
     inputs: tuple[Variable, ...] = ()
     outputs: tuple[Variable, ...] = ()
     description = ""
+    outputs_of_time = False  # True for a component whose outputs are functions of time alone (a road)
     _affine_outputs = False  # the class's outputs may be evaluated by the front (set per subclass)
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
-        cls._affine_outputs = _declares_affine_outputs(cls)
+        cls._affine_outputs = cls.outputs_of_time or _declares_affine_outputs(cls)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -144,30 +145,25 @@ class DeclaredSlave(Fmi2Slave):
     # entry into Python for a get; see output_map). A component whose outputs are, in its current
     # mode, affine in its state and inputs says which mode (output_mode) and implements outputs_at.
 
+    # A component whose outputs depend on no input (a road: a function of time; outputs_of_time) takes
+    # its outputs at the current time as the state of their map, the identity: each step (in Python)
+    # hands them to the front with the mode, and the gets of a step enter no Python.
+
     def output_mode(self) -> int | None:
         """The current mode (a small integer) in which every output is an affine function of
-        output_state() and the inputs, or None where they are not (the default)."""
-        return None
+        output_state() and the inputs, or None where they are not (the default but for
+        outputs_of_time)."""
+        return 0 if self.outputs_of_time else None
 
     def output_state(self) -> tuple:
-        """The state the outputs' affine map acts on, as floats (none for a static law)."""
-        return ()
-
-    # A component whose outputs depend on no input (a road: a function of time) takes its outputs at
-    # the current time as the state of their map, the identity: each step hands them to the front
-    # with the mode, and the gets of a step enter no Python (output_state = outputs_as_state,
-    # outputs_at = outputs_of_state).
-
-    def outputs_as_state(self) -> tuple:
-        """Every output at the current time, in the order of ``outputs``, as an output_state."""
+        """The state the outputs' affine map acts on, as floats (none for a static law; for
+        outputs_of_time, every output at the current time in the order of ``outputs``)."""
+        if not self.outputs_of_time:
+            return ()
         cache = self._output_cache
         if cache is None or len(cache) < len(self.outputs):
             cache = self._output_cache = self.evaluate_all()
         return tuple(cache[d.name] for d in self.outputs)
-
-    def outputs_of_state(self, state: tuple) -> Dict[str, float]:
-        """The outputs of an outputs_as_state."""
-        return dict(zip((d.name for d in self.outputs), state))
 
     def set_output_state(self, state: tuple) -> None:
         """Set the model's state from ``state`` (as output_state gives it); a static law has none."""
@@ -186,7 +182,9 @@ class DeclaredSlave(Fmi2Slave):
     def outputs_at(self, state: tuple, inputs: Dict[str, float]) -> Dict[str, float]:
         """Every output, as evaluate_all gives them, for ``state`` (as output_state) and ``inputs``
         in place of the model's own, in the current mode; by default evaluate_all on ``inputs``
-        (a static law, whose state is empty)."""
+        (a static law, whose state is empty), or the outputs that are the state (outputs_of_time)."""
+        if self.outputs_of_time:
+            return dict(zip((d.name for d in self.outputs), state))
         kept, self.input_values = self.input_values, inputs
         try:
             return self.evaluate_all()

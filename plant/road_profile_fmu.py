@@ -10,6 +10,7 @@ class RoadProfileFmu(DeclaredSlave):
     model_name = "RoadProfile"
     parameters_class = RoadProfileParameters
     outputs = OUTPUTS
+    outputs_of_time = True  # its outputs go to the front with each step, as the state of their map
     description = ("Road profile (flat, step, sine, ISO 8608 random road, bump, pothole or CSV file) under one "
                    "wheel station (SI units)")
 
@@ -21,12 +22,3 @@ class RoadProfileFmu(DeclaredSlave):
 
     def evaluate_outputs(self):
         return self.model.outputs(self.time)
-
-    def output_mode(self):  # a function of time alone: its outputs are the state of their map
-        return 0
-
-    def output_state(self):
-        return self.outputs_as_state()
-
-    def outputs_at(self, state, inputs):
-        return self.outputs_of_state(state)

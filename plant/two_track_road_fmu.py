@@ -12,6 +12,7 @@ class TwoTrackRoadFmu(DeclaredSlave):
     model_name = "TwoTrackRoad"
     parameters_class = TwoTrackRoadParameters
     outputs = OUTPUTS
+    outputs_of_time = True  # its outputs go to the front with each step, as the state of their map
     description = ("Two-track road under a car's four wheels (fl, fr, rl, rr): bump, pothole, hump, step, ISO "
                    "8608 random tracks with the isotropic surface's left/right coherence, or CSV tracks (SI units)")
 
@@ -23,12 +24,3 @@ class TwoTrackRoadFmu(DeclaredSlave):
 
     def evaluate_outputs(self):
         return self.model.outputs(self.time)
-
-    def output_mode(self):  # a function of time alone: its outputs are the state of their map
-        return 0
-
-    def output_state(self):
-        return self.outputs_as_state()
-
-    def outputs_at(self, state, inputs):
-        return self.outputs_of_state(state)
