@@ -328,14 +328,18 @@ class DeclaredSlave(Fmi2Slave):
     def resume_from_front(self, state: tuple | None, time: float | None, inputs: tuple | None) -> None:
         """The state and time the front library stepped to in C, and the inputs it was given (in
         output_map's order), the model's again (None: unchanged)."""
-        if state is not None:
-            self.set_output_state(state)
-            self.time = time
-        if inputs is not None:
-            names, values = self._input_names, self.input_values
-            for vr, value in zip(names, inputs):
-                values[names[vr]] = value
-        self._output_cache = None
+        try:
+            if state is not None:
+                self.set_output_state(state)
+                self.time = time
+            if inputs is not None:
+                names, values = self._input_names, self.input_values
+                for vr, value in zip(names, inputs):
+                    values[names[vr]] = value
+            self._output_cache = None
+        except Exception as error:  # a bug: logged, then raised for the front to see
+            self._log_exception(error)
+            raise
 
     def _remembered(self, key: tuple, make: Callable):
         """``make()``, kept for the model's parameters (a frozen dataclass) and ``key`` across the
