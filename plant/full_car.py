@@ -280,13 +280,12 @@ class FullCar:
 
     def step_with(self, inputs: np.ndarray, step_size: float) -> None:
         """:meth:`step` for the 24 inputs in INPUT_ORDER."""
-        c = self.coefficients(inputs)
         self._of_state.clear()
         if not self.liftoff:  # one exact step in contact, its transition kept by LocatedSteps
             self.x = self.stepped(self.x, inputs, step_size)
             return
         self.contact = self.contact_at(inputs[:4])  # a road jump at the communication point acts at once
-        self.contact, self.x = self._located.step(self.contact, self.x, c, step_size)
+        self.contact, self.x = self._located.step(self.contact, self.x, self.coefficients(inputs), step_size)
 
     def stepped(self, x: np.ndarray, inputs: np.ndarray, step_size: float) -> np.ndarray:
         """The state after an exact step from ``x`` in the current contact mode, without lift-off
