@@ -32,11 +32,6 @@ typedef struct {
     void *call;
 } Prepared;
 
-/* The model's outputs as an affine map of z = [state, inputs, 1] in its current mode (the model's
-   output_map, direct.c): while it holds, a get of mapped outputs is answered here, with no entry into
-   Python. The state comes back from each fmi2DoStep, the inputs from each fmi2SetReal; where the model's
-   step is affine too, the front steps in C and keeps the inputs set, and the model catches up before
-   its Python next runs. */
 /* Rows on z, their nonzero coefficients only (a plant's are about a third nonzero). */
 typedef struct {
     size_t rows, *start;  /* row i: start[i] .. start[i + 1] - 1 */
@@ -44,9 +39,14 @@ typedef struct {
     double *value;
 } Rows;
 
+/* The model's outputs as an affine map of z = [state, inputs, 1] in its current mode (the model's
+   output_map, direct.c): while it holds, a get of mapped outputs is answered here, with no entry into
+   Python. The state comes back from each fmi2DoStep, the inputs from each fmi2SetReal; where the model's
+   step is affine too, the front steps in C and keeps the inputs set, and the model catches up before
+   its Python next runs. */
 typedef struct {
     int active;                   /* the map holds for the model's current state and inputs */
-    int wanted;                   /* ask the model for a map at the next get (after a mode change) */
+    int wanted;                   /* ask the model for a map at the next get or step (a new mode) */
     long mode;                    /* the model's output_mode of the map */
     size_t states, inputs, outputs, width;  /* width = states + inputs + 1 */
     double *z;                    /* [state, inputs, 1] */
