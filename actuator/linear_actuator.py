@@ -103,7 +103,7 @@ class LinearActuator:
             start, p0, p1, u2 = self._particular(self.force, current, stroke_velocity, current_rates, velocity_rates)
             h = step_size
             if abs(start) + abs(p0) + h * (abs(p1) + 0.5 * h * abs(u2)) < min(p.force_max, -p.force_min):
-                self.force = self.free_step(self.force, current, stroke_velocity, current_rates, velocity_rates, h)
+                self.force = self._closed_form(start, p0, p1, u2, h)
                 return
         i, y = (current, *current_rates), (stroke_velocity, *velocity_rates)
         cuts = sorted(_roots(i, step_size)) if self._asymmetric else []
@@ -131,12 +131,15 @@ class LinearActuator:
                   velocity_rates: tuple[float, float], step_size: float) -> float:
         """The force after ``step_size`` from ``force`` with the one gain and no limit reached: the lag's
         closed form for the quadratic target, P(h) + (F(0) - P(0)) exp(-h / tau)."""
-        start, p0, p1, u2 = self._particular(force, current, stroke_velocity, current_rates, velocity_rates)
-        decay = self._decay.get(step_size)
+        return self._closed_form(*self._particular(force, current, stroke_velocity, current_rates, velocity_rates),
+                                 step_size)
+
+    def _closed_form(self, start: float, p0: float, p1: float, u2: float, h: float) -> float:
+        """P(h) + (F(0) - P(0)) exp(-h / tau) from :meth:`_particular`'s terms."""
+        decay = self._decay.get(h)
         if decay is None:
-            decay = math.exp(-step_size / self.parameters.time_constant)
-            self._decay = {step_size: decay}
-        h = step_size
+            decay = math.exp(-h / self.parameters.time_constant)
+            self._decay = {h: decay}
         return p0 + h * (p1 + 0.5 * h * u2) + start * decay
 
     def free_step_terms(self, force: float, current: float, stroke_velocity: float, current_rates: tuple[float, float],

@@ -303,13 +303,13 @@ class DeclaredSlave(Fmi2Slave):
         step is rows z while the sum of |guard row . z| is below bound; None where the step is not
         affine (step_at)."""
         try:
-            if not self._affine_outputs or self.model is None or self.output_mode() is None:
+            mode = self.output_mode() if self._affine_outputs and self.model is not None else None
+            if mode is None:
                 return None
             inputs = [self._input_names[vr] for vr in self._input_names]
-            saved = dict(self.input_values)
             model_state = self.output_state()
             try:
-                if self.step_at(model_state, saved, step_size) is None:
+                if self.step_at(model_state, self.input_values, step_size) is None:
                     return None
 
                 def probed():
@@ -318,7 +318,7 @@ class DeclaredSlave(Fmi2Slave):
                     guard_rows = () if guard is None else self._probe(guard[0], inputs)
                     return tuple(rows), tuple(guard_rows), math.inf if guard is None else float(guard[1])
 
-                return self._remembered(("step", self.output_mode(), step_size), probed)
+                return self._remembered(("step", mode, step_size), probed)
             finally:
                 self.set_output_state(model_state)
         except Exception as error:  # a bug: logged, then raised for pythonfmu to report

@@ -302,11 +302,12 @@ class FullCar:
         outputs up to three times per step)."""
         contact = self.contact_at(inputs[:4])
         of_state, of_inputs, constant = self._output_maps(contact)
-        held = None if state is not None else self._of_state.get(contact)
-        if held is None:
-            held = of_state @ (self.x if state is None else state) + constant
-            if state is None:
-                self._of_state[contact] = held
+        if state is not None:
+            held = of_state @ state + constant
+        else:
+            held = self._of_state.get(contact)
+            if held is None:
+                held = self._of_state[contact] = of_state @ self.x + constant
         values = held + of_inputs @ inputs
         if self.liftoff:
             values[_TIRE_FORCES] = np.maximum(values[_TIRE_FORCES], -self._loads)
